@@ -1,0 +1,243 @@
+//! Planar `f32` images and single-channel maps.
+//!
+//! [`Plane`] is one channel (a disparity map, a backward map, a confidence map);
+//! [`Image`] is a stack of planes of one size (RGB, RGBA, luminance…).
+//! Pixels are stored row-major, `data[y * width + x]`.
+
+use crate::error::{CoreError, Result};
+
+/// One channel of `width × height` `f32` samples, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plane {
+    width: usize,
+    height: usize,
+    data: Vec<f32>,
+}
+
+impl Plane {
+    /// A plane filled with `value`.
+    pub fn filled(width: usize, height: usize, value: f32) -> Self {
+        Self { width, height, data: vec![value; width * height] }
+    }
+
+    /// A plane of zeros.
+    pub fn zeros(width: usize, height: usize) -> Self {
+        Self::filled(width, height, 0.0)
+    }
+
+    /// Wraps a row-major buffer; its length must be `width * height`.
+    pub fn from_vec(width: usize, height: usize, data: Vec<f32>) -> Result<Self> {
+        if data.len() != width * height {
+            return Err(CoreError::InvalidImage(format!(
+                "buffer of {} samples for a {width}x{height} plane",
+                data.len()
+            )));
+        }
+        Ok(Self { width, height, data })
+    }
+
+    /// A plane whose sample at `(x, y)` is `f(x, y)`.
+    pub fn from_fn(width: usize, height: usize, mut f: impl FnMut(usize, usize) -> f32) -> Self {
+        let mut data = Vec::with_capacity(width * height);
+        for y in 0..height {
+            for x in 0..width {
+                data.push(f(x, y));
+            }
+        }
+        Self { width, height, data }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// `(width, height)`.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// All samples, row-major.
+    pub fn data(&self) -> &[f32] {
+        &self.data
+    }
+
+    /// All samples, row-major, mutable.
+    pub fn data_mut(&mut self) -> &mut [f32] {
+        &mut self.data
+    }
+
+    /// The buffer, row-major.
+    pub fn into_vec(self) -> Vec<f32> {
+        self.data
+    }
+
+    /// Row `y`.
+    pub fn row(&self, y: usize) -> &[f32] {
+        &self.data[y * self.width..(y + 1) * self.width]
+    }
+
+    /// Row `y`, mutable.
+    pub fn row_mut(&mut self, y: usize) -> &mut [f32] {
+        &mut self.data[y * self.width..(y + 1) * self.width]
+    }
+
+    /// Sample at `(x, y)`.
+    pub fn get(&self, x: usize, y: usize) -> f32 {
+        self.data[y * self.width + x]
+    }
+
+    /// Sets the sample at `(x, y)`.
+    pub fn set(&mut self, x: usize, y: usize, value: f32) {
+        self.data[y * self.width + x] = value;
+    }
+
+    /// Errors unless this plane is `width × height`; `what` names it in the message.
+    pub fn expect_size(&self, what: &str, width: usize, height: usize) -> Result<()> {
+        if self.size() == (width, height) {
+            Ok(())
+        } else {
+            Err(CoreError::SizeMismatch {
+                what: what.to_owned(),
+                expected_width: width,
+                expected_height: height,
+                found_width: self.width,
+                found_height: self.height,
+            })
+        }
+    }
+}
+
+/// A stack of [`Plane`]s of one size: the colour channels of a view.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    width: usize,
+    height: usize,
+    planes: Vec<Plane>,
+}
+
+impl Image {
+    /// An image of `channels` planes filled with zeros.
+    pub fn zeros(width: usize, height: usize, channels: usize) -> Self {
+        Self { width, height, planes: vec![Plane::zeros(width, height); channels] }
+    }
+
+    /// Stacks planes; all must have one size and there must be at least one.
+    pub fn from_planes(planes: Vec<Plane>) -> Result<Self> {
+        let first = planes
+            .first()
+            .ok_or_else(|| CoreError::InvalidImage("an image needs at least one channel".into()))?;
+        let (width, height) = first.size();
+        for (index, plane) in planes.iter().enumerate() {
+            plane.expect_size(&format!("channel {index}"), width, height)?;
+        }
+        Ok(Self { width, height, planes })
+    }
+
+    /// An image whose channel `c` at `(x, y)` is `f(c, x, y)`.
+    pub fn from_fn(
+        width: usize,
+        height: usize,
+        channels: usize,
+        mut f: impl FnMut(usize, usize, usize) -> f32,
+    ) -> Self {
+        let planes = (0..channels).map(|c| Plane::from_fn(width, height, |x, y| f(c, x, y))).collect();
+        Self { width, height, planes }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// `(width, height)`.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// Number of channels.
+    pub fn channels(&self) -> usize {
+        self.planes.len()
+    }
+
+    /// Channel `c`.
+    pub fn plane(&self, c: usize) -> &Plane {
+        &self.planes[c]
+    }
+
+    /// Channel `c`, mutable.
+    pub fn plane_mut(&mut self, c: usize) -> &mut Plane {
+        &mut self.planes[c]
+    }
+
+    /// All channels.
+    pub fn planes(&self) -> &[Plane] {
+        &self.planes
+    }
+
+    /// All channels, mutable.
+    pub fn planes_mut(&mut self) -> &mut [Plane] {
+        &mut self.planes
+    }
+
+    /// The channels.
+    pub fn into_planes(self) -> Vec<Plane> {
+        self.planes
+    }
+
+    /// Errors unless this image is `width × height`; `what` names it in the message.
+    pub fn expect_size(&self, what: &str, width: usize, height: usize) -> Result<()> {
+        if self.size() == (width, height) {
+            Ok(())
+        } else {
+            Err(CoreError::SizeMismatch {
+                what: what.to_owned(),
+                expected_width: width,
+                expected_height: height,
+                found_width: self.width,
+                found_height: self.height,
+            })
+        }
+    }
+
+    /// Errors unless `other` has this image's size and channel count.
+    pub fn expect_same_shape(&self, what: &str, other: &Image) -> Result<()> {
+        other.expect_size(what, self.width, self.height)?;
+        if other.channels() != self.channels() {
+            return Err(CoreError::ChannelMismatch {
+                what: what.to_owned(),
+                expected: self.channels(),
+                found: other.channels(),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn from_planes_rejects_mixed_sizes() {
+        let err = Image::from_planes(vec![Plane::zeros(4, 3), Plane::zeros(3, 4)]).unwrap_err();
+        assert!(matches!(err, CoreError::SizeMismatch { found_width: 3, .. }), "{err}");
+    }
+
+    #[test]
+    fn plane_rows_are_row_major() {
+        let plane = Plane::from_fn(3, 2, |x, y| (10 * y + x) as f32);
+        assert_eq!(plane.row(1), &[10.0, 11.0, 12.0]);
+        assert_eq!(plane.get(2, 0), 2.0);
+    }
+}

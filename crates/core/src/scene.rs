@@ -1,0 +1,1 @@
+//! A procedural rectified stereo scene with exact ground truth at any alpha.

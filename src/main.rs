@@ -1,0 +1,4 @@
+//! `interaxial`: the command-line tool.
+fn main() {
+    println!("interaxial");
+}

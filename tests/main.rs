@@ -1,0 +1,6 @@
+//! End-to-end tests, all in one binary for fast linking.
+//!
+//! Tests that need the shared real data (`../shared/data` beside the checkout, or the folder
+//! named by `INTERAXIAL_SHARED_DATA`) find it through [`support::shared_data`].
+
+mod support;
