@@ -26,8 +26,10 @@ pub mod error;
 pub mod image;
 pub mod matcher;
 pub mod metrics;
+pub mod param;
 pub mod scene;
 pub mod synthesis;
 
 pub use error::{CoreError, Result};
 pub use image::{Image, Plane};
+pub use param::ParamRange;
