@@ -1,0 +1,308 @@
+//! Every built-in node type, declared once, and the explicit list of them.
+//!
+//! Defaults and ranges are the core parameter structs' own constants (`DEFAULT`, and one
+//! `ParamRange` per numeric field); this file only says which port and parameter names a
+//! node has and what they mean.
+
+use std::borrow::Cow;
+
+use interaxial_core::backward_map::BackwardMapParams;
+use interaxial_core::confidence::ConfidenceParams;
+use interaxial_core::diffusion::DiffusionParams;
+use interaxial_core::matcher::MatchParams;
+
+use crate::declaration::{Channels, NodeDeclaration, ParamDeclaration, ParamType, PortDeclaration, PortType};
+#[allow(unused_imports)]
+use crate::pending::*;
+
+const IMAGE: PortType = PortType::Image(Channels::Any);
+
+/// A [`NodeDeclaration`] of `&'static` parts (a macro, so the port and parameter arrays are
+/// extended to `'static` in the constant).
+macro_rules! node {
+    ($type_name:expr, $label:expr, $doc:expr, $inputs:expr, $outputs:expr, $params:expr $(,)?) => {
+        NodeDeclaration {
+            type_name: Cow::Borrowed($type_name),
+            label: Cow::Borrowed($label),
+            doc: Cow::Borrowed($doc),
+            inputs: Cow::Borrowed($inputs),
+            outputs: Cow::Borrowed($outputs),
+            params: Cow::Borrowed($params),
+        }
+    };
+}
+
+/// `read`: frames from EXR, PNG/JPEG/PNM or PFM files.
+pub static READ: NodeDeclaration = node!(
+    "read",
+    "Read",
+    "Reads a file or a frame sequence. A mono file gives `image`; a stereo EXR (or a `%V`/`%v` \
+     pattern naming two files) gives `left` and `right`, plus `disparity_left`/`disparity_right` \
+     when the file has Nuke disparity layers; a single-channel file read as a map gives `disparity`.",
+    &[],
+    &[
+        PortDeclaration::required("image", IMAGE, "the picture of a mono file"),
+        PortDeclaration::required("left", IMAGE, "the left view of a stereo file or pattern"),
+        PortDeclaration::required("right", IMAGE, "the right view of a stereo file or pattern"),
+        PortDeclaration::required(
+            "disparity_left",
+            PortType::Disparity,
+            "d_l, from a stereo EXR's disparity layer",
+        ),
+        PortDeclaration::required(
+            "disparity_right",
+            PortType::Disparity,
+            "d_r, from a stereo EXR's disparity layer",
+        ),
+        PortDeclaration::required(
+            "disparity",
+            PortType::Disparity,
+            "a single-channel file read as a disparity map",
+        ),
+    ],
+    &[
+        ParamDeclaration::path(
+            "path",
+            "file or frame pattern (`####`, `%04d`, `%V` = left/right, `%v` = l/r), relative to the pipeline file",
+        ),
+        ParamDeclaration::float(
+            READ_DISPARITY_SCALE,
+            1.0,
+            "`disparity` of an 8/16-bit file = value / scale, 0 = unknown (Middlebury convention)",
+        ),
+    ],
+);
+
+/// The range of `read.disparity_scale` (a graph-level parameter, not a core one).
+pub const READ_DISPARITY_SCALE: interaxial_core::ParamRange =
+    interaxial_core::ParamRange::new("disparity_scale", 1e-6, 1e6);
+
+/// `write`: an image or map to a file, atomically.
+pub static WRITE: NodeDeclaration = node!(
+    "write",
+    "Write",
+    "Writes `image` (a view or any map) to an EXR, PNG or PFM file chosen by extension, or \
+     `left` + `right` to a stereo EXR. The file appears only once it is complete.",
+    &[
+        PortDeclaration::optional("image", PortType::Raster, "the view or map to write"),
+        PortDeclaration::optional("left", IMAGE, "left view of a stereo EXR"),
+        PortDeclaration::optional("right", IMAGE, "right view of a stereo EXR"),
+    ],
+    &[],
+    &[ParamDeclaration::path(
+        "path",
+        "output file or frame pattern (`####`, `%04d`), relative to the pipeline file",
+    )],
+);
+
+/// `match`: the paper's block matcher.
+pub static MATCH: NodeDeclaration = node!(
+    "match",
+    "Block matcher",
+    "Computes both disparity maps of a rectified pair: SAD window, winner-takes-all, left-right \
+     cross-check, holes filled with the farthest neighbouring depth, 3×3 median.",
+    &[
+        PortDeclaration::required("left", IMAGE, "left view"),
+        PortDeclaration::required("right", IMAGE, "right view"),
+    ],
+    &[
+        PortDeclaration::required("disparity_left", PortType::Disparity, "d_l on left pixels"),
+        PortDeclaration::required("disparity_right", PortType::Disparity, "d_r on right pixels"),
+    ],
+    &[
+        ParamDeclaration::int(
+            MatchParams::WINDOW,
+            MatchParams::DEFAULT.window as f64,
+            "side of the square SAD window, pixels (odd)",
+        ),
+        ParamDeclaration::int(
+            MatchParams::MAX_DISPARITY,
+            MatchParams::DEFAULT.max_disparity as f64,
+            "largest disparity searched, pixels",
+        ),
+        ParamDeclaration::float(
+            MatchParams::CROSS_CHECK_TOLERANCE,
+            MatchParams::DEFAULT.cross_check_tolerance as f64,
+            "left-right consistency tolerance, pixels",
+        ),
+    ],
+);
+
+/// `backward_maps`: stage 1.
+pub static BACKWARD_MAPS: NodeDeclaration = node!(
+    "backward_maps",
+    "Backward maps",
+    "Inverts the forward maps x − α·d_l and x + (1−α)·d_r per scanline (expansion threshold, \
+     painter's algorithm): for each pixel of the new view, where it comes from in each original.",
+    &[
+        PortDeclaration::required("disparity_left", PortType::Disparity, "d_l on left pixels"),
+        PortDeclaration::required("disparity_right", PortType::Disparity, "d_r on right pixels"),
+    ],
+    &[PortDeclaration::required("maps", PortType::BackwardMaps, "both backward maps")],
+    &[
+        ParamDeclaration::float(
+            BackwardMapParams::ALPHA,
+            BackwardMapParams::DEFAULT.alpha as f64,
+            "position of the new view: 0 = left camera, 1 = right camera",
+        ),
+        ParamDeclaration::float(
+            BackwardMapParams::EXPANSION_THRESHOLD,
+            BackwardMapParams::DEFAULT.expansion_threshold as f64,
+            "forward-map segments longer than this (pixels) are depth discontinuities",
+        ),
+    ],
+);
+
+/// `synthesize`: stage 2.
+pub static SYNTHESIZE: NodeDeclaration = node!(
+    "synthesize",
+    "Synthesize",
+    "Samples both originals through the backward maps, blends them by alpha and fills holes \
+     along the scanline.",
+    &[
+        PortDeclaration::required("left", IMAGE, "left view"),
+        PortDeclaration::required("right", IMAGE, "right view"),
+        PortDeclaration::required("maps", PortType::BackwardMaps, "backward maps of the new view"),
+    ],
+    &[
+        PortDeclaration::required("image", IMAGE, "the new view"),
+        PortDeclaration::required(
+            "mask",
+            PortType::Mask,
+            "0 = hole, 1 = left only, 2 = right only, 3 = both",
+        ),
+    ],
+    &[],
+);
+
+/// `confidence`: stage 3.
+pub static CONFIDENCE: NodeDeclaration = node!(
+    "confidence",
+    "Artifact map",
+    "Compares intensity, gradient and Laplacian of the new view with the originals seen \
+     through the same maps; keeps the largest values, normalised to [0, 1].",
+    &[
+        PortDeclaration::required("image", IMAGE, "the synthesized view"),
+        PortDeclaration::required("left", IMAGE, "left view"),
+        PortDeclaration::required("right", IMAGE, "right view"),
+        PortDeclaration::required("maps", PortType::BackwardMaps, "the maps it was made with"),
+    ],
+    &[PortDeclaration::required("confidence", PortType::Confidence, "artifact map in [0, 1]")],
+    &[ParamDeclaration::float(
+        ConfidenceParams::MAX_FRACTION,
+        ConfidenceParams::DEFAULT.max_fraction as f64,
+        "at most this fraction of pixels stays non-zero",
+    )],
+);
+
+/// The words of `diffuse.scheme`, in the order of the core's enum.
+pub const SCHEMES: &[&str] = &["paper", "stable"];
+
+/// `diffuse`: stage 4.
+pub static DIFFUSE: NodeDeclaration = node!(
+    "diffuse",
+    "Remove artifacts",
+    "Anisotropic diffusion driven by the artifact map: artifacts are smoothed, trusted pixels \
+     are untouched. Skipped when the map is all zero.",
+    &[
+        PortDeclaration::required("image", IMAGE, "the view to clean"),
+        PortDeclaration::required("confidence", PortType::Confidence, "the conductance (artifact map)"),
+    ],
+    &[PortDeclaration::required("image", IMAGE, "the cleaned view")],
+    &[
+        ParamDeclaration {
+            name: Cow::Borrowed("scheme"),
+            param_type: ParamType::Choice(Cow::Borrowed(SCHEMES)),
+            default: crate::declaration::DefaultValue::Text(Cow::Borrowed(scheme_name(
+                DiffusionParams::DEFAULT.scheme
+            ),)),
+            range: None,
+            doc: Cow::Borrowed(
+                "`paper` = the paper's explicit steps, `stable` = same final time in stable steps",
+            ),
+        },
+        ParamDeclaration::float(
+            DiffusionParams::TIME_STEP,
+            DiffusionParams::DEFAULT.time_step as f64,
+            "time step of the paper's scheme",
+        ),
+        ParamDeclaration::int(
+            DiffusionParams::ITERATIONS,
+            DiffusionParams::DEFAULT.iterations as f64,
+            "steps of the paper's scheme (final time = iterations × time_step)",
+        ),
+    ],
+);
+
+/// The word for a core diffusion scheme.
+pub const fn scheme_name(scheme: interaxial_core::diffusion::Scheme) -> &'static str {
+    match scheme {
+        interaxial_core::diffusion::Scheme::Paper => SCHEMES[0],
+        interaxial_core::diffusion::Scheme::Stable => SCHEMES[1],
+    }
+}
+
+/// `compare`: image quality, into the run report.
+pub static COMPARE: NodeDeclaration = node!(
+    "compare",
+    "Compare",
+    "PSNR, SSIM and largest absolute difference of `image` against `reference`, written to the \
+     run report (every compare node is an output of the graph).",
+    &[
+        PortDeclaration::required("image", IMAGE, "the image under test"),
+        PortDeclaration::required("reference", IMAGE, "the ground truth"),
+    ],
+    &[
+        PortDeclaration::required("psnr", PortType::Scalar, "PSNR in dB, peak 1"),
+        PortDeclaration::required("ssim", PortType::Scalar, "mean SSIM"),
+        PortDeclaration::required("max_error", PortType::Scalar, "largest absolute difference"),
+    ],
+    &[],
+);
+
+static REGISTRY: [&NodeDeclaration; 8] =
+    [&READ, &WRITE, &MATCH, &BACKWARD_MAPS, &SYNTHESIZE, &CONFIDENCE, &DIFFUSE, &COMPARE];
+
+/// Every built-in node type, in the order the docs list them.
+pub fn registry() -> &'static [&'static NodeDeclaration] {
+    &REGISTRY
+}
+
+/// The built-in node type called `type_name`.
+pub fn find(type_name: &str) -> Option<&'static NodeDeclaration> {
+    registry().iter().copied().find(|declaration| declaration.type_name == type_name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::declaration::DefaultValue;
+
+    #[test]
+    fn type_names_are_unique_and_findable() {
+        for declaration in registry() {
+            let found = find(&declaration.type_name).unwrap();
+            assert!(std::ptr::eq(found, *declaration), "{} listed twice", declaration.type_name);
+        }
+        assert!(find("no_such_node").is_none());
+    }
+
+    #[test]
+    fn every_default_lies_in_its_range() {
+        for declaration in registry() {
+            for param in declaration.params.iter() {
+                if let (Some(range), DefaultValue::Number(value)) = (param.range, &param.default) {
+                    assert!(range.contains(*value), "{}.{}", declaration.type_name, param.name);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_core_defaults() {
+        let alpha = BACKWARD_MAPS.param("alpha").unwrap();
+        assert_eq!(alpha.default, DefaultValue::Number(BackwardMapParams::default().alpha as f64));
+        let iterations = DIFFUSE.param("iterations").unwrap();
+        assert_eq!(iterations.default, DefaultValue::Number(DiffusionParams::default().iterations as f64));
+    }
+}
