@@ -2,13 +2,32 @@
 //!
 //! [`declaration`] holds the plain-data description of a node type (typed ports, parameters
 //! with defaults, ranges and docs) and [`registry`] the explicit list of built-in node types;
-//! both are usable from a `cdylib` (no global constructors, no I/O).
+//! both are usable from a `cdylib` (no global constructors, no I/O). With the default
+//! `runner` feature the crate also reads pipeline files ([`pipeline`]), plans which nodes a
+//! frame needs ([`plan`]) and runs frame sequences ([`run`]).
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod declaration;
 mod pending;
 pub mod registry;
+
+#[cfg(feature = "runner")]
+pub mod error;
+#[cfg(feature = "runner")]
+pub mod frames;
+#[cfg(feature = "runner")]
+pub mod node;
+#[cfg(feature = "runner")]
+pub mod nodes;
+#[cfg(feature = "runner")]
+pub mod pipeline;
+#[cfg(feature = "runner")]
+pub mod plan;
+#[cfg(feature = "runner")]
+pub mod run;
+#[cfg(feature = "runner")]
+pub mod value;
 
 pub use declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 pub use registry::{find, registry};

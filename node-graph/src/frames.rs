@@ -1,0 +1,239 @@
+//! Frame ranges (`1-100`, `1-100x2`, `-10--1`, `1,5,10-20`) and file patterns with the
+//! compositing conventions: `####` (one `#` per digit), `%04d` / `%d` for the frame number,
+//! `%V` for the view name (`left`, `right`) and `%v` for its initial (`l`, `r`).
+//!
+//! Negative frames keep their sign inside the padded width, as `printf("%04d")` does
+//! (`-001`).
+
+use std::fmt;
+
+/// The frames a run covers, in the order given (duplicates removed, first one kept).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FrameRange {
+    frames: Vec<i64>,
+    text: String,
+}
+
+impl FrameRange {
+    /// Parses `1-100`, `1-100x2`, `-10--1`, `1001` and comma lists of those.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut frames = Vec::new();
+        for item in text.split(',').map(str::trim) {
+            if item.is_empty() {
+                return Err(format!("frame range `{text}` has an empty item"));
+            }
+            frames.extend(parse_item(item).map_err(|why| format!("frame range `{text}`: {why}"))?);
+        }
+        let mut seen = std::collections::HashSet::new();
+        frames.retain(|frame| seen.insert(*frame));
+        Ok(Self { frames, text: text.to_owned() })
+    }
+
+    /// One frame.
+    pub fn single(frame: i64) -> Self {
+        Self { frames: vec![frame], text: frame.to_string() }
+    }
+
+    /// The frames, in order.
+    pub fn frames(&self) -> &[i64] {
+        &self.frames
+    }
+}
+
+impl fmt::Display for FrameRange {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+/// Largest number of frames one range may list (a typo like `1-10000000` is an error, not
+/// a run that allocates forever).
+const MAX_FRAMES: i64 = 1_000_000;
+
+fn parse_item(item: &str) -> Result<Vec<i64>, String> {
+    let (span, step) = match item.split_once(['x', 'X']) {
+        Some((span, step)) => {
+            let step: i64 =
+                step.trim().parse().map_err(|_| format!("step `{step}` is not a whole number"))?;
+            if step <= 0 {
+                return Err(format!("step {step} must be at least 1"));
+            }
+            (span.trim(), step)
+        }
+        None => (item, 1),
+    };
+    let (first, last) = split_span(span)?;
+    if last < first {
+        return Err(format!("`{span}` ends before it starts"));
+    }
+    if (last - first) / step >= MAX_FRAMES {
+        return Err(format!("`{item}` lists more than {MAX_FRAMES} frames"));
+    }
+    Ok((first..=last).step_by(step as usize).collect())
+}
+
+/// `a-b` or `a` where either may be negative: the separator is the first `-` that follows a digit.
+fn split_span(span: &str) -> Result<(i64, i64), String> {
+    let number = |text: &str| -> Result<i64, String> {
+        text.trim().parse().map_err(|_| format!("`{text}` is not a frame number"))
+    };
+    let bytes = span.as_bytes();
+    let separator = (1..bytes.len()).find(|&i| bytes[i] == b'-' && bytes[i - 1].is_ascii_digit());
+    match separator {
+        Some(i) => Ok((number(&span[..i])?, number(&span[i + 1..])?)),
+        None => {
+            let frame = number(span)?;
+            Ok((frame, frame))
+        }
+    }
+}
+
+/// One piece of a [`FramePattern`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Piece {
+    Text(String),
+    Frame { width: usize },
+    ViewName,
+    ViewInitial,
+}
+
+/// A file name with frame and view placeholders.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FramePattern {
+    pieces: Vec<Piece>,
+}
+
+/// The two views of a stereo pair, as `%V` and `%v` spell them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// `left` / `l`.
+    Left,
+    /// `right` / `r`.
+    Right,
+}
+
+impl View {
+    /// `left` or `right`.
+    pub fn name(self) -> &'static str {
+        match self {
+            View::Left => "left",
+            View::Right => "right",
+        }
+    }
+}
+
+impl FramePattern {
+    /// Parses `####`, `%0Nd`, `%d`, `%V`, `%v`; `%%` is a literal `%`.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut pieces = Vec::new();
+        let mut literal = String::new();
+        let mut chars = text.chars().peekable();
+        let flush = |literal: &mut String, pieces: &mut Vec<Piece>| {
+            if !literal.is_empty() {
+                pieces.push(Piece::Text(std::mem::take(literal)));
+            }
+        };
+        while let Some(c) = chars.next() {
+            match c {
+                '#' => {
+                    let mut width = 1;
+                    while chars.peek() == Some(&'#') {
+                        chars.next();
+                        width += 1;
+                    }
+                    flush(&mut literal, &mut pieces);
+                    pieces.push(Piece::Frame { width });
+                }
+                '%' => {
+                    let mut digits = String::new();
+                    while let Some(d) = chars.peek().copied().filter(char::is_ascii_digit) {
+                        digits.push(d);
+                        chars.next();
+                    }
+                    let piece = match chars.next() {
+                        Some('d') => Piece::Frame { width: digits.parse().unwrap_or(0) },
+                        Some('V') if digits.is_empty() => Piece::ViewName,
+                        Some('v') if digits.is_empty() => Piece::ViewInitial,
+                        Some('%') if digits.is_empty() => {
+                            literal.push('%');
+                            continue;
+                        }
+                        _ => {
+                            return Err(format!(
+                                "`{text}`: unknown placeholder after `%` (expected %d, %04d, %V, %v or %%)"
+                            ));
+                        }
+                    };
+                    flush(&mut literal, &mut pieces);
+                    pieces.push(piece);
+                }
+                other => literal.push(other),
+            }
+        }
+        flush(&mut literal, &mut pieces);
+        Ok(Self { pieces })
+    }
+
+    /// Whether the pattern names a different file per frame.
+    pub fn has_frame(&self) -> bool {
+        self.pieces.iter().any(|piece| matches!(piece, Piece::Frame { .. }))
+    }
+
+    /// Whether the pattern names a different file per view.
+    pub fn has_view(&self) -> bool {
+        self.pieces.iter().any(|piece| matches!(piece, Piece::ViewName | Piece::ViewInitial))
+    }
+
+    /// The file name for `frame` (ignored without a frame placeholder) and `view`.
+    pub fn render(&self, frame: Option<i64>, view: Option<View>) -> String {
+        let mut out = String::new();
+        for piece in &self.pieces {
+            match piece {
+                Piece::Text(text) => out.push_str(text),
+                Piece::Frame { width } => {
+                    out.push_str(&format!("{:0width$}", frame.unwrap_or(0), width = *width));
+                }
+                Piece::ViewName => out.push_str(view.map_or("left", View::name)),
+                Piece::ViewInitial => out.push_str(&view.map_or("left", View::name)[..1]),
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_steps_negatives_and_lists() {
+        assert_eq!(FrameRange::parse("1-5").unwrap().frames(), &[1, 2, 3, 4, 5]);
+        assert_eq!(FrameRange::parse("1-10x3").unwrap().frames(), &[1, 4, 7, 10]);
+        assert_eq!(FrameRange::parse("-3--1").unwrap().frames(), &[-3, -2, -1]);
+        assert_eq!(FrameRange::parse("-2-1").unwrap().frames(), &[-2, -1, 0, 1]);
+        assert_eq!(FrameRange::parse("7, 1-2,2").unwrap().frames(), &[7, 1, 2]);
+        assert_eq!(FrameRange::parse("1001").unwrap().frames(), &[1001]);
+    }
+
+    #[test]
+    fn bad_ranges_say_what_is_wrong() {
+        assert!(FrameRange::parse("5-1").unwrap_err().contains("ends before it starts"));
+        assert!(FrameRange::parse("1-5x0").unwrap_err().contains("step"));
+        assert!(FrameRange::parse("a-b").unwrap_err().contains("not a frame number"));
+        assert!(FrameRange::parse("1,,2").unwrap_err().contains("empty"));
+        assert!(FrameRange::parse("1-100000000").unwrap_err().contains("more than"));
+    }
+
+    #[test]
+    fn patterns_follow_compositing_conventions() {
+        let hashes = FramePattern::parse("shot.####.exr").unwrap();
+        assert_eq!(hashes.render(Some(42), None), "shot.0042.exr");
+        assert_eq!(hashes.render(Some(-1), None), "shot.-001.exr");
+        let printf = FramePattern::parse("%V/shot_%v.%04d.exr").unwrap();
+        assert!(printf.has_frame() && printf.has_view());
+        assert_eq!(printf.render(Some(1001), Some(View::Right)), "right/shot_r.1001.exr");
+        assert_eq!(FramePattern::parse("a%d%%.png").unwrap().render(Some(7), None), "a7%.png");
+        assert!(!FramePattern::parse("still.png").unwrap().has_frame());
+        assert!(FramePattern::parse("bad%x.png").is_err());
+    }
+}

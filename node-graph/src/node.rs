@@ -1,0 +1,251 @@
+//! What a node type implements (its declaration, the short-cuts it can take, how it runs)
+//! and the catalog of node types a pipeline may use.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use crate::declaration::NodeDeclaration;
+use crate::error::NodeError;
+use crate::value::{Params, Value};
+
+/// What is known about an output before any frame runs.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Fact {
+    /// Backward maps: the alpha they are built for.
+    pub alpha: Option<f64>,
+    /// A map that is zero everywhere.
+    pub all_zero: bool,
+}
+
+/// How the runner produces an output without running the node.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shortcut {
+    /// The output is the value of an input.
+    PassThrough {
+        /// Output port.
+        output: &'static str,
+        /// Input port whose value it is.
+        input: &'static str,
+    },
+    /// The output is a map of the size of an input, filled with one value.
+    Constant {
+        /// Output port.
+        output: &'static str,
+        /// Input port giving the size.
+        like: &'static str,
+        /// The fill value.
+        value: f32,
+    },
+}
+
+/// Whether a node runs, as decided before any frame is read.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Decision {
+    /// The node runs on all its connected inputs.
+    Run,
+    /// The node is replaced by short-cuts that need only `needs`.
+    Shortcut {
+        /// The inputs the short-cuts read.
+        needs: Vec<&'static str>,
+        /// How each output is made.
+        outputs: Vec<Shortcut>,
+        /// Why (shown by `--explain`).
+        reason: String,
+    },
+}
+
+/// What a node type's planner sees: its parameters and what is known of its inputs.
+#[derive(Debug)]
+pub struct PlanInput<'a> {
+    /// The node's parameters.
+    pub params: &'a Params,
+    /// Facts about each connected input.
+    pub facts: &'a BTreeMap<String, Fact>,
+}
+
+impl PlanInput<'_> {
+    /// The fact about input `port` (empty when not connected).
+    pub fn fact(&self, port: &str) -> Fact {
+        self.facts.get(port).copied().unwrap_or_default()
+    }
+}
+
+/// A file a `write` node prepared: it becomes `target` only when the whole frame succeeded.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StagedFile {
+    /// The complete temporary file, in the target's folder.
+    pub staged: PathBuf,
+    /// The final name.
+    pub target: PathBuf,
+}
+
+/// Everything a node sees while it runs on one frame.
+#[derive(Debug)]
+pub struct NodeContext<'a> {
+    /// The node's name in the pipeline.
+    pub node: &'a str,
+    /// The frame number (`None` for a run without frame numbers).
+    pub frame: Option<i64>,
+    /// The node's parameters.
+    pub params: &'a Params,
+    /// Relative paths in parameters are relative to this folder.
+    pub base_dir: &'a Path,
+    /// The outputs something downstream needs (a node may skip the others).
+    pub demanded: &'a [String],
+    pub(crate) inputs: BTreeMap<String, Value>,
+    pub(crate) outputs: Vec<(String, Value)>,
+    /// Remarks for the run report (a runtime short-cut taken, a stability warning).
+    pub notes: Vec<String>,
+    /// Named numbers for the run report (`compare` results).
+    pub metrics: Vec<(String, f64)>,
+    /// Files to move into place once the frame succeeded.
+    pub staged: Vec<StagedFile>,
+}
+
+impl<'a> NodeContext<'a> {
+    /// A context with the given inputs.
+    pub fn new(
+        node: &'a str,
+        frame: Option<i64>,
+        params: &'a Params,
+        base_dir: &'a Path,
+        demanded: &'a [String],
+        inputs: BTreeMap<String, Value>,
+    ) -> Self {
+        Self {
+            node,
+            frame,
+            params,
+            base_dir,
+            demanded,
+            inputs,
+            outputs: Vec::new(),
+            notes: Vec::new(),
+            metrics: Vec::new(),
+            staged: Vec::new(),
+        }
+    }
+
+    /// The value on input `port`, if connected.
+    pub fn input(&self, port: &str) -> Option<&Value> {
+        self.inputs.get(port)
+    }
+
+    /// The value on required input `port`.
+    pub fn required(&self, port: &str) -> Result<&Value, NodeError> {
+        self.input(port).ok_or_else(|| NodeError::new(format!("input `{port}` is not connected")))
+    }
+
+    /// Whether output `port` is needed downstream.
+    pub fn is_demanded(&self, port: &str) -> bool {
+        self.demanded.iter().any(|name| name == port)
+    }
+
+    /// Sets output `port`.
+    pub fn set_output(&mut self, port: &str, value: Value) {
+        self.outputs.push((port.to_owned(), value));
+    }
+
+    /// The outputs set so far.
+    pub fn outputs(&self) -> &[(String, Value)] {
+        &self.outputs
+    }
+
+    /// Takes the outputs set so far.
+    pub fn take_outputs(&mut self) -> Vec<(String, Value)> {
+        std::mem::take(&mut self.outputs)
+    }
+
+    /// A parameter path resolved against the pipeline's folder.
+    pub fn resolve(&self, path: &str) -> PathBuf {
+        self.base_dir.join(path)
+    }
+}
+
+/// A node type: its declaration, its short-cuts, its work.
+pub trait NodeKind: Send + Sync + fmt::Debug {
+    /// The single declaration of this type.
+    fn declaration(&self) -> &NodeDeclaration;
+
+    /// Checks that go beyond the declaration (e.g. "`image` or `left` + `right`"), given the
+    /// names of the connected inputs. The message names the inputs or parameters at fault.
+    fn check(&self, connected: &[&str], params: &Params) -> Result<(), String> {
+        let _ = (connected, params);
+        Ok(())
+    }
+
+    /// What is known about each output before any frame is read.
+    fn facts(&self, input: &PlanInput<'_>) -> Vec<(&'static str, Fact)> {
+        let _ = input;
+        Vec::new()
+    }
+
+    /// Whether the node must run or can be replaced by short-cuts.
+    fn decide(&self, input: &PlanInput<'_>) -> Decision {
+        let _ = input;
+        Decision::Run
+    }
+
+    /// Whether this node is an output of the graph (it writes a file or reports numbers).
+    fn is_sink(&self) -> bool {
+        false
+    }
+
+    /// Whether the node reads or writes a different file per frame (a frame placeholder).
+    fn uses_frames(&self, params: &Params) -> bool {
+        let _ = params;
+        false
+    }
+
+    /// What the node touches on `frame`, for `--explain` (the file it reads or writes).
+    fn describe(&self, params: &Params, frame: Option<i64>, base_dir: &Path) -> Option<String> {
+        let _ = (params, frame, base_dir);
+        None
+    }
+
+    /// Runs on one frame: reads inputs from `context`, sets its demanded outputs.
+    fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError>;
+}
+
+/// The node types a pipeline may use: the built-in ones plus any added at run time (for
+/// example, OpenFX plug-ins found by the host adapter).
+#[derive(Debug, Clone)]
+pub struct Catalog {
+    kinds: Vec<Arc<dyn NodeKind>>,
+}
+
+impl Catalog {
+    /// The built-in node types of [`crate::registry::registry`].
+    pub fn builtin() -> Self {
+        Self { kinds: crate::nodes::builtin_kinds() }
+    }
+
+    /// An empty catalog (for tests and embedders that bring their own types).
+    pub fn empty() -> Self {
+        Self { kinds: Vec::new() }
+    }
+
+    /// Adds (or replaces, by type name) a node type.
+    pub fn add(&mut self, kind: Arc<dyn NodeKind>) {
+        let name = kind.declaration().type_name.clone();
+        self.kinds.retain(|existing| existing.declaration().type_name != name);
+        self.kinds.push(kind);
+    }
+
+    /// The type called `type_name`.
+    pub fn find(&self, type_name: &str) -> Option<&Arc<dyn NodeKind>> {
+        self.kinds.iter().find(|kind| kind.declaration().type_name == type_name)
+    }
+
+    /// Every type name, in catalog order.
+    pub fn type_names(&self) -> impl Iterator<Item = &str> {
+        self.kinds.iter().map(|kind| kind.declaration().type_name.as_ref())
+    }
+
+    /// Every node type.
+    pub fn kinds(&self) -> &[Arc<dyn NodeKind>] {
+        &self.kinds
+    }
+}

@@ -1,0 +1,249 @@
+//! The paper's stages and its matcher as nodes: each reads its inputs, builds the core
+//! parameter struct from its parameters and calls the core function.
+
+use std::sync::Arc;
+
+use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
+use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
+use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::synthesis::{Visibility, synthesize};
+use interaxial_core::{Image, Plane};
+
+use crate::declaration::NodeDeclaration;
+use crate::error::NodeError;
+use crate::node::{Decision, Fact, NodeContext, NodeKind, PlanInput, Shortcut};
+#[allow(unused_imports)]
+use crate::pending::*;
+use crate::registry;
+use crate::value::{Params, Value};
+
+pub(crate) fn image<'v>(context: &'v NodeContext<'_>, port: &str) -> Result<&'v Arc<Image>, NodeError> {
+    match context.required(port)? {
+        Value::Image(image) => Ok(image),
+        other => Err(NodeError::new(format!("input `{port}` is {}, not an image", other.port_type()))),
+    }
+}
+
+pub(crate) fn plane<'v>(context: &'v NodeContext<'_>, port: &str) -> Result<&'v Arc<Plane>, NodeError> {
+    match context.required(port)? {
+        Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => Ok(plane),
+        other => Err(NodeError::new(format!("input `{port}` is {}, not a map", other.port_type()))),
+    }
+}
+
+fn maps<'v>(context: &'v NodeContext<'_>, port: &str) -> Result<&'v Arc<BackwardMaps>, NodeError> {
+    match context.required(port)? {
+        Value::BackwardMaps(maps) => Ok(maps),
+        other => Err(NodeError::new(format!("input `{port}` is {}, not backward maps", other.port_type()))),
+    }
+}
+
+/// The alpha of the maps on input `maps`, when it is 0 or 1 (a view that is an original).
+fn original_view(input: &PlanInput<'_>) -> Option<(f64, &'static str)> {
+    match input.fact("maps").alpha {
+        Some(alpha) if alpha == 0.0 => Some((alpha, "left")),
+        Some(alpha) if alpha == 1.0 => Some((alpha, "right")),
+        _ => None,
+    }
+}
+
+/// `match`.
+#[derive(Debug)]
+pub struct Match;
+
+impl Match {
+    /// The core parameters of a node.
+    pub fn params(params: &Params) -> Result<MatchParams, NodeError> {
+        Ok(MatchParams {
+            window: params.count("window")?,
+            max_disparity: params.count("max_disparity")?,
+            cross_check_tolerance: params.float("cross_check_tolerance")?,
+        })
+    }
+}
+
+impl NodeKind for Match {
+    fn declaration(&self) -> &NodeDeclaration {
+        &registry::MATCH
+    }
+
+    fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+        let params = Self::params(context.params)?;
+        let pair = block_match(image(context, "left")?, image(context, "right")?, &params)?;
+        context.set_output("disparity_left", Value::Disparity(Arc::new(pair.left)));
+        context.set_output("disparity_right", Value::Disparity(Arc::new(pair.right)));
+        Ok(())
+    }
+}
+
+/// `backward_maps`.
+#[derive(Debug)]
+pub struct BackwardMapsNode;
+
+impl BackwardMapsNode {
+    /// The core parameters of a node.
+    pub fn params(params: &Params) -> Result<BackwardMapParams, NodeError> {
+        Ok(BackwardMapParams {
+            alpha: params.float("alpha")?,
+            expansion_threshold: params.float("expansion_threshold")?,
+        })
+    }
+}
+
+impl NodeKind for BackwardMapsNode {
+    fn declaration(&self) -> &NodeDeclaration {
+        &registry::BACKWARD_MAPS
+    }
+
+    fn facts(&self, input: &PlanInput<'_>) -> Vec<(&'static str, Fact)> {
+        let alpha = input.params.number("alpha").ok();
+        vec![("maps", Fact { alpha, all_zero: false })]
+    }
+
+    fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+        let params = Self::params(context.params)?;
+        let maps =
+            backward_maps(plane(context, "disparity_left")?, plane(context, "disparity_right")?, &params)?;
+        context.set_output("maps", Value::BackwardMaps(Arc::new(maps)));
+        Ok(())
+    }
+}
+
+/// `synthesize`.
+#[derive(Debug)]
+pub struct Synthesize;
+
+impl NodeKind for Synthesize {
+    fn declaration(&self) -> &NodeDeclaration {
+        &registry::SYNTHESIZE
+    }
+
+    fn decide(&self, input: &PlanInput<'_>) -> Decision {
+        let Some((alpha, view)) = original_view(input) else { return Decision::Run };
+        let code = if view == "left" { Visibility::LeftOnly } else { Visibility::RightOnly };
+        Decision::Shortcut {
+            needs: vec![view],
+            outputs: vec![
+                Shortcut::PassThrough { output: "image", input: view },
+                Shortcut::Constant { output: "mask", like: view, value: code as u8 as f32 },
+            ],
+            reason: format!("alpha = {alpha}: the new view is the {view} image (no maps needed)"),
+        }
+    }
+
+    fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+        let result = synthesize(image(context, "left")?, image(context, "right")?, maps(context, "maps")?)?;
+        context.set_output("image", Value::Image(Arc::new(result.image)));
+        context.set_output("mask", Value::Mask(Arc::new(result.mask)));
+        Ok(())
+    }
+}
+
+/// `confidence`.
+#[derive(Debug)]
+pub struct Confidence;
+
+impl Confidence {
+    /// The core parameters of a node.
+    pub fn params(params: &Params) -> Result<ConfidenceParams, NodeError> {
+        Ok(ConfidenceParams { max_fraction: params.float("max_fraction")? })
+    }
+}
+
+impl NodeKind for Confidence {
+    fn declaration(&self) -> &NodeDeclaration {
+        &registry::CONFIDENCE
+    }
+
+    fn facts(&self, input: &PlanInput<'_>) -> Vec<(&'static str, Fact)> {
+        let all_zero = original_view(input).is_some()
+            || input.params.number("max_fraction").is_ok_and(|fraction| fraction == 0.0);
+        vec![("confidence", Fact { alpha: None, all_zero })]
+    }
+
+    fn decide(&self, input: &PlanInput<'_>) -> Decision {
+        let reason = match original_view(input) {
+            Some((alpha, view)) => {
+                format!("alpha = {alpha}: the new view is the {view} image, nothing to detect")
+            }
+            None if input.params.number("max_fraction").is_ok_and(|f| f == 0.0) => {
+                "max_fraction = 0: the map is all zero".to_owned()
+            }
+            None => return Decision::Run,
+        };
+        Decision::Shortcut {
+            needs: vec!["image"],
+            outputs: vec![Shortcut::Constant { output: "confidence", like: "image", value: 0.0 }],
+            reason,
+        }
+    }
+
+    fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+        let params = Self::params(context.params)?;
+        let map = confidence(
+            image(context, "image")?,
+            image(context, "left")?,
+            image(context, "right")?,
+            maps(context, "maps")?,
+            &params,
+        )?;
+        context.set_output("confidence", Value::Confidence(Arc::new(map)));
+        Ok(())
+    }
+}
+
+/// `diffuse`.
+#[derive(Debug)]
+pub struct Diffuse;
+
+impl Diffuse {
+    /// The core parameters of a node.
+    pub fn params(params: &Params) -> Result<DiffusionParams, NodeError> {
+        let scheme = match params.text("scheme")? {
+            name if name == registry::scheme_name(Scheme::Paper) => Scheme::Paper,
+            _ => Scheme::Stable,
+        };
+        Ok(DiffusionParams {
+            scheme,
+            time_step: params.float("time_step")?,
+            iterations: params.count("iterations")? as u32,
+        })
+    }
+}
+
+impl NodeKind for Diffuse {
+    fn declaration(&self) -> &NodeDeclaration {
+        &registry::DIFFUSE
+    }
+
+    fn decide(&self, input: &PlanInput<'_>) -> Decision {
+        let reason = if input.fact("confidence").all_zero {
+            "the confidence map is all zero: nothing to smooth".to_owned()
+        } else if input.params.number("iterations").is_ok_and(|n| n == 0.0) {
+            "iterations = 0".to_owned()
+        } else {
+            return Decision::Run;
+        };
+        Decision::Shortcut {
+            needs: vec!["image"],
+            outputs: vec![Shortcut::PassThrough { output: "image", input: "image" }],
+            reason,
+        }
+    }
+
+    fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+        let params = Self::params(context.params)?;
+        let view = image(context, "image")?.clone();
+        let conductance = plane(context, "confidence")?;
+        if conductance.data().iter().all(|&c| c == 0.0) {
+            context.notes.push("skipped: the confidence map is all zero".into());
+            context.set_output("image", Value::Image(view));
+            return Ok(());
+        }
+        let diffused = diffuse(&view, conductance, &params)?;
+        context.notes.extend(diffused.stats.warnings);
+        context.set_output("image", Value::Image(Arc::new(diffused.image)));
+        Ok(())
+    }
+}

@@ -1,0 +1,438 @@
+//! The runner: executes a [`Plan`] over frames on rayon's pool.
+//!
+//! Frames run concurrently, and within a frame the nodes of one wave (independent of each
+//! other) run concurrently. A value is dropped as soon as its last reader ran, so a frame
+//! holds only what is still needed. A frame's `write` nodes stage complete temporary files;
+//! they are renamed into place only when the whole frame succeeded, and removed otherwise.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use interaxial_core::{Image, Plane};
+
+use crate::declaration::NodeDeclaration;
+use crate::error::{FrameError, NodeError};
+use crate::node::{NodeContext, Shortcut, StagedFile};
+use crate::pipeline::Graph;
+use crate::plan::{Action, Plan};
+use crate::value::Value;
+
+/// How to run.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Worker threads; `None` or `Some(0)` = one per core.
+    pub threads: Option<usize>,
+    /// Record a failing frame and go on, instead of stopping the run.
+    pub keep_going: bool,
+}
+
+/// Told about every finished frame (a progress bar, log lines).
+pub trait Progress: Sync {
+    /// The run is about to start `total` frames.
+    fn start(&self, total: usize) {
+        let _ = total;
+    }
+    /// A frame finished.
+    fn frame_done(&self, report: &FrameReport);
+}
+
+/// Ignores progress.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+
+impl Progress for Silent {
+    fn frame_done(&self, _report: &FrameReport) {}
+}
+
+/// What one node did on one frame.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct NodeReport {
+    /// The node's name.
+    pub node: String,
+    /// Its type.
+    #[serde(rename = "type")]
+    pub type_name: String,
+    /// `ran`, `shortcut` or `failed`.
+    pub status: &'static str,
+    /// Wall time in milliseconds.
+    pub ms: f64,
+    /// Remarks (a runtime short-cut taken, warnings).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+/// What one frame did.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FrameReport {
+    /// The frame number (`null` for a run without frame numbers).
+    pub frame: Option<i64>,
+    /// Whether every node succeeded and every output was written.
+    pub ok: bool,
+    /// Why it failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<FrameFailure>,
+    /// Wall time in milliseconds.
+    pub ms: f64,
+    /// The nodes that ran, in execution order.
+    pub nodes: Vec<NodeReport>,
+    /// `compare` results: node → metric → value (PSNR of identical images is `null`).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub metrics: BTreeMap<String, BTreeMap<String, Option<f64>>>,
+    /// The files this frame wrote.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub written: Vec<String>,
+}
+
+/// A failure, for the report.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FrameFailure {
+    /// The node that failed.
+    pub node: String,
+    /// Why.
+    pub message: String,
+}
+
+/// Per node type and node: total time over all frames.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct NodeTotal {
+    /// The node's type.
+    #[serde(rename = "type")]
+    pub type_name: String,
+    /// Frames it ran on.
+    pub frames: usize,
+    /// Total milliseconds.
+    pub total_ms: f64,
+    /// Mean milliseconds per frame.
+    pub mean_ms: f64,
+}
+
+/// The run report (`--report run.json`).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RunReport {
+    /// The pipeline file.
+    pub pipeline: String,
+    /// Worker threads used.
+    pub threads: usize,
+    /// Frames attempted.
+    pub frames_total: usize,
+    /// Frames that failed.
+    pub frames_failed: usize,
+    /// Frames not started because an earlier frame failed (without `--keep-going`).
+    pub frames_not_run: usize,
+    /// Wall time of the whole run.
+    pub ms: f64,
+    /// Per node: totals over the frames.
+    pub nodes: BTreeMap<String, NodeTotal>,
+    /// Every frame, in frame-range order.
+    pub frames: Vec<FrameReport>,
+}
+
+/// The result of a run.
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// The report.
+    pub report: RunReport,
+    /// The first failure, when a frame failed.
+    pub first_error: Option<FrameError>,
+    /// The requested outputs of the last frame that succeeded (`node.port` → value).
+    pub outputs: BTreeMap<String, Value>,
+}
+
+impl RunOutcome {
+    /// Whether every frame succeeded.
+    pub fn ok(&self) -> bool {
+        self.first_error.is_none() && self.report.frames_not_run == 0
+    }
+}
+
+/// Why a run could not start.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot start {threads} worker threads: {reason}")]
+pub struct StartError {
+    threads: usize,
+    reason: String,
+}
+
+/// Runs `plan` over the graph's frames (or once, without frame numbers).
+pub fn run(
+    graph: &Graph,
+    plan: &Plan,
+    options: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunOutcome, StartError> {
+    let threads = options.threads.or(graph.threads).unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|err| StartError { threads, reason: err.to_string() })?;
+    let frames: Vec<Option<i64>> = match &graph.frames {
+        Some(range) => range.frames().iter().copied().map(Some).collect(),
+        None => vec![None],
+    };
+    progress.start(frames.len());
+    let stop = AtomicBool::new(false);
+    let started = Instant::now();
+    let results: Vec<Option<(FrameReport, BTreeMap<String, Value>)>> = pool.install(|| {
+        frames
+            .par_iter()
+            .with_max_len(1)
+            .map(|&frame| {
+                if stop.load(Ordering::SeqCst) {
+                    return None;
+                }
+                let (report, outputs) = run_frame(graph, plan, frame);
+                if !report.ok && !options.keep_going {
+                    stop.store(true, Ordering::SeqCst);
+                }
+                progress.frame_done(&report);
+                Some((report, outputs))
+            })
+            .collect()
+    });
+    let frames_not_run = results.iter().filter(|result| result.is_none()).count();
+    let mut outputs = BTreeMap::new();
+    let mut reports = Vec::new();
+    for (report, frame_outputs) in results.into_iter().flatten() {
+        if report.ok {
+            outputs = frame_outputs;
+        }
+        reports.push(report);
+    }
+    let first_error = reports.iter().find_map(|report| {
+        report.error.as_ref().map(|failure| FrameError {
+            frame: report.frame,
+            node: failure.node.clone(),
+            message: failure.message.clone(),
+        })
+    });
+    let mut totals: BTreeMap<String, NodeTotal> = BTreeMap::new();
+    for node_report in reports.iter().flat_map(|report| &report.nodes) {
+        let total = totals.entry(node_report.node.clone()).or_insert_with(|| NodeTotal {
+            type_name: node_report.type_name.clone(),
+            frames: 0,
+            total_ms: 0.0,
+            mean_ms: 0.0,
+        });
+        total.frames += 1;
+        total.total_ms += node_report.ms;
+        total.mean_ms = total.total_ms / total.frames as f64;
+    }
+    let report = RunReport {
+        pipeline: graph.file.clone(),
+        threads: pool.current_num_threads(),
+        frames_total: frames.len(),
+        frames_failed: reports.iter().filter(|report| !report.ok).count(),
+        frames_not_run,
+        ms: millis(started),
+        nodes: totals,
+        frames: reports,
+    };
+    Ok(RunOutcome { report, first_error, outputs })
+}
+
+fn millis(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1000.0
+}
+
+/// The values of one frame, keyed by `(node, output)`, with how many reads each has left.
+struct FrameValues {
+    values: BTreeMap<(usize, String), Value>,
+    readers: BTreeMap<(usize, String), usize>,
+}
+
+impl FrameValues {
+    /// A value was read once; drops it after its last read.
+    fn read(&mut self, key: &(usize, String)) {
+        if let Some(count) = self.readers.get_mut(key) {
+            *count = count.saturating_sub(1);
+            if *count == 0 {
+                self.values.remove(key);
+            }
+        }
+    }
+}
+
+/// What a node produced on a frame.
+struct NodeResult {
+    index: usize,
+    outputs: Vec<(String, Value)>,
+    report: NodeReport,
+    metrics: Vec<(String, f64)>,
+    staged: Vec<StagedFile>,
+    error: Option<NodeError>,
+}
+
+fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BTreeMap<String, Value>) {
+    let started = Instant::now();
+    let mut values = FrameValues { values: BTreeMap::new(), readers: plan.readers.clone() };
+    let mut report = FrameReport {
+        frame,
+        ok: true,
+        error: None,
+        ms: 0.0,
+        nodes: Vec::new(),
+        metrics: BTreeMap::new(),
+        written: Vec::new(),
+    };
+    let mut staged: Vec<StagedFile> = Vec::new();
+    let mut requested = BTreeMap::new();
+    'waves: for wave in &plan.waves {
+        let jobs: Vec<(usize, BTreeMap<String, Value>)> = wave
+            .iter()
+            .map(|&index| {
+                let node = &graph.nodes[index];
+                let inputs = plan.steps[index]
+                    .needed_inputs
+                    .iter()
+                    .filter_map(|port| {
+                        let source = node.inputs.get(port)?;
+                        let value = values.values.get(&(source.node, source.port.clone()))?;
+                        Some((port.clone(), value.clone()))
+                    })
+                    .collect();
+                (index, inputs)
+            })
+            .collect();
+        let results: Vec<NodeResult> =
+            jobs.into_par_iter().map(|(index, inputs)| run_node(graph, plan, index, frame, inputs)).collect();
+        for &index in wave {
+            let node = &graph.nodes[index];
+            for port in &plan.steps[index].needed_inputs {
+                if let Some(source) = node.inputs.get(port) {
+                    values.read(&(source.node, source.port.clone()));
+                }
+            }
+        }
+        for result in results {
+            let node = &graph.nodes[result.index];
+            report.nodes.push(result.report);
+            staged.extend(result.staged);
+            if let Some(error) = result.error {
+                report.ok = false;
+                report.error = Some(FrameFailure { node: node.name.clone(), message: error.message });
+                continue;
+            }
+            if !result.metrics.is_empty() {
+                report.metrics.insert(
+                    node.name.clone(),
+                    result.metrics.into_iter().map(|(k, v)| (k, v.is_finite().then_some(v))).collect(),
+                );
+            }
+            for (port, value) in result.outputs {
+                let key = (result.index, port);
+                if plan.requested.contains(&key) {
+                    requested.insert(format!("{}.{}", node.name, key.1), value.clone());
+                }
+                if values.readers.get(&key).is_some_and(|&count| count > 0) {
+                    values.values.insert(key, value);
+                }
+            }
+        }
+        if !report.ok {
+            break 'waves;
+        }
+    }
+    if report.ok {
+        for file in &staged {
+            match std::fs::rename(&file.staged, &file.target) {
+                Ok(()) => report.written.push(file.target.display().to_string()),
+                Err(err) => {
+                    report.ok = false;
+                    report.error = Some(FrameFailure {
+                        node: "write".into(),
+                        message: format!("{}: cannot move into place: {err}", file.target.display()),
+                    });
+                }
+            }
+        }
+    }
+    if !report.ok {
+        for file in &staged {
+            let _ = std::fs::remove_file(&file.staged);
+        }
+        for written in report.written.drain(..) {
+            let _ = std::fs::remove_file(written);
+        }
+        requested.clear();
+    }
+    report.ms = millis(started);
+    (report, requested)
+}
+
+fn run_node(
+    graph: &Graph,
+    plan: &Plan,
+    index: usize,
+    frame: Option<i64>,
+    inputs: BTreeMap<String, Value>,
+) -> NodeResult {
+    let node = &graph.nodes[index];
+    let step = &plan.steps[index];
+    let started = Instant::now();
+    let mut context =
+        NodeContext::new(&node.name, frame, &node.params, &graph.base_dir, &step.demanded_outputs, inputs);
+    let (status, result) = match &step.action {
+        Action::Shortcut { outputs, .. } => {
+            ("shortcut", apply_shortcuts(&mut context, outputs, node.declaration()))
+        }
+        _ => ("ran", node.kind.run(&mut context)),
+    };
+    let result = result.and_then(|()| {
+        for port in &step.demanded_outputs {
+            if !context.outputs().iter().any(|(name, _)| name == port) {
+                return Err(NodeError::new(format!("produced no `{port}`")));
+            }
+        }
+        Ok(())
+    });
+    let error = result.err();
+    NodeResult {
+        index,
+        report: NodeReport {
+            node: node.name.clone(),
+            type_name: node.declaration().type_name.to_string(),
+            status: if error.is_some() { "failed" } else { status },
+            ms: millis(started),
+            notes: std::mem::take(&mut context.notes),
+        },
+        metrics: std::mem::take(&mut context.metrics),
+        staged: std::mem::take(&mut context.staged),
+        outputs: context.take_outputs(),
+        error,
+    }
+}
+
+fn apply_shortcuts(
+    context: &mut NodeContext<'_>,
+    shortcuts: &[Shortcut],
+    declaration: &NodeDeclaration,
+) -> Result<(), NodeError> {
+    for shortcut in shortcuts {
+        match shortcut {
+            Shortcut::PassThrough { output, input } => {
+                let value = context.required(input)?.clone();
+                context.set_output(output, value);
+            }
+            Shortcut::Constant { output, like, value } => {
+                let port_type = declaration
+                    .output(output)
+                    .map(|port| port.port_type)
+                    .ok_or_else(|| NodeError::new(format!("no output `{output}`")))?;
+                let (width, height) = context
+                    .required(like)?
+                    .size()
+                    .ok_or_else(|| NodeError::new(format!("input `{like}` has no size")))?;
+                let plane = Plane::filled(width, height, *value);
+                let filled = Value::plane_of(port_type, plane)
+                    .unwrap_or_else(|| Value::Image(Arc::new(Image::zeros(width, height, 1))));
+                context.set_output(output, filled);
+            }
+        }
+    }
+    Ok(())
+}
