@@ -13,6 +13,8 @@ mod pending;
 pub mod registry;
 
 #[cfg(feature = "runner")]
+pub mod builder;
+#[cfg(feature = "runner")]
 pub mod error;
 #[cfg(feature = "runner")]
 pub mod frames;

@@ -69,11 +69,11 @@ impl Plan {
     }
 }
 
-/// Plans `graph`. `requested` are `node.port` outputs the caller wants returned; when empty,
-/// the graph's sinks (`write`, `compare`) are its outputs. Errors before any frame is read
+/// Plans `graph`. `requested` are `node.port` outputs the caller wants returned; the graph's
+/// sinks (`write`, `compare`) are outputs too when `requested` is empty or `with_sinks` is set. Errors before any frame is read
 /// when the request names a missing port, when nothing would be produced, or when a node
 /// uses frame numbers and the run has none.
-pub fn plan(graph: &Graph, requested: &[String]) -> Result<Plan, GraphError> {
+pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Plan, GraphError> {
     let fail = |message: String, origin: Origin| GraphError {
         file: graph.file.clone(),
         diagnostics: vec![Diagnostic { kind: ErrorKind::Unconnected, origin, message }],
@@ -135,7 +135,7 @@ pub fn plan(graph: &Graph, requested: &[String]) -> Result<Plan, GraphError> {
         *readers.entry((index, port.to_owned())).or_default() += 1;
         requested_ports.push((index, port.to_owned()));
     }
-    if requested.is_empty() {
+    if requested.is_empty() || with_sinks {
         for (index, node) in graph.nodes.iter().enumerate() {
             active[index] |= node.kind.is_sink();
         }

@@ -59,6 +59,12 @@ pub static READ: NodeDeclaration = node!(
             PortType::Disparity,
             "a single-channel file read as a disparity map",
         ),
+        PortDeclaration::required(
+            "confidence",
+            PortType::Confidence,
+            "a single-channel file read as an artifact map",
+        ),
+        PortDeclaration::required("mask", PortType::Mask, "a single-channel file read as a mask"),
     ],
     &[
         ParamDeclaration::path(

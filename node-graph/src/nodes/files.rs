@@ -42,9 +42,11 @@ impl Read {
         }
     }
 
-    fn read_map(path: &Path, scale: f32) -> Result<interaxial_core::Plane, NodeError> {
-        match extension(path).as_str() {
-            "png" | "pgm" => Ok(interaxial_io::read_middlebury_disparity(path, scale)?),
+    /// A single-channel file as a map; `disparity_scale` applies the Middlebury convention
+    /// (value / scale, 0 = unknown) to 8/16-bit disparity files.
+    fn read_map(path: &Path, disparity_scale: Option<f32>) -> Result<interaxial_core::Plane, NodeError> {
+        match (extension(path).as_str(), disparity_scale) {
+            ("png" | "pgm", Some(scale)) => Ok(interaxial_io::read_middlebury_disparity(path, scale)?),
             _ => {
                 let image = Self::read_image(path)?;
                 if image.channels() != 1 {
@@ -93,15 +95,19 @@ impl NodeKind for Read {
                 ("right", true) => Value::Image(Self::read_image(&file(context, Some(View::Right))?)?),
                 ("image", false) => Value::Image(Self::read_image(&file(context, None)?)?),
                 ("disparity", false) => {
-                    Value::Disparity(Arc::new(Self::read_map(&file(context, None)?, scale)?))
+                    Value::Disparity(Arc::new(Self::read_map(&file(context, None)?, Some(scale))?))
                 }
+                ("confidence", false) => {
+                    Value::Confidence(Arc::new(Self::read_map(&file(context, None)?, None)?))
+                }
+                ("mask", false) => Value::Mask(Arc::new(Self::read_map(&file(context, None)?, None)?)),
                 (port, _) => {
                     let path = file(context, None)?;
                     return Err(NodeError::new(format!(
                         "{}: has no `{port}` (a {} gives {})",
                         path.display(),
                         if stereo_files { "`%V`/`%v` pattern" } else { "mono file" },
-                        if stereo_files { "`left` and `right`" } else { "`image` or `disparity`" }
+                        if stereo_files { "`left` and `right`" } else { "`image`, `disparity`, `confidence` or `mask`" }
                     )));
                 }
             };
