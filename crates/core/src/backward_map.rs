@@ -2,22 +2,60 @@
 //! `φ_l(x) = x − α·d_l(x)` and `φ_r(x) = x + (1−α)·d_r(x)` per scanline, with an expansion
 //! threshold separating depth discontinuities from slanted surfaces and the painter's
 //! algorithm for occlusions.
+//!
+//! A segment between source pixels `x` and `x+1` exists iff `0 < φ(x+1) − φ(x) < e` (both
+//! ends finite); every integer `x_α` of the closed interval `[φ(x), φ(x+1)]` inside the image
+//! gets the source coordinate `x + (x_α − φ(x)) / (φ(x+1) − φ(x))`. The left map is swept left
+//! to right and the right map right to left, later writes winning: in both sweep orders a
+//! later segment is nearer to the camera, so this equals a z-buffer on the interpolated
+//! disparity.
+//!
+//! **Leave out what the view does not need.** At `alpha = 0` the new view *is* the left view
+//! (the right view's blending weight is 0), so [`BackwardMaps::right`] is `None` and the left
+//! map is the identity whatever the disparities hold (the term `α·d_l` is 0, even where `d_l`
+//! is unknown). Symmetrically at `alpha = 1` only the right map is built, as the identity.
+//!
+//! [`fill_unknown_disparity`] is the hole-filling rule the pipeline applies to unknown
+//! disparities before building maps (the block matcher uses the same rule).
 
-use crate::error::Result;
+use rayon::prelude::*;
+
+use crate::error::{CoreError, Result};
 use crate::image::Plane;
+use crate::param::ParamRange;
+use crate::synthesis::SynthesisMode;
 
 /// Parameters of [`backward_maps`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BackwardMapParams {
     /// Position of the new view: 0 = left camera, 1 = right camera.
     pub alpha: f32,
-    /// A forward-map segment longer than this (pixels) is a depth discontinuity, not a surface.
+    /// A forward-map segment at least this long (pixels) is a depth discontinuity, not a
+    /// surface. Must exceed 1, or fronto-parallel surfaces (segments of exactly 1 px) vanish.
     pub expansion_threshold: f32,
+    /// `Paper` inverts the disparities as given; `Enhanced` first fills unknowns and grows
+    /// the foreground of both maps (see [`SynthesisMode`]).
+    pub mode: SynthesisMode,
+}
+
+impl BackwardMapParams {
+    /// The paper's values: `alpha = 0.5`, `expansion_threshold = 2` px, enhanced mode.
+    pub const DEFAULT: Self = Self { alpha: 0.5, expansion_threshold: 2.0, mode: SynthesisMode::DEFAULT };
+    /// Valid `alpha`: between the two cameras.
+    pub const ALPHA: ParamRange = ParamRange::new("alpha", 0.0, 1.0);
+    /// Valid `expansion_threshold`, in pixels.
+    pub const EXPANSION_THRESHOLD: ParamRange = ParamRange::new("expansion_threshold", 1.01, 1000.0);
+
+    /// Errors naming the first parameter outside its range (NaN included).
+    pub fn validate(&self) -> Result<()> {
+        Self::ALPHA.check(f64::from(self.alpha))?;
+        Self::EXPANSION_THRESHOLD.check(f64::from(self.expansion_threshold))
+    }
 }
 
 impl Default for BackwardMapParams {
     fn default() -> Self {
-        Self { alpha: 0.5, expansion_threshold: 2.0 }
+        Self::DEFAULT
     }
 }
 
@@ -32,14 +70,257 @@ pub struct BackwardMaps {
     pub right: Option<Plane>,
     /// The alpha the maps were built for.
     pub alpha: f32,
+    /// The synthesis mode the maps were built for; [`synthesize`](crate::synthesis::synthesize)
+    /// and [`confidence`](crate::confidence::confidence) sample with it.
+    pub mode: SynthesisMode,
+}
+
+impl BackwardMaps {
+    /// `(width, height)` of the new view, from whichever map is present.
+    pub fn size(&self) -> Option<(usize, usize)> {
+        self.left.as_ref().or(self.right.as_ref()).map(Plane::size)
+    }
+
+    /// Blending weight of the left view, `1 − alpha`.
+    pub fn left_weight(&self) -> f32 {
+        1.0 - self.alpha
+    }
+
+    /// Blending weight of the right view, `alpha`.
+    pub fn right_weight(&self) -> f32 {
+        self.alpha
+    }
+}
+
+/// Which forward map a sweep inverts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    /// `φ_l(x) = x − α·d_l(x)`, swept left to right.
+    Left,
+    /// `φ_r(x) = x + (1−α)·d_r(x)`, swept right to left.
+    Right,
 }
 
 /// Builds both backward maps from the left and right disparity maps.
+///
+/// Errors when the parameters are invalid or the maps differ in size or are empty.
+/// Non-finite disparities reject the segments they touch; disparities far outside the
+/// image only produce segments that land outside it (nothing is written).
 pub fn backward_maps(
     disparity_left: &Plane,
     disparity_right: &Plane,
     params: &BackwardMapParams,
 ) -> Result<BackwardMaps> {
-    let _ = (disparity_left, disparity_right, params);
-    Err(crate::CoreError::InvalidImage("backward maps: not implemented yet".into()))
+    params.validate()?;
+    let (width, height) = disparity_left.size();
+    if width == 0 || height == 0 {
+        return Err(CoreError::InvalidImage(format!("left disparity map is {width}x{height}")));
+    }
+    disparity_right.expect_size("right disparity map", width, height)?;
+    let alpha = params.alpha;
+    let prepared;
+    let (disparity_left, disparity_right) = match params.mode {
+        SynthesisMode::Paper => (disparity_left, disparity_right),
+        SynthesisMode::Enhanced => {
+            prepared = crate::synthesis::enhance_disparities(disparity_left, disparity_right);
+            (&prepared.0, &prepared.1)
+        }
+    };
+    let left = (alpha < 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
+    let right =
+        (alpha > 0.0).then(|| invert(disparity_right, 1.0 - alpha, params.expansion_threshold, Side::Right));
+    Ok(BackwardMaps { left, right, alpha, mode: params.mode })
+}
+
+/// Inverts one forward map over all rows; `scale` is `α` (left) or `1 − α` (right).
+fn invert(disparity: &Plane, scale: f32, threshold: f32, side: Side) -> Plane {
+    let (width, height) = disparity.size();
+    let mut map = Plane::filled(width, height, f32::NAN);
+    if scale == 0.0 {
+        // The view sits at this camera: the identity, whatever the disparities.
+        map.data_mut().par_chunks_mut(width).for_each(|row| {
+            for (x, value) in row.iter_mut().enumerate() {
+                *value = x as f32;
+            }
+        });
+        return map;
+    }
+    let sign = match side {
+        Side::Left => -scale,
+        Side::Right => scale,
+    };
+    map.data_mut()
+        .par_chunks_mut(width)
+        .zip(disparity.data().par_chunks(width))
+        .for_each(|(out, row)| invert_row(row, sign, threshold, side, out));
+    map
+}
+
+/// Inverts `φ(x) = x + sign·d(x)` on one row into `out` (pre-filled with NaN).
+fn invert_row(disparity: &[f32], sign: f32, threshold: f32, side: Side, out: &mut [f32]) {
+    let width = disparity.len();
+    let phi = |x: usize| x as f32 + sign * disparity[x];
+    let mut write_segment = |x: usize| {
+        let (start, end) = (phi(x), phi(x + 1));
+        let length = end - start;
+        // NaN/Inf fail both comparisons (or give a non-finite length): the segment is rejected.
+        if !(length > 0.0 && length < threshold && start.is_finite()) {
+            return;
+        }
+        let Some((first, last)) = integer_span(start, end, width) else {
+            return;
+        };
+        for (x_alpha, value) in out.iter_mut().enumerate().take(last + 1).skip(first) {
+            *value = x as f32 + (x_alpha as f32 - start) / length;
+        }
+    };
+    if width < 2 {
+        return;
+    }
+    match side {
+        Side::Left => (0..width - 1).for_each(&mut write_segment),
+        Side::Right => (0..width - 1).rev().for_each(&mut write_segment),
+    }
+}
+
+/// The integers of `[start, end]` that are pixel indices of a row of `width`, if any.
+/// Clamps in floating point before casting, so huge or negative ends are safe.
+fn integer_span(start: f32, end: f32, width: usize) -> Option<(usize, usize)> {
+    let first = start.ceil().max(0.0);
+    let last = end.floor().min((width - 1) as f32);
+    (first <= last).then_some((first as usize, last as usize))
+}
+
+/// Fills unknown (non-finite) disparities along each scanline with the block matcher's rule:
+/// the smaller (= farther) of the nearest known values to the left and right; at the row
+/// ends, the nearest known value. A row with no known value at all stays unknown (NaN).
+pub fn fill_unknown_disparity(disparity: &Plane) -> Plane {
+    let (width, _) = disparity.size();
+    let mut filled = disparity.clone();
+    if width == 0 {
+        return filled;
+    }
+    filled.data_mut().par_chunks_mut(width).for_each(fill_row_farther);
+    filled
+}
+
+/// [`fill_unknown_disparity`] on one row, in place.
+fn fill_row_farther(row: &mut [f32]) {
+    let mut previous: Option<f32> = None;
+    let mut x = 0;
+    while x < row.len() {
+        if row[x].is_finite() {
+            previous = Some(row[x]);
+            x += 1;
+            continue;
+        }
+        let run_end = (x..row.len()).find(|&i| row[i].is_finite()).unwrap_or(row.len());
+        let next = row.get(run_end).copied();
+        let value = match (previous, next) {
+            (Some(a), Some(b)) => a.min(b),
+            (Some(a), None) => a,
+            (None, Some(b)) => b,
+            (None, None) => f32::NAN,
+        };
+        row[x..run_end].fill(value);
+        x = run_end;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row_plane(values: &[f32]) -> Plane {
+        Plane::from_vec(values.len(), 1, values.to_vec()).unwrap()
+    }
+
+    fn params(alpha: f32) -> BackwardMapParams {
+        BackwardMapParams { alpha, mode: SynthesisMode::Paper, ..BackwardMapParams::DEFAULT }
+    }
+
+    #[test]
+    fn fill_takes_the_farther_neighbour_and_the_nearest_at_row_ends() {
+        let nan = f32::NAN;
+        let plane = row_plane(&[nan, 3.0, nan, nan, 7.0, nan, f32::INFINITY]);
+        let filled = fill_unknown_disparity(&plane);
+        assert_eq!(filled.data(), &[3.0, 3.0, 3.0, 3.0, 7.0, 7.0, 7.0]);
+        let empty = fill_unknown_disparity(&row_plane(&[nan, nan]));
+        assert!(empty.data().iter().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn constant_disparity_gives_a_shifted_identity() {
+        let d = Plane::filled(12, 2, 4.0);
+        let maps = backward_maps(&d, &d, &params(0.5)).unwrap();
+        let left = maps.left.unwrap();
+        let right = maps.right.unwrap();
+        for x in 0..12 {
+            // φ_l(x) = x − 2 → source x_α + 2; φ_r(x) = x + 2 → source x_α − 2.
+            let expect_left = if x + 2 < 12 { (x + 2) as f32 } else { f32::NAN };
+            let expect_right = if x >= 2 { (x - 2) as f32 } else { f32::NAN };
+            assert!(left.get(x, 1) == expect_left || (expect_left.is_nan() && left.get(x, 1).is_nan()));
+            assert!(right.get(x, 1) == expect_right || (expect_right.is_nan() && right.get(x, 1).is_nan()));
+        }
+    }
+
+    #[test]
+    fn cameras_leave_out_the_unused_map_and_ignore_unknown_disparity() {
+        let d = Plane::filled(5, 3, f32::NAN);
+        let at_left = backward_maps(&d, &d, &params(0.0)).unwrap();
+        assert!(at_left.right.is_none());
+        assert_eq!(at_left.left.unwrap().row(2), &[0.0, 1.0, 2.0, 3.0, 4.0]);
+        let at_right = backward_maps(&d, &d, &params(1.0)).unwrap();
+        assert!(at_right.left.is_none());
+        assert_eq!(at_right.right.unwrap().row(0), &[0.0, 1.0, 2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn segments_at_the_expansion_threshold_are_discontinuities() {
+        // φ_l with alpha 1 (left map at alpha just below 1 is not needed; use alpha 0.5 and d·2).
+        // d = [0, 0, -4, -4]: φ = [0, 1, 4, 5] → segment 1→2 has length 3 > 2: rejected.
+        let d = row_plane(&[0.0, 0.0, -4.0, -4.0, -4.0, -4.0]);
+        let map = backward_maps(&d, &d, &params(0.5)).unwrap().left.unwrap();
+        assert_eq!(&map.data()[..2], &[0.0, 1.0]);
+        assert!(map.data()[2].is_nan() && map.data()[3].is_nan());
+        assert_eq!(&map.data()[4..], &[2.0, 3.0]);
+        // Exactly at the threshold (length 2) is rejected too: the test is strict.
+        let d = row_plane(&[0.0, 0.0, -2.0, -2.0]);
+        let map = backward_maps(&d, &d, &params(0.5)).unwrap().left.unwrap();
+        assert!(map.data()[2].is_nan(), "{:?}", map.data());
+        assert_eq!(map.data()[3], 2.0);
+    }
+
+    #[test]
+    fn extreme_disparities_write_nothing_and_never_panic() {
+        let values = [1e6, -1e6, f32::INFINITY, f32::NEG_INFINITY, f32::NAN, f32::MAX, f32::MIN];
+        for &value in &values {
+            let d = Plane::filled(7, 2, value);
+            for alpha in [0.25, 0.5, 0.75] {
+                let maps = backward_maps(&d, &d, &params(alpha)).unwrap();
+                for map in [maps.left.unwrap(), maps.right.unwrap()] {
+                    assert!(map.data().iter().all(|v| v.is_nan()), "d = {value}: {:?}", map.data());
+                }
+            }
+        }
+        for size in [(1, 1), (1, 9), (9, 1)] {
+            let d = Plane::filled(size.0, size.1, 1.0);
+            let maps = backward_maps(&d, &d, &params(0.5)).unwrap();
+            assert!(maps.left.unwrap().data().iter().all(|v| v.is_nan() || (0.0..9.0).contains(v)));
+        }
+    }
+
+    #[test]
+    fn invalid_parameters_and_sizes_are_named() {
+        let d = Plane::zeros(4, 4);
+        let bad = BackwardMapParams { alpha: f32::NAN, ..BackwardMapParams::DEFAULT };
+        let err = backward_maps(&d, &d, &bad).unwrap_err().to_string();
+        assert!(err.contains("`alpha`"), "{err}");
+        let bad = BackwardMapParams { expansion_threshold: 0.5, ..BackwardMapParams::DEFAULT };
+        let err = backward_maps(&d, &d, &bad).unwrap_err().to_string();
+        assert!(err.contains("`expansion_threshold`"), "{err}");
+        let err = backward_maps(&d, &Plane::zeros(4, 3), &params(0.5)).unwrap_err().to_string();
+        assert!(err.contains("right disparity map"), "{err}");
+        assert!(backward_maps(&Plane::zeros(0, 3), &Plane::zeros(0, 3), &params(0.5)).is_err());
+    }
 }

@@ -1,24 +1,115 @@
 //! Stage 3: confidence (artifact map). Compares intensity, gradient and Laplacian of the
 //! synthesized view with the originals seen through the same backward maps.
+//!
+//! For each measure, the synthesized view's value at a pixel is compared with the left and
+//! right originals' values sampled (linear interpolation along x) at the pixel's backward-map
+//! coordinates: absolute difference, blended by `1 − α` and `α` where both views see the
+//! pixel, the one valid term where one does, 0 in holes. Gradients are central differences
+//! (their difference is the L1 norm of the vector difference), Laplacians the 5-point
+//! stencil, both with replicated borders.
+//!
+//! **Channel reduction.** The measures are computed on the mean of the colour channels (a
+//! luminance proxy). Sampling, gradient and Laplacian are linear, so this equals comparing
+//! the channel-mean of the signed per-channel differences; it costs one channel instead of
+//! three, and an artifact that cancels exactly between channels is not one a viewer sees.
+//!
+//! **Artifact map (paper detection).** `D = dilate₃ₓ₃(Laplacian difference) × intensity
+//! difference`, computed on the two factors each divided by its maximum (so HDR inputs of
+//! any magnitude cannot overflow); then only the largest values are kept so that at most
+//! `max_fraction` of the pixels are non-zero: an exact selection of the threshold with
+//! `select_nth_unstable_by(total_cmp)` (no sort), values strictly above it survive, so ties
+//! at the threshold are all dropped and the fraction is never exceeded; selection is skipped
+//! when fewer pixels than the quota are non-zero. Finally the map is divided by its maximum,
+//! so it lies in [0, 1]; an all-zero map (a constant image, a perfect synthesis) stays zero.
+//! A pixel whose evidence is non-finite (a non-finite input sample) counts as the worst
+//! artifact: it is selected first and gets value 1.
+
+use rayon::prelude::*;
 
 use crate::backward_map::BackwardMaps;
 use crate::error::Result;
 use crate::image::{Image, Plane};
+use crate::param::ParamRange;
+use crate::synthesis::{Views, sample_linear};
+
+/// How artifacts are detected from the evidence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detection {
+    /// The paper's rule: keep the top `max_fraction` of the artifact map, whatever the scene.
+    Paper,
+}
+
+impl Detection {
+    /// The default detection.
+    pub const DEFAULT: Self = Self::Paper;
+    /// Every detection, in declaration order.
+    pub const ALL: [Self; 1] = [Self::Paper];
+
+    /// The name pipeline files and the CLI use.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+        }
+    }
+
+    /// The detection called `name`; errors (naming parameter `detection`) on anything else.
+    pub fn from_name(name: &str) -> Result<Self> {
+        Self::ALL.into_iter().find(|d| d.name() == name).ok_or_else(|| crate::CoreError::InvalidParameter {
+            name: "detection",
+            value: name.to_owned(),
+            reason: format!("must be one of: {}", Self::ALL.map(Self::name).join(", ")),
+        })
+    }
+}
+
+impl Default for Detection {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
 
 /// Parameters of [`confidence`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConfidenceParams {
     /// At most this fraction of pixels keeps a non-zero value (the paper: 5%).
     pub max_fraction: f32,
+    /// How artifacts are detected.
+    pub detection: Detection,
+}
+
+impl ConfidenceParams {
+    /// The paper's 5%, default detection.
+    pub const DEFAULT: Self = Self { max_fraction: 0.05, detection: Detection::DEFAULT };
+    /// Valid `max_fraction`.
+    pub const MAX_FRACTION: ParamRange = ParamRange::new("max_fraction", 0.0, 1.0);
+
+    /// Errors naming the first parameter outside its range (NaN included).
+    pub fn validate(&self) -> Result<()> {
+        Self::MAX_FRACTION.check(f64::from(self.max_fraction))
+    }
 }
 
 impl Default for ConfidenceParams {
     fn default() -> Self {
-        Self { max_fraction: 0.05 }
+        Self::DEFAULT
     }
 }
 
+/// The three difference maps the artifact map is made from (channel-mean, unnormalised).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfidenceTerms {
+    /// Intensity difference.
+    pub intensity: Plane,
+    /// Gradient difference (L1 norm of the vector difference).
+    pub gradient: Plane,
+    /// Laplacian difference.
+    pub laplacian: Plane,
+}
+
 /// The artifact map in [0, 1]: 0 = trusted, 1 = the worst artifact.
+///
+/// Errors when the parameters are invalid or the inputs differ in shape (or a needed map is
+/// missing, as for [`synthesize`](crate::synthesis::synthesize)).
 pub fn confidence(
     synthesized: &Image,
     left: &Image,
@@ -26,6 +117,278 @@ pub fn confidence(
     maps: &BackwardMaps,
     params: &ConfidenceParams,
 ) -> Result<Plane> {
-    let _ = (synthesized, left, right, maps, params);
-    Err(crate::CoreError::InvalidImage("confidence: not implemented yet".into()))
+    params.validate()?;
+    let evidence = Evidence::new(synthesized, left, right, maps)?;
+    let (intensity, laplacian) = evidence.intensity_and_laplacian();
+    let mut score = product(&dilate_3x3(&laplacian), &intensity);
+    keep_largest(score.data_mut(), params.max_fraction);
+    normalise_by_max(score.data_mut());
+    Ok(score)
+}
+
+/// The intensity, gradient and Laplacian differences, for inspection.
+pub fn confidence_terms(
+    synthesized: &Image,
+    left: &Image,
+    right: &Image,
+    maps: &BackwardMaps,
+) -> Result<ConfidenceTerms> {
+    let evidence = Evidence::new(synthesized, left, right, maps)?;
+    let (intensity, laplacian) = evidence.intensity_and_laplacian();
+    Ok(ConfidenceTerms { intensity, gradient: evidence.gradient(), laplacian })
+}
+
+/// Channel means of the three images, and the maps between them.
+struct Evidence<'a> {
+    views: Views<'a>,
+    synthesized: Plane,
+    left: Plane,
+    right: Plane,
+}
+
+impl<'a> Evidence<'a> {
+    fn new(synthesized: &Image, left: &'a Image, right: &'a Image, maps: &'a BackwardMaps) -> Result<Self> {
+        let views = Views::new(left, right, maps)?;
+        left.expect_same_shape("synthesized image", synthesized)?;
+        Ok(Self {
+            views,
+            synthesized: channel_mean(synthesized),
+            left: channel_mean(left),
+            right: channel_mean(right),
+        })
+    }
+
+    /// Intensity and Laplacian differences.
+    fn intensity_and_laplacian(&self) -> (Plane, Plane) {
+        let (width, height) = self.synthesized.size();
+        let mut intensity = Plane::zeros(width, height);
+        let mut laplacian = Plane::zeros(width, height);
+        intensity
+            .data_mut()
+            .par_chunks_mut(width)
+            .zip(laplacian.data_mut().par_chunks_mut(width))
+            .enumerate()
+            .for_each(|(y, (intensity_row, laplacian_row))| {
+                let synthesized_row = self.synthesized.row(y);
+                for x in 0..width {
+                    let index = y * width + x;
+                    let value = synthesized_row[x];
+                    let lap = laplacian_at(&self.synthesized, x, y);
+                    let (int_diff, lap_diff) = self.compare(index, |plane, s| {
+                        (
+                            (value - sample_linear(plane.row(y), s)).abs(),
+                            (lap - laplacian_sampled(plane, y, s)).abs(),
+                        )
+                    });
+                    intensity_row[x] = int_diff;
+                    laplacian_row[x] = lap_diff;
+                }
+            });
+        (intensity, laplacian)
+    }
+
+    /// Gradient difference.
+    fn gradient(&self) -> Plane {
+        let (width, height) = self.synthesized.size();
+        let mut gradient = Plane::zeros(width, height);
+        gradient.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+            for (x, out) in row.iter_mut().enumerate() {
+                let (gx, gy) = gradient_at(&self.synthesized, x, y);
+                *out = self
+                    .compare(y * width + x, |plane, s| {
+                        let (sx, sy) = gradient_sampled(plane, y, s);
+                        ((gx - sx).abs() + (gy - sy).abs(), 0.0)
+                    })
+                    .0;
+            }
+        });
+        gradient
+    }
+
+    /// Applies `difference(view, source_x)` to each view that sees pixel `index` and blends
+    /// the results by alpha (one valid term: that one; none: zero).
+    #[inline]
+    fn compare(&self, index: usize, difference: impl Fn(&Plane, f32) -> (f32, f32)) -> (f32, f32) {
+        let from_left = self.views.left_source(index).map(|s| difference(&self.left, s));
+        let from_right = self.views.right_source(index).map(|s| difference(&self.right, s));
+        let alpha = self.views.alpha;
+        match (from_left, from_right) {
+            (Some(l), Some(r)) => ((1.0 - alpha) * l.0 + alpha * r.0, (1.0 - alpha) * l.1 + alpha * r.1),
+            (Some(l), None) => l,
+            (None, Some(r)) => r,
+            (None, None) => (0.0, 0.0),
+        }
+    }
+}
+
+/// The mean of an image's channels.
+fn channel_mean(image: &Image) -> Plane {
+    let (width, height) = image.size();
+    let scale = 1.0 / image.channels() as f32;
+    let mut mean = Plane::zeros(width, height);
+    mean.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        for plane in image.planes() {
+            for (out, &value) in row.iter_mut().zip(plane.row(y)) {
+                *out += value;
+            }
+        }
+        for out in row.iter_mut() {
+            *out *= scale;
+        }
+    });
+    mean
+}
+
+/// 5-point Laplacian at `(x, y)`, borders replicated.
+#[inline]
+fn laplacian_at(plane: &Plane, x: usize, y: usize) -> f32 {
+    let (width, height) = plane.size();
+    let row = plane.row(y);
+    let centre = row[x];
+    let west = row[x.saturating_sub(1)];
+    let east = row[(x + 1).min(width - 1)];
+    let north = plane.row(y.saturating_sub(1))[x];
+    let south = plane.row((y + 1).min(height - 1))[x];
+    west + east + north + south - 4.0 * centre
+}
+
+/// Central-difference gradient at `(x, y)`, borders replicated.
+#[inline]
+fn gradient_at(plane: &Plane, x: usize, y: usize) -> (f32, f32) {
+    let (width, height) = plane.size();
+    let row = plane.row(y);
+    let gx = 0.5 * (row[(x + 1).min(width - 1)] - row[x.saturating_sub(1)]);
+    let gy = 0.5 * (plane.row((y + 1).min(height - 1))[x] - plane.row(y.saturating_sub(1))[x]);
+    (gx, gy)
+}
+
+/// Splits fractional `s` (clamped to the row) into an index and the weight of the next one.
+#[inline]
+fn split(s: f32, width: usize) -> (usize, f32) {
+    let last = width - 1;
+    let s = s.clamp(0.0, last as f32);
+    let index = s as usize;
+    if index == last { (index, 0.0) } else { (index, s - index as f32) }
+}
+
+/// The Laplacian at fractional `s` of row `y`, linear in x between the integer ones.
+#[inline]
+fn laplacian_sampled(plane: &Plane, y: usize, s: f32) -> f32 {
+    let (index, t) = split(s, plane.width());
+    let here = laplacian_at(plane, index, y);
+    if t == 0.0 { here } else { here + t * (laplacian_at(plane, index + 1, y) - here) }
+}
+
+/// The gradient at fractional `s` of row `y`, linear in x between the integer ones.
+#[inline]
+fn gradient_sampled(plane: &Plane, y: usize, s: f32) -> (f32, f32) {
+    let (index, t) = split(s, plane.width());
+    let here = gradient_at(plane, index, y);
+    if t == 0.0 {
+        return here;
+    }
+    let next = gradient_at(plane, index + 1, y);
+    (here.0 + t * (next.0 - here.0), here.1 + t * (next.1 - here.1))
+}
+
+/// 3×3 maximum filter of a non-negative map (borders replicated). A non-finite value
+/// spreads as `+∞`, so its neighbourhood is kept as the worst evidence.
+fn dilate_3x3(plane: &Plane) -> Plane {
+    let sanitised = Plane::from_vec(
+        plane.width(),
+        plane.height(),
+        plane.data().iter().map(|&v| if v.is_finite() { v } else { f32::INFINITY }).collect(),
+    )
+    .expect("same size");
+    crate::synthesis::max_filter_3x3(&sanitised)
+}
+
+/// `a / max(a) × b / max(b)` per pixel (maxima over finite values; a non-finite product
+/// becomes `+∞`). Every finite factor lies in [0, 1], so the product cannot overflow.
+fn product(a: &Plane, b: &Plane) -> Plane {
+    let scale_a = reciprocal_of_max(a.data());
+    let scale_b = reciprocal_of_max(b.data());
+    let mut out = Plane::zeros(a.width(), a.height());
+    out.data_mut().par_iter_mut().zip(a.data().par_iter().zip(b.data().par_iter())).for_each(
+        |(out, (&x, &y))| {
+            let value = (x * scale_a) * (y * scale_b);
+            *out = if value.is_finite() {
+                value
+            } else if x == 0.0 || y == 0.0 {
+                0.0
+            } else {
+                f32::INFINITY
+            };
+        },
+    );
+    out
+}
+
+/// `1 / max` over the finite values, or 0 when there is no positive finite value.
+fn reciprocal_of_max(values: &[f32]) -> f32 {
+    let max = values.par_iter().copied().filter(|v| v.is_finite()).reduce(|| 0.0, f32::max);
+    if max > 0.0 { 1.0 / max } else { 0.0 }
+}
+
+/// Zeroes all but the largest values so that at most `fraction` of them stay non-zero
+/// (strictly above the threshold; ties at it are dropped). Values are non-negative.
+pub(crate) fn keep_largest(values: &mut [f32], fraction: f32) {
+    let quota = ((f64::from(fraction) * values.len() as f64).floor() as usize).min(values.len());
+    let mut nonzero: Vec<f32> = values.iter().copied().filter(|&v| v != 0.0).collect();
+    if nonzero.len() <= quota {
+        return;
+    }
+    let rank = nonzero.len() - quota - 1;
+    let (_, &mut threshold, _) = nonzero.select_nth_unstable_by(rank, f32::total_cmp);
+    values.par_iter_mut().for_each(|v| {
+        if v.total_cmp(&threshold).is_le() {
+            *v = 0.0;
+        }
+    });
+}
+
+/// Divides by the largest finite value so the map lies in [0, 1]; `+∞` becomes 1.
+fn normalise_by_max(values: &mut [f32]) {
+    let scale = reciprocal_of_max(values);
+    values.par_iter_mut().for_each(|v| {
+        *v = if v.is_finite() { *v * scale } else { 1.0 };
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keep_largest_is_strict_at_ties_and_skips_small_maps() {
+        let mut values = vec![0.0, 5.0, 3.0, 3.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        keep_largest(&mut values, 0.2); // quota 2; threshold = 3 (third largest): keep only 5.
+        assert_eq!(values, [0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let mut few = vec![0.0, 2.0, 0.0, 0.0, 0.0];
+        keep_largest(&mut few, 0.2); // one non-zero, quota 1: unchanged.
+        assert_eq!(few, [0.0, 2.0, 0.0, 0.0, 0.0]);
+        let mut none = vec![1.0, 2.0];
+        keep_largest(&mut none, 0.0);
+        assert_eq!(none, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn normalise_maps_infinity_to_one_and_keeps_zero() {
+        let mut values = vec![0.0, 2.0, 4.0, f32::INFINITY];
+        normalise_by_max(&mut values);
+        assert_eq!(values, [0.0, 0.5, 1.0, 1.0]);
+        let mut zero = vec![0.0; 3];
+        normalise_by_max(&mut zero);
+        assert_eq!(zero, [0.0; 3]);
+    }
+
+    #[test]
+    fn detection_names_round_trip() {
+        for detection in Detection::ALL {
+            assert_eq!(Detection::from_name(detection.name()).unwrap(), detection);
+        }
+        assert!(Detection::from_name("x").unwrap_err().to_string().contains("`detection`"));
+        let bad = ConfidenceParams { max_fraction: 1.5, ..ConfidenceParams::DEFAULT };
+        assert!(bad.validate().unwrap_err().to_string().contains("`max_fraction`"));
+    }
 }
