@@ -323,4 +323,78 @@ mod tests {
         assert!(err.contains("right disparity map"), "{err}");
         assert!(backward_maps(&Plane::zeros(0, 3), &Plane::zeros(0, 3), &params(0.5)).is_err());
     }
+
+    #[test]
+    fn inverse_of_a_piecewise_linear_forward_map_is_analytic() {
+        // d_l is piecewise linear and continuous: slope −0.5 up to x = 20, then +0.4.
+        // At alpha 0.5, φ(x) = x − 0.5·d(x) has slopes 1.25 and 0.8 (both below e = 2).
+        let d = |x: f32| if x <= 20.0 { 3.0 - 0.5 * x } else { -7.0 + 0.4 * (x - 20.0) };
+        let width = 48;
+        let plane = Plane::from_fn(width, 1, |x, _| d(x as f32));
+        let map = backward_maps(&plane, &plane, &params(0.5)).unwrap().left.unwrap();
+        let phi_at_20 = 20.0 - 0.5 * d(20.0);
+        for x_alpha in 0..width {
+            let target = x_alpha as f32;
+            // Invert each linear piece analytically.
+            let source =
+                if target <= phi_at_20 { (target + 1.5) / 1.25 } else { 20.0 + (target - phi_at_20) / 0.8 };
+            let got = map.get(x_alpha, 0);
+            if (0.0..=(width - 1) as f32).contains(&source) && target >= -1.5 {
+                assert!((got - source).abs() < 1e-4, "x_α {x_alpha}: {got} vs {source}");
+            } else {
+                assert!(got.is_nan(), "x_α {x_alpha}: {got} should be unseen");
+            }
+        }
+    }
+
+    /// The sweep result of one row, next to a brute-force z-buffer on interpolated disparity.
+    fn z_buffer_row(disparity: &[f32], alpha: f32, side: Side) -> Vec<f32> {
+        let width = disparity.len();
+        let sign = if side == Side::Left { -alpha } else { 1.0 - alpha };
+        let mut source = vec![f32::NAN; width];
+        let mut depth = vec![f32::NEG_INFINITY; width];
+        for x in 0..width.saturating_sub(1) {
+            let (start, end) = (x as f32 + sign * disparity[x], (x + 1) as f32 + sign * disparity[x + 1]);
+            let length = end - start;
+            if !(length > 0.0 && length < 2.0) {
+                continue;
+            }
+            for x_alpha in 0..width {
+                let target = x_alpha as f32;
+                if target < start || target > end {
+                    continue;
+                }
+                let t = (target - start) / length;
+                let z = disparity[x] + t * (disparity[x + 1] - disparity[x]);
+                if z > depth[x_alpha] {
+                    depth[x_alpha] = z;
+                    source[x_alpha] = x as f32 + t;
+                }
+            }
+        }
+        source
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn painter_sweep_equals_a_z_buffer(
+            row in proptest::collection::vec(0u8..24, 2..40),
+            alpha_steps in 1u8..8,
+        ) {
+            // Quarter-pixel disparities with large jumps (occlusions and disocclusions).
+            let disparity: Vec<f32> = row.iter().map(|&v| f32::from(v) * 0.75).collect();
+            let alpha = f32::from(alpha_steps) / 8.0;
+            let plane = Plane::from_vec(disparity.len(), 1, disparity.clone()).unwrap();
+            let maps = backward_maps(&plane, &plane, &params(alpha)).unwrap();
+            for (side, map) in [(Side::Left, maps.left.unwrap()), (Side::Right, maps.right.unwrap())] {
+                let expected = z_buffer_row(&disparity, alpha, side);
+                for (x, (&got, &want)) in map.data().iter().zip(&expected).enumerate() {
+                    proptest::prop_assert!(
+                        (got.is_nan() && want.is_nan()) || (got - want).abs() < 1e-3,
+                        "{side:?} x {x}: sweep {got}, z-buffer {want}, d {disparity:?}"
+                    );
+                }
+            }
+        }
+    }
 }
