@@ -1,8 +1,35 @@
 //! The paper's "crudest stereo method": fixed-window SAD block matching, winner-takes-all,
 //! left-right cross-check, hole filling with the farthest neighbouring depth, 3×3 median.
+//!
+//! [`block_match`] computes both disparity maps of a rectified pair in the crate's convention
+//! (`d_l(x)` maps left pixel `x` to `x − d_l` in the right image, `d_r(x)` maps right pixel `x`
+//! to `x + d_r` in the left image):
+//!
+//! 1. **Cost.** The sum of absolute differences over a square `window × window` around the
+//!    pixel, summed over the colour channels (the first three; one- and two-channel images
+//!    work too). Samples are scaled by `1 / max(1, peak)` (the peak is the largest sample of
+//!    both images, so HDR frames keep their relative contrast) and quantised to 8 bits, so the
+//!    sums are exact integers. Windows are clamped at the image borders (replicated edges).
+//! 2. **Winner takes all** over the disparities `0 ..= max_disparity` (only those that keep
+//!    the match inside the other image); ties go to the smaller disparity. Both maps come from
+//!    the same aggregated costs: the cost of right pixel `x_r` at `d` is that of left pixel
+//!    `x_r + d` at `d`.
+//! 3. **Cross-check.** A disparity survives if the other map, at the pixel it points to,
+//!    agrees within `cross_check_tolerance` pixels.
+//! 4. **Hole filling** ([`fill_unknown_disparity`]): each rejected pixel takes the farthest
+//!    (smallest) of the nearest surviving disparities on its left and on its right along the
+//!    scanline: the paper's "highest depth".
+//! 5. **3×3 median** ([`median3x3`]), with replicated borders.
+//!
+//! Disparities are whole pixels. Aggregation uses running box sums (vertical column sums
+//! updated row by row, then a horizontal running sum), so the cost does not grow with the
+//! window; bands of rows run in parallel with rayon.
 
-use crate::error::Result;
+use rayon::prelude::*;
+
+use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
+use crate::param::ParamRange;
 
 /// Parameters of [`block_match`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -15,9 +42,54 @@ pub struct MatchParams {
     pub cross_check_tolerance: f32,
 }
 
+impl MatchParams {
+    /// The paper's settings: a 9×9 window, disparities up to 64 px, 1 px cross-check.
+    pub const DEFAULT: Self = Self { window: 9, max_disparity: 64, cross_check_tolerance: 1.0 };
+    /// Valid window sides (odd values only).
+    pub const WINDOW: ParamRange = ParamRange::new("window", 1.0, 31.0);
+    /// Valid largest disparities (also less than the image width).
+    pub const MAX_DISPARITY: ParamRange = ParamRange::new("max_disparity", 0.0, MAX_DISPARITY_LIMIT as f64);
+    /// Valid cross-check tolerances, in pixels.
+    pub const CROSS_CHECK_TOLERANCE: ParamRange = ParamRange::new("cross_check_tolerance", 0.0, 64.0);
+
+    /// Errors (naming the parameter) unless every field is in its range and the window is odd.
+    pub fn validate(&self) -> Result<()> {
+        Self::WINDOW.check(self.window as f64)?;
+        if self.window.is_multiple_of(2) {
+            return Err(CoreError::InvalidParameter {
+                name: Self::WINDOW.name,
+                value: self.window.to_string(),
+                reason: "must be odd, so that the window has a centre pixel".into(),
+            });
+        }
+        Self::MAX_DISPARITY.check(self.max_disparity as f64)?;
+        Self::CROSS_CHECK_TOLERANCE.check(f64::from(self.cross_check_tolerance))
+    }
+
+    /// Errors unless the parameters fit an image of `width × height`.
+    fn validate_for(&self, width: usize, height: usize) -> Result<()> {
+        self.validate()?;
+        if self.window > width.min(height) {
+            return Err(CoreError::InvalidParameter {
+                name: Self::WINDOW.name,
+                value: self.window.to_string(),
+                reason: format!("the window is larger than the {width}x{height} image"),
+            });
+        }
+        if self.max_disparity >= width {
+            return Err(CoreError::InvalidParameter {
+                name: Self::MAX_DISPARITY.name,
+                value: self.max_disparity.to_string(),
+                reason: format!("must be less than the image width ({width})"),
+            });
+        }
+        Ok(())
+    }
+}
+
 impl Default for MatchParams {
     fn default() -> Self {
-        Self { window: 9, max_disparity: 64, cross_check_tolerance: 1.0 }
+        Self::DEFAULT
     }
 }
 
@@ -30,8 +102,448 @@ pub struct DisparityPair {
     pub right: Plane,
 }
 
-/// Matches a rectified pair.
+/// Largest `max_disparity`: disparities are packed into the low bits of the cost keys.
+const MAX_DISPARITY_LIMIT: usize = (1 << DISPARITY_BITS) - 1;
+const DISPARITY_BITS: u32 = 11;
+/// Quantisation levels of a sample: 8 bits. With at most 3 channels and a 31×31 window, a
+/// column sum fits `u16` and a window cost shifted by [`DISPARITY_BITS`] fits `i32`.
+const LEVELS: f32 = 255.0;
+
+/// Matches a rectified pair: both disparity maps, cross-checked, hole-filled and median
+/// filtered (see the [module docs](self)). The images must share size and channel count and
+/// hold only finite samples.
 pub fn block_match(left: &Image, right: &Image, params: &MatchParams) -> Result<DisparityPair> {
-    let _ = (left, right, params);
-    Err(crate::CoreError::InvalidImage("matcher: not implemented yet".into()))
+    left.expect_same_shape("right image", right)?;
+    let (width, height) = left.size();
+    if width == 0 || height == 0 {
+        return Err(CoreError::InvalidImage(format!("cannot match an empty {width}x{height} image")));
+    }
+    params.validate_for(width, height)?;
+    let (raw_left, raw_right) = winner_takes_all(left, right, params)?;
+    let (checked_left, checked_right) = cross_check(&raw_left, &raw_right, params.cross_check_tolerance);
+    Ok(DisparityPair {
+        left: median3x3(&fill_unknown_disparity(&checked_left)),
+        right: median3x3(&fill_unknown_disparity(&checked_right)),
+    })
+}
+
+/// Both images quantised to 8-bit levels, planar, the right one mirrored per row and padded
+/// so that the right samples of all disparities at a left pixel are one contiguous slice.
+struct Quantized {
+    width: usize,
+    padded: usize,
+    /// `left[c][y * width + x]`.
+    left: Vec<Vec<u16>>,
+    /// `right_mirrored[c][y * padded + j]` = right sample at `x = width − 1 − j`, replicated
+    /// beyond the left edge (`j ≥ width`).
+    right_mirrored: Vec<Vec<u16>>,
+}
+
+impl Quantized {
+    fn new(left: &Image, right: &Image, max_disparity: usize) -> Result<Self> {
+        let channels = left.channels().min(3);
+        let peak =
+            peak_sample(left, "left image", channels)?.max(peak_sample(right, "right image", channels)?);
+        let scale = LEVELS / peak.max(1.0);
+        let quantize = |v: f32| (v.max(0.0) * scale).round().min(LEVELS) as u16;
+        let (width, height) = left.size();
+        let padded = width + max_disparity + 1;
+        let left =
+            (0..channels).map(|c| left.plane(c).data().iter().map(|&v| quantize(v)).collect()).collect();
+        let right_mirrored = (0..channels)
+            .map(|c| {
+                let plane = right.plane(c);
+                let mut mirrored = vec![0u16; padded * height];
+                for (y, out) in mirrored.chunks_exact_mut(padded).enumerate() {
+                    let row = plane.row(y);
+                    for (j, sample) in out.iter_mut().enumerate() {
+                        *sample = quantize(row[width.saturating_sub(1 + j)]);
+                    }
+                }
+                mirrored
+            })
+            .collect();
+        Ok(Self { width, padded, left, right_mirrored })
+    }
+}
+
+/// The largest sample of the first `channels` planes; errors on a non-finite one.
+fn peak_sample(image: &Image, what: &str, channels: usize) -> Result<f32> {
+    let mut peak = 0.0f32;
+    for c in 0..channels {
+        let plane = image.plane(c);
+        if let Some(index) = plane.data().iter().position(|v| !v.is_finite()) {
+            let (x, y) = (index % plane.width(), index / plane.width());
+            return Err(CoreError::InvalidImage(format!(
+                "{what} has a non-finite sample ({}) at x={x}, y={y}, channel {c}",
+                plane.data()[index]
+            )));
+        }
+        peak = plane.data().iter().fold(peak, |m, &v| m.max(v));
+    }
+    Ok(peak)
+}
+
+/// Raw winner-takes-all disparities of both views (whole pixels, no cross-check).
+fn winner_takes_all(left: &Image, right: &Image, params: &MatchParams) -> Result<(Plane, Plane)> {
+    let quantized = Quantized::new(left, right, params.max_disparity)?;
+    let (width, height) = left.size();
+    let band = height.div_ceil(4 * rayon::current_num_threads()).max(16);
+    let mut disparity_left = vec![0.0f32; width * height];
+    let mut disparity_right = vec![0.0f32; width * height];
+    disparity_left
+        .par_chunks_mut(band * width)
+        .zip(disparity_right.par_chunks_mut(band * width))
+        .enumerate()
+        .for_each(|(index, (out_left, out_right))| {
+            let matcher = BandMatcher::new(&quantized, height, params);
+            match quantized.left.len() {
+                1 => matcher.run::<1>(index * band, out_left, out_right),
+                2 => matcher.run::<2>(index * band, out_left, out_right),
+                _ => matcher.run::<3>(index * band, out_left, out_right),
+            }
+        });
+    Ok((Plane::from_vec(width, height, disparity_left)?, Plane::from_vec(width, height, disparity_right)?))
+}
+
+/// Matches one band of rows with its own column sums.
+struct BandMatcher<'a> {
+    quantized: &'a Quantized,
+    height: usize,
+    radius: usize,
+    /// Candidate disparities `0 ..= max_disparity`.
+    candidates: usize,
+}
+
+impl<'a> BandMatcher<'a> {
+    fn new(quantized: &'a Quantized, height: usize, params: &MatchParams) -> Self {
+        Self { quantized, height, radius: params.window / 2, candidates: params.max_disparity + 1 }
+    }
+
+    /// Row `y + offset`, clamped into the image.
+    fn clamp_row(&self, y: usize, offset: isize) -> usize {
+        y.saturating_add_signed(offset).min(self.height - 1)
+    }
+
+    /// Fills `out_left`/`out_right` (whole rows from `first_row`) with raw disparities.
+    fn run<const N: usize>(&self, first_row: usize, out_left: &mut [f32], out_right: &mut [f32]) {
+        let width = self.quantized.width;
+        let radius = self.radius as isize;
+        // column_sums[x * candidates + d]: SAD of column x over the window's rows, at d.
+        let mut column_sums = vec![0u16; width * self.candidates];
+        for offset in -radius..=radius {
+            self.update_column_sums::<N>(&mut column_sums, self.clamp_row(first_row, offset), None);
+        }
+        let mut window_costs = vec![0i32; self.candidates];
+        let mut best_right = vec![i32::MAX; width];
+        let rows = out_left.chunks_exact_mut(width).zip(out_right.chunks_exact_mut(width));
+        for (row_index, (row_left, row_right)) in rows.enumerate() {
+            let y = first_row + row_index;
+            if row_index > 0 {
+                let (entering, leaving) = (self.clamp_row(y, radius), self.clamp_row(y, -radius - 1));
+                self.update_column_sums::<N>(&mut column_sums, entering, Some(leaving));
+            }
+            self.match_row(&column_sums, &mut window_costs, &mut best_right, row_left, row_right);
+        }
+    }
+
+    /// Adds the pixel costs of row `entering` to the column sums, and subtracts those of
+    /// `leaving`. Arithmetic wraps: every true column sum fits `u16`, so the result is exact.
+    fn update_column_sums<const N: usize>(&self, sums: &mut [u16], entering: usize, leaving: Option<usize>) {
+        let q = self.quantized;
+        let (width, n) = (q.width, self.candidates);
+        let left_row =
+            |y: usize| -> [&[u16]; N] { std::array::from_fn(|c| &q.left[c][y * width..(y + 1) * width]) };
+        let right_row = |y: usize| -> [&[u16]; N] {
+            std::array::from_fn(|c| &q.right_mirrored[c][y * q.padded..(y + 1) * q.padded])
+        };
+        let (left_in, right_in) = (left_row(entering), right_row(entering));
+        let leaving = leaving.map(|y| (left_row(y), right_row(y)));
+        for (x, column) in sums.chunks_exact_mut(n).enumerate() {
+            // Right samples at x − d for d = 0..n, contiguous in the mirrored row.
+            let start = width - 1 - x;
+            let l_in: [u16; N] = std::array::from_fn(|c| left_in[c][x]);
+            let r_in: [&[u16]; N] = std::array::from_fn(|c| &right_in[c][start..start + n]);
+            match leaving {
+                None => add_pixel_costs::<N>(column, l_in, r_in),
+                Some((left_out, right_out)) => {
+                    let l_out: [u16; N] = std::array::from_fn(|c| left_out[c][x]);
+                    let r_out: [&[u16]; N] = std::array::from_fn(|c| &right_out[c][start..start + n]);
+                    replace_pixel_costs::<N>(column, l_in, r_in, l_out, r_out);
+                }
+            }
+        }
+    }
+
+    /// Winner-takes-all for one row: runs the horizontal box sum over the column sums and
+    /// keeps, per left pixel and per right pixel, the cheapest disparity.
+    fn match_row(
+        &self,
+        column_sums: &[u16],
+        window_costs: &mut [i32],
+        best_right: &mut [i32],
+        row_left: &mut [f32],
+        row_right: &mut [f32],
+    ) {
+        let (width, n) = (self.quantized.width, self.candidates);
+        let column = |x: isize| {
+            let x = x.clamp(0, width as isize - 1) as usize;
+            &column_sums[x * n..(x + 1) * n]
+        };
+        let radius = self.radius as isize;
+        window_costs.fill(0);
+        for offset in -radius..=radius {
+            for (cost, &sum) in window_costs.iter_mut().zip(column(offset)) {
+                *cost += i32::from(sum);
+            }
+        }
+        best_right.fill(i32::MAX);
+        let mask = (1i32 << DISPARITY_BITS) - 1;
+        for (x, out) in row_left.iter_mut().enumerate() {
+            if x > 0 {
+                let (entering, leaving) = (column(x as isize + radius), column(x as isize - radius - 1));
+                slide_window(window_costs, entering, leaving);
+            }
+            // Only disparities that keep the match inside the right image: x − d ≥ 0.
+            let usable = n.min(x + 1);
+            let start = width - 1 - x;
+            let best = keep_cheapest(&window_costs[..usable], &mut best_right[start..start + usable]);
+            *out = (best & mask) as f32;
+        }
+        for (x, out) in row_right.iter_mut().enumerate() {
+            *out = (best_right[width - 1 - x] & mask) as f32;
+        }
+    }
+}
+
+/// `column[d] += Σ_c |l[c] − r[c][d]|`.
+fn add_pixel_costs<const N: usize>(column: &mut [u16], l: [u16; N], r: [&[u16]; N]) {
+    let r: [&[u16]; N] = std::array::from_fn(|c| &r[c][..column.len()]);
+    for (d, sum) in column.iter_mut().enumerate() {
+        let mut cost = 0u16;
+        for c in 0..N {
+            cost = cost.wrapping_add(l[c].abs_diff(r[c][d]));
+        }
+        *sum = sum.wrapping_add(cost);
+    }
+}
+
+/// `column[d] += Σ_c |l_in[c] − r_in[c][d]| − Σ_c |l_out[c] − r_out[c][d]|`, wrapping.
+fn replace_pixel_costs<const N: usize>(
+    column: &mut [u16],
+    l_in: [u16; N],
+    r_in: [&[u16]; N],
+    l_out: [u16; N],
+    r_out: [&[u16]; N],
+) {
+    let len = column.len();
+    let r_in: [&[u16]; N] = std::array::from_fn(|c| &r_in[c][..len]);
+    let r_out: [&[u16]; N] = std::array::from_fn(|c| &r_out[c][..len]);
+    for (d, sum) in column.iter_mut().enumerate() {
+        let mut delta = 0u16;
+        for c in 0..N {
+            delta =
+                delta.wrapping_add(l_in[c].abs_diff(r_in[c][d])).wrapping_sub(l_out[c].abs_diff(r_out[c][d]));
+        }
+        *sum = sum.wrapping_add(delta);
+    }
+}
+
+/// Moves the horizontal box one pixel right: adds the entering column sums, removes the
+/// leaving ones.
+fn slide_window(window_costs: &mut [i32], entering: &[u16], leaving: &[u16]) {
+    let (entering, leaving) = (&entering[..window_costs.len()], &leaving[..window_costs.len()]);
+    for ((cost, &add), &remove) in window_costs.iter_mut().zip(entering).zip(leaving) {
+        *cost += i32::from(add) - i32::from(remove);
+    }
+}
+
+/// Packs each cost with its disparity (`cost << DISPARITY_BITS | d`, so the smallest key is the
+/// cheapest disparity, ties to the smaller one), keeps the element-wise minimum in
+/// `best_right` (the right pixels `x − d`, mirrored) and returns the minimum key.
+fn keep_cheapest(window_costs: &[i32], best_right: &mut [i32]) -> i32 {
+    let best_right = &mut best_right[..window_costs.len()];
+    let mut best = i32::MAX;
+    for (d, (&cost, right)) in window_costs.iter().zip(best_right.iter_mut()).enumerate() {
+        let key = (cost << DISPARITY_BITS) | d as i32;
+        best = best.min(key);
+        *right = (*right).min(key);
+    }
+    best
+}
+
+/// Left-right consistency: a disparity survives (else NaN) when the other map, at the pixel
+/// it points to, agrees within `tolerance`.
+fn cross_check(left: &Plane, right: &Plane, tolerance: f32) -> (Plane, Plane) {
+    let check = |own: &Plane, other: &Plane, direction: f32| {
+        let width = own.width();
+        let mut out = own.clone();
+        out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+            let other_row = other.row(y);
+            for (x, d) in row.iter_mut().enumerate() {
+                let target = x as f32 + direction * *d;
+                let agrees = target >= 0.0
+                    && target < width as f32
+                    && (other_row[target as usize] - *d).abs() <= tolerance;
+                if !agrees {
+                    *d = f32::NAN;
+                }
+            }
+        });
+        out
+    };
+    (check(left, right, -1.0), check(right, left, 1.0))
+}
+
+/// Fills unknown (non-finite) disparities along each scanline with the farthest of the
+/// nearest known disparities on either side (the smaller value; the only one at a row end).
+/// A row with no known disparity becomes 0 (the farthest depth).
+pub fn fill_unknown_disparity(disparity: &Plane) -> Plane {
+    let mut out = disparity.clone();
+    let width = out.width();
+    if width == 0 {
+        return out;
+    }
+    out.data_mut().par_chunks_mut(width).for_each(fill_row);
+    out
+}
+
+fn fill_row(row: &mut [f32]) {
+    let mut x = 0;
+    let mut previous: Option<f32> = None;
+    while x < row.len() {
+        if row[x].is_finite() {
+            previous = Some(row[x]);
+            x += 1;
+            continue;
+        }
+        let end = row[x..].iter().position(|d| d.is_finite()).map_or(row.len(), |offset| x + offset);
+        let next = row.get(end).copied();
+        let fill = match (previous, next) {
+            (Some(a), Some(b)) => a.min(b),
+            (Some(a), None) => a,
+            (None, Some(b)) => b,
+            (None, None) => 0.0,
+        };
+        row[x..end].fill(fill);
+        x = end;
+    }
+}
+
+/// 3×3 median filter with replicated borders. Each 3-sample column is sorted once; the median
+/// of nine is the median of (largest low, median of middles, smallest high).
+pub fn median3x3(plane: &Plane) -> Plane {
+    let (width, height) = plane.size();
+    let mut out = plane.clone();
+    if width == 0 || height == 0 {
+        return out;
+    }
+    out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        let (above, here, below) =
+            (plane.row(y.saturating_sub(1)), plane.row(y), plane.row((y + 1).min(height - 1)));
+        let columns: Vec<[f32; 3]> = (0..width).map(|x| sort3(above[x], here[x], below[x])).collect();
+        for (x, out) in row.iter_mut().enumerate() {
+            let (a, b, c) = (columns[x.saturating_sub(1)], columns[x], columns[(x + 1).min(width - 1)]);
+            let low = a[0].max(b[0]).max(c[0]);
+            let high = a[2].min(b[2]).min(c[2]);
+            let middle = median3(a[1], b[1], c[1]);
+            *out = median3(low, middle, high);
+        }
+    });
+    out
+}
+
+fn sort3(a: f32, b: f32, c: f32) -> [f32; 3] {
+    let (a, b) = (a.min(b), a.max(b));
+    let (b, c) = (b.min(c), b.max(c));
+    let (a, b) = (a.min(b), a.max(b));
+    [a, b, c]
+}
+
+fn median3(a: f32, b: f32, c: f32) -> f32 {
+    a.min(b).max(a.max(b).min(c))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fill_takes_the_farther_neighbour() {
+        let nan = f32::NAN;
+        let plane = Plane::from_vec(8, 1, vec![nan, 5.0, nan, nan, 2.0, nan, 7.0, nan]).unwrap();
+        let filled = fill_unknown_disparity(&plane);
+        assert_eq!(filled.data(), &[5.0, 5.0, 2.0, 2.0, 2.0, 2.0, 7.0, 7.0]);
+        let empty = fill_unknown_disparity(&Plane::filled(3, 1, nan));
+        assert_eq!(empty.data(), &[0.0; 3]);
+    }
+
+    #[test]
+    fn median_removes_isolated_outliers_and_keeps_edges() {
+        let mut plane = Plane::from_fn(6, 5, |x, _| if x < 3 { 1.0 } else { 4.0 });
+        let step = plane.clone();
+        plane.set(1, 2, 90.0);
+        assert_eq!(median3x3(&plane), step);
+    }
+
+    #[test]
+    fn median_of_nine_matches_sorting() {
+        let values: Vec<f32> = (0..49).map(|i| ((i * 37) % 23) as f32).collect();
+        let plane = Plane::from_vec(7, 7, values).unwrap();
+        let filtered = median3x3(&plane);
+        for y in 1..6 {
+            for x in 1..6 {
+                let mut window: Vec<f32> = (0..9).map(|k| plane.get(x + k % 3 - 1, y + k / 3 - 1)).collect();
+                window.sort_by(f32::total_cmp);
+                assert_eq!(filtered.get(x, y), window[4], "at {x},{y}");
+            }
+        }
+    }
+
+    #[test]
+    fn cross_check_rejects_inconsistent_pixels() {
+        let left = Plane::from_vec(4, 1, vec![0.0, 1.0, 1.0, 3.0]).unwrap();
+        let right = Plane::from_vec(4, 1, vec![1.0, 1.0, 0.0, 0.0]).unwrap();
+        let (l, r) = cross_check(&left, &right, 0.0);
+        // left x=3, d=3 → right x=0 holds 1: rejected. left x=2, d=1 → right x=1 holds 1: kept.
+        assert!(l.get(3, 0).is_nan());
+        assert_eq!(l.get(2, 0), 1.0);
+        // right x=0, d=1 → left x=1 holds 1: kept. right x=2, d=0 → left x=2 holds 1: rejected.
+        assert_eq!(r.get(0, 0), 1.0);
+        assert!(r.get(2, 0).is_nan());
+    }
+
+    #[test]
+    fn finds_a_constant_shift_exactly() {
+        let texture = |x: i64, y: i64| (((x * 7919 + y * 104729) % 97) as f32) / 97.0;
+        let shift = 5;
+        let left = Image::from_fn(40, 24, 1, |_, x, y| texture(x as i64, y as i64));
+        let right = Image::from_fn(40, 24, 1, |_, x, y| texture(x as i64 + shift, y as i64));
+        let params = MatchParams { window: 5, max_disparity: 12, cross_check_tolerance: 1.0 };
+        let pair = block_match(&left, &right, &params).unwrap();
+        for y in 0..24 {
+            for x in shift as usize + 3..37 {
+                assert_eq!(pair.left.get(x, y), shift as f32, "left at {x},{y}");
+            }
+            for x in 2..30 {
+                assert_eq!(pair.right.get(x, y), shift as f32, "right at {x},{y}");
+            }
+        }
+    }
+
+    #[test]
+    fn validate_names_each_parameter() {
+        let name_of = |p: MatchParams| match p.validate().unwrap_err() {
+            CoreError::InvalidParameter { name, .. } => name,
+            other => panic!("{other}"),
+        };
+        assert_eq!(name_of(MatchParams { window: 8, ..MatchParams::DEFAULT }), "window");
+        assert_eq!(name_of(MatchParams { window: 33, ..MatchParams::DEFAULT }), "window");
+        assert_eq!(name_of(MatchParams { max_disparity: 5000, ..MatchParams::DEFAULT }), "max_disparity");
+        assert_eq!(
+            name_of(MatchParams { cross_check_tolerance: f32::NAN, ..MatchParams::DEFAULT }),
+            "cross_check_tolerance"
+        );
+        assert!(MatchParams::DEFAULT.validate().is_ok());
+    }
 }
