@@ -9,7 +9,6 @@
 #![warn(missing_docs)]
 
 pub mod declaration;
-mod pending;
 pub mod registry;
 
 #[cfg(feature = "runner")]

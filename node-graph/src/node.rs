@@ -72,6 +72,25 @@ impl PlanInput<'_> {
     }
 }
 
+/// A parameter value a node type refuses.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParamProblem {
+    /// The parameter at fault, if one is.
+    pub param: Option<String>,
+    /// Why.
+    pub message: String,
+}
+
+impl From<interaxial_core::CoreError> for ParamProblem {
+    fn from(err: interaxial_core::CoreError) -> Self {
+        let param = match &err {
+            interaxial_core::CoreError::InvalidParameter { name, .. } => Some((*name).to_owned()),
+            _ => None,
+        };
+        Self { param, message: err.to_string() }
+    }
+}
+
 /// A file a `write` node prepared: it becomes `target` only when the whole frame succeeded.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StagedFile {
@@ -173,6 +192,13 @@ pub trait NodeKind: Send + Sync + fmt::Debug {
     /// names of the connected inputs. The message names the inputs or parameters at fault.
     fn check(&self, connected: &[&str], params: &Params) -> Result<(), String> {
         let _ = (connected, params);
+        Ok(())
+    }
+
+    /// Checks the parameter values together (the core's `validate()`), before any frame is
+    /// read. The error names the parameter at fault, when there is one.
+    fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
+        let _ = params;
         Ok(())
     }
 

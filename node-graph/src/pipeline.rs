@@ -169,6 +169,7 @@ struct Written {
     kind: Option<Arc<dyn NodeKind>>,
     params: Params,
     references: Vec<(String, String, String, Range<usize>)>,
+    param_spans: BTreeMap<String, Range<usize>>,
 }
 
 struct Checker<'t> {
@@ -291,6 +292,7 @@ impl<'t> Checker<'t> {
             kind: None,
             params: Params::default(),
             references: Vec::new(),
+            param_spans: BTreeMap::new(),
         };
         let DeValue::Table(table) = value.get_ref() else {
             self.error_at(
@@ -359,6 +361,7 @@ impl<'t> Checker<'t> {
                             self.error_at(kind, value.span(), format!("node `{}`: {why}", written.name));
                         } else {
                             written.params.insert(key_name, parsed);
+                            written.param_spans.insert(key_name.to_owned(), value.span());
                         }
                     }
                     Err(why) => self.error_at(
@@ -528,6 +531,18 @@ impl<'t> Checker<'t> {
                     ErrorKind::Unconnected,
                     node.origin.clone(),
                     format!("node `{}` ({}): {why}", node.name, declaration.type_name),
+                );
+            }
+            if let Err(problem) = kind.check_params(&node.params) {
+                let origin = problem
+                    .param
+                    .as_ref()
+                    .and_then(|param| node.param_spans.get(param))
+                    .map_or_else(|| node.origin.clone(), |span| self.origin(span.clone()));
+                self.error(
+                    ErrorKind::BadParameter,
+                    origin,
+                    format!("node `{}` ({}): {}", node.name, declaration.type_name, problem.message),
                 );
             }
             nodes.push(GraphNode {

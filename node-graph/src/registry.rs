@@ -7,13 +7,13 @@
 use std::borrow::Cow;
 
 use interaxial_core::backward_map::BackwardMapParams;
-use interaxial_core::confidence::ConfidenceParams;
-use interaxial_core::diffusion::DiffusionParams;
+use interaxial_core::confidence::{ConfidenceParams, Detection};
+use interaxial_core::diffusion::{DiffusionParams, Scheme};
 use interaxial_core::matcher::MatchParams;
+use interaxial_core::scene::{self, SyntheticScene};
+use interaxial_core::synthesis::SynthesisMode;
 
-use crate::declaration::{Channels, NodeDeclaration, ParamDeclaration, ParamType, PortDeclaration, PortType};
-#[allow(unused_imports)]
-use crate::pending::*;
+use crate::declaration::{Channels, NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 
 const IMAGE: PortType = PortType::Image(Channels::Any);
 
@@ -31,6 +31,30 @@ macro_rules! node {
         }
     };
 }
+
+/// The names of every value of a core choice enum (`ALL` and `name()`), as a `'static` slice.
+macro_rules! choice_names {
+    ($choice:ty) => {{
+        const COUNT: usize = <$choice>::ALL.len();
+        const NAMES: [&str; COUNT] = {
+            let mut names = [""; COUNT];
+            let mut index = 0;
+            while index < COUNT {
+                names[index] = <$choice>::ALL[index].name();
+                index += 1;
+            }
+            names
+        };
+        &NAMES
+    }};
+}
+
+/// The words of `backward_maps.mode`.
+pub const SYNTHESIS_MODES: &[&str] = choice_names!(SynthesisMode);
+/// The words of `confidence.detection`.
+pub const DETECTIONS: &[&str] = choice_names!(Detection);
+/// The words of `diffuse.scheme`.
+pub const SCHEMES: &[&str] = choice_names!(Scheme);
 
 /// `read`: frames from EXR, PNG/JPEG/PNM or PFM files.
 pub static READ: NodeDeclaration = node!(
@@ -82,6 +106,32 @@ pub static READ: NodeDeclaration = node!(
 /// The range of `read.disparity_scale` (a graph-level parameter, not a core one).
 pub const READ_DISPARITY_SCALE: interaxial_core::ParamRange =
     interaxial_core::ParamRange::new("disparity_scale", 1e-6, 1e6);
+
+/// `scene`: the procedural stereo scene with exact ground truth.
+pub static SCENE: NodeDeclaration = node!(
+    "scene",
+    "Synthetic scene",
+    "Renders the procedural rectified stereo scene (slanted textured background, shapes at \
+     several depths, a stripe pattern, a low-texture patch) with its exact disparities and the \
+     exact view at `alpha`: the embedded default data and ground truth.",
+    &[],
+    &[
+        PortDeclaration::required("left", IMAGE, "left view (RGB)"),
+        PortDeclaration::required("right", IMAGE, "right view (RGB)"),
+        PortDeclaration::required("disparity_left", PortType::Disparity, "exact d_l"),
+        PortDeclaration::required("disparity_right", PortType::Disparity, "exact d_r"),
+        PortDeclaration::required("view", IMAGE, "the exact view at `alpha` (ground truth)"),
+    ],
+    &[
+        ParamDeclaration::int(SyntheticScene::WIDTH, scene::DEFAULT_WIDTH as f64, "width in pixels"),
+        ParamDeclaration::int(SyntheticScene::HEIGHT, scene::DEFAULT_HEIGHT as f64, "height in pixels"),
+        ParamDeclaration::float(
+            SyntheticScene::ALPHA,
+            BackwardMapParams::DEFAULT.alpha as f64,
+            "position of the ground-truth `view`: 0 = left camera, 1 = right camera",
+        ),
+    ],
+);
 
 /// `write`: an image or map to a file, atomically.
 pub static WRITE: NodeDeclaration = node!(
@@ -156,6 +206,12 @@ pub static BACKWARD_MAPS: NodeDeclaration = node!(
             BackwardMapParams::DEFAULT.expansion_threshold as f64,
             "forward-map segments longer than this (pixels) are depth discontinuities",
         ),
+        ParamDeclaration::choice(
+            "mode",
+            SYNTHESIS_MODES,
+            BackwardMapParams::DEFAULT.mode.name(),
+            "`paper`: the disparities as given; `enhanced`: unknowns filled, foreground grown by 1 px",
+        ),
     ],
 );
 
@@ -194,15 +250,20 @@ pub static CONFIDENCE: NodeDeclaration = node!(
         PortDeclaration::required("maps", PortType::BackwardMaps, "the maps it was made with"),
     ],
     &[PortDeclaration::required("confidence", PortType::Confidence, "artifact map in [0, 1]")],
-    &[ParamDeclaration::float(
-        ConfidenceParams::MAX_FRACTION,
-        ConfidenceParams::DEFAULT.max_fraction as f64,
-        "at most this fraction of pixels stays non-zero",
-    )],
+    &[
+        ParamDeclaration::float(
+            ConfidenceParams::MAX_FRACTION,
+            ConfidenceParams::DEFAULT.max_fraction as f64,
+            "at most this fraction of pixels stays non-zero",
+        ),
+        ParamDeclaration::choice(
+            "detection",
+            DETECTIONS,
+            ConfidenceParams::DEFAULT.detection.name(),
+            "how artifacts are picked from the evidence (`paper`: the top `max_fraction`)",
+        )
+    ],
 );
-
-/// The words of `diffuse.scheme`, in the order of the core's enum.
-pub const SCHEMES: &[&str] = &["paper", "stable"];
 
 /// `diffuse`: stage 4.
 pub static DIFFUSE: NodeDeclaration = node!(
@@ -216,17 +277,12 @@ pub static DIFFUSE: NodeDeclaration = node!(
     ],
     &[PortDeclaration::required("image", IMAGE, "the cleaned view")],
     &[
-        ParamDeclaration {
-            name: Cow::Borrowed("scheme"),
-            param_type: ParamType::Choice(Cow::Borrowed(SCHEMES)),
-            default: crate::declaration::DefaultValue::Text(Cow::Borrowed(scheme_name(
-                DiffusionParams::DEFAULT.scheme
-            ),)),
-            range: None,
-            doc: Cow::Borrowed(
-                "`paper` = the paper's explicit steps, `stable` = same final time in stable steps",
-            ),
-        },
+        ParamDeclaration::choice(
+            "scheme",
+            SCHEMES,
+            DiffusionParams::DEFAULT.scheme.name(),
+            "`paper`: the paper's explicit steps; `stable`: its final time in stable steps; `exact`: exp(−T·L) to `tolerance`",
+        ),
         ParamDeclaration::float(
             DiffusionParams::TIME_STEP,
             DiffusionParams::DEFAULT.time_step as f64,
@@ -237,16 +293,13 @@ pub static DIFFUSE: NodeDeclaration = node!(
             DiffusionParams::DEFAULT.iterations as f64,
             "steps of the paper's scheme (final time = iterations × time_step)",
         ),
+        ParamDeclaration::float(
+            DiffusionParams::TOLERANCE,
+            DiffusionParams::DEFAULT.tolerance as f64,
+            "truncation error of the `exact` scheme",
+        ),
     ],
 );
-
-/// The word for a core diffusion scheme.
-pub const fn scheme_name(scheme: interaxial_core::diffusion::Scheme) -> &'static str {
-    match scheme {
-        interaxial_core::diffusion::Scheme::Paper => SCHEMES[0],
-        interaxial_core::diffusion::Scheme::Stable => SCHEMES[1],
-    }
-}
 
 /// `compare`: image quality, into the run report.
 pub static COMPARE: NodeDeclaration = node!(
@@ -266,8 +319,8 @@ pub static COMPARE: NodeDeclaration = node!(
     &[],
 );
 
-static REGISTRY: [&NodeDeclaration; 8] =
-    [&READ, &WRITE, &MATCH, &BACKWARD_MAPS, &SYNTHESIZE, &CONFIDENCE, &DIFFUSE, &COMPARE];
+static REGISTRY: [&NodeDeclaration; 9] =
+    [&READ, &SCENE, &WRITE, &MATCH, &BACKWARD_MAPS, &SYNTHESIZE, &CONFIDENCE, &DIFFUSE, &COMPARE];
 
 /// Every built-in node type, in the order the docs list them.
 pub fn registry() -> &'static [&'static NodeDeclaration] {

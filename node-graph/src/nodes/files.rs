@@ -107,7 +107,11 @@ impl NodeKind for Read {
                         "{}: has no `{port}` (a {} gives {})",
                         path.display(),
                         if stereo_files { "`%V`/`%v` pattern" } else { "mono file" },
-                        if stereo_files { "`left` and `right`" } else { "`image`, `disparity`, `confidence` or `mask`" }
+                        if stereo_files {
+                            "`left` and `right`"
+                        } else {
+                            "`image`, `disparity`, `confidence` or `mask`"
+                        }
                     )));
                 }
             };

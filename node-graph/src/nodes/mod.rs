@@ -7,12 +7,14 @@ use crate::node::NodeKind;
 
 pub mod compare;
 pub mod files;
+pub mod scene;
 pub mod stages;
 
 /// One instance of every built-in node type, in registry order.
 pub fn builtin_kinds() -> Vec<Arc<dyn NodeKind>> {
     vec![
         Arc::new(files::Read),
+        Arc::new(scene::Scene),
         Arc::new(files::Write),
         Arc::new(stages::Match),
         Arc::new(stages::BackwardMapsNode),

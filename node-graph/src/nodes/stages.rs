@@ -4,17 +4,15 @@
 use std::sync::Arc;
 
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
-use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
-use interaxial_core::synthesis::{Visibility, synthesize};
+use interaxial_core::synthesis::{SynthesisMode, Visibility, synthesize};
 use interaxial_core::{Image, Plane};
 
 use crate::declaration::NodeDeclaration;
 use crate::error::NodeError;
-use crate::node::{Decision, Fact, NodeContext, NodeKind, PlanInput, Shortcut};
-#[allow(unused_imports)]
-use crate::pending::*;
+use crate::node::{Decision, Fact, NodeContext, NodeKind, ParamProblem, PlanInput, Shortcut};
 use crate::registry;
 use crate::value::{Params, Value};
 
@@ -53,13 +51,15 @@ fn original_view(input: &PlanInput<'_>) -> Option<(f64, &'static str)> {
 pub struct Match;
 
 impl Match {
-    /// The core parameters of a node.
-    pub fn params(params: &Params) -> Result<MatchParams, NodeError> {
-        Ok(MatchParams {
+    /// The core parameters of a node (validated by the core).
+    pub fn core_params(params: &Params) -> Result<MatchParams, ParamProblem> {
+        let core = MatchParams {
             window: params.count("window")?,
             max_disparity: params.count("max_disparity")?,
             cross_check_tolerance: params.float("cross_check_tolerance")?,
-        })
+        };
+        core.validate()?;
+        Ok(core)
     }
 }
 
@@ -68,8 +68,12 @@ impl NodeKind for Match {
         &registry::MATCH
     }
 
+    fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
+        Self::core_params(params).map(|_| ())
+    }
+
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
-        let params = Self::params(context.params)?;
+        let params = Self::core_params(context.params).map_err(|p| NodeError::new(p.message))?;
         let pair = block_match(image(context, "left")?, image(context, "right")?, &params)?;
         context.set_output("disparity_left", Value::Disparity(Arc::new(pair.left)));
         context.set_output("disparity_right", Value::Disparity(Arc::new(pair.right)));
@@ -82,12 +86,15 @@ impl NodeKind for Match {
 pub struct BackwardMapsNode;
 
 impl BackwardMapsNode {
-    /// The core parameters of a node.
-    pub fn params(params: &Params) -> Result<BackwardMapParams, NodeError> {
-        Ok(BackwardMapParams {
+    /// The core parameters of a node (validated by the core).
+    pub fn core_params(params: &Params) -> Result<BackwardMapParams, ParamProblem> {
+        let core = BackwardMapParams {
             alpha: params.float("alpha")?,
             expansion_threshold: params.float("expansion_threshold")?,
-        })
+            mode: SynthesisMode::from_name(params.text("mode")?)?,
+        };
+        core.validate()?;
+        Ok(core)
     }
 }
 
@@ -96,13 +103,17 @@ impl NodeKind for BackwardMapsNode {
         &registry::BACKWARD_MAPS
     }
 
+    fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
+        Self::core_params(params).map(|_| ())
+    }
+
     fn facts(&self, input: &PlanInput<'_>) -> Vec<(&'static str, Fact)> {
         let alpha = input.params.number("alpha").ok();
         vec![("maps", Fact { alpha, all_zero: false })]
     }
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
-        let params = Self::params(context.params)?;
+        let params = Self::core_params(context.params).map_err(|p| NodeError::new(p.message))?;
         let maps =
             backward_maps(plane(context, "disparity_left")?, plane(context, "disparity_right")?, &params)?;
         context.set_output("maps", Value::BackwardMaps(Arc::new(maps)));
@@ -126,7 +137,7 @@ impl NodeKind for Synthesize {
             needs: vec![view],
             outputs: vec![
                 Shortcut::PassThrough { output: "image", input: view },
-                Shortcut::Constant { output: "mask", like: view, value: code as u8 as f32 },
+                Shortcut::Constant { output: "mask", like: view, value: code.code() },
             ],
             reason: format!("alpha = {alpha}: the new view is the {view} image (no maps needed)"),
         }
@@ -145,15 +156,24 @@ impl NodeKind for Synthesize {
 pub struct Confidence;
 
 impl Confidence {
-    /// The core parameters of a node.
-    pub fn params(params: &Params) -> Result<ConfidenceParams, NodeError> {
-        Ok(ConfidenceParams { max_fraction: params.float("max_fraction")? })
+    /// The core parameters of a node (validated by the core).
+    pub fn core_params(params: &Params) -> Result<ConfidenceParams, ParamProblem> {
+        let core = ConfidenceParams {
+            max_fraction: params.float("max_fraction")?,
+            detection: Detection::from_name(params.text("detection")?)?,
+        };
+        core.validate()?;
+        Ok(core)
     }
 }
 
 impl NodeKind for Confidence {
     fn declaration(&self) -> &NodeDeclaration {
         &registry::CONFIDENCE
+    }
+
+    fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
+        Self::core_params(params).map(|_| ())
     }
 
     fn facts(&self, input: &PlanInput<'_>) -> Vec<(&'static str, Fact)> {
@@ -180,7 +200,7 @@ impl NodeKind for Confidence {
     }
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
-        let params = Self::params(context.params)?;
+        let params = Self::core_params(context.params).map_err(|p| NodeError::new(p.message))?;
         let map = confidence(
             image(context, "image")?,
             image(context, "left")?,
@@ -198,23 +218,27 @@ impl NodeKind for Confidence {
 pub struct Diffuse;
 
 impl Diffuse {
-    /// The core parameters of a node.
-    pub fn params(params: &Params) -> Result<DiffusionParams, NodeError> {
-        let scheme = match params.text("scheme")? {
-            name if name == registry::scheme_name(Scheme::Paper) => Scheme::Paper,
-            _ => Scheme::Stable,
-        };
-        Ok(DiffusionParams {
+    /// The core parameters of a node (validated by the core).
+    pub fn core_params(params: &Params) -> Result<DiffusionParams, ParamProblem> {
+        let scheme: Scheme = params.text("scheme")?.parse()?;
+        let core = DiffusionParams {
             scheme,
             time_step: params.float("time_step")?,
             iterations: params.count("iterations")? as u32,
-        })
+            tolerance: params.float("tolerance")?,
+        };
+        core.validate()?;
+        Ok(core)
     }
 }
 
 impl NodeKind for Diffuse {
     fn declaration(&self) -> &NodeDeclaration {
         &registry::DIFFUSE
+    }
+
+    fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
+        Self::core_params(params).map(|_| ())
     }
 
     fn decide(&self, input: &PlanInput<'_>) -> Decision {
@@ -233,7 +257,7 @@ impl NodeKind for Diffuse {
     }
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
-        let params = Self::params(context.params)?;
+        let params = Self::core_params(context.params).map_err(|p| NodeError::new(p.message))?;
         let view = image(context, "image")?.clone();
         let conductance = plane(context, "confidence")?;
         if conductance.data().iter().all(|&c| c == 0.0) {
