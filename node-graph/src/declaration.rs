@@ -126,7 +126,7 @@ impl fmt::Display for ParamType {
             ParamType::Bool => f.write_str("bool"),
             ParamType::Text => f.write_str("text"),
             ParamType::Path => f.write_str("path"),
-            ParamType::Choice(choices) => write!(f, "one of {}", choices.join("|")),
+            ParamType::Choice(choices) => write!(f, "one of: {}", choices.join(", ")),
         }
     }
 }
@@ -148,7 +148,7 @@ impl fmt::Display for DefaultValue {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             DefaultValue::Required => f.write_str("required"),
-            DefaultValue::Number(value) => write!(f, "{value}"),
+            DefaultValue::Number(value) => f.write_str(&format_number(*value)),
             DefaultValue::Bool(value) => write!(f, "{value}"),
             DefaultValue::Text(value) => write!(f, "{value:?}"),
         }
@@ -178,7 +178,7 @@ impl ValueRange {
 
 impl fmt::Display for ValueRange {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "[{}, {}]", self.min, self.max)
+        write!(f, "[{}, {}]", format_number(self.min), format_number(self.max))
     }
 }
 
@@ -282,6 +282,21 @@ impl NodeDeclaration {
     }
 }
 
+/// A number as people write it: the shortest text that reads back as the same `f32` when
+/// the value is one (core parameters are `f32`), scientific notation when very small or large.
+pub fn format_number(value: f64) -> String {
+    let narrow = value as f32;
+    let exact_f32 = f64::from(narrow) == value;
+    let magnitude = value.abs();
+    let scientific = magnitude != 0.0 && !(1e-4..1e7).contains(&magnitude);
+    match (exact_f32, scientific) {
+        (true, true) => format!("{narrow:e}"),
+        (true, false) => format!("{narrow}"),
+        (false, true) => format!("{value:e}"),
+        (false, false) => format!("{value}"),
+    }
+}
+
 /// `items` joined by `", "`, each in backquotes (for "expected one of …" messages).
 pub fn list_names<'a>(items: impl IntoIterator<Item = &'a str>) -> String {
     items.into_iter().map(|name| format!("`{name}`")).collect::<Vec<_>>().join(", ")
@@ -290,6 +305,15 @@ pub fn list_names<'a>(items: impl IntoIterator<Item = &'a str>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_print_as_written() {
+        assert_eq!(format_number(f64::from(0.3f32)), "0.3");
+        assert_eq!(format_number(f64::from(1e-6f32)), "1e-6");
+        assert_eq!(format_number(1e-12), "1e-12");
+        assert_eq!(format_number(20.0), "20");
+        assert_eq!(format_number(0.1), "0.1");
+    }
 
     #[test]
     fn image_channels_must_agree_when_both_are_fixed() {

@@ -154,7 +154,8 @@ pub fn load(path: &Path, options: LoadOptions<'_>) -> Result<Graph, LoadError> {
 /// Checks the pipeline `text` (named `file` in messages).
 pub fn parse(text: &str, file: &str, base_dir: &Path, options: LoadOptions<'_>) -> Result<Graph, GraphError> {
     let mut checker = Checker { text, diagnostics: Vec::new() };
-    let graph = checker.check(base_dir, options);
+    let mut graph = checker.check(base_dir, options);
+    graph.file = file.to_owned();
     if checker.diagnostics.is_empty() {
         Ok(graph)
     } else {

@@ -301,6 +301,20 @@ pub static DIFFUSE: NodeDeclaration = node!(
     ],
 );
 
+/// `side_by_side`: a stereo preview.
+pub static SIDE_BY_SIDE: NodeDeclaration = node!(
+    "side_by_side",
+    "Side by side",
+    "Places `left` and `right` next to each other (a stereo preview); grey inputs are repeated \
+     to match a colour one.",
+    &[
+        PortDeclaration::required("left", IMAGE, "shown on the left"),
+        PortDeclaration::required("right", IMAGE, "shown on the right (same height)"),
+    ],
+    &[PortDeclaration::required("image", IMAGE, "both views, side by side")],
+    &[],
+);
+
 /// `compare`: image quality, into the run report.
 pub static COMPARE: NodeDeclaration = node!(
     "compare",
@@ -319,8 +333,18 @@ pub static COMPARE: NodeDeclaration = node!(
     &[],
 );
 
-static REGISTRY: [&NodeDeclaration; 9] =
-    [&READ, &SCENE, &WRITE, &MATCH, &BACKWARD_MAPS, &SYNTHESIZE, &CONFIDENCE, &DIFFUSE, &COMPARE];
+static REGISTRY: [&NodeDeclaration; 10] = [
+    &READ,
+    &SCENE,
+    &WRITE,
+    &MATCH,
+    &BACKWARD_MAPS,
+    &SYNTHESIZE,
+    &CONFIDENCE,
+    &DIFFUSE,
+    &COMPARE,
+    &SIDE_BY_SIDE,
+];
 
 /// Every built-in node type, in the order the docs list them.
 pub fn registry() -> &'static [&'static NodeDeclaration] {

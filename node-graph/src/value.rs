@@ -84,7 +84,7 @@ pub enum ParamValue {
 impl fmt::Display for ParamValue {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ParamValue::Number(value) => write!(f, "{value}"),
+            ParamValue::Number(value) => f.write_str(&crate::declaration::format_number(*value)),
             ParamValue::Bool(value) => write!(f, "{value}"),
             ParamValue::Text(value) => write!(f, "{value:?}"),
         }

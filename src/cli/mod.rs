@@ -1,8 +1,15 @@
-//! The subcommands. Exit codes: 0 success, 2 usage error, 1 any other failure.
+//! The subcommands, one module each. Exit codes: 0 success, 2 usage error, 1 any other
+//! failure (a bad pipeline file, an unreadable input, a failed frame).
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+mod demo;
+mod nodes;
+mod run;
+mod stage;
+mod synth;
 
 /// Change a stereo shot's camera baseline: synthesize a new right view, find its artifacts,
 /// smooth them away.
@@ -14,9 +21,38 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Run the whole pipeline on the built-in synthetic scene and print its quality and timings.
+    Demo(demo::DemoArgs),
+    /// Synthesize the new right view of one stereo pair.
+    Synth(synth::SynthArgs),
+    /// Run a pipeline file over a frame range.
+    Run(run::RunArgs),
+    /// List the node types, their typed ports and parameters.
+    Nodes(nodes::NodesArgs),
+    /// Run one node on files.
+    Stage(stage::StageArgs),
+}
+
+/// A mistake on the command line (exit code 2), as opposed to a failure while working.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    match cli.command {}
+    match cli.command {
+        Command::Demo(args) => demo::main(args),
+        Command::Synth(args) => synth::main(args),
+        Command::Run(args) => run::main(args),
+        Command::Nodes(args) => nodes::main(args),
+        Command::Stage(args) => stage::main(args),
+    }
 }

@@ -7,6 +7,7 @@ use crate::node::NodeKind;
 
 pub mod compare;
 pub mod files;
+pub mod preview;
 pub mod scene;
 pub mod stages;
 
@@ -22,6 +23,7 @@ pub fn builtin_kinds() -> Vec<Arc<dyn NodeKind>> {
         Arc::new(stages::Confidence),
         Arc::new(stages::Diffuse),
         Arc::new(compare::Compare),
+        Arc::new(preview::SideBySide),
     ]
 }
 

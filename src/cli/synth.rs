@@ -1,0 +1,223 @@
+//! `interaxial synth`: one stereo pair to its new right view, as a built-in pipeline
+//! (read → [match] → backward_maps → synthesize → confidence → diffuse → write).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+use interaxial_graph::builder::PipelineText;
+use interaxial_graph::node::Catalog;
+use interaxial_graph::pipeline::{self, LoadOptions};
+use interaxial_graph::run::RunReport;
+use interaxial_graph::value::Value;
+use serde::Serialize;
+
+use super::run::{Job, execute, finish, parse_overrides, write_atomically};
+
+/// Arguments of `interaxial synth`.
+#[derive(Debug, Args)]
+pub struct SynthArgs {
+    /// Left view (EXR, PNG, JPEG, PNM or PFM).
+    #[arg(long, value_name = "L")]
+    left: PathBuf,
+    /// Right view.
+    #[arg(long, value_name = "R")]
+    right: PathBuf,
+    /// Left disparity map d_l (pixels; PNG values are divided by --disp-scale, 0 = unknown).
+    #[arg(long, value_name = "DL", requires = "disp_right", required_unless_present = "match_disparities")]
+    disp_left: Option<PathBuf>,
+    /// Right disparity map d_r.
+    #[arg(long, value_name = "DR", requires = "disp_left")]
+    disp_right: Option<PathBuf>,
+    /// Divisor of 8/16-bit disparity PNGs (Middlebury: 1 for full size, 4 for quarter size…).
+    #[arg(long, value_name = "S", requires = "disp_left")]
+    disp_scale: Option<f64>,
+    /// Compute the disparities with the block matcher instead of reading them.
+    #[arg(long = "match", conflicts_with_all = ["disp_left", "disp_right"])]
+    match_disparities: bool,
+    /// Largest disparity the matcher searches, pixels.
+    #[arg(long, value_name = "N", requires = "match_disparities")]
+    max_disp: Option<usize>,
+    /// Position of the new view: 0 = left camera, 1 = right camera.
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    alpha: f64,
+    /// The new view after artifact removal.
+    #[arg(long, value_name = "OUT")]
+    out: PathBuf,
+    /// The new view before artifact removal.
+    #[arg(long, value_name = "RAW")]
+    raw: Option<PathBuf>,
+    /// The artifact (confidence) map.
+    #[arg(long, value_name = "C")]
+    confidence: Option<PathBuf>,
+    /// Ground-truth view: PSNR and SSIM before and after removal go to the report.
+    #[arg(long, value_name = "GT")]
+    gt: Option<PathBuf>,
+    /// Write a JSON report: `timings_ms`, `confidence_nonzero_fraction`, `psnr`, `ssim`.
+    #[arg(long, value_name = "REPORT.json")]
+    json: Option<PathBuf>,
+    /// Override a parameter of the built-in pipeline, e.g. `diffuse.scheme=paper` (repeatable).
+    #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+    set: Vec<String>,
+    /// Print the plan and stop.
+    #[arg(long)]
+    explain: bool,
+}
+
+/// The JSON report of `synth`.
+#[derive(Debug, Serialize)]
+pub struct SynthReport {
+    /// Milliseconds per stage that ran (`read` and `write` summed over files).
+    pub timings_ms: BTreeMap<String, f64>,
+    /// Fraction of pixels with a non-zero artifact value.
+    pub confidence_nonzero_fraction: Option<f64>,
+    /// PSNR against `--gt`, before and after artifact removal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub psnr: Option<BeforeAfter>,
+    /// SSIM against `--gt`, before and after artifact removal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ssim: Option<BeforeAfter>,
+}
+
+/// A metric before and after artifact removal (`null` = infinite PSNR: identical images).
+#[derive(Debug, Serialize)]
+pub struct BeforeAfter {
+    /// Of the raw synthesized view.
+    pub before: Option<f64>,
+    /// Of the view after artifact removal.
+    pub after: Option<f64>,
+}
+
+fn path_text(path: &std::path::Path) -> String {
+    path.display().to_string()
+}
+
+/// The built-in pipeline of `synth`.
+fn pipeline_text(args: &SynthArgs) -> PipelineText {
+    let mut text = PipelineText::new();
+    text.node("read_left", "read").text("path", &path_text(&args.left));
+    text.node("read_right", "read").text("path", &path_text(&args.right));
+    let (disparity_left, disparity_right) = match (&args.disp_left, &args.disp_right) {
+        (Some(left), Some(right)) => {
+            for (name, path) in [("read_disparity_left", left), ("read_disparity_right", right)] {
+                text.node(name, "read").text("path", &path_text(path));
+                if let Some(scale) = args.disp_scale {
+                    text.number("disparity_scale", scale);
+                }
+            }
+            ("read_disparity_left.disparity", "read_disparity_right.disparity")
+        }
+        _ => {
+            text.node("match", "match").input("left", "read_left.image").input("right", "read_right.image");
+            if let Some(max) = args.max_disp {
+                text.integer("max_disparity", max as i64);
+            }
+            ("match.disparity_left", "match.disparity_right")
+        }
+    };
+    text.node("backward_maps", "backward_maps")
+        .input("disparity_left", disparity_left)
+        .input("disparity_right", disparity_right)
+        .number("alpha", args.alpha);
+    text.node("synthesize", "synthesize")
+        .input("left", "read_left.image")
+        .input("right", "read_right.image")
+        .input("maps", "backward_maps.maps");
+    text.node("confidence", "confidence")
+        .input("image", "synthesize.image")
+        .input("left", "read_left.image")
+        .input("right", "read_right.image")
+        .input("maps", "backward_maps.maps");
+    text.node("diffuse", "diffuse")
+        .input("image", "synthesize.image")
+        .input("confidence", "confidence.confidence");
+    text.node("write_out", "write").input("image", "diffuse.image").text("path", &path_text(&args.out));
+    if let Some(raw) = &args.raw {
+        text.node("write_raw", "write").input("image", "synthesize.image").text("path", &path_text(raw));
+    }
+    if let Some(confidence) = &args.confidence {
+        text.node("write_confidence", "write")
+            .input("image", "confidence.confidence")
+            .text("path", &path_text(confidence));
+    }
+    if let Some(gt) = &args.gt {
+        text.node("read_gt", "read").text("path", &path_text(gt));
+        text.node("compare_before", "compare")
+            .input("image", "synthesize.image")
+            .input("reference", "read_gt.image");
+        text.node("compare_after", "compare")
+            .input("image", "diffuse.image")
+            .input("reference", "read_gt.image");
+    }
+    text
+}
+
+/// Milliseconds per stage: the stage nodes by type, `read` and `write` summed.
+pub fn stage_timings(report: &RunReport) -> BTreeMap<String, f64> {
+    let mut timings = BTreeMap::new();
+    for total in report.nodes.values() {
+        if total.type_name == "compare" || total.type_name == "scene" {
+            continue;
+        }
+        *timings.entry(total.type_name.clone()).or_insert(0.0) += total.total_ms;
+    }
+    timings
+}
+
+/// Fraction of non-zero pixels of a map value.
+pub fn nonzero_fraction(value: Option<&Value>) -> Option<f64> {
+    match value? {
+        Value::Confidence(plane) => {
+            let data = plane.data();
+            Some(data.iter().filter(|&&c| c != 0.0).count() as f64 / data.len().max(1) as f64)
+        }
+        _ => None,
+    }
+}
+
+/// A metric of a compare node in a one-frame report.
+pub fn metric(report: &RunReport, node: &str, name: &str) -> Option<f64> {
+    report.frames.first()?.metrics.get(node)?.get(name).copied().flatten()
+}
+
+pub fn main(args: SynthArgs) -> anyhow::Result<ExitCode> {
+    let overrides = parse_overrides(&args.set)?;
+    let catalog = Catalog::builtin();
+    let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
+    let cwd = std::env::current_dir()?;
+    let graph = pipeline::parse(pipeline_text(&args).as_str(), "interaxial synth", &cwd, options)?;
+    let job = Job {
+        requested: vec!["confidence.confidence".into()],
+        with_sinks: true,
+        explain: args.explain,
+        quiet: true,
+        ..Job::default()
+    };
+    let Some(outcome) = execute(&graph, &job)? else { return Ok(ExitCode::SUCCESS) };
+    if outcome.ok() {
+        let report = &outcome.report;
+        let with_gt = args.gt.is_some();
+        let before_after = |name: &str| {
+            with_gt.then(|| BeforeAfter {
+                before: metric(report, "compare_before", name),
+                after: metric(report, "compare_after", name),
+            })
+        };
+        let synth_report = SynthReport {
+            timings_ms: stage_timings(report),
+            confidence_nonzero_fraction: nonzero_fraction(outcome.outputs.get("confidence.confidence")),
+            psnr: before_after("psnr"),
+            ssim: before_after("ssim"),
+        };
+        if let Some(path) = &args.json {
+            write_atomically(path, serde_json::to_string_pretty(&synth_report)?.as_bytes())?;
+        }
+        if let (Some(psnr), Some(ssim)) = (&synth_report.psnr, &synth_report.ssim) {
+            let show = |v: Option<f64>| v.map_or_else(|| "inf".to_owned(), |v| format!("{v:.4}"));
+            println!("PSNR before {} dB, after {} dB", show(psnr.before), show(psnr.after));
+            println!("SSIM before {}, after {}", show(ssim.before), show(ssim.after));
+        }
+    }
+    finish(&outcome)
+}
