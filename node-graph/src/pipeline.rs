@@ -417,18 +417,12 @@ impl<'t> Checker<'t> {
                 );
                 continue;
             };
-            match text_param(param, &item.value)
-                .and_then(|value| check_param(param, &value).map(|()| value).map_err(|(_, why)| why))
-            {
+            let checked = text_param(param, &item.value)
+                .map_err(|why| (ErrorKind::BadParameter, why))
+                .and_then(|value| check_param(param, &value).map(|()| value));
+            match checked {
                 Ok(value) => node.params.insert(item.param.clone(), value),
-                Err(why) => {
-                    let kind = if param.range.is_some() && item.value.parse::<f64>().is_ok() {
-                        ErrorKind::OutOfRange
-                    } else {
-                        ErrorKind::BadParameter
-                    };
-                    self.error(kind, origin, format!("node `{}`: {why}", item.node));
-                }
+                Err((kind, why)) => self.error(kind, origin, format!("node `{}`: {why}", item.node)),
             }
         }
     }

@@ -1,0 +1,330 @@
+//! The node graph: pipeline errors located at their line and column, execution plans of the
+//! degenerate cases, graph runs equal to calling the core directly, frame sequences.
+
+use std::path::Path;
+
+use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
+use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::diffusion::{DiffusionParams, diffuse};
+use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::scene::SyntheticScene;
+use interaxial_core::synthesis::synthesize;
+use interaxial_graph::error::{ErrorKind, GraphError, Origin};
+use interaxial_graph::node::Catalog;
+use interaxial_graph::pipeline::{self, Graph, LoadOptions, Override};
+use interaxial_graph::plan::{self, Action};
+use interaxial_graph::run::{self, RunOptions, Silent};
+use interaxial_graph::value::Value;
+
+fn parse_with(text: &str, overrides: &[Override]) -> Result<Graph, GraphError> {
+    let catalog = Catalog::builtin();
+    let options = LoadOptions { catalog: &catalog, overrides, frames: None };
+    pipeline::parse(text, "test.toml", Path::new("."), options)
+}
+
+fn parse(text: &str) -> Graph {
+    parse_with(text, &[]).unwrap_or_else(|err| panic!("{err}"))
+}
+
+/// The single diagnostic of a bad pipeline: its kind, line, column and message.
+fn single_error(text: &str) -> (ErrorKind, usize, usize, String) {
+    let err = parse_with(text, &[]).expect_err("the pipeline should be refused");
+    assert_eq!(err.diagnostics.len(), 1, "{err}");
+    let diagnostic = &err.diagnostics[0];
+    let Origin::File { line, column } = diagnostic.origin else { panic!("no location: {err}") };
+    assert!(err.to_string().starts_with(&format!("test.toml:{line}:{column}: ")), "{err}");
+    (diagnostic.kind, line, column, diagnostic.message.clone())
+}
+
+const CHAIN: &str = r#"
+[nodes.scene]
+type = "scene"
+width = 48
+height = 32
+
+[nodes.maps]
+type = "backward_maps"
+disparity_left = "scene.disparity_left"
+disparity_right = "scene.disparity_right"
+alpha = 0.5
+
+[nodes.view]
+type = "synthesize"
+left = "scene.left"
+right = "scene.right"
+maps = "maps.maps"
+
+[nodes.conf]
+type = "confidence"
+image = "view.image"
+left = "scene.left"
+right = "scene.right"
+maps = "maps.maps"
+
+[nodes.clean]
+type = "diffuse"
+image = "view.image"
+confidence = "conf.confidence"
+
+[nodes.check]
+type = "compare"
+image = "clean.image"
+reference = "scene.view"
+"#;
+
+#[test]
+fn syntax_errors_point_at_the_bad_token() {
+    let (kind, line, column, message) = single_error("[nodes.a]\ntype = \"scene\"\nwidth = = 3\n");
+    assert_eq!((kind, line), (ErrorKind::Syntax, 3));
+    assert!(column >= 7, "column {column}: {message}");
+}
+
+#[test]
+fn unknown_node_type_is_located_at_its_value() {
+    let (kind, line, column, message) = single_error("[nodes.a]\ntype = \"sceen\"\n");
+    assert_eq!((kind, line, column), (ErrorKind::UnknownNodeType, 2, 8));
+    assert!(message.contains("`sceen`") && message.contains("`scene`"), "{message}");
+}
+
+#[test]
+fn unknown_parameter_is_located_at_its_key() {
+    let (kind, line, column, message) = single_error("[nodes.a]\ntype = \"scene\"\n  widht = 3\n");
+    assert_eq!((kind, line, column), (ErrorKind::UnknownParameter, 3, 3));
+    assert!(message.contains("`widht`") && message.contains("`width`"), "{message}");
+}
+
+#[test]
+fn out_of_range_parameter_names_the_range() {
+    let text = CHAIN.replace("alpha = 0.5", "alpha = 1.5");
+    let line = text.lines().position(|l| l.starts_with("alpha")).unwrap() + 1;
+    let (kind, found_line, column, message) = single_error(&text);
+    assert_eq!((kind, found_line, column), (ErrorKind::OutOfRange, line, 9));
+    assert!(message.contains("`alpha` = 1.5") && message.contains("[0, 1]"), "{message}");
+}
+
+#[test]
+fn values_the_core_refuses_are_located_too() {
+    // The window range allows 8, the core's own validation wants an odd window.
+    let text = "[nodes.s]\ntype = \"scene\"\n[nodes.m]\ntype = \"match\"\nleft = \"s.left\"\nright = \"s.right\"\nwindow = 8\n[nodes.c]\ntype = \"compare\"\nimage = \"s.left\"\nreference = \"s.right\"\n";
+    let (kind, line, column, message) = single_error(text);
+    assert_eq!((kind, line, column), (ErrorKind::BadParameter, 7, 10), "{message}");
+    assert!(message.contains("window"), "{message}");
+}
+
+#[test]
+fn wrong_value_types_and_choices_are_refused() {
+    let text = CHAIN.replace("alpha = 0.5", "alpha = \"half\"");
+    let (kind, _, _, message) = single_error(&text);
+    assert_eq!(kind, ErrorKind::BadParameter);
+    assert!(message.contains("must be a number"), "{message}");
+    let text = CHAIN
+        .replace("confidence = \"conf.confidence\"", "confidence = \"conf.confidence\"\nscheme = \"fast\"");
+    let (kind, _, _, message) = single_error(&text);
+    assert_eq!(kind, ErrorKind::BadParameter);
+    assert!(message.contains("`paper`, `stable`, `exact`"), "{message}");
+}
+
+#[test]
+fn reference_to_a_missing_node_names_the_nodes() {
+    let text = CHAIN.replace("image = \"clean.image\"", "image = \"claen.image\"");
+    let line = text.lines().position(|l| l.contains("claen")).unwrap() + 1;
+    let (kind, found_line, column, message) = single_error(&text);
+    assert_eq!((kind, found_line, column), (ErrorKind::MissingNode, line, 9));
+    assert!(message.contains("`claen`") && message.contains("`clean`"), "{message}");
+}
+
+#[test]
+fn reference_to_a_missing_port_lists_the_outputs() {
+    let text = CHAIN.replace("maps = \"maps.maps\"\n\n[nodes.conf]", "maps = \"maps.map\"\n\n[nodes.conf]");
+    let line = text.lines().position(|l| l.contains("maps.map\"")).unwrap() + 1;
+    let (kind, found_line, column, message) = single_error(&text);
+    assert_eq!((kind, found_line, column), (ErrorKind::MissingPort, line, 8));
+    assert!(message.contains("no output `map`") && message.contains("`maps`"), "{message}");
+}
+
+#[test]
+fn type_mismatch_says_both_types() {
+    let text = CHAIN.replace("confidence = \"conf.confidence\"", "confidence = \"scene.disparity_left\"");
+    let line =
+        text.lines().position(|l| l.contains("scene.disparity_left") && l.starts_with("confidence")).unwrap()
+            + 1;
+    let (kind, found_line, column, message) = single_error(&text);
+    assert_eq!((kind, found_line, column), (ErrorKind::TypeMismatch, line, 14));
+    assert!(message.contains("takes Confidence") && message.contains("is Disparity"), "{message}");
+}
+
+#[test]
+fn cycles_name_their_nodes_in_order() {
+    let text = "[nodes.a]\ntype = \"diffuse\"\nimage = \"b.image\"\nconfidence = \"c.confidence\"\n\
+                [nodes.b]\ntype = \"diffuse\"\nimage = \"a.image\"\nconfidence = \"c.confidence\"\n\
+                [nodes.c]\ntype = \"read\"\npath = \"c.pfm\"\n\
+                [nodes.out]\ntype = \"write\"\nimage = \"a.image\"\npath = \"out.pfm\"\n";
+    let (kind, line, _, message) = single_error(text);
+    assert_eq!(kind, ErrorKind::Cycle);
+    assert!(line == 1 || line == 5, "line {line}");
+    assert!(message.contains("`a` → `b` → `a`") || message.contains("`b` → `a` → `b`"), "{message}");
+}
+
+#[test]
+fn unconnected_required_input_is_located_at_the_node() {
+    let text = CHAIN.replace("maps = \"maps.maps\"\n\n[nodes.conf]", "\n[nodes.conf]");
+    let line = text.lines().position(|l| l == "[nodes.view]").unwrap() + 1;
+    let (kind, found_line, column, message) = single_error(&text);
+    assert_eq!((kind, found_line, column), (ErrorKind::Unconnected, line, 8));
+    assert!(message.contains("required input `maps` (BackwardMaps)"), "{message}");
+}
+
+#[test]
+fn every_problem_is_reported_at_once() {
+    let text = CHAIN.replace("alpha = 0.5", "alpha = 7").replace("type = \"compare\"", "type = \"compar\"");
+    let err = parse_with(&text, &[]).unwrap_err();
+    let kinds: Vec<_> = err.diagnostics.iter().map(|d| d.kind).collect();
+    assert!(kinds.contains(&ErrorKind::OutOfRange) && kinds.contains(&ErrorKind::UnknownNodeType), "{err}");
+}
+
+#[test]
+fn overrides_apply_and_are_checked() {
+    let set = |text: &str| Override::parse(text).unwrap();
+    let graph = parse_with(CHAIN, &[set("maps.alpha=0.25")]).unwrap();
+    let maps = &graph.nodes[graph.index_of("maps").unwrap()];
+    assert_eq!(maps.params.number("alpha").unwrap(), 0.25);
+    for (text, kind, needle) in [
+        ("maps.alpha=2", ErrorKind::OutOfRange, "[0, 1]"),
+        ("maps.alhpa=0.1", ErrorKind::UnknownParameter, "`alhpa`"),
+        ("mpas.alpha=0.1", ErrorKind::MissingNode, "`mpas`"),
+        ("clean.iterations=2.5", ErrorKind::BadParameter, "whole number"),
+    ] {
+        let err = parse_with(CHAIN, &[set(text)]).unwrap_err();
+        let diagnostic = &err.diagnostics[0];
+        assert_eq!(diagnostic.kind, kind, "{err}");
+        assert_eq!(diagnostic.origin, Origin::CommandLine(format!("--set {text}")));
+        assert!(diagnostic.message.contains(needle), "{err}");
+    }
+    assert!(Override::parse("alpha=0.3").is_err());
+}
+
+#[test]
+fn bad_frame_ranges_are_located() {
+    let (kind, line, column, message) = single_error(&format!("frames = \"10-1\"\n{CHAIN}"));
+    assert_eq!((kind, line, column), (ErrorKind::BadSetting, 1, 10));
+    assert!(message.contains("ends before it starts"), "{message}");
+}
+
+fn step<'p>(graph: &Graph, plan: &'p plan::Plan, name: &str) -> &'p Action {
+    &plan.steps[graph.index_of(name).unwrap()].action
+}
+
+#[test]
+fn alpha_zero_passes_the_left_image_through() {
+    let graph = parse(&CHAIN.replace("alpha = 0.5", "alpha = 0"));
+    let plan = plan::plan(&graph, &[], false).unwrap();
+    assert!(matches!(step(&graph, &plan, "view"), Action::Shortcut { .. }));
+    assert!(matches!(step(&graph, &plan, "maps"), Action::Skip { .. }), "{:?}", plan.steps);
+    // Diffusion knows its conductance is zero, so the confidence map is not even made.
+    assert!(matches!(step(&graph, &plan, "clean"), Action::Shortcut { .. }));
+    let Action::Skip { reason } = step(&graph, &plan, "conf") else { panic!("{:?}", plan.steps) };
+    assert!(reason.contains("`clean` does not need it"), "{reason}");
+    let text = plan::explain(&graph, &plan, None);
+    assert!(text.contains("alpha = 0: the new view is the left image"), "{text}");
+    assert!(text.contains("the confidence map is all zero"), "{text}");
+    // The scene renders only what the short-cuts need: no disparities.
+    let scene = &plan.steps[graph.index_of("scene").unwrap()];
+    assert!(!scene.demanded_outputs.iter().any(|port| port.starts_with("disparity")), "{scene:?}");
+
+    let outcome =
+        run::run(&graph, &plan_for(&graph, "clean.image"), &RunOptions::default(), &Silent).unwrap();
+    let cleaned = image_output(&outcome.outputs, "clean.image");
+    let scene = SyntheticScene::new(48, 32).unwrap();
+    assert_eq!(*cleaned, scene.left(), "alpha = 0 must give the left image bit for bit");
+}
+
+#[test]
+fn alpha_one_passes_the_right_image_through() {
+    let graph = parse(&CHAIN.replace("alpha = 0.5", "alpha = 1"));
+    let plan = plan::plan(&graph, &[], false).unwrap();
+    let text = plan::explain(&graph, &plan, None);
+    assert!(text.contains("alpha = 1: the new view is the right image"), "{text}");
+    assert!(matches!(step(&graph, &plan, "maps"), Action::Skip { .. }));
+    let outcome =
+        run::run(&graph, &plan_for(&graph, "clean.image"), &RunOptions::default(), &Silent).unwrap();
+    assert_eq!(*image_output(&outcome.outputs, "clean.image"), SyntheticScene::new(48, 32).unwrap().right());
+}
+
+#[test]
+fn a_confidence_only_graph_leaves_diffusion_out() {
+    let graph = parse(&CHAIN.replace(
+        "type = \"compare\"\nimage = \"clean.image\"",
+        "type = \"compare\"\nimage = \"view.image\"",
+    ));
+    let plan = plan::plan(&graph, &["conf.confidence".to_owned()], false).unwrap();
+    let Action::Skip { reason } = step(&graph, &plan, "clean") else { panic!("{:?}", plan.steps) };
+    assert_eq!(reason, "not needed by any output");
+    assert!(matches!(step(&graph, &plan, "check"), Action::Skip { .. }));
+    assert_eq!(step(&graph, &plan, "conf"), &Action::Run);
+    let text = plan::explain(&graph, &plan, None);
+    assert!(
+        text.lines().any(|l| l.contains("skip") && l.contains("clean") && l.contains("not needed")),
+        "{text}"
+    );
+}
+
+fn plan_for(graph: &Graph, output: &str) -> plan::Plan {
+    plan::plan(graph, &[output.to_owned()], false).unwrap()
+}
+
+fn image_output<'a>(
+    outputs: &'a std::collections::BTreeMap<String, Value>,
+    key: &str,
+) -> &'a interaxial_core::Image {
+    match outputs.get(key) {
+        Some(Value::Image(image)) => image,
+        other => panic!("{key}: {other:?}"),
+    }
+}
+
+#[test]
+fn a_graph_run_equals_the_core_functions_bit_for_bit() {
+    let text = format!(
+        "{}\n[nodes.disp]\ntype = \"match\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmax_disparity = 12\n",
+        CHAIN.replace(
+            "scene.disparity_left\"\ndisparity_right = \"scene.disparity_right",
+            "disp.disparity_left\"\ndisparity_right = \"disp.disparity_right"
+        )
+    );
+    let graph = parse(&text);
+    let options = RunOptions { threads: Some(2), keep_going: false };
+    let outcome = run::run(&graph, &plan_for(&graph, "clean.image"), &options, &Silent).unwrap();
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+
+    let scene = SyntheticScene::new(48, 32).unwrap();
+    let (left, right) = (scene.left(), scene.right());
+    let pair =
+        block_match(&left, &right, &MatchParams { max_disparity: 12, ..MatchParams::DEFAULT }).unwrap();
+    let maps = backward_maps(&pair.left, &pair.right, &BackwardMapParams::DEFAULT).unwrap();
+    let view = synthesize(&left, &right, &maps).unwrap();
+    let map = confidence(&view.image, &left, &right, &maps, &ConfidenceParams::DEFAULT).unwrap();
+    let expected = if map.data().iter().all(|&c| c == 0.0) {
+        view.image.clone()
+    } else {
+        diffuse(&view.image, &map, &DiffusionParams::DEFAULT).unwrap().image
+    };
+    assert_eq!(*image_output(&outcome.outputs, "clean.image"), expected);
+    assert_ne!(expected, view.image, "the scene should have artifacts to remove");
+}
+
+#[test]
+fn nodes_run_once_per_frame_and_compare_reaches_the_report() {
+    let graph = parse(CHAIN);
+    let plan = plan::plan(&graph, &[], false).unwrap();
+    let outcome = run::run(&graph, &plan, &RunOptions::default(), &Silent).unwrap();
+    assert!(outcome.ok());
+    let frame = &outcome.report.frames[0];
+    let mut names: Vec<_> = frame.nodes.iter().map(|n| n.node.as_str()).collect();
+    names.sort_unstable();
+    assert_eq!(names, ["check", "clean", "conf", "maps", "scene", "view"]);
+    let psnr = frame.metrics["check"]["psnr"].unwrap();
+    assert!(psnr > 20.0 && psnr < 80.0, "psnr {psnr}");
+    assert!(frame.metrics["check"]["ssim"].unwrap() <= 1.0);
+    let json = serde_json::to_value(&outcome.report).unwrap();
+    assert!(json["nodes"]["clean"]["total_ms"].as_f64().unwrap() >= 0.0, "{json}");
+}
