@@ -19,7 +19,7 @@
 //! 4. **Hole filling** ([`fill_unknown_disparity`]): each rejected pixel takes the farthest
 //!    (smallest) of the nearest surviving disparities on its left and on its right along the
 //!    scanline: the paper's "highest depth".
-//! 5. **3×3 median** ([`median3x3`]), with replicated borders.
+//! 5. **3×3 median**, with replicated borders.
 //!
 //! Disparities are whole pixels. Aggregation uses running box sums (vertical column sums
 //! updated row by row, then a horizontal running sum), so the cost does not grow with the
@@ -120,12 +120,22 @@ pub fn block_match(left: &Image, right: &Image, params: &MatchParams) -> Result<
     }
     params.validate_for(width, height)?;
     let (raw_left, raw_right) = winner_takes_all(left, right, params)?;
-    let (checked_left, checked_right) = cross_check(&raw_left, &raw_right, params.cross_check_tolerance);
-    Ok(DisparityPair {
-        left: median3x3(&fill_unknown_disparity(&checked_left)),
-        right: median3x3(&fill_unknown_disparity(&checked_right)),
-    })
+    let tolerance = params.cross_check_tolerance.floor() as u16;
+    let (mut checked_left, mut checked_right) = cross_check(&raw_left, &raw_right, width, tolerance);
+    let to_plane = |mut disparity: Vec<u16>| {
+        fill_rows(&mut disparity, width, |d| d != UNKNOWN, 0);
+        let filtered = median3x3(&disparity, width);
+        Plane::from_vec(width, height, filtered.into_iter().map(f32::from).collect())
+    };
+    let (left, right) = rayon::join(
+        || to_plane(std::mem::take(&mut checked_left)),
+        || to_plane(std::mem::take(&mut checked_right)),
+    );
+    Ok(DisparityPair { left: left?, right: right? })
 }
+
+/// A disparity that the cross-check rejected.
+const UNKNOWN: u16 = u16::MAX;
 
 /// Both images quantised to 8-bit levels, planar, the right one mirrored per row and padded
 /// so that the right samples of all disparities at a left pixel are one contiguous slice.
@@ -149,17 +159,19 @@ impl Quantized {
         let (width, height) = left.size();
         let padded = width + max_disparity + 1;
         let left =
-            (0..channels).map(|c| left.plane(c).data().iter().map(|&v| quantize(v)).collect()).collect();
+            (0..channels).map(|c| left.plane(c).data().par_iter().map(|&v| quantize(v)).collect()).collect();
         let right_mirrored = (0..channels)
             .map(|c| {
                 let plane = right.plane(c);
                 let mut mirrored = vec![0u16; padded * height];
-                for (y, out) in mirrored.chunks_exact_mut(padded).enumerate() {
+                mirrored.par_chunks_exact_mut(padded).enumerate().for_each(|(y, out)| {
                     let row = plane.row(y);
-                    for (j, sample) in out.iter_mut().enumerate() {
-                        *sample = quantize(row[width.saturating_sub(1 + j)]);
+                    let (inside, beyond) = out.split_at_mut(width);
+                    for (sample, &v) in inside.iter_mut().zip(row.iter().rev()) {
+                        *sample = quantize(v);
                     }
-                }
+                    beyond.fill(quantize(row[0]));
+                });
                 mirrored
             })
             .collect();
@@ -172,25 +184,33 @@ fn peak_sample(image: &Image, what: &str, channels: usize) -> Result<f32> {
     let mut peak = 0.0f32;
     for c in 0..channels {
         let plane = image.plane(c);
-        if let Some(index) = plane.data().iter().position(|v| !v.is_finite()) {
-            let (x, y) = (index % plane.width(), index / plane.width());
-            return Err(CoreError::InvalidImage(format!(
-                "{what} has a non-finite sample ({}) at x={x}, y={y}, channel {c}",
-                plane.data()[index]
-            )));
+        let finite_peak = plane
+            .data()
+            .par_iter()
+            .try_fold(|| 0.0f32, |m, &v| if v.is_finite() { Some(m.max(v)) } else { None })
+            .try_reduce(|| 0.0, |a, b| Some(a.max(b)));
+        match finite_peak {
+            Some(p) => peak = peak.max(p),
+            None => {
+                let index = plane.data().iter().position(|v| !v.is_finite()).unwrap_or(0);
+                let (x, y) = (index % plane.width(), index / plane.width());
+                return Err(CoreError::InvalidImage(format!(
+                    "{what} has a non-finite sample ({}) at x={x}, y={y}, channel {c}",
+                    plane.data()[index]
+                )));
+            }
         }
-        peak = plane.data().iter().fold(peak, |m, &v| m.max(v));
     }
     Ok(peak)
 }
 
 /// Raw winner-takes-all disparities of both views (whole pixels, no cross-check).
-fn winner_takes_all(left: &Image, right: &Image, params: &MatchParams) -> Result<(Plane, Plane)> {
+fn winner_takes_all(left: &Image, right: &Image, params: &MatchParams) -> Result<(Vec<u16>, Vec<u16>)> {
     let quantized = Quantized::new(left, right, params.max_disparity)?;
     let (width, height) = left.size();
     let band = height.div_ceil(4 * rayon::current_num_threads()).max(16);
-    let mut disparity_left = vec![0.0f32; width * height];
-    let mut disparity_right = vec![0.0f32; width * height];
+    let mut disparity_left = vec![0u16; width * height];
+    let mut disparity_right = vec![0u16; width * height];
     disparity_left
         .par_chunks_mut(band * width)
         .zip(disparity_right.par_chunks_mut(band * width))
@@ -203,7 +223,7 @@ fn winner_takes_all(left: &Image, right: &Image, params: &MatchParams) -> Result
                 _ => matcher.run::<3>(index * band, out_left, out_right),
             }
         });
-    Ok((Plane::from_vec(width, height, disparity_left)?, Plane::from_vec(width, height, disparity_right)?))
+    Ok((disparity_left, disparity_right))
 }
 
 /// Matches one band of rows with its own column sums.
@@ -226,7 +246,7 @@ impl<'a> BandMatcher<'a> {
     }
 
     /// Fills `out_left`/`out_right` (whole rows from `first_row`) with raw disparities.
-    fn run<const N: usize>(&self, first_row: usize, out_left: &mut [f32], out_right: &mut [f32]) {
+    fn run<const N: usize>(&self, first_row: usize, out_left: &mut [u16], out_right: &mut [u16]) {
         let width = self.quantized.width;
         let radius = self.radius as isize;
         // column_sums[x * candidates + d]: SAD of column x over the window's rows, at d.
@@ -282,8 +302,8 @@ impl<'a> BandMatcher<'a> {
         column_sums: &[u16],
         window_costs: &mut [i32],
         best_right: &mut [i32],
-        row_left: &mut [f32],
-        row_right: &mut [f32],
+        row_left: &mut [u16],
+        row_right: &mut [u16],
     ) {
         let (width, n) = (self.quantized.width, self.candidates);
         let column = |x: isize| {
@@ -308,10 +328,10 @@ impl<'a> BandMatcher<'a> {
             let usable = n.min(x + 1);
             let start = width - 1 - x;
             let best = keep_cheapest(&window_costs[..usable], &mut best_right[start..start + usable]);
-            *out = (best & mask) as f32;
+            *out = (best & mask) as u16;
         }
         for (x, out) in row_right.iter_mut().enumerate() {
-            *out = (best_right[width - 1 - x] & mask) as f32;
+            *out = (best_right[width - 1 - x] & mask) as u16;
         }
     }
 }
@@ -372,27 +392,25 @@ fn keep_cheapest(window_costs: &[i32], best_right: &mut [i32]) -> i32 {
     best
 }
 
-/// Left-right consistency: a disparity survives (else NaN) when the other map, at the pixel
-/// it points to, agrees within `tolerance`.
-fn cross_check(left: &Plane, right: &Plane, tolerance: f32) -> (Plane, Plane) {
-    let check = |own: &Plane, other: &Plane, direction: f32| {
-        let width = own.width();
-        let mut out = own.clone();
-        out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-            let other_row = other.row(y);
+/// Left-right consistency: a disparity survives (else [`UNKNOWN`]) when the other map, at the
+/// pixel it points to, agrees within `tolerance`.
+fn cross_check(left: &[u16], right: &[u16], width: usize, tolerance: u16) -> (Vec<u16>, Vec<u16>) {
+    let check = |own: &[u16], other: &[u16], towards_left: bool| {
+        let mut out = own.to_vec();
+        out.par_chunks_mut(width).zip(other.par_chunks(width)).for_each(|(row, other_row)| {
             for (x, d) in row.iter_mut().enumerate() {
-                let target = x as f32 + direction * *d;
-                let agrees = target >= 0.0
-                    && target < width as f32
-                    && (other_row[target as usize] - *d).abs() <= tolerance;
+                let target =
+                    if towards_left { x.checked_sub(usize::from(*d)) } else { Some(x + usize::from(*d)) };
+                let agrees =
+                    target.and_then(|t| other_row.get(t)).is_some_and(|o| o.abs_diff(*d) <= tolerance);
                 if !agrees {
-                    *d = f32::NAN;
+                    *d = UNKNOWN;
                 }
             }
         });
         out
     };
-    (check(left, right, -1.0), check(right, left, 1.0))
+    rayon::join(|| check(left, right, true), || check(right, left, false))
 }
 
 /// Fills unknown (non-finite) disparities along each scanline with the farthest of the
@@ -401,66 +419,81 @@ fn cross_check(left: &Plane, right: &Plane, tolerance: f32) -> (Plane, Plane) {
 pub fn fill_unknown_disparity(disparity: &Plane) -> Plane {
     let mut out = disparity.clone();
     let width = out.width();
-    if width == 0 {
-        return out;
-    }
-    out.data_mut().par_chunks_mut(width).for_each(fill_row);
+    fill_rows(out.data_mut(), width, f32::is_finite, 0.0);
     out
 }
 
-fn fill_row(row: &mut [f32]) {
-    let mut x = 0;
-    let mut previous: Option<f32> = None;
-    while x < row.len() {
-        if row[x].is_finite() {
-            previous = Some(row[x]);
-            x += 1;
-            continue;
-        }
-        let end = row[x..].iter().position(|d| d.is_finite()).map_or(row.len(), |offset| x + offset);
-        let next = row.get(end).copied();
-        let fill = match (previous, next) {
-            (Some(a), Some(b)) => a.min(b),
-            (Some(a), None) => a,
-            (None, Some(b)) => b,
-            (None, None) => 0.0,
-        };
-        row[x..end].fill(fill);
-        x = end;
+/// [`fill_unknown_disparity`] on row-major samples of any ordered type: `known` tells the
+/// known samples, `empty_row` fills rows with none.
+fn fill_rows<T: Copy + PartialOrd + Send + Sync>(
+    data: &mut [T],
+    width: usize,
+    known: impl Fn(T) -> bool + Sync,
+    empty_row: T,
+) {
+    if width == 0 {
+        return;
     }
+    data.par_chunks_mut(width).for_each(|row| {
+        let mut x = 0;
+        let mut previous: Option<T> = None;
+        while x < row.len() {
+            if known(row[x]) {
+                previous = Some(row[x]);
+                x += 1;
+                continue;
+            }
+            let end = row[x..].iter().position(|&d| known(d)).map_or(row.len(), |offset| x + offset);
+            let fill = match (previous, row.get(end).copied()) {
+                (Some(a), Some(b)) => {
+                    if b < a {
+                        b
+                    } else {
+                        a
+                    }
+                }
+                (Some(a), None) => a,
+                (None, Some(b)) => b,
+                (None, None) => empty_row,
+            };
+            row[x..end].fill(fill);
+            x = end;
+        }
+    });
 }
 
-/// 3×3 median filter with replicated borders. Each 3-sample column is sorted once; the median
-/// of nine is the median of (largest low, median of middles, smallest high).
-pub fn median3x3(plane: &Plane) -> Plane {
-    let (width, height) = plane.size();
-    let mut out = plane.clone();
-    if width == 0 || height == 0 {
+/// 3×3 median filter with replicated borders, on row-major samples. Each 3-sample column is
+/// sorted once; the median of nine is the median of (largest low, median of middles,
+/// smallest high).
+fn median3x3(data: &[u16], width: usize) -> Vec<u16> {
+    let mut out = vec![0u16; data.len()];
+    if width == 0 {
         return out;
     }
-    out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-        let (above, here, below) =
-            (plane.row(y.saturating_sub(1)), plane.row(y), plane.row((y + 1).min(height - 1)));
-        let columns: Vec<[f32; 3]> = (0..width).map(|x| sort3(above[x], here[x], below[x])).collect();
-        for (x, out) in row.iter_mut().enumerate() {
+    let height = data.len() / width;
+    let row = |y: usize| &data[y * width..(y + 1) * width];
+    out.par_chunks_mut(width).enumerate().for_each(|(y, out_row)| {
+        let (above, here, below) = (row(y.saturating_sub(1)), row(y), row((y + 1).min(height - 1)));
+        let columns: Vec<[u16; 3]> =
+            above.iter().zip(here).zip(below).map(|((&a, &b), &c)| sort3(a, b, c)).collect();
+        for (x, out) in out_row.iter_mut().enumerate() {
             let (a, b, c) = (columns[x.saturating_sub(1)], columns[x], columns[(x + 1).min(width - 1)]);
             let low = a[0].max(b[0]).max(c[0]);
             let high = a[2].min(b[2]).min(c[2]);
-            let middle = median3(a[1], b[1], c[1]);
-            *out = median3(low, middle, high);
+            *out = median3(low, median3(a[1], b[1], c[1]), high);
         }
     });
     out
 }
 
-fn sort3(a: f32, b: f32, c: f32) -> [f32; 3] {
+fn sort3(a: u16, b: u16, c: u16) -> [u16; 3] {
     let (a, b) = (a.min(b), a.max(b));
     let (b, c) = (b.min(c), b.max(c));
     let (a, b) = (a.min(b), a.max(b));
     [a, b, c]
 }
 
-fn median3(a: f32, b: f32, c: f32) -> f32 {
+fn median3(a: u16, b: u16, c: u16) -> u16 {
     a.min(b).max(a.max(b).min(c))
 }
 
@@ -480,37 +513,33 @@ mod tests {
 
     #[test]
     fn median_removes_isolated_outliers_and_keeps_edges() {
-        let mut plane = Plane::from_fn(6, 5, |x, _| if x < 3 { 1.0 } else { 4.0 });
-        let step = plane.clone();
-        plane.set(1, 2, 90.0);
-        assert_eq!(median3x3(&plane), step);
+        let step: Vec<u16> = (0..30).map(|i| if i % 6 < 3 { 1 } else { 4 }).collect();
+        let mut noisy = step.clone();
+        noisy[2 * 6 + 1] = 90;
+        assert_eq!(median3x3(&noisy, 6), step);
     }
 
     #[test]
     fn median_of_nine_matches_sorting() {
-        let values: Vec<f32> = (0..49).map(|i| ((i * 37) % 23) as f32).collect();
-        let plane = Plane::from_vec(7, 7, values).unwrap();
-        let filtered = median3x3(&plane);
+        let values: Vec<u16> = (0..49).map(|i| ((i * 37) % 23) as u16).collect();
+        let filtered = median3x3(&values, 7);
         for y in 1..6 {
             for x in 1..6 {
-                let mut window: Vec<f32> = (0..9).map(|k| plane.get(x + k % 3 - 1, y + k / 3 - 1)).collect();
-                window.sort_by(f32::total_cmp);
-                assert_eq!(filtered.get(x, y), window[4], "at {x},{y}");
+                let mut window: Vec<u16> =
+                    (0..9).map(|k| values[(y + k / 3 - 1) * 7 + x + k % 3 - 1]).collect();
+                window.sort_unstable();
+                assert_eq!(filtered[y * 7 + x], window[4], "at {x},{y}");
             }
         }
     }
 
     #[test]
     fn cross_check_rejects_inconsistent_pixels() {
-        let left = Plane::from_vec(4, 1, vec![0.0, 1.0, 1.0, 3.0]).unwrap();
-        let right = Plane::from_vec(4, 1, vec![1.0, 1.0, 0.0, 0.0]).unwrap();
-        let (l, r) = cross_check(&left, &right, 0.0);
-        // left x=3, d=3 → right x=0 holds 1: rejected. left x=2, d=1 → right x=1 holds 1: kept.
-        assert!(l.get(3, 0).is_nan());
-        assert_eq!(l.get(2, 0), 1.0);
+        let (l, r) = cross_check(&[0, 1, 1, 3], &[1, 1, 0, 0], 4, 0);
+        // left x=0, d=0 → right x=0 holds 1: rejected. left x=2, d=1 → right x=1 holds 1: kept.
+        assert_eq!(l, [UNKNOWN, 1, 1, UNKNOWN]);
         // right x=0, d=1 → left x=1 holds 1: kept. right x=2, d=0 → left x=2 holds 1: rejected.
-        assert_eq!(r.get(0, 0), 1.0);
-        assert!(r.get(2, 0).is_nan());
+        assert_eq!(r, [1, 1, UNKNOWN, UNKNOWN]);
     }
 
     #[test]
