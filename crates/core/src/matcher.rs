@@ -27,6 +27,7 @@
 
 use rayon::prelude::*;
 
+use crate::backward_map::fill_unknown_disparity;
 use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
 use crate::param::ParamRange;
@@ -122,9 +123,8 @@ pub fn block_match(left: &Image, right: &Image, params: &MatchParams) -> Result<
     let (raw_left, raw_right) = winner_takes_all(left, right, params)?;
     let tolerance = params.cross_check_tolerance.floor() as u16;
     let (mut checked_left, mut checked_right) = cross_check(&raw_left, &raw_right, width, tolerance);
-    let to_plane = |mut disparity: Vec<u16>| {
-        fill_rows(&mut disparity, width, |d| d != UNKNOWN, 0);
-        let filtered = median3x3(&disparity, width);
+    let to_plane = |disparity: Vec<u16>| {
+        let filtered = median3x3(&fill_holes(disparity, width, height)?, width);
         Plane::from_vec(width, height, filtered.into_iter().map(f32::from).collect())
     };
     let (left, right) = rayon::join(
@@ -136,6 +136,17 @@ pub fn block_match(left: &Image, right: &Image, params: &MatchParams) -> Result<
 
 /// A disparity that the cross-check rejected.
 const UNKNOWN: u16 = u16::MAX;
+
+/// Fills the rejected disparities with the farthest neighbouring depth along the scanline
+/// ([`fill_unknown_disparity`]); rows with no surviving disparity become 0, the farthest.
+fn fill_holes(disparity: Vec<u16>, width: usize, height: usize) -> Result<Vec<u16>> {
+    let with_nan =
+        disparity.into_iter().map(|d| if d == UNKNOWN { f32::NAN } else { f32::from(d) }).collect();
+    let filled = fill_unknown_disparity(&Plane::from_vec(width, height, with_nan)?);
+    // Filled values are surviving disparities, so they convert back exactly; NaN (an empty
+    // row) casts to 0.
+    Ok(filled.data().iter().map(|&d| d as u16).collect())
+}
 
 /// Both images quantised to 8-bit levels, planar, the right one mirrored per row and padded
 /// so that the right samples of all disparities at a left pixel are one contiguous slice.
@@ -413,55 +424,6 @@ fn cross_check(left: &[u16], right: &[u16], width: usize, tolerance: u16) -> (Ve
     rayon::join(|| check(left, right, true), || check(right, left, false))
 }
 
-/// Fills unknown (non-finite) disparities along each scanline with the farthest of the
-/// nearest known disparities on either side (the smaller value; the only one at a row end).
-/// A row with no known disparity becomes 0 (the farthest depth).
-pub fn fill_unknown_disparity(disparity: &Plane) -> Plane {
-    let mut out = disparity.clone();
-    let width = out.width();
-    fill_rows(out.data_mut(), width, f32::is_finite, 0.0);
-    out
-}
-
-/// [`fill_unknown_disparity`] on row-major samples of any ordered type: `known` tells the
-/// known samples, `empty_row` fills rows with none.
-fn fill_rows<T: Copy + PartialOrd + Send + Sync>(
-    data: &mut [T],
-    width: usize,
-    known: impl Fn(T) -> bool + Sync,
-    empty_row: T,
-) {
-    if width == 0 {
-        return;
-    }
-    data.par_chunks_mut(width).for_each(|row| {
-        let mut x = 0;
-        let mut previous: Option<T> = None;
-        while x < row.len() {
-            if known(row[x]) {
-                previous = Some(row[x]);
-                x += 1;
-                continue;
-            }
-            let end = row[x..].iter().position(|&d| known(d)).map_or(row.len(), |offset| x + offset);
-            let fill = match (previous, row.get(end).copied()) {
-                (Some(a), Some(b)) => {
-                    if b < a {
-                        b
-                    } else {
-                        a
-                    }
-                }
-                (Some(a), None) => a,
-                (None, Some(b)) => b,
-                (None, None) => empty_row,
-            };
-            row[x..end].fill(fill);
-            x = end;
-        }
-    });
-}
-
 /// 3×3 median filter with replicated borders, on row-major samples. Each 3-sample column is
 /// sorted once; the median of nine is the median of (largest low, median of middles,
 /// smallest high).
@@ -502,13 +464,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fill_takes_the_farther_neighbour() {
-        let nan = f32::NAN;
-        let plane = Plane::from_vec(8, 1, vec![nan, 5.0, nan, nan, 2.0, nan, 7.0, nan]).unwrap();
-        let filled = fill_unknown_disparity(&plane);
-        assert_eq!(filled.data(), &[5.0, 5.0, 2.0, 2.0, 2.0, 2.0, 7.0, 7.0]);
-        let empty = fill_unknown_disparity(&Plane::filled(3, 1, nan));
-        assert_eq!(empty.data(), &[0.0; 3]);
+    fn holes_take_the_farther_neighbour_and_empty_rows_the_farthest_depth() {
+        let u = UNKNOWN;
+        let filled = fill_holes(vec![u, 5, u, u, 2, u, 7, u, u, u, u, u, u, u, u, u], 8, 2).unwrap();
+        assert_eq!(filled, [5, 5, 2, 2, 2, 2, 7, 7, 0, 0, 0, 0, 0, 0, 0, 0]);
     }
 
     #[test]
