@@ -170,8 +170,9 @@ fn invert_row(disparity: &[f32], sign: f32, threshold: f32, side: Side, out: &mu
         let Some((first, last)) = integer_span(start, end, width) else {
             return;
         };
-        for (x_alpha, value) in out.iter_mut().enumerate().take(last + 1).skip(first) {
-            *value = x as f32 + (x_alpha as f32 - start) / length;
+        let inverse = 1.0 / length;
+        for (x_alpha, value) in out[first..=last].iter_mut().enumerate() {
+            *value = x as f32 + ((first + x_alpha) as f32 - start) * inverse;
         }
     };
     if width < 2 {
@@ -184,11 +185,22 @@ fn invert_row(disparity: &[f32], sign: f32, threshold: f32, side: Side, out: &mu
 }
 
 /// The integers of `[start, end]` that are pixel indices of a row of `width`, if any.
-/// Clamps in floating point before casting, so huge or negative ends are safe.
+/// Clamps in floating point before casting (a cast of a non-negative float truncates, which
+/// is its floor), so huge or negative ends are safe; no `ceil`/`floor` library calls.
+#[inline]
 fn integer_span(start: f32, end: f32, width: usize) -> Option<(usize, usize)> {
-    let first = start.ceil().max(0.0);
-    let last = end.floor().min((width - 1) as f32);
-    (first <= last).then_some((first as usize, last as usize))
+    let last = (width - 1) as f32;
+    if !(end >= 0.0 && start <= last) {
+        return None;
+    }
+    let first = if start <= 0.0 {
+        0
+    } else {
+        let truncated = start as usize;
+        truncated + usize::from((truncated as f32) < start)
+    };
+    let last = end.min(last) as usize;
+    (first <= last).then_some((first, last))
 }
 
 /// Fills unknown (non-finite) disparities along each scanline with the block matcher's rule:

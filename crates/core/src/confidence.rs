@@ -30,7 +30,7 @@ use crate::backward_map::BackwardMaps;
 use crate::error::Result;
 use crate::image::{Image, Plane};
 use crate::param::ParamRange;
-use crate::synthesis::{Views, sample_linear};
+use crate::synthesis::{SynthesisMode, Taps, Views};
 
 /// How artifacts are detected from the evidence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -141,6 +141,7 @@ pub fn confidence_terms(
 /// Channel means of the three images, and the maps between them.
 struct Evidence<'a> {
     views: Views<'a>,
+    mode: SynthesisMode,
     synthesized: Plane,
     left: Plane,
     right: Plane,
@@ -152,6 +153,7 @@ impl<'a> Evidence<'a> {
         left.expect_same_shape("synthesized image", synthesized)?;
         Ok(Self {
             views,
+            mode: maps.mode,
             synthesized: channel_mean(synthesized),
             left: channel_mean(left),
             right: channel_mean(right),
@@ -160,64 +162,66 @@ impl<'a> Evidence<'a> {
 
     /// Intensity and Laplacian differences.
     fn intensity_and_laplacian(&self) -> (Plane, Plane) {
-        let (width, height) = self.synthesized.size();
-        let mut intensity = Plane::zeros(width, height);
-        let mut laplacian = Plane::zeros(width, height);
-        intensity
-            .data_mut()
-            .par_chunks_mut(width)
-            .zip(laplacian.data_mut().par_chunks_mut(width))
-            .enumerate()
-            .for_each(|(y, (intensity_row, laplacian_row))| {
-                let synthesized_row = self.synthesized.row(y);
-                for x in 0..width {
-                    let index = y * width + x;
-                    let value = synthesized_row[x];
-                    let lap = laplacian_at(&self.synthesized, x, y);
-                    let (int_diff, lap_diff) = self.compare(index, |plane, s| {
-                        (
-                            (value - sample_linear(plane.row(y), s)).abs(),
-                            (lap - laplacian_sampled(plane, y, s)).abs(),
-                        )
-                    });
-                    intensity_row[x] = int_diff;
-                    laplacian_row[x] = lap_diff;
-                }
-            });
+        let laplacian = [&self.synthesized, &self.left, &self.right].map(|plane| filter(plane, laplacian_at));
+        let measures =
+            [[&self.synthesized, &self.left, &self.right], [&laplacian[0], &laplacian[1], &laplacian[2]]];
+        let [intensity, laplacian] = match self.mode {
+            SynthesisMode::Paper => self.differences::<2, 2>(measures),
+            SynthesisMode::Enhanced => self.differences::<4, 2>(measures),
+        };
         (intensity, laplacian)
     }
 
-    /// Gradient difference.
+    /// Gradient difference: L1 norm of the difference of the central-difference gradients.
     fn gradient(&self) -> Plane {
-        let (width, height) = self.synthesized.size();
-        let mut gradient = Plane::zeros(width, height);
-        gradient.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-            for (x, out) in row.iter_mut().enumerate() {
-                let (gx, gy) = gradient_at(&self.synthesized, x, y);
-                *out = self
-                    .compare(y * width + x, |plane, s| {
-                        let (sx, sy) = gradient_sampled(plane, y, s);
-                        ((gx - sx).abs() + (gy - sy).abs(), 0.0)
-                    })
-                    .0;
-            }
-        });
-        gradient
+        let planes = [&self.synthesized, &self.left, &self.right];
+        let gx = planes.map(|plane| filter(plane, |p, x, y| gradient_at(p, x, y).0));
+        let gy = planes.map(|plane| filter(plane, |p, x, y| gradient_at(p, x, y).1));
+        let measures = [[&gx[0], &gx[1], &gx[2]], [&gy[0], &gy[1], &gy[2]]];
+        let [x, y] = match self.mode {
+            SynthesisMode::Paper => self.differences::<2, 2>(measures),
+            SynthesisMode::Enhanced => self.differences::<4, 2>(measures),
+        };
+        Plane::from_vec(x.width(), x.height(), x.data().iter().zip(y.data()).map(|(a, b)| a + b).collect())
+            .expect("same size")
     }
 
-    /// Applies `difference(view, source_x)` to each view that sees pixel `index` and blends
-    /// the results by alpha (one valid term: that one; none: zero).
-    #[inline]
-    fn compare(&self, index: usize, difference: impl Fn(&Plane, f32) -> (f32, f32)) -> (f32, f32) {
-        let from_left = self.views.left_source(index).map(|s| difference(&self.left, s));
-        let from_right = self.views.right_source(index).map(|s| difference(&self.right, s));
+    /// For each of `M` measures given as `[synthesized, left, right]` planes: the blended
+    /// absolute difference between the synthesized value and the originals' values sampled
+    /// (with `N` taps) through the backward maps.
+    fn differences<const N: usize, const M: usize>(&self, measures: [[&Plane; 3]; M]) -> [Plane; M] {
+        let (width, height) = self.synthesized.size();
         let alpha = self.views.alpha;
-        match (from_left, from_right) {
-            (Some(l), Some(r)) => ((1.0 - alpha) * l.0 + alpha * r.0, (1.0 - alpha) * l.1 + alpha * r.1),
-            (Some(l), None) => l,
-            (None, Some(r)) => r,
-            (None, None) => (0.0, 0.0),
+        let mut outputs: [Plane; M] = std::array::from_fn(|_| Plane::zeros(width, height));
+        let mut rows: Vec<(usize, Vec<&mut [f32]>)> =
+            (0..height).map(|y| (y, Vec::with_capacity(M))).collect();
+        for output in outputs.iter_mut() {
+            for (row, chunk) in rows.iter_mut().zip(output.data_mut().chunks_mut(width)) {
+                row.1.push(chunk);
+            }
         }
+        rows.into_par_iter().for_each(|(y, mut out)| {
+            let left_map = self.views.left_map.map(|map| map.row(y));
+            let right_map = self.views.right_map.map(|map| map.row(y));
+            for x in 0..width {
+                let from_left =
+                    left_map.map(|row| row[x]).filter(|s| s.is_finite()).map(|s| Taps::<N>::at(s, width));
+                let from_right =
+                    right_map.map(|row| row[x]).filter(|s| s.is_finite()).map(|s| Taps::<N>::at(s, width));
+                for (measure, out) in measures.iter().zip(out.iter_mut()) {
+                    let value = measure[0].row(y)[x];
+                    let left = from_left.map(|taps| (value - taps.apply(measure[1].row(y))).abs());
+                    let right = from_right.map(|taps| (value - taps.apply(measure[2].row(y))).abs());
+                    out[x] = match (left, right) {
+                        (Some(l), Some(r)) => (1.0 - alpha) * l + alpha * r,
+                        (Some(l), None) => l,
+                        (None, Some(r)) => r,
+                        (None, None) => 0.0,
+                    };
+                }
+            }
+        });
+        outputs
     }
 }
 
@@ -237,6 +241,18 @@ fn channel_mean(image: &Image) -> Plane {
         }
     });
     mean
+}
+
+/// `f(plane, x, y)` at every pixel, rows in parallel.
+fn filter(plane: &Plane, f: impl Fn(&Plane, usize, usize) -> f32 + Sync) -> Plane {
+    let (width, height) = plane.size();
+    let mut out = Plane::zeros(width, height);
+    out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        for (x, value) in row.iter_mut().enumerate() {
+            *value = f(plane, x, y);
+        }
+    });
+    out
 }
 
 /// 5-point Laplacian at `(x, y)`, borders replicated.
@@ -260,35 +276,6 @@ fn gradient_at(plane: &Plane, x: usize, y: usize) -> (f32, f32) {
     let gx = 0.5 * (row[(x + 1).min(width - 1)] - row[x.saturating_sub(1)]);
     let gy = 0.5 * (plane.row((y + 1).min(height - 1))[x] - plane.row(y.saturating_sub(1))[x]);
     (gx, gy)
-}
-
-/// Splits fractional `s` (clamped to the row) into an index and the weight of the next one.
-#[inline]
-fn split(s: f32, width: usize) -> (usize, f32) {
-    let last = width - 1;
-    let s = s.clamp(0.0, last as f32);
-    let index = s as usize;
-    if index == last { (index, 0.0) } else { (index, s - index as f32) }
-}
-
-/// The Laplacian at fractional `s` of row `y`, linear in x between the integer ones.
-#[inline]
-fn laplacian_sampled(plane: &Plane, y: usize, s: f32) -> f32 {
-    let (index, t) = split(s, plane.width());
-    let here = laplacian_at(plane, index, y);
-    if t == 0.0 { here } else { here + t * (laplacian_at(plane, index + 1, y) - here) }
-}
-
-/// The gradient at fractional `s` of row `y`, linear in x between the integer ones.
-#[inline]
-fn gradient_sampled(plane: &Plane, y: usize, s: f32) -> (f32, f32) {
-    let (index, t) = split(s, plane.width());
-    let here = gradient_at(plane, index, y);
-    if t == 0.0 {
-        return here;
-    }
-    let next = gradient_at(plane, index + 1, y);
-    (here.0 + t * (next.0 - here.0), here.1 + t * (next.1 - here.1))
 }
 
 /// 3×3 maximum filter of a non-negative map (borders replicated). A non-finite value
@@ -332,20 +319,60 @@ fn reciprocal_of_max(values: &[f32]) -> f32 {
 
 /// Zeroes all but the largest values so that at most `fraction` of them stay non-zero
 /// (strictly above the threshold; ties at it are dropped). Values are non-negative.
+///
+/// The threshold is found exactly: a histogram of the values' bit patterns (monotonic for
+/// non-negative floats) narrows the candidates to those at or above the bin that holds it,
+/// then `select_nth_unstable_by(total_cmp)` picks it among them. No sort.
 pub(crate) fn keep_largest(values: &mut [f32], fraction: f32) {
     let quota = ((f64::from(fraction) * values.len() as f64).floor() as usize).min(values.len());
-    let mut nonzero: Vec<f32> = values.iter().copied().filter(|&v| v != 0.0).collect();
-    if nonzero.len() <= quota {
+    let nonzero = values.par_iter().filter(|&&v| v != 0.0).count();
+    if nonzero <= quota {
         return;
     }
-    let rank = nonzero.len() - quota - 1;
-    let (_, &mut threshold, _) = nonzero.select_nth_unstable_by(rank, f32::total_cmp);
+    let bin = |v: f32| (v.to_bits() >> BIN_SHIFT) as usize;
+    let histogram = values
+        .par_chunks(1 << 16)
+        .fold(
+            || vec![0usize; BINS],
+            |mut histogram, chunk| {
+                for &v in chunk {
+                    histogram[bin(v)] += 1;
+                }
+                histogram
+            },
+        )
+        .reduce(
+            || vec![0usize; BINS],
+            |mut a, b| {
+                a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
+                a
+            },
+        );
+    // The bin holding the (quota+1)-th largest value, scanning from the top.
+    let mut above = 0;
+    let mut threshold_bin = 0;
+    for (index, &count) in histogram.iter().enumerate().rev() {
+        above += count;
+        if above > quota {
+            threshold_bin = index;
+            break;
+        }
+    }
+    let mut candidates: Vec<f32> = values.iter().copied().filter(|&v| bin(v) >= threshold_bin).collect();
+    let rank = candidates.len() - quota - 1;
+    let (_, &mut threshold, _) = candidates.select_nth_unstable_by(rank, f32::total_cmp);
     values.par_iter_mut().for_each(|v| {
         if v.total_cmp(&threshold).is_le() {
             *v = 0.0;
         }
     });
 }
+
+/// Bits dropped from an `f32` bit pattern to get its histogram bin (sign, exponent and the
+/// top 7 mantissa bits remain: bins under 1% wide).
+const BIN_SHIFT: u32 = 16;
+/// Number of histogram bins.
+const BINS: usize = 1 << (32 - BIN_SHIFT);
 
 /// Divides by the largest finite value so the map lies in [0, 1]; `+∞` becomes 1.
 fn normalise_by_max(values: &mut [f32]) {

@@ -115,10 +115,14 @@ pub struct Synthesis {
 pub fn synthesize(left: &Image, right: &Image, maps: &BackwardMaps) -> Result<Synthesis> {
     let views = Views::new(left, right, maps)?;
     let (width, height) = left.size();
-    let mask = visibility_mask(&views, width, height);
-    let planes =
-        (0..left.channels()).map(|c| synthesize_channel(&views, c, mask.data(), width, height)).collect();
-    Ok(Synthesis { image: Image::from_planes(planes)?, mask })
+    let mut image = Image::zeros(width, height, left.channels());
+    let mut mask = Plane::zeros(width, height);
+    let rows = split_rows(&mut image, &mut mask);
+    match maps.mode {
+        SynthesisMode::Paper => synthesize_rows::<2>(&views, rows),
+        SynthesisMode::Enhanced => synthesize_rows::<4>(&views, rows),
+    }
+    Ok(Synthesis { image, mask })
 }
 
 /// The two originals and the maps that see into them, checked against each other.
@@ -147,9 +151,11 @@ impl<'a> Views<'a> {
                 reason: "must be a finite number in [0, 1]".into(),
             });
         }
-        for (what, map, needed) in
-            [("left backward map", &maps.left, alpha < 1.0), ("right backward map", &maps.right, alpha > 0.0)]
-        {
+        let needed = [
+            ("left backward map", &maps.left, alpha < 1.0),
+            ("right backward map", &maps.right, alpha > 0.0),
+        ];
+        for (what, map, needed) in needed {
             match map {
                 Some(map) => map.expect_size(what, width, height)?,
                 None if needed => {
@@ -160,84 +166,169 @@ impl<'a> Views<'a> {
         }
         Ok(Self { left, right, left_map: maps.left.as_ref(), right_map: maps.right.as_ref(), alpha })
     }
-
-    /// Source x of pixel `index` in the left view, when it is visible there.
-    #[inline]
-    pub(crate) fn left_source(&self, index: usize) -> Option<f32> {
-        self.left_map.map(|map| map.data()[index]).filter(|s| s.is_finite())
-    }
-
-    /// Source x of pixel `index` in the right view, when it is visible there.
-    #[inline]
-    pub(crate) fn right_source(&self, index: usize) -> Option<f32> {
-        self.right_map.map(|map| map.data()[index]).filter(|s| s.is_finite())
-    }
 }
 
-/// The visibility code of every pixel.
-fn visibility_mask(views: &Views, width: usize, height: usize) -> Plane {
-    let mut mask = Plane::zeros(width, height);
-    mask.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-        for (x, code) in row.iter_mut().enumerate() {
-            let index = y * width + x;
-            let visibility = Visibility::from_flags(
-                views.left_source(index).is_some(),
-                views.right_source(index).is_some(),
-            );
-            *code = visibility.code();
+/// One output row: its index, its mask row and one row per channel.
+type OutputRow<'a> = (usize, &'a mut [f32], Vec<&'a mut [f32]>);
+
+/// Splits an image and its mask into rows that can be written in parallel.
+fn split_rows<'a>(image: &'a mut Image, mask: &'a mut Plane) -> Vec<OutputRow<'a>> {
+    let width = image.width();
+    let mut rows: Vec<OutputRow<'a>> = mask
+        .data_mut()
+        .chunks_mut(width)
+        .enumerate()
+        .map(|(y, mask_row)| (y, mask_row, Vec::with_capacity(image.channels())))
+        .collect();
+    for plane in image.planes_mut() {
+        for (row, chunk) in rows.iter_mut().zip(plane.data_mut().chunks_mut(width)) {
+            row.2.push(chunk);
         }
-    });
-    mask
+    }
+    rows
 }
 
-/// Samples `row` at fractional `x` by linear interpolation (clamped to the row; exact at
-/// integer positions).
-#[inline]
-pub(crate) fn sample_linear(row: &[f32], x: f32) -> f32 {
-    let last = row.len() - 1;
-    let x = x.clamp(0.0, last as f32);
-    let index = x as usize;
-    let t = x - index as f32;
-    if t == 0.0 || index == last { row[index] } else { row[index] + t * (row[index + 1] - row[index]) }
+/// Sampling taps of one view at one pixel: `N` clamped indices and their weights.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Taps<const N: usize> {
+    index: [u32; N],
+    weight: [f32; N],
 }
 
-/// One channel of the new view.
-fn synthesize_channel(views: &Views, channel: usize, mask: &[f32], width: usize, height: usize) -> Plane {
-    let left = views.left.plane(channel);
-    let right = views.right.plane(channel);
-    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
-    let mut out = Plane::zeros(width, height);
-    out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-        let (left_row, right_row) = (left.row(y), right.row(y));
-        let mut any_valid = false;
-        for (x, value) in row.iter_mut().enumerate() {
-            let index = y * width + x;
-            let from_left = views.left_source(index).map(|s| sample_linear(left_row, s));
-            let from_right = views.right_source(index).map(|s| sample_linear(right_row, s));
-            *value = match (from_left, from_right) {
-                (Some(l), Some(r)) => weight_left * l + weight_right * r,
-                (Some(l), None) => l,
-                (None, Some(r)) => r,
-                (None, None) => continue,
-            };
-            any_valid = true;
-        }
-        let row_mask = &mask[y * width..(y + 1) * width];
-        if any_valid {
-            fill_holes_linear(row, row_mask);
+impl<const N: usize> Default for Taps<N> {
+    fn default() -> Self {
+        Self { index: [0; N], weight: [0.0; N] }
+    }
+}
+
+/// The cubic convolution parameter of enhanced sampling (Keys' `a`).
+pub const CUBIC_A: f32 = -0.5;
+
+impl<const N: usize> Taps<N> {
+    /// Taps sampling a row of `width` at `s`: linear for `N = 2`, Keys cubic for `N = 4`.
+    /// Indices are clamped to the row (replicated borders); linear sampling is exact at
+    /// integer positions.
+    #[inline]
+    pub(crate) fn at(s: f32, width: usize) -> Self {
+        let last = width - 1;
+        let s = s.clamp(0.0, last as f32);
+        let base = s as usize;
+        let t = s - base as f32;
+        let mut taps = Self::default();
+        if N == 2 {
+            taps.index[0] = base as u32;
+            taps.index[1] = (base + 1).min(last) as u32;
+            taps.weight[0] = 1.0 - t;
+            taps.weight[1] = t;
         } else {
-            for (x, value) in row.iter_mut().enumerate() {
-                *value = weight_left * left_row[x] + weight_right * right_row[x];
+            let weights = cubic_weights(t);
+            for (k, (index, weight)) in taps.index.iter_mut().zip(&mut taps.weight).enumerate() {
+                *index = (base as isize + k as isize - 1).clamp(0, last as isize) as u32;
+                *weight = weights[k];
             }
         }
-    });
-    out
+        taps
+    }
+
+    /// The weighted sum of `row` at these taps.
+    #[inline]
+    pub(crate) fn apply(&self, row: &[f32]) -> f32 {
+        let mut sum = 0.0;
+        for k in 0..N {
+            sum += self.weight[k] * row[self.index[k] as usize];
+        }
+        sum
+    }
 }
 
-/// Fills the holes of `row` (mask code 0) by linear interpolation between the nearest
-/// valid pixels, the nearest one at the row ends. The row has at least one valid pixel.
-fn fill_holes_linear(row: &mut [f32], mask: &[f32]) {
-    let is_hole = |x: usize| mask[x] == Visibility::Hole.code();
+/// Keys' cubic convolution weights of taps at offsets −1, 0, 1, 2 for fraction `t`.
+#[inline]
+fn cubic_weights(t: f32) -> [f32; 4] {
+    let a = CUBIC_A;
+    let near = |x: f32| ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0;
+    let far = |x: f32| ((a * x - 5.0 * a) * x + 8.0 * a) * x - 4.0 * a;
+    [far(1.0 + t), near(t), near(1.0 - t), far(2.0 - t)]
+}
+
+/// Scratch buffers of one row, reused across rows by a worker.
+struct RowPlan<const N: usize> {
+    left: Vec<Taps<N>>,
+    right: Vec<Taps<N>>,
+    visibility: Vec<Visibility>,
+}
+
+impl<const N: usize> RowPlan<N> {
+    fn new(width: usize) -> Self {
+        Self {
+            left: vec![Taps::default(); width],
+            right: vec![Taps::default(); width],
+            visibility: vec![Visibility::Hole; width],
+        }
+    }
+
+    /// Fills the plan of row `y`; returns whether any pixel is visible.
+    fn plan(&mut self, views: &Views, y: usize) -> bool {
+        let width = self.left.len();
+        let left_map = views.left_map.map(|map| map.row(y));
+        let right_map = views.right_map.map(|map| map.row(y));
+        let mut any = false;
+        for x in 0..width {
+            let from_left = left_map.map(|row| row[x]).filter(|s| s.is_finite());
+            let from_right = right_map.map(|row| row[x]).filter(|s| s.is_finite());
+            if let Some(s) = from_left {
+                self.left[x] = Taps::at(s, width);
+            }
+            if let Some(s) = from_right {
+                self.right[x] = Taps::at(s, width);
+            }
+            let visibility = Visibility::from_flags(from_left.is_some(), from_right.is_some());
+            any |= visibility != Visibility::Hole;
+            self.visibility[x] = visibility;
+        }
+        any
+    }
+}
+
+/// Samples, blends and fills every row.
+fn synthesize_rows<const N: usize>(views: &Views, rows: Vec<OutputRow>) {
+    let width = views.left.width();
+    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
+    rows.into_par_iter().for_each_init(
+        || RowPlan::<N>::new(width),
+        |plan, (y, mask_row, mut channel_rows)| {
+            let any_visible = plan.plan(views, y);
+            for (code, visibility) in mask_row.iter_mut().zip(&plan.visibility) {
+                *code = visibility.code();
+            }
+            for (c, out) in channel_rows.iter_mut().enumerate() {
+                let (left_row, right_row) = (views.left.plane(c).row(y), views.right.plane(c).row(y));
+                if !any_visible {
+                    for (x, value) in out.iter_mut().enumerate() {
+                        *value = weight_left * left_row[x] + weight_right * right_row[x];
+                    }
+                    continue;
+                }
+                for (x, value) in out.iter_mut().enumerate() {
+                    *value = match plan.visibility[x] {
+                        Visibility::Both => {
+                            weight_left * plan.left[x].apply(left_row)
+                                + weight_right * plan.right[x].apply(right_row)
+                        }
+                        Visibility::LeftOnly => plan.left[x].apply(left_row),
+                        Visibility::RightOnly => plan.right[x].apply(right_row),
+                        Visibility::Hole => 0.0,
+                    };
+                }
+                fill_holes_linear(out, &plan.visibility);
+            }
+        },
+    );
+}
+
+/// Fills the holes of `row` by linear interpolation between the nearest valid pixels, the
+/// nearest one at the row ends. Rows without any valid pixel are left as they are.
+fn fill_holes_linear(row: &mut [f32], visibility: &[Visibility]) {
+    let is_hole = |x: usize| visibility[x] == Visibility::Hole;
     let width = row.len();
     let mut x = 0;
     while x < width {
@@ -306,8 +397,8 @@ mod tests {
 
     #[test]
     fn holes_interpolate_between_neighbours_and_extend_at_row_ends() {
-        let hole = Visibility::Hole.code();
-        let seen = Visibility::Both.code();
+        let hole = Visibility::Hole;
+        let seen = Visibility::Both;
         let mut row = [0.0, 2.0, 0.0, 0.0, 8.0, 0.0];
         let mask = [hole, seen, hole, hole, seen, hole];
         fill_holes_linear(&mut row, &mask);
@@ -316,11 +407,20 @@ mod tests {
 
     #[test]
     fn linear_sampling_is_exact_at_integers_and_clamps() {
-        let row = [1.0, 3.0, f32::INFINITY];
-        assert_eq!(sample_linear(&row, 1.0), 3.0);
-        assert_eq!(sample_linear(&row, 0.5), 2.0);
-        assert_eq!(sample_linear(&row, -4.0), 1.0);
-        assert_eq!(sample_linear(&row, 1e9), f32::INFINITY);
+        let row = [1.0, 3.0, 7.0];
+        let linear = |s: f32| Taps::<2>::at(s, row.len()).apply(&row);
+        assert_eq!(linear(1.0), 3.0);
+        assert_eq!(linear(0.5), 2.0);
+        assert_eq!(linear(-4.0), 1.0);
+        assert_eq!(linear(1e9), 7.0);
+        assert_eq!(Taps::<2>::at(0.0, 1).apply(&[5.0]), 5.0);
+        // Cubic: interpolates, reproduces linear functions, sums to one.
+        let ramp = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        for s in [1.0, 1.25, 2.5, 3.9] {
+            let value = Taps::<4>::at(s, ramp.len()).apply(&ramp);
+            assert!((value - s).abs() < 1e-5, "{s}: {value}");
+        }
+        assert_eq!(cubic_weights(0.0), [0.0, 1.0, 0.0, 0.0]);
     }
 
     #[test]
