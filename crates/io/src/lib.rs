@@ -1,11 +1,43 @@
-//! Interaxial I/O: EXR through the `exr` crate, PNG/JPEG/PNM through `image`, PFM;
-//! every output written atomically (temporary file in the same folder, then rename).
+//! Interaxial I/O: every file a stereo pipeline reads or writes.
 //!
-//! Errors name the file and what is wrong with it ([`IoError`]).
+//! - [`read_image`] / [`write_image`]: any supported file ↔ a core [`Image`] (EXR, PNG 8/16,
+//!   JPEG, PPM/PGM, PFM; the format is found from the file's first bytes, then its extension).
+//! - [`read_map`] / [`write_maps`]: single-channel maps (disparity, backward maps, confidence)
+//!   as named EXR channels or PFM.
+//! - [`ExrFile`]: an EXR file with all its parts, channels and attributes, for reading views
+//!   by name and writing a file back with only some channels changed; [`multiview`] has the
+//!   OpenEXR multi-view rules.
+//! - [`read_stereo_frame`] / [`StereoFrame`]: one stereo EXR with Nuke disparity layers as a
+//!   complete input for one frame (left, right, `d_l`, `d_r` on the display-window grid), and
+//!   [`StereoFrame::write_with_new_view`] to write the result next to every untouched channel;
+//!   [`write_stereo`] writes a stereo file from two views.
+//!
+//! Every output is written atomically (temporary file in the same folder, then rename). EXR
+//! files are decoded single-threaded, after their headers are checked against the file's size,
+//! and a decoder panic becomes an error: damaged files give an [`IoError`] naming the file.
 #![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
+mod atomic;
 mod error;
+mod exr_file;
+mod exr_guard;
+mod format;
+pub mod multiview;
+mod pfm;
 mod raster;
+mod stereo;
 
 pub use error::{IoError, Result};
-pub use raster::{read_image, read_middlebury_disparity};
+pub use exr_file::{ChannelInfo, Compression, ExrFile, ExrWriteOptions, SampleType, Window};
+pub use format::{
+    Format, PngDepth, WriteOptions, check_finite, read_image, read_map, write_image, write_maps,
+};
+pub use pfm::{read_pfm, write_pfm};
+pub use raster::{read_middlebury_disparity, write_png};
+pub use stereo::{
+    Layout, NukeDisparity, StereoFrame, StereoReadOptions, StereoWriteOptions, YAxis, read_nuke_disparity,
+    read_stereo_frame, write_stereo,
+};
+
+pub use interaxial_core::{Image, Plane};

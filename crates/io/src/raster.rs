@@ -2,9 +2,12 @@
 
 use std::path::Path;
 
+use image::ImageEncoder as _;
 use interaxial_core::{Image, Plane};
 
+use crate::atomic::write_atomically;
 use crate::error::{IoError, Result};
+use crate::format::{PngDepth, check_finite};
 
 fn decode(path: &Path) -> Result<image::DynamicImage> {
     let reader = image::ImageReader::open(path)
@@ -17,8 +20,9 @@ fn decode(path: &Path) -> Result<image::DynamicImage> {
     reader.decode().map_err(|err| IoError::Decode { path: path.to_owned(), reason: err.to_string() })
 }
 
-/// Reads an 8- or 16-bit PNG, JPEG or PNM as RGB (or luminance) planes scaled to `[0, 1]`.
-pub fn read_image(path: &Path) -> Result<Image> {
+/// Reads an 8- or 16-bit PNG, JPEG or PNM as RGB (or luminance) planes scaled to `[0, 1]`
+/// (alpha is dropped).
+pub(crate) fn read_raster(path: &Path) -> Result<Image> {
     let decoded = decode(path)?;
     let channels = if decoded.color().has_color() { 3 } else { 1 };
     let (width, height) = (decoded.width() as usize, decoded.height() as usize);
@@ -43,4 +47,94 @@ pub fn read_middlebury_disparity(path: &Path, divisor: f32) -> Result<Plane> {
         let value = raw[y * width + x];
         if value == 0.0 { f32::NAN } else { value / divisor }
     }))
+}
+
+/// Writes a 1 (grey), 2 (grey + alpha), 3 (RGB) or 4 (RGBA) channel image as an 8- or 16-bit
+/// PNG, atomically. Samples are clamped to `[0, 1]`; NaN or infinite samples are an error.
+pub fn write_png(path: &Path, image: &Image, depth: PngDepth) -> Result<()> {
+    use image::ExtendedColorType as Colour;
+    let colour = match (image.channels(), depth) {
+        (1, PngDepth::Eight) => Colour::L8,
+        (2, PngDepth::Eight) => Colour::La8,
+        (3, PngDepth::Eight) => Colour::Rgb8,
+        (4, PngDepth::Eight) => Colour::Rgba8,
+        (1, PngDepth::Sixteen) => Colour::L16,
+        (2, PngDepth::Sixteen) => Colour::La16,
+        (3, PngDepth::Sixteen) => Colour::Rgb16,
+        (4, PngDepth::Sixteen) => Colour::Rgba16,
+        (channels, _) => {
+            return Err(IoError::unsupported(path, format!("PNG holds 1 to 4 channels, not {channels}")));
+        }
+    };
+    for (index, plane) in image.planes().iter().enumerate() {
+        check_finite(path, &format!("channel {index}"), plane)?;
+    }
+    let (width, height) = image.size();
+    let mut bytes = Vec::with_capacity(width * height * image.channels() * 2);
+    for y in 0..height {
+        for x in 0..width {
+            for plane in image.planes() {
+                let value = plane.get(x, y).clamp(0.0, 1.0);
+                match depth {
+                    PngDepth::Eight => bytes.push((value * 255.0).round() as u8),
+                    // The encoder takes 16-bit samples in native byte order.
+                    PngDepth::Sixteen => {
+                        bytes.extend_from_slice(&((value * 65535.0).round() as u16).to_ne_bytes())
+                    }
+                }
+            }
+        }
+    }
+    let (width, height) = (
+        u32::try_from(width).map_err(|_| IoError::unsupported(path, "image too wide for PNG"))?,
+        u32::try_from(height).map_err(|_| IoError::unsupported(path, "image too tall for PNG"))?,
+    );
+    write_atomically(path, |out| {
+        image::codecs::png::PngEncoder::new(out).write_image(&bytes, width, height, colour).map_err(|err| {
+            IoError::Decode { path: path.to_owned(), reason: format!("PNG encoding failed: {err}") }
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sixteen_bit_png_round_trips_to_the_nearest_code() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("i.png");
+        let image = Image::from_fn(5, 4, 3, |c, x, y| ((c * 20 + x * 4 + y) as f32 / 59.0).min(1.0));
+        write_png(&path, &image, PngDepth::Sixteen).unwrap();
+        let back = read_raster(&path).unwrap();
+        for (a, b) in image.planes().iter().zip(back.planes()) {
+            for (x, y) in a.data().iter().zip(b.data()) {
+                assert!((x - y).abs() <= 0.5 / 65535.0 + 1e-7, "{x} vs {y}");
+            }
+        }
+    }
+
+    #[test]
+    fn eight_bit_grey_png_round_trips_exactly_on_codes() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("g.png");
+        let image = Image::from_fn(4, 3, 1, |_, x, y| (x * 3 + y) as f32 * 17.0 / 255.0);
+        write_png(&path, &image, PngDepth::Eight).unwrap();
+        let back = read_raster(&path).unwrap();
+        assert_eq!(back.channels(), 1);
+        for (x, y) in image.plane(0).data().iter().zip(back.plane(0).data()) {
+            assert!((x - y).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn nan_is_refused_and_nothing_is_written() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("n.png");
+        let mut image = Image::zeros(3, 3, 3);
+        image.plane_mut(1).set(2, 1, f32::NAN);
+        let err = write_png(&path, &image, PngDepth::Eight).unwrap_err();
+        assert!(matches!(err, IoError::NonFinite { count: 1, x: 2, y: 1, .. }), "{err}");
+        assert_eq!(std::fs::read_dir(folder.path()).unwrap().count(), 0);
+    }
 }

@@ -1,0 +1,255 @@
+//! Which format a file is, and the format-independent entry points: [`read_image`],
+//! [`write_image`], [`read_map`], [`write_maps`].
+
+use std::io::Read as _;
+use std::path::Path;
+
+use exr::image::{AnyChannel, AnyChannels, Encoding, FlatImage, Layer};
+use exr::meta::attribute::Text;
+use exr::meta::header::LayerAttributes;
+use interaxial_core::{Image, Plane};
+
+use crate::error::{IoError, Result};
+use crate::exr_file::{
+    Compression, ExrFile, ExrWriteOptions, SampleType, Window, samples_on_window, write_flat_image,
+};
+use crate::multiview::check_channel_name;
+use crate::pfm::{read_pfm, write_pfm};
+use crate::raster::{read_raster, write_png};
+
+/// The file formats this crate reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// OpenEXR (any channels, views, parts).
+    Exr,
+    /// PNG, 8 or 16 bits.
+    Png,
+    /// JPEG (read only).
+    Jpeg,
+    /// PPM/PGM (read only).
+    Pnm,
+    /// Portable float map.
+    Pfm,
+}
+
+/// Bits per sample of a written PNG.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum PngDepth {
+    /// 8 bits (previews).
+    Eight,
+    /// 16 bits (the default: keeps gradients smooth).
+    #[default]
+    Sixteen,
+}
+
+/// How [`write_image`] writes, per format.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct WriteOptions {
+    /// PNG bit depth.
+    pub png_depth: PngDepth,
+    /// EXR compression and sample type (defaults for a new file: ZIP, f16 for images and f32
+    /// for maps).
+    pub exr: ExrWriteOptions,
+}
+
+impl Format {
+    /// The format of `path`: from its first bytes when it exists, else from its extension.
+    pub fn of(path: &Path) -> Result<Self> {
+        if let Ok(mut file) = std::fs::File::open(path) {
+            let mut magic = [0u8; 8];
+            let mut filled = 0;
+            while filled < magic.len() {
+                match file.read(&mut magic[filled..]) {
+                    Ok(0) => break,
+                    Ok(n) => filled += n,
+                    Err(source) => return Err(IoError::io(path, source)),
+                }
+            }
+            if let Some(format) = Self::from_magic(&magic[..filled]) {
+                return Ok(format);
+            }
+        }
+        Self::from_extension(path).ok_or_else(|| IoError::UnknownFormat { path: path.to_owned() })
+    }
+
+    fn from_magic(bytes: &[u8]) -> Option<Self> {
+        if bytes.starts_with(&exr::meta::magic_number::BYTES) {
+            Some(Self::Exr)
+        } else if bytes.starts_with(b"\x89PNG") {
+            Some(Self::Png)
+        } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+            Some(Self::Jpeg)
+        } else if bytes.starts_with(b"PF") || bytes.starts_with(b"Pf") {
+            Some(Self::Pfm)
+        } else if bytes.len() >= 2 && bytes[0] == b'P' && (b'1'..=b'6').contains(&bytes[1]) {
+            Some(Self::Pnm)
+        } else {
+            None
+        }
+    }
+
+    /// The format named by `path`'s extension (case-insensitive).
+    pub fn from_extension(path: &Path) -> Option<Self> {
+        let extension = path.extension()?.to_str()?.to_ascii_lowercase();
+        match extension.as_str() {
+            "exr" => Some(Self::Exr),
+            "png" => Some(Self::Png),
+            "jpg" | "jpeg" => Some(Self::Jpeg),
+            "ppm" | "pgm" | "pnm" => Some(Self::Pnm),
+            "pfm" => Some(Self::Pfm),
+            _ => None,
+        }
+    }
+}
+
+/// Errors unless every sample of `plane` is finite; `what` names the data in the message.
+pub fn check_finite(path: &Path, what: &str, plane: &Plane) -> Result<()> {
+    let mut bad = plane.data().iter().enumerate().filter(|(_, v)| !v.is_finite());
+    let Some((first, _)) = bad.next() else { return Ok(()) };
+    Err(IoError::NonFinite {
+        path: path.to_owned(),
+        what: what.to_owned(),
+        count: 1 + bad.count(),
+        x: first % plane.width(),
+        y: first / plane.width(),
+    })
+}
+
+/// Reads an image of any supported format. EXR: the default view's `R G B` (or `Y`) on the
+/// display window (0 outside the data window); PNG/JPEG/PNM: RGB or grey scaled to `[0, 1]`;
+/// PFM: its 1 or 3 channels. NaN or infinite samples are an error.
+pub fn read_image(path: &Path) -> Result<Image> {
+    let image = match Format::of(path)? {
+        Format::Exr => ExrFile::read(path)?.colour(None)?,
+        Format::Pfm => read_pfm(path)?,
+        Format::Png | Format::Jpeg | Format::Pnm => read_raster(path)?,
+    };
+    for (index, plane) in image.planes().iter().enumerate() {
+        check_finite(path, &format!("colour channel {index}"), plane)?;
+    }
+    Ok(image)
+}
+
+/// Reads a single-channel map: the EXR channel named `channel` (full name, NaN outside its
+/// data window), or a one-channel PFM (`channel` is ignored).
+pub fn read_map(path: &Path, channel: &str) -> Result<Plane> {
+    match Format::of(path)? {
+        Format::Exr => ExrFile::read(path)?.map(channel),
+        Format::Pfm => {
+            let image = read_pfm(path)?;
+            if image.channels() != 1 {
+                return Err(IoError::unsupported(path, "a map must be a one-channel (Pf) PFM"));
+            }
+            Ok(image.into_planes().remove(0))
+        }
+        _ => Err(IoError::unsupported(path, "maps are read from EXR or PFM files")),
+    }
+}
+
+/// Channel names of an image written to EXR, by channel count.
+fn colour_channel_names(path: &Path, channels: usize) -> Result<&'static [&'static str]> {
+    match channels {
+        1 => Ok(&["Y"]),
+        2 => Ok(&["Y", "A"]),
+        3 => Ok(&["R", "G", "B"]),
+        4 => Ok(&["R", "G", "B", "A"]),
+        other => Err(IoError::unsupported(path, format!("cannot name {other} channels (1 to 4)"))),
+    }
+}
+
+/// Writes an image, atomically, in the format of `path`'s extension: EXR (channels `Y`,
+/// `Y A`, `R G B` or `R G B A`), PNG (8/16 bits), PFM (1 or 3 channels).
+pub fn write_image(path: &Path, image: &Image, options: &WriteOptions) -> Result<()> {
+    match Format::from_extension(path) {
+        Some(Format::Exr) => {
+            let names = colour_channel_names(path, image.channels())?;
+            let channels: Vec<(&str, &Plane)> = names.iter().copied().zip(image.planes()).collect();
+            let sample_type = options.exr.sample_type.unwrap_or(SampleType::F16);
+            write_exr_channels(path, &channels, options.exr.compression, sample_type)
+        }
+        Some(Format::Png) => write_png(path, image, options.png_depth),
+        Some(Format::Pfm) => write_pfm(path, image),
+        Some(Format::Jpeg | Format::Pnm) => {
+            Err(IoError::unsupported(path, "JPEG and PNM are read, not written"))
+        }
+        None => Err(IoError::UnknownFormat { path: path.to_owned() }),
+    }
+}
+
+/// Writes single-channel maps, atomically: as named channels of one EXR (f32 unless
+/// `options.sample_type` says otherwise), or a single map as a one-channel PFM.
+pub fn write_maps(path: &Path, maps: &[(&str, &Plane)], options: &ExrWriteOptions) -> Result<()> {
+    match Format::from_extension(path) {
+        Some(Format::Exr) => write_exr_channels(
+            path,
+            maps,
+            options.compression,
+            options.sample_type.unwrap_or(SampleType::F32),
+        ),
+        Some(Format::Pfm) => match maps {
+            [(_, plane)] => {
+                let image = Image::from_planes(vec![(*plane).clone()])
+                    .map_err(|source| IoError::Core { path: path.to_owned(), source })?;
+                write_pfm(path, &image)
+            }
+            _ => Err(IoError::unsupported(path, format!("a PFM holds one map, not {}", maps.len()))),
+        },
+        _ => Err(IoError::unsupported(path, "maps are written to .exr or .pfm files")),
+    }
+}
+
+/// Writes named planes of one size as a new single-part scanline EXR whose display and data
+/// windows are the planes' size at the origin.
+pub(crate) fn write_exr_channels(
+    path: &Path,
+    channels: &[(&str, &Plane)],
+    compression: Option<Compression>,
+    sample_type: SampleType,
+) -> Result<()> {
+    let image = new_exr_image(path, channels, compression, sample_type)?;
+    write_flat_image(path, image)
+}
+
+/// Builds a single-part `exr` image from named planes of one size.
+pub(crate) fn new_exr_image(
+    path: &Path,
+    channels: &[(&str, &Plane)],
+    compression: Option<Compression>,
+    sample_type: SampleType,
+) -> Result<FlatImage> {
+    let Some((_, first)) = channels.first() else {
+        return Err(IoError::unsupported(path, "nothing to write: no channels"));
+    };
+    let window = Window::from_size(first.width(), first.height());
+    let mut list = Vec::with_capacity(channels.len());
+    for (name, plane) in channels {
+        check_channel_name(path, name)?;
+        if plane.size() != first.size() {
+            return Err(IoError::SizeMismatch {
+                path: path.to_owned(),
+                what: format!("channel {name}"),
+                expected_width: first.width(),
+                expected_height: first.height(),
+                found_width: plane.width(),
+                found_height: plane.height(),
+            });
+        }
+        if list.iter().any(|c: &AnyChannel<_>| c.name == Text::new_or_panic(name)) {
+            return Err(IoError::unsupported(path, format!("channel {name} given twice")));
+        }
+        list.push(AnyChannel::new(
+            Text::new_or_panic(name),
+            samples_on_window(plane, window, window, sample_type),
+        ));
+    }
+    let encoding =
+        Encoding { compression: compression.unwrap_or(Compression::Zip).to_exr(), ..Encoding::FAST_LOSSLESS };
+    let layer = Layer::new(
+        (window.width, window.height),
+        LayerAttributes::default(),
+        encoding,
+        AnyChannels::sort(list.into()),
+    );
+    let attributes = exr::meta::header::ImageAttributes::new(layer.absolute_bounds());
+    Ok(FlatImage::from_layers(attributes, vec![layer]))
+}

@@ -1,0 +1,163 @@
+//! PFM (portable float map): `PF` (RGB) or `Pf` (grey) header, width and height, then a scale
+//! whose sign gives the byte order (negative = little-endian), then `f32` rows from the
+//! bottom of the image to the top. Written little-endian with scale `-1`.
+
+use std::io::Write;
+use std::path::Path;
+
+use interaxial_core::{Image, Plane};
+
+use crate::atomic::write_atomically;
+use crate::error::{IoError, Result};
+
+/// The longest header this reader accepts (three short text lines).
+const MAX_HEADER_BYTES: usize = 256;
+
+struct Header {
+    channels: usize,
+    width: usize,
+    height: usize,
+    little_endian: bool,
+    data_offset: usize,
+}
+
+fn decode_error(path: &Path, reason: impl Into<String>) -> IoError {
+    IoError::Decode { path: path.to_owned(), reason: reason.into() }
+}
+
+/// Splits the header into its four whitespace-separated tokens and finds where the samples start
+/// (one whitespace byte after the scale).
+fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
+    let mut tokens = Vec::with_capacity(4);
+    let mut position = 0;
+    while tokens.len() < 4 {
+        while position < bytes.len() && bytes[position].is_ascii_whitespace() {
+            position += 1;
+        }
+        let start = position;
+        while position < bytes.len() && !bytes[position].is_ascii_whitespace() {
+            position += 1;
+        }
+        if start == position || position >= bytes.len().min(MAX_HEADER_BYTES) {
+            return Err(IoError::Truncated { path: path.to_owned(), reason: "incomplete PFM header".into() });
+        }
+        tokens.push(String::from_utf8_lossy(&bytes[start..position]).into_owned());
+    }
+    let channels = match tokens[0].as_str() {
+        "PF" => 3,
+        "Pf" => 1,
+        other => return Err(decode_error(path, format!("not a PFM file (magic {other:?})"))),
+    };
+    let dimension = |token: &str, what: &str| {
+        token
+            .parse::<usize>()
+            .ok()
+            .filter(|&value| value > 0)
+            .ok_or_else(|| decode_error(path, format!("bad PFM {what} {token:?}")))
+    };
+    let width = dimension(&tokens[1], "width")?;
+    let height = dimension(&tokens[2], "height")?;
+    let scale: f32 = tokens[3]
+        .parse()
+        .ok()
+        .filter(|value: &f32| value.is_finite() && *value != 0.0)
+        .ok_or_else(|| decode_error(path, format!("bad PFM scale {:?}", tokens[3])))?;
+    Ok(Header { channels, width, height, little_endian: scale < 0.0, data_offset: position + 1 })
+}
+
+/// Reads a PFM file: one plane for `Pf`, three for `PF`, top row first.
+pub fn read_pfm(path: &Path) -> Result<Image> {
+    let bytes = std::fs::read(path).map_err(|source| IoError::io(path, source))?;
+    let header = parse_header(path, &bytes)?;
+    let samples = header
+        .width
+        .checked_mul(header.height)
+        .and_then(|pixels| pixels.checked_mul(header.channels))
+        .ok_or_else(|| decode_error(path, "PFM size overflows"))?;
+    let expected = samples.checked_mul(4).and_then(|n| n.checked_add(header.data_offset));
+    if expected.is_none_or(|expected| bytes.len() < expected) {
+        return Err(IoError::Truncated {
+            path: path.to_owned(),
+            reason: format!(
+                "a {}x{} PFM with {} channel(s) needs {} bytes of samples, the file has {}",
+                header.width,
+                header.height,
+                header.channels,
+                samples.saturating_mul(4),
+                bytes.len().saturating_sub(header.data_offset)
+            ),
+        });
+    }
+    let data = &bytes[header.data_offset..];
+    let sample = |index: usize| {
+        let raw: [u8; 4] = data[index * 4..index * 4 + 4].try_into().expect("4 bytes");
+        if header.little_endian { f32::from_le_bytes(raw) } else { f32::from_be_bytes(raw) }
+    };
+    let (width, height, channels) = (header.width, header.height, header.channels);
+    let planes = (0..channels)
+        .map(|c| Plane::from_fn(width, height, |x, y| sample(((height - 1 - y) * width + x) * channels + c)))
+        .collect();
+    Image::from_planes(planes).map_err(|source| IoError::Core { path: path.to_owned(), source })
+}
+
+/// Writes a 1- or 3-channel image as PFM (little-endian), atomically.
+pub fn write_pfm(path: &Path, image: &Image) -> Result<()> {
+    let channels = image.channels();
+    let magic = match channels {
+        1 => "Pf",
+        3 => "PF",
+        other => {
+            return Err(IoError::unsupported(path, format!("PFM holds 1 or 3 channels, not {other}")));
+        }
+    };
+    let (width, height) = image.size();
+    let mut bytes = Vec::with_capacity(32 + width * height * channels * 4);
+    bytes.extend_from_slice(format!("{magic}\n{width} {height}\n-1.0\n").as_bytes());
+    for y in (0..height).rev() {
+        for x in 0..width {
+            for plane in image.planes() {
+                bytes.extend_from_slice(&plane.get(x, y).to_le_bytes());
+            }
+        }
+    }
+    write_atomically(path, |out| out.write_all(&bytes).map_err(|source| IoError::io(path, source)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_is_exact_and_rows_are_bottom_up() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("d.pfm");
+        let image = Image::from_fn(3, 2, 1, |_, x, y| (10 * y + x) as f32 + 0.25);
+        write_pfm(&path, &image).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let data_start = bytes.len() - 6 * 4;
+        // The first stored row is the bottom one (y = 1).
+        assert_eq!(f32::from_le_bytes(bytes[data_start..data_start + 4].try_into().unwrap()), 10.25);
+        assert_eq!(read_pfm(&path).unwrap(), image);
+    }
+
+    #[test]
+    fn big_endian_files_are_read() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("be.pfm");
+        let mut bytes = b"Pf\n2 1\n1.0\n".to_vec();
+        bytes.extend_from_slice(&1.5f32.to_be_bytes());
+        bytes.extend_from_slice(&(-2.0f32).to_be_bytes());
+        std::fs::write(&path, bytes).unwrap();
+        assert_eq!(read_pfm(&path).unwrap().plane(0).data(), &[1.5, -2.0]);
+    }
+
+    #[test]
+    fn truncated_files_are_refused_before_allocating() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("t.pfm");
+        std::fs::write(&path, b"PF\n100000 100000\n-1.0\n\0\0\0\0").unwrap();
+        let err = read_pfm(&path).unwrap_err();
+        assert!(matches!(err, IoError::Truncated { .. }), "{err}");
+        assert!(err.to_string().contains("t.pfm"), "{err}");
+    }
+}
