@@ -5,4 +5,5 @@
 
 mod core_stages;
 mod graph;
+mod matcher;
 mod support;

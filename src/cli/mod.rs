@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod demo;
+mod eval;
 mod nodes;
 mod run;
 mod stage;
@@ -32,6 +33,8 @@ enum Command {
     Nodes(nodes::NodesArgs),
     /// Run one node on files.
     Stage(stage::StageArgs),
+    /// Measure the pipeline against real captured views (PSNR/SSIM tables).
+    Eval(eval::EvalArgs),
 }
 
 /// A mistake on the command line (exit code 2), as opposed to a failure while working.
@@ -54,5 +57,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(args) => run::main(args),
         Command::Nodes(args) => nodes::main(args),
         Command::Stage(args) => stage::main(args),
+        Command::Eval(args) => eval::run(args),
     }
 }
