@@ -328,3 +328,204 @@ fn nodes_run_once_per_frame_and_compare_reaches_the_report() {
     let json = serde_json::to_value(&outcome.report).unwrap();
     assert!(json["nodes"]["clean"]["total_ms"].as_f64().unwrap() >= 0.0, "{json}");
 }
+
+// ---- Examples and frame sequences, on small generated data in temporary folders ----
+
+const WIDTH: usize = 64;
+const HEIGHT: usize = 40;
+
+fn example(name: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").join(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|err| panic!("{}: {err}", path.display()))
+}
+
+/// Checks `text` as if it were a pipeline file in `dir`.
+fn load_in(dir: &Path, text: &str, frames: Option<&str>) -> Graph {
+    let catalog = Catalog::builtin();
+    let options = LoadOptions { catalog: &catalog, overrides: &[], frames };
+    pipeline::parse(text, "example.toml", dir, options).unwrap_or_else(|err| panic!("{err}"))
+}
+
+fn run_in(graph: &Graph, keep_going: bool) -> run::RunOutcome {
+    let plan = plan::plan(graph, &[], false).unwrap();
+    run::run(graph, &plan, &RunOptions { threads: Some(1), keep_going }, &Silent).unwrap()
+}
+
+fn scene() -> SyntheticScene {
+    SyntheticScene::new(WIDTH, HEIGHT).unwrap()
+}
+
+fn write_png_pair(dir: &Path) {
+    std::fs::create_dir_all(dir.join("plates")).unwrap();
+    let options = interaxial_io::WriteOptions::default();
+    interaxial_io::write_image(&dir.join("plates/left.png"), &scene().left(), &options).unwrap();
+    interaxial_io::write_image(&dir.join("plates/right.png"), &scene().right(), &options).unwrap();
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|entries| entries.map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect())
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+#[test]
+fn example_stereo_pair_runs_the_full_pipeline() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png_pair(dir.path());
+    let graph = load_in(dir.path(), &example("stereo_pair.toml"), None);
+    let outcome = run_in(&graph, false);
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    let written = interaxial_io::read_image(&dir.path().join("out/right_new.exr")).unwrap();
+    assert_eq!((written.size(), written.channels()), ((WIDTH, HEIGHT), 3));
+    assert_eq!(files_in(&dir.path().join("out")), ["confidence.exr", "right_new.exr"]);
+    let ran: Vec<_> = outcome.report.frames[0].nodes.iter().map(|n| n.node.as_str()).collect();
+    assert!(ran.contains(&"disp") && ran.contains(&"clean"), "{ran:?}");
+}
+
+#[test]
+fn example_given_disparities_never_runs_a_matcher() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join("plates")).unwrap();
+    let scene = scene();
+    let zeros = interaxial_core::Plane::zeros(WIDTH, HEIGHT);
+    let disparity = interaxial_io::NukeDisparity {
+        d_l: scene.disparity_left(),
+        d_r: scene.disparity_right(),
+        dy_l: zeros.clone(),
+        dy_r: zeros,
+    };
+    let plate = dir.path().join("plates/shot010_disparity.exr");
+    let options = interaxial_io::StereoWriteOptions::default();
+    interaxial_io::write_stereo(&plate, &scene.left(), &scene.right(), Some(&disparity), &options).unwrap();
+
+    let graph = load_in(dir.path(), &example("given_disparities.toml"), None);
+    assert!(graph.nodes.iter().all(|node| node.declaration().type_name != "match"));
+    let outcome = run_in(&graph, false);
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    let frame = interaxial_io::read_stereo_frame(
+        &dir.path().join("out/shot010_new.exr"),
+        &interaxial_io::StereoReadOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(frame.left.size(), (WIDTH, HEIGHT));
+    // The given disparities, read back from the plate, drive the maps: the written view is the
+    // core's result on the plate's own data (up to the f16 storage of the output).
+    let plate =
+        interaxial_io::read_stereo_frame(&plate, &interaxial_io::StereoReadOptions::default()).unwrap();
+    let given = plate.disparity.as_ref().unwrap();
+    let maps = backward_maps(&given.d_l, &given.d_r, &BackwardMapParams::DEFAULT).unwrap();
+    let view = synthesize(&plate.left, &plate.right, &maps).unwrap();
+    let map = confidence(&view.image, &plate.left, &plate.right, &maps, &ConfidenceParams::DEFAULT).unwrap();
+    let expected = diffuse(&view.image, &map, &DiffusionParams::DEFAULT).unwrap().image;
+    for (written, expected) in frame.right.planes().iter().zip(expected.planes()) {
+        for (a, b) in written.data().iter().zip(expected.data()) {
+            assert!((a - b).abs() <= b.abs().max(1.0) / 1024.0, "{a} vs {b}");
+        }
+    }
+    assert_eq!(frame.left, plate.left, "the left view is written unchanged");
+}
+
+fn write_sequence(dir: &Path, frames: &[i64]) {
+    std::fs::create_dir_all(dir.join("plates")).unwrap();
+    let options = interaxial_io::WriteOptions::default();
+    let scene = scene();
+    for frame in frames {
+        for (view, image) in [("left", scene.left()), ("right", scene.right())] {
+            let path = dir.join(format!("plates/shot010_{view}.{frame}.exr"));
+            interaxial_io::write_image(&path, &image, &options).unwrap();
+        }
+    }
+}
+
+#[test]
+fn example_sequence_writes_one_file_per_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    write_sequence(dir.path(), &[1001, 1002, 1003]);
+    let graph = load_in(dir.path(), &example("sequence.toml"), None);
+    let plan = plan::plan(&graph, &[], false).unwrap();
+    let outcome =
+        run::run(&graph, &plan, &RunOptions { threads: Some(2), keep_going: false }, &Silent).unwrap();
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    assert_eq!(
+        files_in(&dir.path().join("out")),
+        ["shot010_right.1001.exr", "shot010_right.1002.exr", "shot010_right.1003.exr"]
+    );
+    assert_eq!(outcome.report.nodes["disp"].frames, 3);
+}
+
+#[test]
+fn a_missing_frame_stops_the_run_and_names_frame_and_node() {
+    let dir = tempfile::tempdir().unwrap();
+    write_sequence(dir.path(), &[1001, 1003]);
+    let graph = load_in(dir.path(), &example("sequence.toml"), None);
+    let outcome = run_in(&graph, false);
+    assert!(!outcome.ok());
+    let error = outcome.first_error.as_ref().unwrap();
+    assert_eq!((error.frame, error.node.as_str()), (Some(1002), "plate"));
+    assert!(error.message.contains("shot010_left.1002.exr"), "{error}");
+    assert_eq!((outcome.report.frames_failed, outcome.report.frames_not_run), (1, 1));
+    assert_eq!(files_in(&dir.path().join("out")), ["shot010_right.1001.exr"]);
+}
+
+#[test]
+fn keep_going_records_the_missing_frame_and_runs_the_others() {
+    let dir = tempfile::tempdir().unwrap();
+    write_sequence(dir.path(), &[1001, 1003]);
+    let graph = load_in(dir.path(), &example("sequence.toml"), None);
+    let outcome = run_in(&graph, true);
+    assert!(!outcome.ok(), "a failed frame must still fail the run");
+    assert_eq!((outcome.report.frames_failed, outcome.report.frames_not_run), (1, 0));
+    assert_eq!(files_in(&dir.path().join("out")), ["shot010_right.1001.exr", "shot010_right.1003.exr"]);
+    let failed = &outcome.report.frames[1];
+    assert_eq!((failed.frame, failed.ok), (Some(1002), false));
+    let json = serde_json::to_value(&outcome.report).unwrap();
+    assert_eq!(json["frames"][1]["error"]["node"], "plate", "{json}");
+}
+
+#[test]
+fn a_failing_frame_leaves_no_output_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png_pair(dir.path());
+    // The first write succeeds; the second cannot (disparity maps do not go to JPEG): the
+    // frame fails and the first write's file must not appear either.
+    let text = format!(
+        "{}\n[nodes.bad]\ntype = \"write\"\nimage = \"disp.disparity_left\"\npath = \"out/disparity.jpg\"\n",
+        example("stereo_pair.toml")
+    );
+    let graph = load_in(dir.path(), &text, None);
+    let outcome = run_in(&graph, false);
+    let error = outcome.first_error.as_ref().expect("the frame should fail");
+    assert_eq!(error.node, "bad");
+    assert!(error.message.contains("disparity.jpg"), "{error}");
+    assert_eq!(files_in(&dir.path().join("out")), Vec::<String>::new(), "no output, no temporary file");
+}
+
+#[test]
+fn example_confidence_only_explains_that_diffusion_is_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png_pair(dir.path());
+    let graph = load_in(dir.path(), &example("confidence_only.toml"), None);
+    let plan = plan::plan(&graph, &[], false).unwrap();
+    let text = plan::explain(&graph, &plan, None);
+    let clean = text.lines().find(|l| l.contains(" clean ")).unwrap_or_else(|| panic!("{text}"));
+    assert!(clean.trim_start().starts_with("skip") && clean.contains("not needed by any output"), "{text}");
+    let outcome = run::run(&graph, &plan, &RunOptions::default(), &Silent).unwrap();
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    assert!(outcome.report.frames[0].nodes.iter().all(|n| n.node != "clean"));
+    let map = interaxial_io::read_map(&dir.path().join("out/confidence.exr"), "confidence").unwrap();
+    assert!(map.data().iter().all(|c| (0.0..=1.0).contains(c)));
+    assert!(map.data().iter().any(|&c| c > 0.0));
+}
+
+#[test]
+fn frame_patterns_need_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = example("sequence.toml").replace("frames = \"1001-1003\"", "");
+    let graph = load_in(dir.path(), &text, None);
+    let err = plan::plan(&graph, &[], false).unwrap_err();
+    assert!(err.to_string().contains("frame placeholder"), "{err}");
+    let graph = load_in(dir.path(), &text, Some("7"));
+    assert!(plan::plan(&graph, &[], false).is_ok());
+}
