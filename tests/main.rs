@@ -3,6 +3,7 @@
 //! Tests that need the shared real data (`../shared/data` beside the checkout, or the folder
 //! named by `INTERAXIAL_SHARED_DATA`) find it through [`support::shared_data`].
 
+mod cli;
 mod core_stages;
 mod graph;
 mod matcher;

@@ -1,0 +1,255 @@
+//! The `interaxial` command: exit codes (0 success, 2 usage, 1 failure), messages naming the
+//! file at fault, and the subcommands that share the pipeline runner.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use interaxial_core::scene::SyntheticScene;
+
+fn interaxial(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_interaxial")).args(args).current_dir(dir).output().unwrap()
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+/// A small left/right PNG pair in `dir`, and its exact middle view.
+fn pair(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
+    let scene = SyntheticScene::new(48, 32).unwrap();
+    let options = interaxial_io::WriteOptions::default();
+    let files = [dir.join("l.png"), dir.join("r.png"), dir.join("gt.png")];
+    interaxial_io::write_image(&files[0], &scene.left(), &options).unwrap();
+    interaxial_io::write_image(&files[1], &scene.right(), &options).unwrap();
+    interaxial_io::write_image(&files[2], &scene.view(0.5).unwrap(), &options).unwrap();
+    let [left, right, gt] = files;
+    (left, right, gt)
+}
+
+#[test]
+fn usage_errors_exit_with_2() {
+    let dir = tempfile::tempdir().unwrap();
+    for args in [
+        &["run"][..],
+        &["frobnicate"],
+        &["nodes", "no_such_type"],
+        &["run", "x.toml", "--set", "novalue"],
+        &["synth", "--left", "l.png", "--right", "r.png", "--alpha", "0.5", "--out", "o.exr"],
+        &["demo", "--size", "big"],
+        &["stage", "diffuse", "--in", "image=a.exr", "--out", "image=b.exr"],
+    ] {
+        let output = interaxial(args, dir.path());
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {}", stderr(&output));
+        assert!(!stderr(&output).is_empty(), "{args:?}");
+    }
+    let help = interaxial(&["--help"], dir.path());
+    assert_eq!(help.status.code(), Some(0));
+}
+
+#[test]
+fn nodes_documents_every_declared_type() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = interaxial(&["nodes"], dir.path());
+    assert_eq!(output.status.code(), Some(0));
+    let text = stdout(&output);
+    for declaration in interaxial_graph::registry() {
+        assert!(text.contains(&format!("{} — {}", declaration.type_name, declaration.label)), "{text}");
+        for param in declaration.params.iter() {
+            assert!(text.contains(param.name.as_ref()), "{}.{}", declaration.type_name, param.name);
+        }
+    }
+    let one = stdout(&interaxial(&["nodes", "backward_maps"], dir.path()));
+    assert!(
+        one.contains("alpha") && one.contains("in [0, 1], default 0.5") && !one.contains("diffuse —"),
+        "{one}"
+    );
+}
+
+#[test]
+fn a_bad_pipeline_exits_1_with_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.toml"), "[nodes.a]\ntype = \"scene\"\nwidth = -5\n").unwrap();
+    let output = interaxial(&["run", "bad.toml"], dir.path());
+    assert_eq!(output.status.code(), Some(1));
+    assert!(
+        stderr(&output).contains("bad.toml:3:9: node `a`: parameter `width` = -5 is out of range"),
+        "{}",
+        stderr(&output)
+    );
+    let missing = interaxial(&["run", "missing.toml"], dir.path());
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("missing.toml"), "{}", stderr(&missing));
+}
+
+#[test]
+fn synth_names_the_missing_file_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (left, _, _) = pair(dir.path());
+    let args =
+        ["synth", "--left", left.to_str().unwrap(), "--right", "nope.png", "--match", "--max-disp", "8"];
+    let output = interaxial(
+        &[&args[..], &["--alpha", "0.5", "--out", "o.exr", "--json", "r.json"]].concat(),
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(1));
+    let message = stderr(&output);
+    assert!(message.contains("nope.png") && message.contains("read_right"), "{message}");
+    assert!(!dir.path().join("o.exr").exists() && !dir.path().join("r.json").exists());
+}
+
+#[test]
+fn synth_refuses_a_damaged_disparity_file_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let (left, right, _) = pair(dir.path());
+    std::fs::write(dir.path().join("dl.pfm"), b"Pf\n48 32\n-1.0\n\x00\x00").unwrap();
+    let output = interaxial(
+        &[
+            "synth",
+            "--left",
+            left.to_str().unwrap(),
+            "--right",
+            right.to_str().unwrap(),
+            "--disp-left",
+            "dl.pfm",
+            "--disp-right",
+            "dl.pfm",
+            "--alpha",
+            "0.5",
+            "--out",
+            "o.exr",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(1));
+    assert!(stderr(&output).contains("dl.pfm"), "{}", stderr(&output));
+    assert!(!dir.path().join("o.exr").exists());
+}
+
+#[test]
+fn synth_writes_its_outputs_and_json_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let (left, right, gt) = pair(dir.path());
+    let output = interaxial(
+        &[
+            "synth",
+            "--left",
+            left.to_str().unwrap(),
+            "--right",
+            right.to_str().unwrap(),
+            "--match",
+            "--max-disp",
+            "8",
+            "--alpha",
+            "0.5",
+            "--out",
+            "out.exr",
+            "--raw",
+            "raw.exr",
+            "--confidence",
+            "c.exr",
+            "--gt",
+            gt.to_str().unwrap(),
+            "--json",
+            "report.json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    for file in ["out.exr", "raw.exr", "c.exr"] {
+        assert!(dir.path().join(file).is_file(), "{file}");
+    }
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("report.json")).unwrap()).unwrap();
+    for key in ["match", "backward_maps", "synthesize", "confidence", "diffuse", "read", "write"] {
+        assert!(report["timings_ms"][key].as_f64().is_some(), "{key}: {report}");
+    }
+    let fraction = report["confidence_nonzero_fraction"].as_f64().unwrap();
+    assert!(fraction > 0.0 && fraction <= 0.05 + 1e-9, "{fraction}");
+    let before = report["psnr"]["before"].as_f64().unwrap();
+    assert!(before > 15.0, "{report}");
+    assert!(report["ssim"]["after"].as_f64().unwrap() <= 1.0);
+}
+
+#[test]
+fn stage_runs_one_node_on_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let (left, right, _) = pair(dir.path());
+    let (l, r) = (format!("left={}", left.display()), format!("right={}", right.display()));
+    let output = interaxial(
+        &[
+            "stage",
+            "match",
+            "--in",
+            &l,
+            "--in",
+            &r,
+            "--set",
+            "max_disparity=8",
+            "--out",
+            "disparity_left=dl.pfm",
+        ],
+        dir.path(),
+    );
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let map = interaxial_io::read_map(&dir.path().join("dl.pfm"), "").unwrap();
+    assert_eq!(map.size(), (48, 32));
+    assert!(map.data().iter().all(|d| (0.0..=8.0).contains(d)), "disparities within the search range");
+    let bad = interaxial(
+        &["stage", "match", "--in", &l, "--in", &r, "--set", "window=4", "--out", "disparity_left=x.pfm"],
+        dir.path(),
+    );
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(stderr(&bad).contains("window"), "{}", stderr(&bad));
+}
+
+#[test]
+fn run_explains_and_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = "[nodes.scene]\ntype = \"scene\"\nwidth = 32\nheight = 24\n\
+                [nodes.maps]\ntype = \"backward_maps\"\ndisparity_left = \"scene.disparity_left\"\ndisparity_right = \"scene.disparity_right\"\n\
+                [nodes.view]\ntype = \"synthesize\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmaps = \"maps.maps\"\n\
+                [nodes.check]\ntype = \"compare\"\nimage = \"view.image\"\nreference = \"scene.view\"\n";
+    std::fs::write(dir.path().join("g.toml"), text).unwrap();
+    let explain = interaxial(&["run", "g.toml", "--explain", "--set", "maps.alpha=0"], dir.path());
+    assert_eq!(explain.status.code(), Some(0), "{}", stderr(&explain));
+    let plan = stdout(&explain);
+    assert!(plan.lines().any(|l| l.trim_start().starts_with("skip") && l.contains("maps")), "{plan}");
+    assert!(!dir.path().join("run.json").exists());
+    let run = interaxial(&["run", "g.toml", "--report", "run.json", "--threads", "2"], dir.path());
+    assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("run.json")).unwrap()).unwrap();
+    assert!(report["frames"][0]["metrics"]["check"]["psnr"].as_f64().unwrap() > 20.0, "{report}");
+    assert_eq!(report["threads"], 2);
+}
+
+#[test]
+fn run_exit_code_says_whether_a_frame_failed() {
+    let dir = tempfile::tempdir().unwrap();
+    let options = interaxial_io::WriteOptions::default();
+    let image = SyntheticScene::new(16, 8).unwrap().left();
+    for frame in [1, 3] {
+        interaxial_io::write_image(&dir.path().join(format!("in.{frame}.png")), &image, &options).unwrap();
+    }
+    let text = "frames = \"1-3\"\n[nodes.in]\ntype = \"read\"\npath = \"in.#.png\"\n\
+                [nodes.out]\ntype = \"write\"\nimage = \"in.image\"\npath = \"out.#.exr\"\n";
+    std::fs::write(dir.path().join("copy.toml"), text).unwrap();
+    let stop = interaxial(&["run", "copy.toml", "--threads", "1"], dir.path());
+    assert_eq!(stop.status.code(), Some(1));
+    assert!(
+        stderr(&stop).contains("frame 2, node `in`") && stderr(&stop).contains("in.2.png"),
+        "{}",
+        stderr(&stop)
+    );
+    assert!(!dir.path().join("out.3.exr").exists());
+    let go_on = interaxial(&["run", "copy.toml", "--keep-going", "--report", "r.json"], dir.path());
+    assert_eq!(go_on.status.code(), Some(1));
+    assert!(dir.path().join("out.1.exr").exists() && dir.path().join("out.3.exr").exists());
+    assert!(!dir.path().join("out.2.exr").exists());
+    let ok = interaxial(&["run", "copy.toml", "--frames", "1,3"], dir.path());
+    assert_eq!(ok.status.code(), Some(0), "{}", stderr(&ok));
+}
