@@ -202,7 +202,7 @@ fn stage_runs_one_node_on_files() {
         &["stage", "match", "--in", &l, "--in", &r, "--set", "window=4", "--out", "disparity_left=x.pfm"],
         dir.path(),
     );
-    assert_eq!(bad.status.code(), Some(1));
+    assert_eq!(bad.status.code(), Some(2), "an even window is refused as a usage error");
     assert!(stderr(&bad).contains("window"), "{}", stderr(&bad));
 }
 
@@ -252,4 +252,33 @@ fn run_exit_code_says_whether_a_frame_failed() {
     assert!(!dir.path().join("out.2.exr").exists());
     let ok = interaxial(&["run", "copy.toml", "--frames", "1,3"], dir.path());
     assert_eq!(ok.status.code(), Some(0), "{}", stderr(&ok));
+}
+
+#[test]
+fn the_readme_node_reference_is_the_generated_one() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let (_, rest) = readme.split_once("<!-- nodes:begin -->\n").expect("README has a node reference");
+    let (copy, _) = rest.split_once("<!-- nodes:end -->").unwrap();
+    let generated = stdout(&interaxial(&["nodes", "--markdown"], root));
+    assert!(
+        copy == generated,
+        "README.md's node reference is out of date: replace it with `interaxial nodes --markdown`"
+    );
+}
+
+#[test]
+fn option_mistakes_in_a_good_pipeline_are_usage_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("g.toml"), "[nodes.s]\ntype = \"scene\"\n[nodes.c]\ntype = \"compare\"\nimage = \"s.left\"\nreference = \"s.view\"\n").unwrap();
+    for args in [
+        &["--set", "s.widht=3"][..],
+        &["--set", "s.width=0"],
+        &["--output", "s.nothing"],
+        &["--frames", "3-1"],
+    ] {
+        let output = interaxial(&[&["run", "g.toml"][..], args].concat(), dir.path());
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {}", stderr(&output));
+        assert!(stderr(&output).contains(args[0]), "{args:?}: {}", stderr(&output));
+    }
 }

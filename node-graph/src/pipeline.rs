@@ -171,6 +171,7 @@ struct Written {
     params: Params,
     references: Vec<(String, String, String, Range<usize>)>,
     param_spans: BTreeMap<String, Range<usize>>,
+    overridden: BTreeMap<String, Origin>,
 }
 
 struct Checker<'t> {
@@ -294,6 +295,7 @@ impl<'t> Checker<'t> {
             params: Params::default(),
             references: Vec::new(),
             param_spans: BTreeMap::new(),
+            overridden: BTreeMap::new(),
         };
         let DeValue::Table(table) = value.get_ref() else {
             self.error_at(
@@ -421,7 +423,10 @@ impl<'t> Checker<'t> {
                 .map_err(|why| (ErrorKind::BadParameter, why))
                 .and_then(|value| check_param(param, &value).map(|()| value));
             match checked {
-                Ok(value) => node.params.insert(item.param.clone(), value),
+                Ok(value) => {
+                    node.params.insert(item.param.clone(), value);
+                    node.overridden.insert(item.param.clone(), origin);
+                }
                 Err((kind, why)) => self.error(kind, origin, format!("node `{}`: {why}", item.node)),
             }
         }
@@ -529,11 +534,13 @@ impl<'t> Checker<'t> {
                 );
             }
             if let Err(problem) = kind.check_params(&node.params) {
-                let origin = problem
-                    .param
-                    .as_ref()
-                    .and_then(|param| node.param_spans.get(param))
-                    .map_or_else(|| node.origin.clone(), |span| self.origin(span.clone()));
+                let param = problem.param.as_ref();
+                let origin = match param.and_then(|param| node.overridden.get(param)) {
+                    Some(option) => option.clone(),
+                    None => param
+                        .and_then(|param| node.param_spans.get(param))
+                        .map_or_else(|| node.origin.clone(), |span| self.origin(span.clone())),
+                };
                 self.error(
                     ErrorKind::BadParameter,
                     origin,

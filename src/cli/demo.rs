@@ -12,7 +12,7 @@ use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::{self, LoadOptions};
 
 use super::UsageError;
-use super::run::{Job, execute, finish, parse_overrides};
+use super::run::{Job, execute, finish, graph_error, parse_overrides};
 use super::synth::metric;
 
 /// Arguments of `interaxial demo`.
@@ -114,7 +114,7 @@ pub fn main(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
     let cwd = std::env::current_dir()?;
     let text = pipeline_text(width, height, args.alpha, max_disparity, &args.out);
-    let graph = pipeline::parse(text.as_str(), "interaxial demo", &cwd, options)?;
+    let graph = pipeline::parse(text.as_str(), "interaxial demo", &cwd, options).map_err(graph_error)?;
     let job = Job { explain: args.explain, report: args.report.clone(), quiet: true, ..Job::default() };
     let Some(outcome) = execute(&graph, &job)? else { return Ok(ExitCode::SUCCESS) };
     if outcome.ok() {

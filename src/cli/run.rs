@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use interaxial_graph::error::{GraphError, Origin};
 use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::{self, Graph, LoadError, LoadOptions, Override};
 use interaxial_graph::plan::{self, Plan};
@@ -51,7 +52,7 @@ pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
     let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: args.frames.as_deref() };
     let graph = match pipeline::load(&args.graph, options) {
         Ok(graph) => graph,
-        Err(LoadError::Graph(err)) => return Err(anyhow::Error::new(err)),
+        Err(LoadError::Graph(err)) => return Err(graph_error(err)),
         Err(err) => return Err(err.into()),
     };
     let job = Job {
@@ -64,6 +65,12 @@ pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
     };
     let Some(outcome) = execute(&graph, &job)? else { return Ok(ExitCode::SUCCESS) };
     finish(&outcome)
+}
+
+/// A pipeline error; one caused only by command-line options is a usage error.
+pub fn graph_error(err: GraphError) -> anyhow::Error {
+    let from_options = err.diagnostics.iter().all(|d| matches!(d.origin, Origin::CommandLine(_)));
+    if from_options { UsageError(err.to_string()).into() } else { err.into() }
 }
 
 /// `--set` texts as overrides; a malformed one is a usage error.
@@ -93,7 +100,7 @@ pub struct Job {
 
 /// Plans and runs (or explains) `graph`. `None` when it only explained.
 pub fn execute(graph: &Graph, job: &Job) -> anyhow::Result<Option<RunOutcome>> {
-    let plan: Plan = plan::plan(graph, &job.requested, job.with_sinks)?;
+    let plan: Plan = plan::plan(graph, &job.requested, job.with_sinks).map_err(graph_error)?;
     if job.explain {
         let frame = graph.frames.as_ref().and_then(|range| range.frames().first().copied());
         print!("{}", plan::explain(graph, &plan, frame));

@@ -10,7 +10,7 @@ use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::{self, LoadOptions, Override};
 
 use super::UsageError;
-use super::run::{Job, execute, finish, parse_overrides};
+use super::run::{Job, execute, finish, graph_error, parse_overrides};
 
 /// Arguments of `interaxial stage`.
 #[derive(Debug, Args)]
@@ -124,7 +124,7 @@ pub fn main(args: StageArgs) -> anyhow::Result<ExitCode> {
     let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
     let cwd = std::env::current_dir()?;
     let name = format!("interaxial stage {}", declaration.type_name);
-    let graph = pipeline::parse(text.as_str(), &name, &cwd, options)?;
+    let graph = pipeline::parse(text.as_str(), &name, &cwd, options).map_err(graph_error)?;
     let job = Job { explain: args.explain, quiet: true, ..Job::default() };
     let Some(outcome) = execute(&graph, &job)? else { return Ok(ExitCode::SUCCESS) };
     for frame in &outcome.report.frames {

@@ -13,7 +13,7 @@ use interaxial_graph::run::RunReport;
 use interaxial_graph::value::Value;
 use serde::Serialize;
 
-use super::run::{Job, execute, finish, parse_overrides, write_atomically};
+use super::run::{Job, execute, finish, graph_error, parse_overrides, write_atomically};
 
 /// Arguments of `interaxial synth`.
 #[derive(Debug, Args)]
@@ -186,7 +186,8 @@ pub fn main(args: SynthArgs) -> anyhow::Result<ExitCode> {
     let catalog = Catalog::builtin();
     let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
     let cwd = std::env::current_dir()?;
-    let graph = pipeline::parse(pipeline_text(&args).as_str(), "interaxial synth", &cwd, options)?;
+    let graph = pipeline::parse(pipeline_text(&args).as_str(), "interaxial synth", &cwd, options)
+        .map_err(graph_error)?;
     let job = Job {
         requested: vec!["confidence.confidence".into()],
         with_sinks: true,
