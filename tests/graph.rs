@@ -529,3 +529,31 @@ fn frame_patterns_need_frames() {
     let graph = load_in(dir.path(), &text, Some("7"));
     assert!(plan::plan(&graph, &[], false).is_ok());
 }
+
+#[test]
+fn a_repeated_node_runs_once_per_frame() {
+    // Two chains that each match the same pair with the same parameters.
+    let text = format!(
+        "{CHAIN}\n[nodes.disp_a]\ntype = \"match\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmax_disparity = 10\n\
+         [nodes.disp_b]\ntype = \"match\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmax_disparity = 10\n\
+         [nodes.maps_a]\ntype = \"backward_maps\"\ndisparity_left = \"disp_a.disparity_left\"\ndisparity_right = \"disp_a.disparity_right\"\n\
+         [nodes.maps_b]\ntype = \"backward_maps\"\ndisparity_left = \"disp_b.disparity_left\"\ndisparity_right = \"disp_b.disparity_right\"\nalpha = 0.25\n"
+    );
+    let graph = parse(&text);
+    let requested = ["maps_a.maps".to_owned(), "maps_b.maps".to_owned(), "disp_b.disparity_left".to_owned()];
+    let plan = plan::plan(&graph, &requested, false).unwrap();
+    let Action::Skip { reason } = step(&graph, &plan, "disp_b") else { panic!("{:?}", plan.steps) };
+    assert!(reason.contains("as `disp_a`"), "{reason}");
+    assert_eq!(step(&graph, &plan, "maps_b"), &Action::Run, "different alpha: not a repeat");
+    let outcome = run::run(&graph, &plan, &RunOptions::default(), &Silent).unwrap();
+    let ran: Vec<_> = outcome.report.frames[0].nodes.iter().map(|n| n.node.as_str()).collect();
+    assert_eq!(ran.iter().filter(|name| name.starts_with("disp")).count(), 1, "{ran:?}");
+    let Some(Value::Disparity(plane)) = outcome.outputs.get("disp_b.disparity_left") else { panic!() };
+    assert_eq!(plane.size(), (48, 32));
+    let (Some(Value::BackwardMaps(a)), Some(Value::BackwardMaps(b))) =
+        (outcome.outputs.get("maps_a.maps"), outcome.outputs.get("maps_b.maps"))
+    else {
+        panic!("{:?}", outcome.outputs.keys())
+    };
+    assert_eq!((a.alpha, b.alpha), (0.5, 0.25));
+}

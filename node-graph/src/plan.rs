@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 
 use crate::error::{Diagnostic, ErrorKind, GraphError, Origin};
 use crate::node::{Decision, Fact, PlanInput, Shortcut};
-use crate::pipeline::Graph;
+use crate::pipeline::{Graph, Source};
 
 /// What happens to one node on every frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -58,8 +58,11 @@ pub struct Plan {
     /// How many downstream reads each `(node, output)` gets on a frame (for freeing
     /// intermediates as soon as their last reader ran). Requested outputs count one more.
     pub readers: BTreeMap<(usize, String), usize>,
-    /// The requested `(node, port)` outputs whose values the run returns.
-    pub requested: Vec<(usize, String)>,
+    /// The requested outputs whose values the run returns: `(node, port, "name.port" asked for)`.
+    pub requested: Vec<(usize, String, String)>,
+    /// Each node's inputs, with a node that repeats an earlier one (same type, parameters and
+    /// inputs) replaced by that earlier node.
+    pub inputs: Vec<BTreeMap<String, Source>>,
 }
 
 impl Plan {
@@ -79,14 +82,15 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
         diagnostics: vec![Diagnostic { kind: ErrorKind::Unconnected, origin, message }],
     };
     let order = topological_order(graph);
+    // 0. A node that repeats an earlier one is not run twice: its readers read the first.
+    let (canonical, inputs) = merge_repeats(graph, &order);
     // 1–2. Facts and decisions, upstream first.
     let mut facts: Vec<BTreeMap<String, Fact>> = vec![BTreeMap::new(); graph.nodes.len()];
     let mut decisions = Vec::with_capacity(graph.nodes.len());
     decisions.resize(graph.nodes.len(), Decision::Run);
     for &index in &order {
         let node = &graph.nodes[index];
-        let input_facts: BTreeMap<String, Fact> = node
-            .inputs
+        let input_facts: BTreeMap<String, Fact> = inputs[index]
             .iter()
             .map(|(port, source)| {
                 (port.clone(), facts[source.node].get(&source.port).copied().unwrap_or_default())
@@ -130,10 +134,11 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
         if graph.nodes[index].declaration().output(port).is_none() {
             return Err(fail(format!("node `{name}` has no output `{port}`"), origin));
         }
+        let index = canonical[index];
         active[index] = true;
         push_unique(&mut demanded[index], port);
         *readers.entry((index, port.to_owned())).or_default() += 1;
-        requested_ports.push((index, port.to_owned()));
+        requested_ports.push((index, port.to_owned(), text.clone()));
     }
     if requested.is_empty() || with_sinks {
         for (index, node) in graph.nodes.iter().enumerate() {
@@ -152,18 +157,19 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
             continue;
         }
         let node = &graph.nodes[index];
+        let node_inputs = &inputs[index];
         let (needs, reason): (Vec<String>, Option<&str>) = match &decisions[index] {
-            Decision::Run => (node.inputs.keys().cloned().collect(), None),
+            Decision::Run => (node_inputs.keys().cloned().collect(), None),
             Decision::Shortcut { needs, reason, .. } => (
                 needs
                     .iter()
-                    .filter(|port| node.inputs.contains_key(**port))
+                    .filter(|port| node_inputs.contains_key(**port))
                     .map(|p| (*p).to_owned())
                     .collect(),
                 Some(reason.as_str()),
             ),
         };
-        for (port, source) in &node.inputs {
+        for (port, source) in node_inputs {
             if needs.contains(port) {
                 active[source.node] = true;
                 push_unique(&mut demanded[source.node], &source.port);
@@ -198,10 +204,9 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
         if !active[index] {
             continue;
         }
-        let node = &graph.nodes[index];
         wave[index] = needed[index]
             .iter()
-            .filter_map(|port| node.inputs.get(port))
+            .filter_map(|port| inputs[index].get(port))
             .map(|source| wave[source.node] + 1)
             .max()
             .unwrap_or(0);
@@ -217,8 +222,14 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
     let steps = (0..graph.nodes.len())
         .map(|index| {
             let action = if !active[index] {
-                let reason =
-                    dropped_by[index].take().unwrap_or_else(|| "not needed by any output".to_owned());
+                let reason = if canonical[index] != index {
+                    format!(
+                        "same type, parameters and inputs as `{}`: its readers use that node's outputs",
+                        graph.nodes[canonical[index]].name
+                    )
+                } else {
+                    dropped_by[index].take().unwrap_or_else(|| "not needed by any output".to_owned())
+                };
                 Action::Skip { reason }
             } else {
                 match &decisions[index] {
@@ -236,7 +247,40 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
             }
         })
         .collect();
-    Ok(Plan { steps, waves, readers, requested: requested_ports })
+    Ok(Plan { steps, waves, readers, requested: requested_ports, inputs })
+}
+
+/// For each node, the first node (in `order`) that repeats it — same type, same parameters,
+/// same inputs after merging — and every node's inputs rewired to those first nodes. Sinks
+/// (files, reports) are never merged.
+fn merge_repeats(graph: &Graph, order: &[usize]) -> (Vec<usize>, Vec<BTreeMap<String, Source>>) {
+    let mut canonical: Vec<usize> = (0..graph.nodes.len()).collect();
+    let mut inputs: Vec<BTreeMap<String, Source>> = vec![BTreeMap::new(); graph.nodes.len()];
+    let mut firsts: Vec<usize> = Vec::new();
+    for &index in order {
+        let node = &graph.nodes[index];
+        inputs[index] = node
+            .inputs
+            .iter()
+            .map(|(port, source)| {
+                (port.clone(), Source { node: canonical[source.node], port: source.port.clone() })
+            })
+            .collect();
+        if node.kind.is_sink() {
+            continue;
+        }
+        let repeat = firsts.iter().copied().find(|&first| {
+            let other = &graph.nodes[first];
+            other.declaration().type_name == node.declaration().type_name
+                && other.params == node.params
+                && inputs[first] == inputs[index]
+        });
+        match repeat {
+            Some(first) => canonical[index] = first,
+            None => firsts.push(index),
+        }
+    }
+    (canonical, inputs)
 }
 
 fn push_unique(list: &mut Vec<String>, item: &str) {
@@ -301,7 +345,7 @@ pub fn explain(graph: &Graph, plan: &Plan, frame: Option<i64>) -> String {
                 .needed_inputs
                 .iter()
                 .filter_map(|port| {
-                    node.inputs
+                    plan.inputs[index]
                         .get(port)
                         .map(|source| format!("{port} ← {}.{}", graph.nodes[source.node].name, source.port))
                 })

@@ -285,12 +285,11 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
         let jobs: Vec<(usize, BTreeMap<String, Value>)> = wave
             .iter()
             .map(|&index| {
-                let node = &graph.nodes[index];
                 let inputs = plan.steps[index]
                     .needed_inputs
                     .iter()
                     .filter_map(|port| {
-                        let source = node.inputs.get(port)?;
+                        let source = plan.inputs[index].get(port)?;
                         let value = values.values.get(&(source.node, source.port.clone()))?;
                         Some((port.clone(), value.clone()))
                     })
@@ -301,9 +300,8 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
         let results: Vec<NodeResult> =
             jobs.into_par_iter().map(|(index, inputs)| run_node(graph, plan, index, frame, inputs)).collect();
         for &index in wave {
-            let node = &graph.nodes[index];
             for port in &plan.steps[index].needed_inputs {
-                if let Some(source) = node.inputs.get(port) {
+                if let Some(source) = plan.inputs[index].get(port) {
                     values.read(&(source.node, source.port.clone()));
                 }
             }
@@ -325,8 +323,8 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
             }
             for (port, value) in result.outputs {
                 let key = (result.index, port);
-                if plan.requested.contains(&key) {
-                    requested.insert(format!("{}.{}", node.name, key.1), value.clone());
+                for (_, _, label) in plan.requested.iter().filter(|(i, p, _)| (*i, p) == (key.0, &key.1)) {
+                    requested.insert(label.clone(), value.clone());
                 }
                 if values.readers.get(&key).is_some_and(|&count| count > 0) {
                     values.values.insert(key, value);
