@@ -557,3 +557,19 @@ fn a_repeated_node_runs_once_per_frame() {
     };
     assert_eq!((a.alpha, b.alpha), (0.5, 0.25));
 }
+
+#[test]
+fn example_synthetic_runs_without_input_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = |text: &str| Override::parse(text).unwrap();
+    let overrides = [set("scene.width=64"), set("scene.height=40"), set("disp.max_disparity=12")];
+    let catalog = Catalog::builtin();
+    let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
+    let graph = pipeline::parse(&example("synthetic.toml"), "synthetic.toml", dir.path(), options).unwrap();
+    let outcome = run_in(&graph, false);
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    let metrics = &outcome.report.frames[0].metrics;
+    let (before, after) = (metrics["before"]["psnr"].unwrap(), metrics["after"]["psnr"].unwrap());
+    assert!(before > 20.0 && after > 20.0, "{before} {after}");
+    assert!(dir.path().join("out/synthetic_right.exr").is_file());
+}

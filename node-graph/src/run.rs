@@ -177,23 +177,33 @@ pub fn run(
     progress.start(frames.len());
     let stop = AtomicBool::new(false);
     let started = Instant::now();
-    let results: Vec<Option<(FrameReport, BTreeMap<String, Value>)>> = pool.install(|| {
-        frames
-            .par_iter()
-            .with_max_len(1)
-            .map(|&frame| {
-                if stop.load(Ordering::SeqCst) {
-                    return None;
-                }
-                let (report, outputs) = run_frame(graph, plan, frame);
-                if !report.ok && !options.keep_going {
-                    stop.store(true, Ordering::SeqCst);
-                }
-                progress.frame_done(&report);
-                Some((report, outputs))
-            })
-            .collect()
-    });
+    // At most one frame per worker is in flight: a frame's intermediates are the memory bound.
+    let in_flight = pool.current_num_threads().max(1);
+    let mut results: Vec<Option<(FrameReport, BTreeMap<String, Value>)>> = Vec::with_capacity(frames.len());
+    for batch in frames.chunks(in_flight) {
+        if stop.load(Ordering::SeqCst) {
+            results.extend(batch.iter().map(|_| None));
+            continue;
+        }
+        let batch_results: Vec<_> = pool.install(|| {
+            batch
+                .par_iter()
+                .with_max_len(1)
+                .map(|&frame| {
+                    if stop.load(Ordering::SeqCst) {
+                        return None;
+                    }
+                    let (report, outputs) = run_frame(graph, plan, frame);
+                    if !report.ok && !options.keep_going {
+                        stop.store(true, Ordering::SeqCst);
+                    }
+                    progress.frame_done(&report);
+                    Some((report, outputs))
+                })
+                .collect()
+        });
+        results.extend(batch_results);
+    }
     let frames_not_run = results.iter().filter(|result| result.is_none()).count();
     let mut outputs = BTreeMap::new();
     let mut reports = Vec::new();
