@@ -3,4 +3,5 @@
 //! Tests that need the shared real data (`../shared/data` beside the checkout, or the folder
 //! named by `INTERAXIAL_SHARED_DATA`) find it through [`support::shared_data`].
 
+mod exr_compositing;
 mod support;

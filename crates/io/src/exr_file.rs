@@ -403,6 +403,17 @@ impl ExrFile {
         }))
     }
 
+    /// The channel's stored samples on its data window, row-major, as bit patterns (f16 and
+    /// f32 bits widened to `u32`, u32 as is): for exact comparisons of whole channels,
+    /// including data outside the display window.
+    pub fn sample_bits(&self, info: &ChannelInfo) -> Vec<u32> {
+        match &self.samples(info).sample_data {
+            FlatSamples::F16(samples) => samples.iter().map(|v| u32::from(v.to_bits())).collect(),
+            FlatSamples::F32(samples) => samples.iter().map(|v| v.to_bits()).collect(),
+            FlatSamples::U32(samples) => samples.clone(),
+        }
+    }
+
     /// The channel named `name` (see [`ExrFile::find_by_name`]) as a plane, NaN outside its
     /// data window.
     pub fn map(&self, name: &str) -> Result<Plane> {

@@ -40,7 +40,8 @@ pub enum YAxis {
 }
 
 impl YAxis {
-    /// `+1` or `−1`: the factor turning a stored `.y` into a row offset (rows grow downwards).
+    /// `+1` or `−1`: the factor turning a stored `.y` into a row offset (rows grow downwards),
+    /// and back.
     fn row_sign(self) -> f32 {
         match self {
             Self::Up => -1.0,
@@ -168,7 +169,7 @@ pub fn read_nuke_disparity(file: &ExrFile, y_axis: YAxis) -> Result<Option<NukeD
         d_l: read(Some(right_x), -1.0)?,
         d_r: read(Some(left_x), 1.0)?,
         dy_l: read(find_disparity_channel(file, "disparityR", "y"), row)?,
-        dy_r: read(find_disparity_channel(file, "disparityL", "y"), -row)?,
+        dy_r: read(find_disparity_channel(file, "disparityL", "y"), row)?,
     }))
 }
 
@@ -283,7 +284,7 @@ pub fn write_stereo(
             };
             let planes = [
                 ("disparityL", "x", scaled(&disparity.d_r, 1.0)),
-                ("disparityL", "y", scaled(&disparity.dy_r, -row)),
+                ("disparityL", "y", scaled(&disparity.dy_r, row)),
                 ("disparityR", "x", scaled(&disparity.d_l, -1.0)),
                 ("disparityR", "y", scaled(&disparity.dy_l, row)),
             ];
