@@ -3,5 +3,7 @@
 //! Tests that need the shared real data (`../shared/data` beside the checkout, or the folder
 //! named by `INTERAXIAL_SHARED_DATA`) find it through [`support::shared_data`].
 
+mod core_stages;
 mod exr_compositing;
+mod matcher;
 mod support;
