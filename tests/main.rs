@@ -5,5 +5,6 @@
 
 mod core_stages;
 mod exr_compositing;
+mod io_errors;
 mod matcher;
 mod support;
