@@ -115,6 +115,22 @@ pub fn check_finite(path: &Path, what: &str, plane: &Plane) -> Result<()> {
     })
 }
 
+/// Errors unless `found` (width, height) is `expected`: for inputs that must share a pixel grid
+/// (a view and its disparity, frames of a sequence); `what` names the data in the message.
+pub fn check_size(path: &Path, what: &str, found: (usize, usize), expected: (usize, usize)) -> Result<()> {
+    if found == expected {
+        return Ok(());
+    }
+    Err(IoError::SizeMismatch {
+        path: path.to_owned(),
+        what: what.to_owned(),
+        expected_width: expected.0,
+        expected_height: expected.1,
+        found_width: found.0,
+        found_height: found.1,
+    })
+}
+
 /// Reads an image of any supported format. EXR: the default view's `R G B` (or `Y`) on the
 /// display window (0 outside the data window); PNG/JPEG/PNM: RGB or grey scaled to `[0, 1]`;
 /// PFM: its 1 or 3 channels. NaN or infinite samples are an error.
@@ -252,4 +268,71 @@ pub(crate) fn new_exr_image(
     );
     let attributes = exr::meta::header::ImageAttributes::new(layer.absolute_bounds());
     Ok(FlatImage::from_layers(attributes, vec![layer]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gradient(channels: usize) -> Image {
+        Image::from_fn(7, 5, channels, |c, x, y| (c * 35 + y * 7 + x) as f32 / 128.0)
+    }
+
+    #[test]
+    fn the_format_comes_from_the_first_bytes_before_the_extension() {
+        let folder = tempfile::tempdir().unwrap();
+        let disguised = folder.path().join("frame.png");
+        write_image(&folder.path().join("frame.exr"), &gradient(3), &WriteOptions::default()).unwrap();
+        std::fs::rename(folder.path().join("frame.exr"), &disguised).unwrap();
+        assert_eq!(Format::of(&disguised).unwrap(), Format::Exr);
+        assert_eq!(read_image(&disguised).unwrap(), gradient(3), "these values are exact in f16");
+        assert_eq!(Format::of(&folder.path().join("new.pfm")).unwrap(), Format::Pfm, "a file to be written");
+    }
+
+    #[test]
+    fn images_round_trip_through_every_written_format() {
+        let folder = tempfile::tempdir().unwrap();
+        for (name, channels) in [("a.exr", 1), ("b.exr", 3), ("c.exr", 4), ("d.pfm", 3), ("e.pfm", 1)] {
+            let path = folder.path().join(name);
+            write_image(&path, &gradient(channels), &WriteOptions::default()).unwrap();
+            assert_eq!(read_image(&path).unwrap().channels(), channels.min(3), "{name}");
+        }
+        let f32_options = WriteOptions {
+            exr: ExrWriteOptions { sample_type: Some(SampleType::F32), compression: Some(Compression::Piz) },
+            ..WriteOptions::default()
+        };
+        let precise = Image::from_fn(7, 5, 3, |c, x, y| 1.0 / (1.0 + (c + x + y) as f32));
+        let path = folder.path().join("f32.exr");
+        write_image(&path, &precise, &f32_options).unwrap();
+        assert_eq!(read_image(&path).unwrap(), precise);
+        assert_eq!(ExrFile::read(&path).unwrap().compression(), Compression::Piz);
+    }
+
+    #[test]
+    fn maps_round_trip_as_named_exr_channels_and_pfm() {
+        let folder = tempfile::tempdir().unwrap();
+        let disparity =
+            Plane::from_fn(9, 4, |x, y| if x == y { f32::NAN } else { x as f32 * 0.37 - y as f32 });
+        let confidence = Plane::from_fn(9, 4, |x, _| x as f32 / 8.0);
+        let path = folder.path().join("maps.exr");
+        write_maps(
+            &path,
+            &[("disparity.x", &disparity), ("confidence", &confidence)],
+            &ExrWriteOptions::default(),
+        )
+        .unwrap();
+        let same =
+            |a: &Plane, b: &Plane| a.data().iter().zip(b.data()).all(|(u, v)| u.to_bits() == v.to_bits());
+        assert!(same(&read_map(&path, "disparity.x").unwrap(), &disparity), "f32 by default, NaN kept");
+        assert!(same(&read_map(&path, "confidence").unwrap(), &confidence));
+        let pfm = folder.path().join("d.pfm");
+        write_maps(&pfm, &[("d", &disparity)], &ExrWriteOptions::default()).unwrap();
+        assert!(same(&read_map(&pfm, "ignored").unwrap(), &disparity));
+    }
+
+    #[test]
+    fn check_size_names_the_data() {
+        let err = check_size(Path::new("d.exr"), "left disparity", (4, 3), (4, 4)).unwrap_err();
+        assert_eq!(err.to_string(), "d.exr: left disparity is 4x3, expected 4x4");
+    }
 }

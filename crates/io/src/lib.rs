@@ -31,7 +31,7 @@ mod stereo;
 pub use error::{IoError, Result};
 pub use exr_file::{ChannelInfo, Compression, ExrFile, ExrWriteOptions, SampleType, Window};
 pub use format::{
-    Format, PngDepth, WriteOptions, check_finite, read_image, read_map, write_image, write_maps,
+    Format, PngDepth, WriteOptions, check_finite, check_size, read_image, read_map, write_image, write_maps,
 };
 pub use pfm::{read_pfm, write_pfm};
 pub use raster::{read_middlebury_disparity, write_png};

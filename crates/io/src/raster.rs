@@ -36,6 +36,12 @@ pub(crate) fn read_raster(path: &Path) -> Result<Image> {
 
 /// Reads a Middlebury disparity map (grey PNG/PGM): disparity = value / `divisor`, 0 = unknown (NaN).
 pub fn read_middlebury_disparity(path: &Path, divisor: f32) -> Result<Plane> {
+    if !(divisor.is_finite() && divisor > 0.0) {
+        return Err(IoError::unsupported(
+            path,
+            format!("disparity divisor must be positive and finite, not {divisor}"),
+        ));
+    }
     let decoded = decode(path)?;
     let (width, height) = (decoded.width() as usize, decoded.height() as usize);
     let raw: Vec<f32> = if decoded.color().bytes_per_pixel() / decoded.color().channel_count() == 1 {
