@@ -411,3 +411,29 @@ fn the_openexr_library_reads_our_output_with_every_channel() {
     );
     assert!((fields[5].parse::<f64>().unwrap() - expected).abs() < 1e-6 * expected, "{red} vs {expected}");
 }
+
+#[test]
+fn a_synthesized_view_can_be_added_next_to_the_original_ones() {
+    let folder = tempfile::tempdir().unwrap();
+    for source in [openexr().join("MultiView/Fog.exr"), openexr().join("Beachball/multipart.0001.exr")] {
+        let frame = read_stereo_frame(&source, &StereoReadOptions::default()).unwrap();
+        let output = folder.path().join(source.file_name().unwrap());
+        let (width, height) = frame.left.size();
+        let synth = Image::from_fn(width, height, frame.left.channels(), |c, x, y| {
+            ((x * 3 + y + c) % 256) as f32 / 256.0
+        });
+        frame.write_with_added_view(&output, "synth", &synth, &ExrWriteOptions::default()).unwrap();
+        let written = ExrFile::read(&output).unwrap();
+        let mut views = frame.file.views().to_vec();
+        views.push("synth".into());
+        assert_eq!(written.views(), views.as_slice());
+        assert_eq!(written.colour(Some("synth")).unwrap(), synth, "{}", source.display());
+        assert_eq!(written.colour(Some("right")).unwrap(), frame.right, "the original right view stays");
+        let err =
+            frame.write_with_added_view(&output, "left", &synth, &ExrWriteOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("cannot add view \"left\""), "{err}");
+    }
+    let single =
+        read_stereo_frame(&openexr().join("MultiView/Fog.exr"), &StereoReadOptions::default()).unwrap();
+    assert_eq!(single.new_view_data_window(), single.file.display_window());
+}

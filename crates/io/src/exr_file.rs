@@ -581,6 +581,52 @@ impl ExrFile {
         Ok(())
     }
 
+    /// Adds `view` holding `image` (`Y`, `R G B` or `R G B A` by channel count, display-window
+    /// size) to a multi-view file: as `view.`-prefixed channels and a `multiView` entry in a
+    /// single-part file, as a new part with a `view` attribute in a multi-part one. The sample
+    /// type defaults to that of the default view's first colour channel.
+    pub fn add_view(&mut self, view: &str, image: &Image, sample_type: Option<SampleType>) -> Result<()> {
+        let Some(default_view) = self.default_view().map(str::to_owned) else {
+            return Err(IoError::unsupported(&self.path, "not a multi-view file: it has no views to add to"));
+        };
+        if view.is_empty() || view.contains('.') || self.views.iter().any(|v| v == view) {
+            return Err(IoError::unsupported(
+                &self.path,
+                format!("cannot add view {view:?}: empty, dotted or present"),
+            ));
+        }
+        self.expect_display_size("the new view", image.width(), image.height())?;
+        let names: &[&str] = match image.channels() {
+            1 => &["Y"],
+            3 => &["R", "G", "B"],
+            4 => &["R", "G", "B", "A"],
+            other => {
+                return Err(IoError::unsupported(
+                    &self.path,
+                    format!("cannot name {other} channels as a view"),
+                ));
+            }
+        };
+        let sample_type = sample_type
+            .or_else(|| {
+                let first = self.colour_names(Some(&default_view)).ok()?[0];
+                Some(self.find(Some(&default_view), first)?.sample_type)
+            })
+            .unwrap_or(SampleType::F16);
+        let multi_part = self.image.layer_data.iter().any(|layer| layer.attributes.view_name.is_some());
+        if multi_part {
+            let planes: Vec<(&str, &Plane)> = names.iter().copied().zip(image.planes()).collect();
+            return self.add_part(view, Some(view), &planes, sample_type);
+        }
+        let attributes = &mut self.image.layer_data[0].attributes;
+        attributes.multi_view_names.get_or_insert_with(Vec::new).push(text(view));
+        for (name, plane) in names.iter().zip(image.planes()) {
+            let full_name = multiview::channel_name_in_view(name, view, &default_view);
+            self.set_channel(0, &full_name, plane, Some(sample_type))?;
+        }
+        Ok(())
+    }
+
     /// Writes the whole file atomically; see [`ExrWriteOptions`] (its `sample_type` does not
     /// apply here: channels keep their types).
     pub fn write(&self, path: &Path, options: &ExrWriteOptions) -> Result<()> {

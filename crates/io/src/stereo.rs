@@ -190,6 +190,31 @@ impl StereoFrame {
     }
 }
 
+impl StereoFrame {
+    /// Writes the frame's file with `view` added to its views (the original right view stays),
+    /// keeping everything else bit for bit; see [`ExrFile::add_view`].
+    pub fn write_with_added_view(
+        &self,
+        path: &Path,
+        view: &str,
+        image: &Image,
+        options: &ExrWriteOptions,
+    ) -> Result<()> {
+        let mut file = self.file.clone();
+        file.add_view(view, image, options.sample_type)?;
+        file.write(path, options)
+    }
+
+    /// The data window the synthesized view gets in [`StereoFrame::write_with_new_view`]: the
+    /// right view's.
+    pub fn new_view_data_window(&self) -> Window {
+        self.file
+            .find(Some(&self.right_view), "R")
+            .or_else(|| self.file.find(Some(&self.right_view), "Y"))
+            .map_or_else(|| self.file.display_window(), |channel| channel.data_window)
+    }
+}
+
 /// Whether [`write_stereo`] writes one part with a `multiView` attribute or one part per view.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum Layout {
