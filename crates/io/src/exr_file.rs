@@ -361,8 +361,8 @@ impl ExrFile {
         self.channels.iter().find(|c| c.view.as_deref() == view && c.base_name == base_name)
     }
 
-    /// The channel whose full name is `name`, in any part (first match), or whose base name is
-    /// `name` in the default view.
+    /// The channel whose full name is `name`: the one of the default view or of no view when
+    /// several parts have a channel of that name (multi-part files), else the first.
     pub fn find_by_name(&self, name: &str) -> Option<&ChannelInfo> {
         self.channels
             .iter()
@@ -643,7 +643,7 @@ impl ExrFile {
 /// Writes an `exr` image atomically, single-threaded, catching encoder panics.
 pub(crate) fn write_flat_image(path: &Path, image: FlatImage) -> Result<()> {
     write_atomically(path, |out| {
-        crate::exr_guard::catch_decoder_panic(path, || {
+        crate::exr_guard::catch_encoder_panic(path, || {
             image.write().non_parallel().to_buffered(out).map_err(|e| IoError::exr(path, e))
         })
     })

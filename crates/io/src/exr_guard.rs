@@ -111,13 +111,25 @@ pub(crate) fn check_plausible_size(path: &Path, file_bytes: u64, headers: &[Head
 /// bounds, arithmetic overflow with debug assertions), and no panic may reach a host
 /// application through the plugin.
 pub(crate) fn catch_decoder_panic<T>(path: &Path, decode: impl FnOnce() -> Result<T>) -> Result<T> {
-    catch_unwind(AssertUnwindSafe(decode)).unwrap_or_else(|payload| {
-        let message = payload
+    catch_panic(decode)
+        .unwrap_or_else(|message| Err(IoError::DecoderPanic { path: path.to_owned(), message }))
+}
+
+/// Runs encoder code, turning a panic into an error for `path` (no panic may leave the crate).
+pub(crate) fn catch_encoder_panic<T>(path: &Path, encode: impl FnOnce() -> Result<T>) -> Result<T> {
+    catch_panic(encode).unwrap_or_else(|message| {
+        Err(IoError::unsupported(path, format!("the EXR encoder failed ({message})")))
+    })
+}
+
+/// Runs `work`, returning its panic message if it panics.
+fn catch_panic<T>(work: impl FnOnce() -> T) -> std::result::Result<T, String> {
+    catch_unwind(AssertUnwindSafe(work)).map_err(|payload| {
+        payload
             .downcast_ref::<&str>()
             .map(|text| (*text).to_owned())
             .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".into());
-        Err(IoError::DecoderPanic { path: path.to_owned(), message })
+            .unwrap_or_else(|| "unknown panic".into())
     })
 }
 
