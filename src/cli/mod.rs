@@ -4,6 +4,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod report;
+
 /// Change a stereo shot's camera baseline: synthesize a new right view, find its artifacts,
 /// smooth them away.
 #[derive(Debug, Parser)]
@@ -14,9 +16,14 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
+    Report(report::ReportArgs),
+}
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    match cli.command {}
+    match cli.command {
+        Command::Report(args) => report::run(args),
+    }
 }

@@ -72,16 +72,9 @@ impl ActiveSet {
                 "{width}x{height} conductance map: too many pixels for diffusion"
             )));
         }
-        let row_has_conductance = scan_rows(conductance)?;
-        let near = |y: usize| {
-            row_has_conductance[y]
-                || (y > 0 && row_has_conductance[y - 1])
-                || (y + 1 < height && row_has_conductance[y + 1])
-        };
-        let row_lists: Vec<Vec<u32>> = (0..height)
-            .into_par_iter()
-            .map(|y| if near(y) { active_in_row(conductance, y) } else { Vec::new() })
-            .collect();
+        let nonzero = nonzero_in_rows(conductance)?;
+        let row_lists: Vec<Vec<u32>> =
+            (0..height).into_par_iter().map(|y| active_in_row(&nonzero, width, y)).collect();
         let mut row_starts = Vec::with_capacity(height + 1);
         let mut total = 0;
         row_starts.push(0);
@@ -133,18 +126,16 @@ impl ActiveSet {
     /// `steps` explicit steps `u ← u + Δt·Σₙ w·(u(n) − u)` on every channel of `image`.
     pub(crate) fn explicit(&self, image: &mut Image, time_step: f32, steps: u32) {
         self.for_channel_groups(image, |set, planes| match planes.len() {
-            3 => set.explicit_group::<3>(planes, time_step, steps),
-            4 => set.explicit_group::<4>(planes, time_step, steps),
-            _ => set.explicit_group::<1>(planes, time_step, steps),
+            1 => set.explicit_group::<1>(planes, time_step, steps),
+            _ => set.explicit_group::<4>(planes, time_step, steps),
         });
     }
 
     /// `Σ a_k·T_k(X)·u` with `X = L/h − I`, `h = max d(p)`, on every channel of `image`.
     pub(crate) fn chebyshev(&self, image: &mut Image, coefficients: &[f64]) {
         self.for_channel_groups(image, |set, planes| match planes.len() {
-            3 => set.chebyshev_group::<3>(planes, coefficients),
-            4 => set.chebyshev_group::<4>(planes, coefficients),
-            _ => set.chebyshev_group::<1>(planes, coefficients),
+            1 => set.chebyshev_group::<1>(planes, coefficients),
+            _ => set.chebyshev_group::<4>(planes, coefficients),
         });
     }
 
@@ -161,15 +152,11 @@ impl ActiveSet {
             .collect()
     }
 
-    /// Calls `run` on all channels at once when there are 3 or 4, else on each channel.
+    /// Calls `run` on groups of up to four channels: they are processed together as the
+    /// lanes of one `[f32; 4]` (unused lanes are zero), which vectorises every pixel update.
     fn for_channel_groups(&self, image: &mut Image, run: impl Fn(&Self, &mut [Plane])) {
-        let planes = image.planes_mut();
-        if matches!(planes.len(), 3 | 4) {
-            run(self, planes);
-        } else {
-            for plane in planes.iter_mut() {
-                run(self, std::slice::from_mut(plane));
-            }
+        for group in image.planes_mut().chunks_mut(4) {
+            run(self, group);
         }
     }
 
@@ -279,7 +266,9 @@ impl ActiveSet {
         self.pixels
             .par_iter()
             .with_min_len(CHUNK)
-            .map(|&pixel| array::from_fn(|c| S::from_f32(planes[c].data()[pixel as usize])))
+            .map(|&pixel| {
+                array::from_fn(|c| planes.get(c).map_or(S::ZERO, |p| S::from_f32(p.data()[pixel as usize])))
+            })
             .collect()
     }
 
@@ -296,42 +285,78 @@ impl ActiveSet {
     }
 }
 
-/// Per row: whether it has a non-zero conductance; errors on a value outside [0, 1] or NaN.
-fn scan_rows(conductance: &Plane) -> Result<Vec<bool>> {
-    let width = conductance.width();
-    (0..conductance.height())
+/// Per row, the x of the non-zero conductances; errors on a value outside [0, 1] or NaN.
+fn nonzero_in_rows(conductance: &Plane) -> Result<Vec<Vec<u32>>> {
+    let (width, height) = conductance.size();
+    (0..height)
         .into_par_iter()
         .map(|y| {
             let row = conductance.row(y);
-            if let Some(x) = row.iter().position(|&value| !(0.0..=1.0).contains(&value)) {
-                return Err(CoreError::InvalidImage(format!(
-                    "conductance at ({x}, {y}) of the {width}x{} map is {}: it must be a \
-                     finite number in [0, 1]",
-                    conductance.height(),
-                    row[x]
-                )));
+            let mut nonzero = Vec::new();
+            // Artifact maps are mostly zero: skip all-zero runs sixteen samples at a time.
+            for (chunk_index, chunk) in row.chunks(16).enumerate() {
+                if chunk.iter().fold(0u32, |bits, value| bits | value.to_bits()) == 0 {
+                    continue;
+                }
+                for (offset, &value) in chunk.iter().enumerate() {
+                    let x = chunk_index * 16 + offset;
+                    if !(0.0..=1.0).contains(&value) {
+                        return Err(CoreError::InvalidImage(format!(
+                            "conductance at ({x}, {y}) of the {width}x{height} map is {value}: \
+                             it must be a finite number in [0, 1]"
+                        )));
+                    }
+                    if value > 0.0 {
+                        nonzero.push(x as u32);
+                    }
+                }
             }
-            Ok(row.iter().any(|&value| value > 0.0))
+            Ok(nonzero)
         })
         .collect()
 }
 
 /// The x of the active pixels of row `y`: `c > 0` at the pixel or a 4-neighbour.
-fn active_in_row(conductance: &Plane, y: usize) -> Vec<u32> {
-    let (width, height) = conductance.size();
-    let row = conductance.row(y);
-    let above = (y > 0).then(|| conductance.row(y - 1));
-    let below = (y + 1 < height).then(|| conductance.row(y + 1));
-    (0..width)
-        .filter(|&x| {
-            row[x] > 0.0
-                || (x > 0 && row[x - 1] > 0.0)
-                || (x + 1 < width && row[x + 1] > 0.0)
-                || above.is_some_and(|above| above[x] > 0.0)
-                || below.is_some_and(|below| below[x] > 0.0)
-        })
-        .map(|x| x as u32)
-        .collect()
+fn active_in_row(nonzero: &[Vec<u32>], width: usize, y: usize) -> Vec<u32> {
+    let here = &nonzero[y];
+    let mut widened = Vec::with_capacity(here.len() + 2);
+    for &x in here {
+        for candidate in [x.wrapping_sub(1), x, x + 1] {
+            let inside = (candidate as usize) < width;
+            if inside && widened.last().is_none_or(|&last| last < candidate) {
+                widened.push(candidate);
+            }
+        }
+    }
+    let empty = Vec::new();
+    let above = if y > 0 { &nonzero[y - 1] } else { &empty };
+    let below = nonzero.get(y + 1).unwrap_or(&empty);
+    merge(&merge(&widened, above), below)
+}
+
+/// The sorted union of two sorted lists without repeats.
+fn merge(a: &[u32], b: &[u32]) -> Vec<u32> {
+    if b.is_empty() {
+        return a.to_vec();
+    }
+    let mut merged = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        let next = match (a.get(i), b.get(j)) {
+            (Some(&x), Some(&y)) => x.min(y),
+            (Some(&x), None) => x,
+            (None, Some(&y)) => y,
+            (None, None) => unreachable!(),
+        };
+        merged.push(next);
+        while a.get(i) == Some(&next) {
+            i += 1;
+        }
+        while b.get(j) == Some(&next) {
+            j += 1;
+        }
+    }
+    merged
 }
 
 /// The nodes of row `y`: weights `(c(p) + c(n)) / 2` and compact neighbour indices.

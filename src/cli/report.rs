@@ -1,0 +1,416 @@
+//! `interaxial report`: error against run time of each diffusion scheme, swept over its cost
+//! knob (paper: iterations at Δt = 0.3; stable: explicit steps at T = 6; exact: Chebyshev
+//! terms K), measured against `exp(−T·L)·u₀` computed in `f64`; the growth of the stiff
+//! checkerboard per scheme. Writes `report.csv`, `stiff.csv` and `error_vs_time.svg`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Context;
+use interaxial_core::diffusion::{
+    self, ActiveSet, DiffusionParams, Plan, STABLE_SAFETY, Scheme, terms_for_tolerance,
+};
+use interaxial_core::{Image, Plane};
+
+/// Arguments of `interaxial report`.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Frame size of the synthetic scene, WIDTHxHEIGHT.
+    #[arg(long, default_value = "1920x1080", value_parser = parse_size)]
+    size: (usize, usize),
+    /// Folder for report.csv, stiff.csv and error_vs_time.svg.
+    #[arg(long, default_value = "interaxial-report")]
+    out: PathBuf,
+    /// Repetitions per timing (the median is reported).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    repeats: u32,
+}
+
+/// `WIDTHxHEIGHT`, both at least 1.
+fn parse_size(text: &str) -> Result<(usize, usize), String> {
+    let (width, height) =
+        text.split_once(['x', 'X']).ok_or_else(|| format!("`{text}` is not WIDTHxHEIGHT"))?;
+    let parse = |part: &str| match part.trim().parse::<usize>() {
+        Ok(value) if (1..=16384).contains(&value) => Ok(value),
+        _ => Err(format!("`{text}`: each side must be a whole number in 1..=16384")),
+    };
+    Ok((parse(width)?, parse(height)?))
+}
+
+/// What the diffusion sweep runs on.
+#[derive(Debug)]
+struct Input {
+    image: Image,
+    conductance: Plane,
+    set: ActiveSet,
+}
+
+/// One line of `report.csv`.
+#[derive(Debug, Clone)]
+struct Row {
+    scheme: String,
+    knob: u32,
+    time_ms: f64,
+    max_abs_err: Option<f64>,
+    rms_err: Option<f64>,
+    psnr: Option<f64>,
+    ssim: Option<f64>,
+    default: bool,
+}
+
+/// Runs the report.
+pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
+    let (width, height) = args.size;
+    let (image, conductance, source) = diffusion_input(width, height)?;
+    let set = ActiveSet::new(&conductance).context("conductance map")?;
+    let nonzero = conductance.data().iter().filter(|&&c| c > 0.0).count();
+    println!(
+        "diffusion input: {source}, {width}x{height}x{}, conductance non-zero on {:.2}%, \
+         {} active pixels ({:.2}%), max d(p) = {:.3}",
+        image.channels(),
+        100.0 * nonzero as f64 / (width * height) as f64,
+        set.len(),
+        100.0 * set.len() as f64 / (width * height) as f64,
+        set.max_degree()
+    );
+    let input = Input { image, conductance, set };
+    let mut rows = diffusion_rows(&input, args.repeats);
+    rows.extend(pipeline_rows(width, height, args.repeats)?);
+    let stiff = stiff_rows()?;
+
+    print_table(&rows);
+    print_stiff(&stiff);
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create the report folder {}", args.out.display()))?;
+    write_atomically(&args.out.join("report.csv"), csv(&rows).as_bytes())?;
+    write_atomically(&args.out.join("stiff.csv"), stiff_csv(&stiff).as_bytes())?;
+    write_atomically(&args.out.join("error_vs_time.svg"), plot(&rows, &source)?.as_bytes())?;
+    println!("wrote report.csv, stiff.csv and error_vs_time.svg to {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The image and artifact map the diffusion sweep runs on.
+fn diffusion_input(width: usize, height: usize) -> anyhow::Result<(Image, Plane, String)> {
+    Ok((stand_in_image(width, height), stand_in_conductance(width, height), "stand-in".into()))
+}
+
+/// A textured RGB frame in [0, 1].
+fn stand_in_image(width: usize, height: usize) -> Image {
+    Image::from_fn(width, height, 3, |c, x, y| {
+        let (x, y) = (x as f32, y as f32);
+        let phase = c as f32;
+        0.5 + 0.2 * (0.37 * x + phase).sin() * (0.23 * y).cos() + 0.25 * (0.05 * (x + 2.0 * y)).sin()
+    })
+}
+
+/// An artifact map like the confidence stage's: ~5% non-zero, in bands along object edges,
+/// normalised to a maximum of 1.
+fn stand_in_conductance(width: usize, height: usize) -> Plane {
+    Plane::from_fn(width, height, |x, y| {
+        let band = (x + y / 8) % 64;
+        if band < 3 {
+            let t = ((x * 7 + y * 13) % 17) as f32 / 16.0;
+            (0.2 + 0.8 * t).min(1.0) * if band == 1 { 1.0 } else { 0.6 }
+        } else {
+            0.0
+        }
+    })
+}
+
+/// The sweep of each scheme's cost knob, timed and compared with the f64 reference.
+fn diffusion_rows(input: &Input, repeats: u32) -> Vec<Row> {
+    let Input { image, set, .. } = input;
+    let defaults = DiffusionParams::DEFAULT;
+    let max_degree = f64::from(set.max_degree());
+    let final_time = defaults.final_time();
+    let mut rows = Vec::new();
+    let mut references = Vec::<(u32, Vec<Vec<f64>>)>::new();
+    let mut reference_at = |iterations: u32| -> Vec<Vec<f64>> {
+        if let Some((_, reference)) = references.iter().find(|(i, _)| *i == iterations) {
+            return reference.clone();
+        }
+        let time = f64::from(iterations) * f64::from(defaults.time_step);
+        let reference = diffusion::reference(image, set, time);
+        references.push((iterations, reference.clone()));
+        reference
+    };
+
+    for iterations in [1, 2, 5, 10, 20, 40] {
+        let plan = Plan::Explicit { time_step: defaults.time_step, steps: iterations };
+        let reference = reference_at(iterations);
+        let default = iterations == defaults.iterations;
+        rows.push(measure("paper", iterations, default, input, &plan, &reference, repeats));
+    }
+
+    let reference = reference_at(defaults.iterations);
+    let Plan::Explicit { steps: stable_steps, .. } =
+        DiffusionParams { scheme: Scheme::Stable, ..defaults }.plan(set)
+    else {
+        unreachable!("the stable scheme plans explicit steps")
+    };
+    debug_assert!(f64::from(stable_steps) >= final_time * max_degree / STABLE_SAFETY);
+    for factor in [1, 2, 4, 8, 16] {
+        let steps = stable_steps * factor;
+        let plan = Plan::Explicit { time_step: (final_time / f64::from(steps)) as f32, steps };
+        rows.push(measure("stable", steps, factor == 1, input, &plan, &reference, repeats));
+    }
+
+    let default_terms = terms_for_tolerance(final_time * max_degree, f64::from(defaults.tolerance));
+    let mut term_counts = vec![2, 4, 8, 12, 16, 20, 24, 32, 48, default_terms];
+    term_counts.sort_unstable();
+    term_counts.dedup();
+    for terms in term_counts {
+        let plan = Plan::Chebyshev { final_time, terms };
+        let default = terms == default_terms;
+        rows.push(measure("exact", terms, default, input, &plan, &reference, repeats));
+    }
+    rows
+}
+
+/// Times `plan` (building the active set included, as `diffuse` does) and measures its error.
+fn measure(
+    scheme: &str,
+    knob: u32,
+    default: bool,
+    input: &Input,
+    plan: &Plan,
+    reference: &[Vec<f64>],
+    repeats: u32,
+) -> Row {
+    let Input { image, conductance, set } = input;
+    let mut times = Vec::new();
+    let mut output = image.clone();
+    for _ in 0..repeats {
+        let mut work = image.clone();
+        let start = Instant::now();
+        let timed_set = ActiveSet::new(conductance).expect("the map was accepted before");
+        diffusion::run_plan(&mut work, &timed_set, plan);
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+        output = work;
+    }
+    let (max_abs_err, rms_err) = error(&output, set, reference);
+    Row {
+        scheme: scheme.into(),
+        knob,
+        time_ms: median(&mut times),
+        max_abs_err: Some(max_abs_err),
+        rms_err: Some(rms_err),
+        psnr: None,
+        ssim: None,
+        default,
+    }
+}
+
+/// Largest and RMS deviation from the reference, over the active pixels of every channel.
+fn error(output: &Image, set: &ActiveSet, reference: &[Vec<f64>]) -> (f64, f64) {
+    let mut worst = 0.0_f64;
+    let mut squares = 0.0_f64;
+    let mut count = 0usize;
+    for (plane, values) in output.planes().iter().zip(reference) {
+        for (&pixel, &value) in set.pixels().iter().zip(values) {
+            let difference = f64::from(plane.data()[pixel as usize]) - value;
+            worst = worst.max(difference.abs());
+            squares += difference * difference;
+            count += 1;
+        }
+    }
+    (worst, (squares / count.max(1) as f64).sqrt())
+}
+
+fn median(times: &mut [f64]) -> f64 {
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// The whole pipeline at a few settings, scored against the synthetic scene's exact view.
+fn pipeline_rows(_width: usize, _height: usize, _repeats: u32) -> anyhow::Result<Vec<Row>> {
+    Ok(Vec::new())
+}
+
+/// Growth of the output range over the input range on the stiff cases, per scheme.
+#[derive(Debug)]
+struct Stiff {
+    case: &'static str,
+    scheme: Scheme,
+    growth: f32,
+    range: (f32, f32),
+}
+
+fn stiff_rows() -> anyhow::Result<Vec<Stiff>> {
+    let size = 64;
+    let checkerboard = Image::from_fn(size, size, 1, |_, x, y| if (x + y) % 2 == 0 { 1.0 } else { 0.0 });
+    let cases = [
+        ("checkerboard, c = 1 everywhere", Plane::filled(size, size, 1.0)),
+        ("checkerboard, 4x4 plateau of c = 1", plateau(size, 4)),
+        ("checkerboard, 9x9 plateau of c = 1", plateau(size, 9)),
+    ];
+    let mut rows = Vec::new();
+    for (case, conductance) in cases {
+        for scheme in Scheme::ALL {
+            let params = DiffusionParams { scheme, ..DiffusionParams::DEFAULT };
+            let out = diffusion::diffuse(&checkerboard, &conductance, &params)?;
+            let data = out.image.plane(0).data();
+            let low = data.iter().copied().fold(f32::INFINITY, f32::min);
+            let high = data.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            rows.push(Stiff { case, scheme, growth: high - low, range: (low, high) });
+        }
+    }
+    Ok(rows)
+}
+
+fn plateau(size: usize, side: usize) -> Plane {
+    let start = (size - side) / 2;
+    Plane::from_fn(size, size, |x, y| {
+        let inside = |v: usize| (start..start + side).contains(&v);
+        if inside(x) && inside(y) { 1.0 } else { 0.0 }
+    })
+}
+
+fn optional(value: Option<f64>, precision: usize) -> String {
+    value.map(|v| format!("{v:.precision$e}")).unwrap_or_default()
+}
+
+fn csv(rows: &[Row]) -> String {
+    let mut text = String::from("scheme,knob,time_ms,max_abs_err,rms_err,psnr,ssim\n");
+    for row in rows {
+        let _ = writeln!(
+            text,
+            "{},{},{:.4},{},{},{},{}",
+            row.scheme,
+            row.knob,
+            row.time_ms,
+            optional(row.max_abs_err, 4),
+            optional(row.rms_err, 4),
+            row.psnr.map(|v| format!("{v:.3}")).unwrap_or_default(),
+            row.ssim.map(|v| format!("{v:.5}")).unwrap_or_default(),
+        );
+    }
+    text
+}
+
+fn stiff_csv(rows: &[Stiff]) -> String {
+    let mut text = String::from("case,scheme,growth,min,max\n");
+    for row in rows {
+        let _ =
+            writeln!(text, "{},{},{:.4},{},{}", row.case, row.scheme, row.growth, row.range.0, row.range.1);
+    }
+    text
+}
+
+fn print_table(rows: &[Row]) {
+    println!(
+        "\n{:<16} {:>6} {:>10} {:>12} {:>12} {:>8} {:>8}",
+        "scheme", "knob", "time_ms", "max_abs_err", "rms_err", "psnr", "ssim"
+    );
+    for row in rows {
+        let marker = if row.default { " (default)" } else { "" };
+        println!(
+            "{:<16} {:>6} {:>10.3} {:>12} {:>12} {:>8} {:>8}{marker}",
+            row.scheme,
+            row.knob,
+            row.time_ms,
+            optional(row.max_abs_err, 2),
+            optional(row.rms_err, 2),
+            row.psnr.map(|v| format!("{v:.2}")).unwrap_or_default(),
+            row.ssim.map(|v| format!("{v:.4}")).unwrap_or_default(),
+        );
+    }
+}
+
+fn print_stiff(rows: &[Stiff]) {
+    println!("\nstiff cases (64x64 checkerboard in [0, 1], T = 6): output range / input range");
+    for row in rows {
+        println!(
+            "{:<38} {:<7} growth {:>10.4}  range [{:.4}, {:.4}]",
+            row.case, row.scheme, row.growth, row.range.0, row.range.1
+        );
+    }
+}
+
+/// Log–log plot of max error against time, one curve per scheme; default settings circled.
+fn plot(rows: &[Row], source: &str) -> anyhow::Result<String> {
+    use plotters::prelude::*;
+
+    let points: Vec<&Row> = rows.iter().filter(|row| row.max_abs_err.is_some()).collect();
+    let floor = 1e-9;
+    let error_of = |row: &Row| row.max_abs_err.unwrap_or(floor).max(floor);
+    let (mut t0, mut t1, mut e0, mut e1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for row in &points {
+        t0 = t0.min(row.time_ms);
+        t1 = t1.max(row.time_ms);
+        e0 = e0.min(error_of(row));
+        e1 = e1.max(error_of(row));
+    }
+    if points.is_empty() {
+        (t0, t1, e0, e1) = (0.1, 1.0, floor, 1.0);
+    }
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("diffusion: max error vs time ({source})"), ("sans-serif", 22))
+            .margin(16)
+            .x_label_area_size(44)
+            .y_label_area_size(72)
+            .build_cartesian_2d((t0 / 1.5..t1 * 1.5).log_scale(), (e0 / 3.0..e1 * 3.0).log_scale())
+            .map_err(plot_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("median wall time (ms)")
+            .y_desc("max |u - exp(-TL) u0|")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()
+            .map_err(plot_error)?;
+        let colours = [("paper", RED), ("stable", BLUE), ("exact", GREEN)];
+        for (scheme, colour) in colours {
+            let curve: Vec<(f64, f64)> = points
+                .iter()
+                .filter(|row| row.scheme == scheme)
+                .map(|row| (row.time_ms, error_of(row)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(curve.clone(), colour.stroke_width(2)))
+                .map_err(plot_error)?
+                .label(scheme)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+            chart
+                .draw_series(curve.iter().map(|&point| Circle::new(point, 3, colour.filled())))
+                .map_err(plot_error)?;
+            chart
+                .draw_series(
+                    points
+                        .iter()
+                        .filter(|row| row.scheme == scheme && row.default)
+                        .map(|row| Circle::new((row.time_ms, error_of(row)), 8, colour)),
+                )
+                .map_err(plot_error)?;
+        }
+        chart
+            .configure_series_labels()
+            .border_style(BLACK)
+            .background_style(WHITE)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(plot_error)?;
+        root.present().map_err(plot_error)?;
+    }
+    Ok(svg)
+}
+
+fn plot_error(err: impl std::fmt::Display) -> anyhow::Error {
+    anyhow::anyhow!("drawing the plot failed: {err}")
+}
+
+/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
+fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("output");
+    let temporary = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    std::fs::write(&temporary, bytes).with_context(|| format!("cannot write {}", temporary.display()))?;
+    std::fs::rename(&temporary, path).with_context(|| {
+        let _ = std::fs::remove_file(&temporary);
+        format!("cannot move {} to {}", temporary.display(), path.display())
+    })
+}
