@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod eval;
 mod nodes;
+mod report;
 mod run;
 mod stage;
 mod synth;
@@ -35,6 +36,8 @@ enum Command {
     Stage(stage::StageArgs),
     /// Measure the pipeline against real captured views (PSNR/SSIM tables).
     Eval(eval::EvalArgs),
+    /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
+    Report(report::ReportArgs),
 }
 
 /// A mistake on the command line (exit code 2), as opposed to a failure while working.
@@ -58,5 +61,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Nodes(args) => nodes::main(args),
         Command::Stage(args) => stage::main(args),
         Command::Eval(args) => eval::run(args),
+        Command::Report(args) => report::run(args),
     }
 }
