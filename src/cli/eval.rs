@@ -13,12 +13,12 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use interaxial_core::backward_map::{BackwardMapParams, backward_maps, fill_unknown_disparity};
+use interaxial_core::backward_map::{BackwardMapParams, backward_maps_with, fill_unknown_disparity};
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::metrics::{psnr, ssim};
-use interaxial_core::synthesis::{SynthesisMode, synthesize};
+use interaxial_core::synthesis::{Enhancements, SynthesisMode, synthesize_with};
 use interaxial_core::{Image, Plane};
 use interaxial_io::{read_image, read_middlebury_disparity};
 
@@ -49,6 +49,10 @@ pub struct EvalArgs {
     /// Artifact detection of the confidence stage.
     #[arg(long, default_value = Detection::DEFAULT.name(), value_parser = parse_detection)]
     detection: Detection,
+    /// Enhanced mode without these improvements (comma-separated: foreground_growth,
+    /// keep_nearer, cubic_sampling, background_fill, edge_smoothing), to measure each one.
+    #[arg(long, value_delimiter = ',')]
+    without: Vec<String>,
     /// Only these scenes (comma-separated names from `scenes.tsv`); default: all.
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
@@ -179,6 +183,15 @@ fn load(scene: &Scene, args: &EvalArgs) -> anyhow::Result<Inputs> {
     Ok(Inputs { left, right, disparity_left, disparity_right, match_ms })
 }
 
+/// The mode's improvements minus `--without`.
+fn enhancements(args: &EvalArgs) -> anyhow::Result<Enhancements> {
+    let mut enhancements = args.mode.enhancements();
+    for name in &args.without {
+        enhancements.set(name, false)?;
+    }
+    Ok(enhancements)
+}
+
 fn evaluate(
     scene: &Scene,
     inputs: &Inputs,
@@ -189,11 +202,12 @@ fn evaluate(
     let context = || format!("scene {} at alpha {alpha}", scene.name);
     let start = Instant::now();
     let params = BackwardMapParams { alpha, mode: args.mode, ..BackwardMapParams::DEFAULT };
-    let maps =
-        backward_maps(&inputs.disparity_left, &inputs.disparity_right, &params).with_context(context)?;
+    let enhancements = enhancements(args)?;
+    let maps = backward_maps_with(&inputs.disparity_left, &inputs.disparity_right, &params, enhancements)
+        .with_context(context)?;
     let backward_maps_ms = ms(start);
     let start = Instant::now();
-    let view = synthesize(&inputs.left, &inputs.right, &maps).with_context(context)?;
+    let view = synthesize_with(&inputs.left, &inputs.right, &maps, enhancements).with_context(context)?;
     let synthesize_ms = ms(start);
     let start = Instant::now();
     let confidence_params = ConfidenceParams { detection: args.detection, ..ConfidenceParams::DEFAULT };
@@ -304,9 +318,10 @@ fn markdown(rows: &[Row], args: &EvalArgs) -> String {
     let mut text = String::new();
     let _ = writeln!(
         text,
-        "Disparities: {:?}, mode: {}, detection: {}. PSNR in dB (RGB, peak 1, all pixels).\n",
+        "Disparities: {:?}, mode: {}{}, detection: {}. PSNR in dB (RGB, peak 1, all pixels).\n",
         args.disparity,
         args.mode.name(),
+        if args.without.is_empty() { String::new() } else { format!(" without {}", args.without.join(", ")) },
         args.detection.name()
     );
     let _ = writeln!(text, "| {} |", COLUMNS.join(" | "));

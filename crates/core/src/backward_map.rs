@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use crate::error::{CoreError, Result};
 use crate::image::Plane;
 use crate::param::ParamRange;
-use crate::synthesis::SynthesisMode;
+use crate::synthesis::{DISAGREEMENT_PX, Enhancements, SynthesisMode};
 
 /// Parameters of [`backward_maps`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,6 +111,17 @@ pub fn backward_maps(
     disparity_right: &Plane,
     params: &BackwardMapParams,
 ) -> Result<BackwardMaps> {
+    backward_maps_with(disparity_left, disparity_right, params, params.mode.enhancements())
+}
+
+/// [`backward_maps`] with an explicit choice of improvements (to measure each one); only
+/// `foreground_growth` and `keep_nearer` act here.
+pub fn backward_maps_with(
+    disparity_left: &Plane,
+    disparity_right: &Plane,
+    params: &BackwardMapParams,
+    enhancements: Enhancements,
+) -> Result<BackwardMaps> {
     params.validate()?;
     let (width, height) = disparity_left.size();
     if width == 0 || height == 0 {
@@ -119,17 +130,44 @@ pub fn backward_maps(
     disparity_right.expect_size("right disparity map", width, height)?;
     let alpha = params.alpha;
     let prepared;
-    let (disparity_left, disparity_right) = match params.mode {
-        SynthesisMode::Paper => (disparity_left, disparity_right),
-        SynthesisMode::Enhanced => {
-            prepared = crate::synthesis::enhance_disparities(disparity_left, disparity_right);
-            (&prepared.0, &prepared.1)
-        }
+    let (disparity_left, disparity_right) = if enhancements.foreground_growth {
+        prepared = crate::synthesis::enhance_disparities(disparity_left, disparity_right);
+        (&prepared.0, &prepared.1)
+    } else {
+        (disparity_left, disparity_right)
     };
-    let left = (alpha < 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
-    let right =
+    let mut left =
+        (alpha < 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
+    let mut right =
         (alpha > 0.0).then(|| invert(disparity_right, 1.0 - alpha, params.expansion_threshold, Side::Right));
+    if let (true, Some(left), Some(right)) = (enhancements.keep_nearer, left.as_mut(), right.as_mut()) {
+        keep_nearer(left, right, alpha);
+    }
     Ok(BackwardMaps { left, right, alpha, mode: params.mode })
+}
+
+/// Where both maps see a pixel but the disparities they imply (`(s_l − x)/α` and
+/// `(x − s_r)/(1−α)`) differ by more than [`DISAGREEMENT_PX`], forgets the farther source.
+fn keep_nearer(left: &mut Plane, right: &mut Plane, alpha: f32) {
+    let width = left.width();
+    left.data_mut().par_chunks_mut(width).zip(right.data_mut().par_chunks_mut(width)).for_each(
+        |(left_row, right_row)| {
+            for (x, (l, r)) in left_row.iter_mut().zip(right_row.iter_mut()).enumerate() {
+                if !(l.is_finite() && r.is_finite()) {
+                    continue;
+                }
+                let from_left = (*l - x as f32) / alpha;
+                let from_right = (x as f32 - *r) / (1.0 - alpha);
+                if (from_left - from_right).abs() > DISAGREEMENT_PX {
+                    if from_left > from_right {
+                        *r = f32::NAN;
+                    } else {
+                        *l = f32::NAN;
+                    }
+                }
+            }
+        },
+    );
 }
 
 /// Inverts one forward map over all rows; `scale` is `α` (left) or `1 − α` (right).

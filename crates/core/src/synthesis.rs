@@ -58,6 +58,88 @@ impl Default for SynthesisMode {
     }
 }
 
+impl SynthesisMode {
+    /// The improvements this mode applies.
+    pub const fn enhancements(self) -> Enhancements {
+        match self {
+            Self::Paper => Enhancements::NONE,
+            Self::Enhanced => Enhancements::ALL,
+        }
+    }
+}
+
+/// The improvements of enhanced mode, one switch each (so each can be measured alone).
+/// Gains on the shared Middlebury scenes are listed in the README's quality section.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Enhancements {
+    /// Fill unknown disparities and grow the foreground of both maps by one pixel (3×3
+    /// maximum filter) before inversion: edge pixels, blends of foreground and background
+    /// that ground truth and matchers put 1–2 px inside the foreground, stay with it instead
+    /// of leaving ghost outlines.
+    pub foreground_growth: bool,
+    /// Where both views see a pixel but their disparities disagree by more than
+    /// [`DISAGREEMENT_PX`], keep only the nearer one instead of blending the two surfaces.
+    pub keep_nearer: bool,
+    /// Sample with Keys' 4-tap cubic kernel ([`CUBIC_A`]) instead of linear interpolation.
+    pub cubic_sampling: bool,
+    /// Fill holes from the background side: interpolate across a hole only when both sides
+    /// lie at similar depth ([`SIMILAR_DEPTH_PX`]), otherwise extend the farther side.
+    pub background_fill: bool,
+    /// A 3×3 box smoothing restricted to the 1-px line on the foreground side of the new
+    /// view's depth edges (jumps above [`EDGE_JUMP_PX`]).
+    pub edge_smoothing: bool,
+}
+
+impl Enhancements {
+    /// None: the paper's method.
+    pub const NONE: Self = Self {
+        foreground_growth: false,
+        keep_nearer: false,
+        cubic_sampling: false,
+        background_fill: false,
+        edge_smoothing: false,
+    };
+    /// All of them: enhanced mode.
+    pub const ALL: Self = Self {
+        foreground_growth: true,
+        keep_nearer: true,
+        cubic_sampling: true,
+        background_fill: true,
+        edge_smoothing: true,
+    };
+    /// The switch names, as [`Enhancements::set`] spells them.
+    pub const NAMES: [&'static str; 5] =
+        ["foreground_growth", "keep_nearer", "cubic_sampling", "background_fill", "edge_smoothing"];
+
+    /// Turns the improvement called `name` on or off; errors on an unknown name.
+    pub fn set(&mut self, name: &str, on: bool) -> Result<()> {
+        let switch = match name {
+            "foreground_growth" => &mut self.foreground_growth,
+            "keep_nearer" => &mut self.keep_nearer,
+            "cubic_sampling" => &mut self.cubic_sampling,
+            "background_fill" => &mut self.background_fill,
+            "edge_smoothing" => &mut self.edge_smoothing,
+            _ => {
+                return Err(CoreError::InvalidParameter {
+                    name: "enhancements",
+                    value: name.to_owned(),
+                    reason: format!("must be one of: {}", Self::NAMES.join(", ")),
+                });
+            }
+        };
+        *switch = on;
+        Ok(())
+    }
+}
+
+/// Disparity disagreement (pixels) above which [`Enhancements::keep_nearer`] keeps only the
+/// nearer view.
+pub const DISAGREEMENT_PX: f32 = 24.0;
+/// Disparity difference (pixels) under which the two sides of a hole count as one surface.
+pub const SIMILAR_DEPTH_PX: f32 = 2.0;
+/// Disparity jump (pixels) between 4-neighbours that makes a depth edge.
+pub const EDGE_JUMP_PX: f32 = 2.0;
+
 /// Where each pixel of the synthesized view came from (stored as `f32` codes in a [`Plane`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
@@ -113,16 +195,46 @@ pub struct Synthesis {
 /// Errors when the images differ in shape, or the maps in size from the images, or a map
 /// needed at this alpha (the left one below 1, the right one above 0) is missing.
 pub fn synthesize(left: &Image, right: &Image, maps: &BackwardMaps) -> Result<Synthesis> {
+    synthesize_with(left, right, maps, maps.mode.enhancements())
+}
+
+/// [`synthesize`] with an explicit choice of improvements (to measure each one).
+pub fn synthesize_with(
+    left: &Image,
+    right: &Image,
+    maps: &BackwardMaps,
+    enhancements: Enhancements,
+) -> Result<Synthesis> {
     let views = Views::new(left, right, maps)?;
     let (width, height) = left.size();
     let mut image = Image::zeros(width, height, left.channels());
     let mut mask = Plane::zeros(width, height);
-    let rows = split_rows(&mut image, &mut mask);
-    match maps.mode {
-        SynthesisMode::Paper => synthesize_rows::<2>(&views, rows),
-        SynthesisMode::Enhanced => synthesize_rows::<4>(&views, rows),
+    let mut disparity = Plane::zeros(width, height);
+    let rows = split_rows(&mut image, &mut mask, &mut disparity);
+    if enhancements.cubic_sampling {
+        synthesize_rows::<4>(&views, rows, enhancements);
+    } else {
+        synthesize_rows::<2>(&views, rows, enhancements);
+    }
+    if enhancements.edge_smoothing {
+        smooth_depth_edges(&mut image, &disparity);
     }
     Ok(Synthesis { image, mask })
+}
+
+/// The disparity of new-view pixel `x` implied by its backward-map sources: from the left
+/// view `x = s − α·d`, from the right one `x = s + (1−α)·d`. The nearer of the two when
+/// both see it; NaN when neither does (or at a camera, where it is not defined).
+#[inline]
+fn implied_disparity(x: usize, alpha: f32, left: Option<f32>, right: Option<f32>) -> f32 {
+    let x = x as f32;
+    let from_left = left.filter(|_| alpha > 0.0).map(|s| (s - x) / alpha);
+    let from_right = right.filter(|_| alpha < 1.0).map(|s| (x - s) / (1.0 - alpha));
+    match (from_left, from_right) {
+        (Some(a), Some(b)) => a.max(b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => f32::NAN,
+    }
 }
 
 /// The two originals and the maps that see into them, checked against each other.
@@ -168,21 +280,23 @@ impl<'a> Views<'a> {
     }
 }
 
-/// One output row: its index, its mask row and one row per channel.
-type OutputRow<'a> = (usize, &'a mut [f32], Vec<&'a mut [f32]>);
+/// One output row: its index, its mask row, its disparity row and one row per channel.
+type OutputRow<'a> = (usize, &'a mut [f32], &'a mut [f32], Vec<&'a mut [f32]>);
 
-/// Splits an image and its mask into rows that can be written in parallel.
-fn split_rows<'a>(image: &'a mut Image, mask: &'a mut Plane) -> Vec<OutputRow<'a>> {
+/// Splits an image, its mask and its disparity into rows that can be written in parallel.
+fn split_rows<'a>(image: &'a mut Image, mask: &'a mut Plane, disparity: &'a mut Plane) -> Vec<OutputRow<'a>> {
     let width = image.width();
+    let channels = image.channels();
     let mut rows: Vec<OutputRow<'a>> = mask
         .data_mut()
         .chunks_mut(width)
+        .zip(disparity.data_mut().chunks_mut(width))
         .enumerate()
-        .map(|(y, mask_row)| (y, mask_row, Vec::with_capacity(image.channels())))
+        .map(|(y, (mask_row, disparity_row))| (y, mask_row, disparity_row, Vec::with_capacity(channels)))
         .collect();
     for plane in image.planes_mut() {
         for (row, chunk) in rows.iter_mut().zip(plane.data_mut().chunks_mut(width)) {
-            row.2.push(chunk);
+            row.3.push(chunk);
         }
     }
     rows
@@ -266,8 +380,9 @@ impl<const N: usize> RowPlan<N> {
         }
     }
 
-    /// Fills the plan of row `y`; returns whether any pixel is visible.
-    fn plan(&mut self, views: &Views, y: usize) -> bool {
+    /// Fills the plan of row `y` (and its implied disparity into `disparity`); returns
+    /// whether any pixel is visible.
+    fn plan(&mut self, views: &Views, y: usize, disparity: &mut [f32]) -> bool {
         let width = self.left.len();
         let left_map = views.left_map.map(|map| map.row(y));
         let right_map = views.right_map.map(|map| map.row(y));
@@ -282,6 +397,7 @@ impl<const N: usize> RowPlan<N> {
                 self.right[x] = Taps::at(s, width);
             }
             let visibility = Visibility::from_flags(from_left.is_some(), from_right.is_some());
+            disparity[x] = implied_disparity(x, views.alpha, from_left, from_right);
             any |= visibility != Visibility::Hole;
             self.visibility[x] = visibility;
         }
@@ -290,13 +406,13 @@ impl<const N: usize> RowPlan<N> {
 }
 
 /// Samples, blends and fills every row.
-fn synthesize_rows<const N: usize>(views: &Views, rows: Vec<OutputRow>) {
+fn synthesize_rows<const N: usize>(views: &Views, rows: Vec<OutputRow>, enhancements: Enhancements) {
     let width = views.left.width();
     let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
     rows.into_par_iter().for_each_init(
         || RowPlan::<N>::new(width),
-        |plan, (y, mask_row, mut channel_rows)| {
-            let any_visible = plan.plan(views, y);
+        |plan, (y, mask_row, disparity_row, mut channel_rows)| {
+            let any_visible = plan.plan(views, y, disparity_row);
             for (code, visibility) in mask_row.iter_mut().zip(&plan.visibility) {
                 *code = visibility.code();
             }
@@ -319,44 +435,126 @@ fn synthesize_rows<const N: usize>(views: &Views, rows: Vec<OutputRow>) {
                         Visibility::Hole => 0.0,
                     };
                 }
-                fill_holes_linear(out, &plan.visibility);
+                if enhancements.background_fill {
+                    fill_holes_background(out, &plan.visibility, disparity_row);
+                } else {
+                    fill_holes_linear(out, &plan.visibility);
+                }
+            }
+            if enhancements.background_fill || enhancements.edge_smoothing {
+                fill_disparity_holes(disparity_row, &plan.visibility);
             }
         },
     );
 }
 
-/// Fills the holes of `row` by linear interpolation between the nearest valid pixels, the
-/// nearest one at the row ends. Rows without any valid pixel are left as they are.
-fn fill_holes_linear(row: &mut [f32], visibility: &[Visibility]) {
-    let is_hole = |x: usize| visibility[x] == Visibility::Hole;
-    let width = row.len();
+/// Fills holes from the background side: across a hole whose two sides lie within
+/// [`SIMILAR_DEPTH_PX`] of each other, linear interpolation; otherwise the farther side's
+/// value (smaller disparity) extends over the whole hole. Row ends extend the nearest pixel.
+fn fill_holes_background(row: &mut [f32], visibility: &[Visibility], disparity: &[f32]) {
+    for_each_hole(visibility, |start, end| {
+        let before = start.checked_sub(1);
+        let after = (end < row.len()).then_some(end);
+        match (before, after) {
+            (Some(b), Some(a)) if (disparity[b] - disparity[a]).abs() > SIMILAR_DEPTH_PX => {
+                let source = if disparity[b] < disparity[a] { b } else { a };
+                let value = row[source];
+                row[start..end].fill(value);
+            }
+            _ => interpolate_hole(row, start, end),
+        }
+    });
+}
+
+/// The new view's disparity in holes: the farther of the two sides (the surface a
+/// disocclusion uncovers), the nearest side at the row ends.
+fn fill_disparity_holes(disparity: &mut [f32], visibility: &[Visibility]) {
+    for_each_hole(visibility, |start, end| {
+        let before = start.checked_sub(1).map(|b| disparity[b]);
+        let after = disparity.get(end).copied();
+        let value = match (before, after) {
+            (Some(a), Some(b)) => a.min(b),
+            (Some(a), None) | (None, Some(a)) => a,
+            (None, None) => f32::NAN,
+        };
+        disparity[start..end].fill(value);
+    });
+}
+
+/// Calls `f(start, end)` for every maximal run of holes `start..end`.
+fn for_each_hole(visibility: &[Visibility], mut f: impl FnMut(usize, usize)) {
+    let width = visibility.len();
     let mut x = 0;
     while x < width {
-        if !is_hole(x) {
+        if visibility[x] != Visibility::Hole {
             x += 1;
             continue;
         }
-        let end = (x..width).find(|&i| !is_hole(i)).unwrap_or(width);
-        match (x.checked_sub(1), (end < width).then_some(end)) {
-            (Some(before), Some(after)) => {
-                let (a, b) = (row[before], row[after]);
-                let span = (after - before) as f32;
-                for (offset, value) in row[x..end].iter_mut().enumerate() {
-                    *value = a + (b - a) * ((x + offset - before) as f32 / span);
-                }
-            }
-            (Some(before), None) => {
-                let a = row[before];
-                row[x..end].fill(a);
-            }
-            (None, Some(after)) => {
-                let b = row[after];
-                row[x..end].fill(b);
-            }
-            (None, None) => {}
-        }
+        let end = (x..width).find(|&i| visibility[i] != Visibility::Hole).unwrap_or(width);
+        f(x, end);
         x = end;
     }
+}
+
+/// Linear interpolation across the hole `start..end` between its valid neighbours (the
+/// nearest one at a row end; nothing when the row has none).
+fn interpolate_hole(row: &mut [f32], start: usize, end: usize) {
+    match (start.checked_sub(1), (end < row.len()).then_some(end)) {
+        (Some(before), Some(after)) => {
+            let (a, b) = (row[before], row[after]);
+            let span = (after - before) as f32;
+            for (offset, value) in row[start..end].iter_mut().enumerate() {
+                *value = a + (b - a) * ((start + offset - before) as f32 / span);
+            }
+        }
+        (Some(before), None) => {
+            let a = row[before];
+            row[start..end].fill(a);
+        }
+        (None, Some(after)) => {
+            let b = row[after];
+            row[start..end].fill(b);
+        }
+        (None, None) => {}
+    }
+}
+
+/// Replaces each pixel on the foreground side of a depth edge (a 4-neighbour farther by more
+/// than [`EDGE_JUMP_PX`]) by the 3×3 mean of the unsmoothed image (borders replicated).
+fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
+    let (width, height) = disparity.size();
+    let is_edge = |x: usize, y: usize| {
+        let d = disparity.get(x, y);
+        let neighbours = [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)];
+        neighbours
+            .iter()
+            .any(|&(nx, ny)| nx < width && ny < height && d - disparity.get(nx, ny) > EDGE_JUMP_PX)
+    };
+    for plane in image.planes_mut() {
+        let source = plane.clone();
+        plane.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+            for (x, value) in row.iter_mut().enumerate() {
+                if !is_edge(x, y) {
+                    continue;
+                }
+                let mut sum = 0.0;
+                for dy in [-1isize, 0, 1] {
+                    let yy = (y as isize + dy).clamp(0, height as isize - 1) as usize;
+                    let source_row = source.row(yy);
+                    for dx in [-1isize, 0, 1] {
+                        sum += source_row[(x as isize + dx).clamp(0, width as isize - 1) as usize];
+                    }
+                }
+                *value = sum / 9.0;
+            }
+        });
+    }
+}
+
+/// Fills the holes of `row` by linear interpolation between the nearest valid pixels, the
+/// nearest one at the row ends. Rows without any valid pixel are left as they are.
+fn fill_holes_linear(row: &mut [f32], visibility: &[Visibility]) {
+    for_each_hole(visibility, |start, end| interpolate_hole(row, start, end));
 }
 
 /// The disparities enhanced mode inverts: unknowns filled
