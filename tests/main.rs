@@ -5,6 +5,8 @@
 
 mod cli;
 mod core_stages;
+mod exr_compositing;
 mod graph;
+mod io_errors;
 mod matcher;
 mod support;
