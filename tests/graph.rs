@@ -482,6 +482,7 @@ fn keep_going_records_the_missing_frame_and_runs_the_others() {
     assert_eq!((failed.frame, failed.ok), (Some(1002), false));
     let json = serde_json::to_value(&outcome.report).unwrap();
     assert_eq!(json["frames"][1]["error"]["node"], "plate", "{json}");
+    assert!(json["planned"].as_object().unwrap().is_empty(), "every node runs: {json}");
 }
 
 #[test]
@@ -514,6 +515,7 @@ fn example_confidence_only_explains_that_diffusion_is_skipped() {
     let outcome = run::run(&graph, &plan, &RunOptions::default(), &Silent).unwrap();
     assert!(outcome.ok(), "{:?}", outcome.first_error);
     assert!(outcome.report.frames[0].nodes.iter().all(|n| n.node != "clean"));
+    assert_eq!(outcome.report.planned["clean"], "skipped: not needed by any output");
     let map = interaxial_io::read_map(&dir.path().join("out/confidence.exr"), "confidence").unwrap();
     assert!(map.data().iter().all(|c| (0.0..=1.0).contains(c)));
     assert!(map.data().iter().any(|&c| c > 0.0));

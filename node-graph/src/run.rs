@@ -128,6 +128,8 @@ pub struct RunReport {
     pub ms: f64,
     /// Per node: totals over the frames.
     pub nodes: BTreeMap<String, NodeTotal>,
+    /// The nodes the plan left out or replaced by short-cuts, and why (as `--explain` says).
+    pub planned: BTreeMap<String, String>,
     /// Every frame, in frame-range order.
     pub frames: Vec<FrameReport>,
 }
@@ -240,9 +242,26 @@ pub fn run(
         frames_not_run,
         ms: millis(started),
         nodes: totals,
+        planned: planned(graph, plan),
         frames: reports,
     };
     Ok(RunOutcome { report, first_error, outputs })
+}
+
+fn planned(graph: &Graph, plan: &Plan) -> BTreeMap<String, String> {
+    let mut planned = BTreeMap::new();
+    for (node, step) in graph.nodes.iter().zip(&plan.steps) {
+        match &step.action {
+            Action::Run => {}
+            Action::Skip { reason } => {
+                planned.insert(node.name.clone(), format!("skipped: {reason}"));
+            }
+            Action::Shortcut { reason, .. } => {
+                planned.insert(node.name.clone(), format!("short-cut: {reason}"));
+            }
+        }
+    }
+    planned
 }
 
 fn millis(since: Instant) -> f64 {
