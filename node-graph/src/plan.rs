@@ -354,6 +354,10 @@ pub fn explain(graph: &Graph, plan: &Plan, frame: Option<i64>) -> String {
             if !inputs.is_empty() {
                 let _ = write!(detail, "; {}", inputs.join(", "));
             }
+            let settings = non_default_params(node);
+            if !settings.is_empty() {
+                let _ = write!(detail, "; {settings}");
+            }
             if let Some(touches) = node.kind.describe(&node.params, frame, &graph.base_dir) {
                 let _ = write!(detail, "; {touches}");
             }
@@ -373,6 +377,27 @@ pub fn explain(graph: &Graph, plan: &Plan, frame: Option<i64>) -> String {
         }
     }
     out
+}
+
+/// `name = value` for every parameter that differs from its declared default (paths aside:
+/// the file a node touches is shown by `describe`).
+fn non_default_params(node: &crate::pipeline::GraphNode) -> String {
+    use crate::declaration::{DefaultValue, ParamType};
+    use crate::value::ParamValue;
+    let mut settings = Vec::new();
+    for param in node.declaration().params.iter() {
+        let Some(value) = node.params.get(&param.name) else { continue };
+        let is_default = match (&param.default, value) {
+            (DefaultValue::Number(default), ParamValue::Number(value)) => default == value,
+            (DefaultValue::Bool(default), ParamValue::Bool(value)) => default == value,
+            (DefaultValue::Text(default), ParamValue::Text(value)) => default == value,
+            _ => false,
+        };
+        if !is_default && param.param_type != ParamType::Path {
+            settings.push(format!("{} = {value}", param.name));
+        }
+    }
+    settings.join(", ")
 }
 
 fn describe_shortcut(shortcut: &Shortcut) -> String {
