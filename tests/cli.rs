@@ -282,3 +282,18 @@ fn option_mistakes_in_a_good_pipeline_are_usage_errors() {
         assert!(stderr(&output).contains(args[0]), "{args:?}: {}", stderr(&output));
     }
 }
+
+#[test]
+fn the_readme_explain_sample_is_what_explain_prints() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let sample: String = readme
+        .lines()
+        .skip_while(|line| !line.contains("plan for the run of examples/confidence_only.toml"))
+        .take_while(|line| !line.trim_start().starts_with("```"))
+        .map(|line| format!("{}\n", line.strip_prefix("  ").unwrap_or(line)))
+        .collect();
+    assert!(!sample.is_empty(), "README has no --explain sample");
+    let output = interaxial(&["run", "examples/confidence_only.toml", "--explain"], root);
+    assert_eq!(sample, stdout(&output), "README's --explain sample is out of date");
+}
