@@ -15,6 +15,21 @@
 //! Every output is written atomically (temporary file in the same folder, then rename). EXR
 //! files are decoded single-threaded, after their headers are checked against the file's size,
 //! and a decoder panic becomes an error: damaged files give an [`IoError`] naming the file.
+//!
+//! One frame of a stereo shot, in and out:
+//!
+//! ```no_run
+//! use std::path::Path;
+//! use interaxial_io::{ExrWriteOptions, StereoReadOptions, read_stereo_frame, write_maps};
+//!
+//! let frame = read_stereo_frame(Path::new("shot.0001.exr"), &StereoReadOptions::default())?;
+//! let disparity = frame.disparity.as_ref().expect("the file has Nuke disparity layers");
+//! // … synthesize `new_right` from frame.left, frame.right, disparity.d_l, disparity.d_r …
+//! # let new_right = frame.right.clone();
+//! frame.write_with_new_view(Path::new("out.0001.exr"), &new_right, &ExrWriteOptions::default())?;
+//! write_maps(Path::new("confidence.0001.exr"), &[("confidence", &disparity.d_l)], &ExrWriteOptions::default())?;
+//! # Ok::<(), interaxial_io::IoError>(())
+//! ```
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
