@@ -273,13 +273,20 @@ fn small_stereo() -> (Image, Image, NukeDisparity) {
 fn stereo_files_written_in_both_layouts_read_back_the_same() {
     let (left, right, disparity) = small_stereo();
     let folder = tempfile::tempdir().unwrap();
-    for layout in [Layout::SinglePart, Layout::MultiPart] {
-        let path = folder.path().join(format!("{layout:?}.exr"));
-        let options = StereoWriteOptions { layout, ..StereoWriteOptions::default() };
+    let layouts = [Layout::SinglePart, Layout::MultiPart];
+    for (layout, left_is_default) in layouts.into_iter().flat_map(|layout| [(layout, true), (layout, false)])
+    {
+        let path = folder.path().join(format!("{layout:?}-{left_is_default}.exr"));
+        let options = StereoWriteOptions { layout, left_is_default, ..StereoWriteOptions::default() };
         write_stereo(&path, &left, &right, Some(&disparity), &options).unwrap();
         let frame = read_stereo_frame(&path, &StereoReadOptions::default()).unwrap();
         assert_eq!(frame.file.part_count(), if layout == Layout::SinglePart { 1 } else { 4 });
-        assert_eq!(frame.file.views(), ["left", "right"], "left is the default view");
+        let views = if left_is_default { ["left", "right"] } else { ["right", "left"] };
+        assert_eq!(frame.file.views(), views, "the default view comes first");
+        if layout == Layout::SinglePart {
+            let prefixed = if left_is_default { "right.R" } else { "left.R" };
+            assert!(frame.file.channels().iter().any(|c| c.name == prefixed), "{prefixed}");
+        }
         assert_eq!(frame.left, left, "{layout:?}: f16 colour is exact");
         assert_eq!(frame.right, right);
         assert_eq!(frame.disparity.as_ref(), Some(&disparity), "{layout:?}");

@@ -67,6 +67,14 @@ fn a_truncated_exr_is_named() {
 }
 
 #[test]
+fn damaged_files_without_an_extension_are_recognised_as_exr() {
+    let path = shared_data().join("openexr/Damaged/openexr_2.2.0_memory_allocation_error_2_exr");
+    let err = read_image(&path).unwrap_err();
+    assert!(matches!(err, IoError::ImplausibleSize { .. }), "{err}");
+    assert_names(&err, &path, "lists 23068682 chunks, whose offset table alone exceeds the file");
+}
+
+#[test]
 fn a_truncated_pfm_is_named() {
     let folder = tempfile::tempdir().unwrap();
     let path = folder.path().join("d.pfm");
