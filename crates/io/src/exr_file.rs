@@ -675,3 +675,44 @@ pub(crate) fn samples_on_window(
         ),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use exr::image::{Blocks, Encoding};
+    use exr::meta::header::{ImageAttributes, LayerAttributes};
+
+    /// A tiled file with a data window offset from a larger display window: read, written back
+    /// and read again bit for bit, still tiled.
+    #[test]
+    fn tiled_files_with_offset_data_windows_round_trip() {
+        let folder = tempfile::tempdir().unwrap();
+        let (width, height) = (70, 45);
+        let samples = |seed: f32| {
+            FlatSamples::F16((0..width * height).map(|i| f16::from_f32(i as f32 * seed)).collect())
+        };
+        let list = vec![AnyChannel::new(text("A"), samples(0.01)), AnyChannel::new(text("Z"), samples(0.5))];
+        let encoding = Encoding { blocks: Blocks::Tiles(Vec2(32, 32)), ..Encoding::SMALL_LOSSLESS };
+        let attributes = LayerAttributes { layer_position: Vec2(-5, 10), ..LayerAttributes::default() };
+        let layer = Layer::new((width, height), attributes, encoding, AnyChannels::sort(list.into()));
+        let display = Window { x: 0, y: 0, width: 64, height: 64 };
+        let image = FlatImage::from_layers(ImageAttributes::new(display.to_exr()), vec![layer]);
+        let path = folder.path().join("tiled.exr");
+        write_flat_image(&path, image).unwrap();
+
+        let file = ExrFile::read(&path).unwrap();
+        assert_eq!(file.display_window(), display);
+        assert_eq!(file.channels()[0].data_window, Window { x: -5, y: 10, width, height });
+        // Display pixel (0, 10) is data pixel (5, 0); display row 9 is above the data window.
+        assert_eq!(file.map("Z").unwrap().get(0, 10), f16::from_f32(5.0 * 0.5).to_f32());
+        assert!(file.map("Z").unwrap().get(0, 9).is_nan());
+        let copy = folder.path().join("copy.exr");
+        file.write(&copy, &ExrWriteOptions::default()).unwrap();
+        let back = ExrFile::read(&copy).unwrap();
+        assert_eq!(back.channels(), file.channels());
+        for channel in file.channels() {
+            assert!(back.sample_bits(channel) == file.sample_bits(channel), "{}", channel.name);
+        }
+        assert!(matches!(back.image.layer_data[0].encoding.blocks, Blocks::Tiles(_)), "still tiled");
+    }
+}

@@ -182,6 +182,27 @@ mod tests {
         assert_eq!(err.to_string(), "shot.0001.exr: damaged file: the decoder failed (index out of bounds)");
     }
 
+    /// A constant image is the best case of every compression: each must still read, i.e. its
+    /// real expansion stays within the bound (printed with `--nocapture`).
+    #[test]
+    fn constant_images_compress_within_the_bounds() {
+        use crate::exr_file::{Compression, ExrFile, ExrWriteOptions, SampleType};
+        let folder = tempfile::tempdir().unwrap();
+        let plane = interaxial_core::Plane::filled(512, 512, 0.25);
+        for compression in Compression::ALL {
+            let path = folder.path().join(format!("{compression}.exr"));
+            let options =
+                ExrWriteOptions { compression: Some(compression), sample_type: Some(SampleType::F16) };
+            crate::format::write_maps(&path, &[("R", &plane), ("G", &plane)], &options).unwrap();
+            let file_bytes = std::fs::metadata(&path).unwrap().len();
+            let ratio = (512 * 512 * 2 * 2) as f64 / file_bytes as f64;
+            println!("{compression}: {file_bytes} bytes, expansion {ratio:.0}");
+            let file = ExrFile::read(&path).unwrap_or_else(|err| panic!("{compression}: {err}"));
+            assert!(ratio < max_expansion(compression.to_exr()) as f64, "{compression}: {ratio}");
+            assert!((file.map("G").unwrap().get(511, 511) - 0.25).abs() < 1e-3, "{compression}");
+        }
+    }
+
     #[test]
     fn expansion_bounds_follow_the_compression() {
         assert_eq!(max_expansion(ExrCompression::Uncompressed), 1);
