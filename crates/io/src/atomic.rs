@@ -18,11 +18,17 @@ where
         _ => Path::new("."),
     };
     let file_name = path.file_name().ok_or_else(|| IoError::unsupported(path, "not a file path"))?;
-    let temporary = tempfile::Builder::new()
-        .prefix(&format!(".{}.", file_name.to_string_lossy()))
-        .suffix(".partial")
-        .tempfile_in(folder)
-        .map_err(|source| IoError::io(path, source))?;
+    let prefix = format!(".{}.", file_name.to_string_lossy());
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".partial");
+    // Temporary files are private (0600) by default; an output frame gets the permissions of
+    // any new file (0666 less the umask), so that the rest of the team can read it.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let temporary = builder.tempfile_in(folder).map_err(|source| IoError::io(path, source))?;
     {
         let mut buffered = BufWriter::new(temporary.as_file());
         write(&mut buffered)?;
@@ -50,6 +56,19 @@ mod tests {
         assert!(err.to_string().contains("stop"));
         assert_eq!(std::fs::read(&path).unwrap(), b"old");
         assert_eq!(std::fs::read_dir(folder.path()).unwrap().count(), 1);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn outputs_are_readable_by_others_like_any_new_file() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("frame.png");
+        write_atomically(&path, |out| out.write_all(b"x").map_err(|e| IoError::io(&path, e))).unwrap();
+        let reference = folder.path().join("reference");
+        std::fs::write(&reference, b"x").unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&path), mode(&reference), "same as a file created with std::fs::write");
     }
 
     #[test]
