@@ -104,12 +104,12 @@ pub(crate) fn check_plausible_size(path: &Path, file_bytes: u64, headers: &[Head
 /// Runs decoder code, turning a panic into [`IoError::DecoderPanic`] for `path`.
 ///
 /// With `exr` 1.74.3 no file of OpenEXR's damaged-file corpus (`openexr/Damaged/`, 75 files,
-/// checked in debug and release builds) panics the decoder once the size check has run; without
-/// that check `openexr_2.2.0_memory_allocation_error_2_exr` (23 million chunks announced in a
-/// 20 kB file) makes it request 590 GB, an abort no `catch_unwind` could stop. The guard stays
-/// because fuzzed files outside the corpus have panicked earlier `exr` versions (index out of
-/// bounds, arithmetic overflow with debug assertions), and no panic may reach a host
-/// application through the plugin.
+/// checked with the test build, whose overflow checks turn arithmetic overflow into panics too)
+/// panics the decoder once the size check has run; without that check
+/// `openexr_2.2.0_memory_allocation_error_2_exr` (23 million chunks announced in a 20 kB file)
+/// makes it request 590 GB, an abort no `catch_unwind` could stop. The guard stays for fuzzed
+/// files outside the corpus (the decoder indexes buffers with sizes read from the file), because
+/// no panic may reach a host application through the plugin.
 pub(crate) fn catch_decoder_panic<T>(path: &Path, decode: impl FnOnce() -> Result<T>) -> Result<T> {
     catch_panic(decode)
         .unwrap_or_else(|message| Err(IoError::DecoderPanic { path: path.to_owned(), message }))
