@@ -175,6 +175,27 @@ fn non_finite_samples_are_refused_where_not_allowed() {
 }
 
 #[test]
+fn a_nan_new_view_is_refused_and_nothing_is_written() {
+    let frame =
+        read_stereo_frame(&shared_data().join("openexr/MultiView/Fog.exr"), &StereoReadOptions::default())
+            .unwrap();
+    let folder = tempfile::tempdir().unwrap();
+    let output = folder.path().join("out.exr");
+    let mut new_right = frame.right.clone();
+    new_right.plane_mut(0).set(10, 20, f32::NAN);
+    let err = frame.write_with_new_view(&output, &new_right, &ExrWriteOptions::default()).unwrap_err();
+    assert_names(
+        &err,
+        &output,
+        "the new view colour channel 0 has 1 non-finite samples (first at x=10, y=20)",
+    );
+    let err =
+        write_stereo(&output, &frame.left, &new_right, None, &StereoWriteOptions::default()).unwrap_err();
+    assert_names(&err, &output, "right view colour channel 0 has 1 non-finite");
+    assert!(entries(folder.path()).is_empty());
+}
+
+#[test]
 fn infinite_disparity_is_refused() {
     let folder = tempfile::tempdir().unwrap();
     let path = folder.path().join("stereo.exr");

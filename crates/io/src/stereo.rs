@@ -113,9 +113,7 @@ pub fn read_stereo_frame(path: &Path, options: &StereoReadOptions) -> Result<Ste
         ));
     }
     for (view, image) in [(&options.left_view, &left), (&options.right_view, &right)] {
-        for (index, plane) in image.planes().iter().enumerate() {
-            check_finite(path, &format!("view {view} colour channel {index}"), plane)?;
-        }
+        check_colour(path, &format!("view {view}"), image)?;
     }
     let disparity = read_nuke_disparity(&file, options.y_axis)?;
     Ok(StereoFrame {
@@ -126,6 +124,14 @@ pub fn read_stereo_frame(path: &Path, options: &StereoReadOptions) -> Result<Ste
         right,
         disparity,
     })
+}
+
+/// Errors unless every colour sample of `image` is finite (NaN colour would poison a comp).
+fn check_colour(path: &Path, what: &str, image: &Image) -> Result<()> {
+    for (index, plane) in image.planes().iter().enumerate() {
+        check_finite(path, &format!("{what} colour channel {index}"), plane)?;
+    }
+    Ok(())
 }
 
 /// Finds a disparity channel (`layer` = `disparityL`/`disparityR`, `component` = `x`/`y`):
@@ -184,6 +190,7 @@ impl StereoFrame {
         new_right: &Image,
         options: &ExrWriteOptions,
     ) -> Result<()> {
+        check_colour(path, "the new view", new_right)?;
         let mut file = self.file.clone();
         file.replace_colour(Some(&self.right_view), new_right, options.sample_type)?;
         file.write(path, options)
@@ -200,6 +207,7 @@ impl StereoFrame {
         image: &Image,
         options: &ExrWriteOptions,
     ) -> Result<()> {
+        check_colour(path, &format!("view {view}"), image)?;
         let mut file = self.file.clone();
         file.add_view(view, image, options.sample_type)?;
         file.write(path, options)
@@ -277,6 +285,8 @@ pub fn write_stereo(
     if right.size() != left.size() {
         return Err(size_error("right view", right.size()));
     }
+    check_colour(path, "left view", left)?;
+    check_colour(path, "right view", right)?;
     if right.channels() != left.channels() {
         return Err(IoError::unsupported(
             path,
