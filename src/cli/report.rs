@@ -9,9 +9,14 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::Context;
+use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
+use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{
     self, ActiveSet, DiffusionParams, Plan, STABLE_SAFETY, Scheme, terms_for_tolerance,
 };
+use interaxial_core::metrics::{psnr, ssim};
+use interaxial_core::scene::SyntheticScene;
+use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 
 /// Arguments of `interaxial report`.
@@ -63,7 +68,9 @@ struct Row {
 /// Runs the report.
 pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let (width, height) = args.size;
-    let (image, conductance, source) = diffusion_input(width, height)?;
+    let stereo = stereo_scene(width, height)?;
+    let (image, conductance) = synthesize_with_artifacts(&stereo)?;
+    let source = format!("synthetic scene {width}x{height}, exact disparities, alpha {ALPHA}");
     let set = ActiveSet::new(&conductance).context("conductance map")?;
     let nonzero = conductance.data().iter().filter(|&&c| c > 0.0).count();
     println!(
@@ -77,7 +84,7 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     );
     let input = Input { image, conductance, set };
     let mut rows = diffusion_rows(&input, args.repeats);
-    rows.extend(pipeline_rows(width, height, args.repeats)?);
+    rows.extend(pipeline_rows(&stereo, args.repeats)?);
     let stiff = stiff_rows()?;
 
     print_table(&rows);
@@ -91,32 +98,36 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The image and artifact map the diffusion sweep runs on.
-fn diffusion_input(width: usize, height: usize) -> anyhow::Result<(Image, Plane, String)> {
-    Ok((stand_in_image(width, height), stand_in_conductance(width, height), "stand-in".into()))
+/// The synthetic scene's stereo pair, its exact disparities and the exact view at alpha.
+struct Stereo {
+    left: Image,
+    right: Image,
+    disparity_left: Plane,
+    disparity_right: Plane,
+    truth: Image,
 }
 
-/// A textured RGB frame in [0, 1].
-fn stand_in_image(width: usize, height: usize) -> Image {
-    Image::from_fn(width, height, 3, |c, x, y| {
-        let (x, y) = (x as f32, y as f32);
-        let phase = c as f32;
-        0.5 + 0.2 * (0.37 * x + phase).sin() * (0.23 * y).cos() + 0.25 * (0.05 * (x + 2.0 * y)).sin()
+/// The view at `ALPHA` is synthesized from the scene's exact disparities.
+const ALPHA: f32 = 0.5;
+
+fn stereo_scene(width: usize, height: usize) -> anyhow::Result<Stereo> {
+    let scene = SyntheticScene::new(width, height).context("synthetic scene")?;
+    Ok(Stereo {
+        left: scene.left(),
+        right: scene.right(),
+        disparity_left: scene.disparity_left(),
+        disparity_right: scene.disparity_right(),
+        truth: scene.view(ALPHA)?,
     })
 }
 
-/// An artifact map like the confidence stage's: ~5% non-zero, in bands along object edges,
-/// normalised to a maximum of 1.
-fn stand_in_conductance(width: usize, height: usize) -> Plane {
-    Plane::from_fn(width, height, |x, y| {
-        let band = (x + y / 8) % 64;
-        if band < 3 {
-            let t = ((x * 7 + y * 13) % 17) as f32 / 16.0;
-            (0.2 + 0.8 * t).min(1.0) * if band == 1 { 1.0 } else { 0.6 }
-        } else {
-            0.0
-        }
-    })
+/// Stages 1–3: the synthesized view and its artifact map.
+fn synthesize_with_artifacts(stereo: &Stereo) -> anyhow::Result<(Image, Plane)> {
+    let params = BackwardMapParams { alpha: ALPHA, ..BackwardMapParams::DEFAULT };
+    let maps = backward_maps(&stereo.disparity_left, &stereo.disparity_right, &params)?;
+    let view = synthesize(&stereo.left, &stereo.right, &maps)?;
+    let map = confidence(&view.image, &stereo.left, &stereo.right, &maps, &ConfidenceParams::DEFAULT)?;
+    Ok((view.image, map))
 }
 
 /// The sweep of each scheme's cost knob, timed and compared with the f64 reference.
@@ -224,9 +235,50 @@ fn median(times: &mut [f64]) -> f64 {
     times[times.len() / 2]
 }
 
-/// The whole pipeline at a few settings, scored against the synthetic scene's exact view.
-fn pipeline_rows(_width: usize, _height: usize, _repeats: u32) -> anyhow::Result<Vec<Row>> {
-    Ok(Vec::new())
+/// The whole pipeline (stages 1–4) at a few settings, scored against the scene's exact view.
+fn pipeline_rows(stereo: &Stereo, repeats: u32) -> anyhow::Result<Vec<Row>> {
+    let defaults = DiffusionParams::DEFAULT;
+    let settings: [(&str, Option<DiffusionParams>); 7] = [
+        ("pipeline:none", None),
+        ("pipeline:paper", Some(DiffusionParams { scheme: Scheme::Paper, ..defaults })),
+        ("pipeline:stable", Some(DiffusionParams { iterations: 10, ..defaults })),
+        ("pipeline:stable", Some(defaults)),
+        ("pipeline:stable", Some(DiffusionParams { iterations: 40, ..defaults })),
+        ("pipeline:exact", Some(DiffusionParams { scheme: Scheme::Exact, tolerance: 1e-3, ..defaults })),
+        ("pipeline:exact", Some(DiffusionParams { scheme: Scheme::Exact, ..defaults })),
+    ];
+    let mut rows = Vec::new();
+    for (name, params) in settings {
+        let mut times = Vec::new();
+        let mut result = None;
+        for _ in 0..repeats {
+            let start = Instant::now();
+            let (mut image, map) = synthesize_with_artifacts(stereo)?;
+            let steps = match &params {
+                Some(params) => diffusion::diffuse_in_place(&mut image, &map, params)?.steps,
+                None => 0,
+            };
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+            result = Some((image, steps));
+        }
+        let (image, steps) = result.expect("at least one repetition");
+        let knob = match params {
+            Some(DiffusionParams { scheme: Scheme::Exact, .. }) => steps + 1,
+            Some(params) if params.scheme == Scheme::Stable => params.iterations,
+            _ => steps,
+        };
+        rows.push(Row {
+            scheme: name.into(),
+            knob,
+            time_ms: median(&mut times),
+            max_abs_err: None,
+            rms_err: None,
+            psnr: Some(psnr(&stereo.truth, &image, 1.0)?),
+            ssim: Some(ssim(&stereo.truth, &image, 1.0)?),
+            default: params.is_some_and(|p| p == defaults),
+        });
+    }
+    Ok(rows)
 }
 
 /// Growth of the output range over the input range on the stiff cases, per scheme.
