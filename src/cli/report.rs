@@ -294,9 +294,9 @@ fn stiff_rows() -> anyhow::Result<Vec<Stiff>> {
     let size = 64;
     let checkerboard = Image::from_fn(size, size, 1, |_, x, y| if (x + y) % 2 == 0 { 1.0 } else { 0.0 });
     let cases = [
-        ("checkerboard, c = 1 everywhere", Plane::filled(size, size, 1.0)),
-        ("checkerboard, 4x4 plateau of c = 1", plateau(size, 4)),
-        ("checkerboard, 9x9 plateau of c = 1", plateau(size, 9)),
+        ("checkerboard, c=1 everywhere", Plane::filled(size, size, 1.0)),
+        ("checkerboard, 4x4 plateau of c=1", plateau(size, 4)),
+        ("checkerboard, 9x9 plateau of c=1", plateau(size, 9)),
     ];
     let mut rows = Vec::new();
     for (case, conductance) in cases {
@@ -345,8 +345,11 @@ fn csv(rows: &[Row]) -> String {
 fn stiff_csv(rows: &[Stiff]) -> String {
     let mut text = String::from("case,scheme,growth,min,max\n");
     for row in rows {
-        let _ =
-            writeln!(text, "{},{},{:.4},{},{}", row.case, row.scheme, row.growth, row.range.0, row.range.1);
+        let _ = writeln!(
+            text,
+            "\"{}\",{},{:.4},{},{}",
+            row.case, row.scheme, row.growth, row.range.0, row.range.1
+        );
     }
     text
 }
