@@ -43,11 +43,13 @@ impl Real for f64 {
     }
 }
 
-/// One active pixel: neighbours (left, right, up, down) as compact indices and edge weights.
+/// One active pixel: edge weights (left, right, up, down; 0 = no edge) and the compact
+/// indices of the pixels above and below (the pixel itself where there is no edge). The
+/// horizontal neighbours of a pixel with a non-zero edge are the previous and next entries.
 #[derive(Debug, Clone, Copy)]
 struct Node {
-    neighbours: [u32; 4],
     weights: [f32; 4],
+    vertical: [u32; 2],
 }
 
 /// The active pixels of a conductance map and the graph Laplacian `L` on them.
@@ -252,8 +254,14 @@ impl ActiveSet {
         let node = &self.nodes[k];
         let u = values[k];
         let mut flux = [S::ZERO; C];
-        for (&neighbour, &weight) in node.neighbours.iter().zip(&node.weights) {
-            let n = values[neighbour as usize];
+        let neighbours = [
+            k - usize::from(node.weights[0] > 0.0),
+            k + usize::from(node.weights[1] > 0.0),
+            node.vertical[0] as usize,
+            node.vertical[1] as usize,
+        ];
+        for (neighbour, &weight) in neighbours.into_iter().zip(&node.weights) {
+            let n = values[neighbour];
             let weight = S::from_f32(weight);
             for c in 0..C {
                 flux[c] += weight * (n[c] - u[c]);
@@ -374,11 +382,13 @@ fn row_nodes(conductance: &Plane, rows: &[Vec<u32>], row_starts: &[usize], y: us
             let x = x as usize;
             let k = (start + i) as u32;
             let c = row[x];
-            let mut node = Node { neighbours: [k; 4], weights: [0.0; 4] };
+            let mut node = Node { weights: [0.0; 4], vertical: [k; 2] };
             let mut link = |edge: usize, neighbour_c: f32, index: &dyn Fn() -> u32| {
                 let weight = 0.5 * (c + neighbour_c);
                 if weight > 0.0 {
-                    node.neighbours[edge] = index();
+                    if edge >= 2 {
+                        node.vertical[edge - 2] = index();
+                    }
                     node.weights[edge] = weight;
                 }
             };
