@@ -107,8 +107,14 @@ pub struct DisparityPair {
 const MAX_DISPARITY_LIMIT: usize = (1 << DISPARITY_BITS) - 1;
 const DISPARITY_BITS: u32 = 11;
 /// Quantisation levels of a sample: 8 bits. With at most 3 channels and a 31×31 window, a
-/// column sum fits `u16` and a window cost shifted by [`DISPARITY_BITS`] fits `i32`.
+/// column sum fits `u16` and a window cost shifted by [`DISPARITY_BITS`] stays below
+/// `0x7F80_0000`, the first non-finite `f32` bit pattern (see [`slide_and_keep_cheapest`]).
 const LEVELS: f32 = 255.0;
+const LARGEST_WINDOW_COST: u64 = 31 * 31 * 3 * LEVELS as u64;
+const _: () = assert!(31 * 3 * (LEVELS as u64) <= u16::MAX as u64);
+const _: () = assert!(
+    (LARGEST_WINDOW_COST << DISPARITY_BITS) + MAX_DISPARITY_LIMIT as u64 + NORMAL as u64 <= 0x7F80_0000
+);
 
 /// Matches a rectified pair: both disparity maps, cross-checked, hole-filled and median
 /// filtered (see the [module docs](self)). The images must share size and channel count and
@@ -266,7 +272,7 @@ impl<'a> BandMatcher<'a> {
             self.update_column_sums::<N>(&mut column_sums, self.clamp_row(first_row, offset), None);
         }
         let mut window_costs = vec![0i32; self.candidates];
-        let mut best_right = vec![i32::MAX; width];
+        let mut best_right = vec![f32::MAX; width];
         let rows = out_left.chunks_exact_mut(width).zip(out_right.chunks_exact_mut(width));
         for (row_index, (row_left, row_right)) in rows.enumerate() {
             let y = first_row + row_index;
@@ -312,7 +318,7 @@ impl<'a> BandMatcher<'a> {
         &self,
         column_sums: &[u16],
         window_costs: &mut [i32],
-        best_right: &mut [i32],
+        best_right: &mut [f32],
         row_left: &mut [u16],
         row_right: &mut [u16],
     ) {
@@ -328,21 +334,29 @@ impl<'a> BandMatcher<'a> {
                 *cost += i32::from(sum);
             }
         }
-        best_right.fill(i32::MAX);
-        let mask = (1i32 << DISPARITY_BITS) - 1;
+        best_right.fill(f32::MAX);
+        let mask = (1u32 << DISPARITY_BITS) - 1;
         for (x, out) in row_left.iter_mut().enumerate() {
-            if x > 0 {
-                let (entering, leaving) = (column(x as isize + radius), column(x as isize - radius - 1));
-                slide_window(window_costs, entering, leaving);
-            }
+            // At x = 0 the window is already in place: entering and leaving cancel.
+            let (entering, leaving) = if x == 0 {
+                (column(0), column(0))
+            } else {
+                (column(x as isize + radius), column(x as isize - radius - 1))
+            };
             // Only disparities that keep the match inside the right image: x − d ≥ 0.
             let usable = n.min(x + 1);
+            slide_window(&mut window_costs[usable..], &entering[usable..], &leaving[usable..]);
             let start = width - 1 - x;
-            let best = keep_cheapest(&window_costs[..usable], &mut best_right[start..start + usable]);
+            let best = slide_and_keep_cheapest(
+                &mut window_costs[..usable],
+                &entering[..usable],
+                &leaving[..usable],
+                &mut best_right[start..start + usable],
+            );
             *out = (best & mask) as u16;
         }
         for (x, out) in row_right.iter_mut().enumerate() {
-            *out = (best_right[width - 1 - x] & mask) as u16;
+            *out = ((best_right[width - 1 - x].to_bits() - NORMAL) & mask) as u16;
         }
     }
 }
@@ -389,18 +403,65 @@ fn slide_window(window_costs: &mut [i32], entering: &[u16], leaving: &[u16]) {
     }
 }
 
-/// Packs each cost with its disparity (`cost << DISPARITY_BITS | d`, so the smallest key is the
-/// cheapest disparity, ties to the smaller one), keeps the element-wise minimum in
+/// Added to every key so that it is a normal float (subnormal operands are slow).
+const NORMAL: u32 = 0x0080_0000;
+/// Lanes of the explicit minimum accumulator in [`slide_and_keep_cheapest`].
+const LANES: usize = 8;
+
+/// Slides the horizontal box one pixel (as [`slide_window`]), then packs each cost with its
+/// disparity into a key, `cost << DISPARITY_BITS | d`, so that the smallest key is the
+/// cheapest disparity (ties to the smaller one). Keeps the element-wise minimum key in
 /// `best_right` (the right pixels `x − d`, mirrored) and returns the minimum key.
-fn keep_cheapest(window_costs: &[i32], best_right: &mut [i32]) -> i32 {
-    let best_right = &mut best_right[..window_costs.len()];
-    let mut best = i32::MAX;
-    for (d, (&cost, right)) in window_costs.iter().zip(best_right.iter_mut()).enumerate() {
-        let key = (cost << DISPARITY_BITS) | d as i32;
-        best = best.min(key);
-        *right = (*right).min(key);
+///
+/// Keys are handled as `f32` bit patterns: non-negative integers below `0x7F80_0000` order
+/// exactly like the finite floats they encode, and `if a < b { a } else { b }` on floats is a
+/// single SIMD instruction on every x86-64, where the integer minimum is not.
+fn slide_and_keep_cheapest(
+    window_costs: &mut [i32],
+    entering: &[u16],
+    leaving: &[u16],
+    best_right: &mut [f32],
+) -> u32 {
+    let n = window_costs.len();
+    let (entering, leaving, best_right) = (&entering[..n], &leaving[..n], &mut best_right[..n]);
+    let key = |cost: i32, d: usize| f32::from_bits(((cost << DISPARITY_BITS) | d as i32) as u32 + NORMAL);
+    let min = |a: f32, b: f32| if a < b { a } else { b };
+    let step =
+        |costs: &mut [i32], add: &[u16], remove: &[u16], right: &mut [f32], best: &mut [f32], base: usize| {
+            for lane in 0..costs.len() {
+                let cost = costs[lane] + i32::from(add[lane]) - i32::from(remove[lane]);
+                costs[lane] = cost;
+                let k = key(cost, base + lane);
+                best[lane] = min(best[lane], k);
+                right[lane] = min(right[lane], k);
+            }
+        };
+    let full = n - n % LANES;
+    let mut lanes = [f32::MAX; LANES];
+    let chunks = window_costs[..full]
+        .chunks_exact_mut(LANES)
+        .zip(entering[..full].chunks_exact(LANES))
+        .zip(leaving[..full].chunks_exact(LANES))
+        .zip(best_right[..full].chunks_exact_mut(LANES));
+    for (index, (((costs, add), remove), right)) in chunks.enumerate() {
+        let costs: &mut [i32; LANES] = costs.try_into().expect("chunk of LANES");
+        let add: &[u16; LANES] = add.try_into().expect("chunk of LANES");
+        let remove: &[u16; LANES] = remove.try_into().expect("chunk of LANES");
+        let right: &mut [f32; LANES] = right.try_into().expect("chunk of LANES");
+        step(costs, add, remove, right, &mut lanes, index * LANES);
     }
-    best
+    let mut tail = [f32::MAX; LANES];
+    let rest = n - full;
+    step(
+        &mut window_costs[full..],
+        &entering[full..],
+        &leaving[full..],
+        &mut best_right[full..],
+        &mut tail[..rest],
+        full,
+    );
+    let best = lanes.into_iter().chain(tail).fold(f32::MAX, min);
+    best.to_bits() - NORMAL
 }
 
 /// Left-right consistency: a disparity survives (else [`UNKNOWN`]) when the other map, at the
