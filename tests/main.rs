@@ -3,6 +3,10 @@
 //! Tests that need the shared real data (`../shared/data` beside the checkout, or the folder
 //! named by `INTERAXIAL_SHARED_DATA`) find it through [`support::shared_data`].
 
+mod cli;
 mod core_stages;
+mod exr_compositing;
+mod graph;
+mod io_errors;
 mod matcher;
 mod support;

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use crate::error::{CoreError, Result};
 use crate::image::Plane;
 use crate::param::ParamRange;
-use crate::synthesis::SynthesisMode;
+use crate::synthesis::{DISAGREEMENT_PX, Enhancements, SynthesisMode};
 
 /// Parameters of [`backward_maps`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,6 +111,17 @@ pub fn backward_maps(
     disparity_right: &Plane,
     params: &BackwardMapParams,
 ) -> Result<BackwardMaps> {
+    backward_maps_with(disparity_left, disparity_right, params, params.mode.enhancements())
+}
+
+/// [`backward_maps`] with an explicit choice of improvements (to measure each one); only
+/// `foreground_growth` and `keep_nearer` act here.
+pub fn backward_maps_with(
+    disparity_left: &Plane,
+    disparity_right: &Plane,
+    params: &BackwardMapParams,
+    enhancements: Enhancements,
+) -> Result<BackwardMaps> {
     params.validate()?;
     let (width, height) = disparity_left.size();
     if width == 0 || height == 0 {
@@ -119,17 +130,44 @@ pub fn backward_maps(
     disparity_right.expect_size("right disparity map", width, height)?;
     let alpha = params.alpha;
     let prepared;
-    let (disparity_left, disparity_right) = match params.mode {
-        SynthesisMode::Paper => (disparity_left, disparity_right),
-        SynthesisMode::Enhanced => {
-            prepared = crate::synthesis::enhance_disparities(disparity_left, disparity_right);
-            (&prepared.0, &prepared.1)
-        }
+    let (disparity_left, disparity_right) = if enhancements.foreground_growth {
+        prepared = crate::synthesis::enhance_disparities(disparity_left, disparity_right);
+        (&prepared.0, &prepared.1)
+    } else {
+        (disparity_left, disparity_right)
     };
-    let left = (alpha < 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
-    let right =
+    let mut left =
+        (alpha < 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
+    let mut right =
         (alpha > 0.0).then(|| invert(disparity_right, 1.0 - alpha, params.expansion_threshold, Side::Right));
+    if let (true, Some(left), Some(right)) = (enhancements.keep_nearer, left.as_mut(), right.as_mut()) {
+        keep_nearer(left, right, alpha);
+    }
     Ok(BackwardMaps { left, right, alpha, mode: params.mode })
+}
+
+/// Where both maps see a pixel but the disparities they imply (`(s_l − x)/α` and
+/// `(x − s_r)/(1−α)`) differ by more than [`DISAGREEMENT_PX`], forgets the farther source.
+fn keep_nearer(left: &mut Plane, right: &mut Plane, alpha: f32) {
+    let width = left.width();
+    left.data_mut().par_chunks_mut(width).zip(right.data_mut().par_chunks_mut(width)).for_each(
+        |(left_row, right_row)| {
+            for (x, (l, r)) in left_row.iter_mut().zip(right_row.iter_mut()).enumerate() {
+                if !(l.is_finite() && r.is_finite()) {
+                    continue;
+                }
+                let from_left = (*l - x as f32) / alpha;
+                let from_right = (x as f32 - *r) / (1.0 - alpha);
+                if (from_left - from_right).abs() > DISAGREEMENT_PX {
+                    if from_left > from_right {
+                        *r = f32::NAN;
+                    } else {
+                        *l = f32::NAN;
+                    }
+                }
+            }
+        },
+    );
 }
 
 /// Inverts one forward map over all rows; `scale` is `α` (left) or `1 − α` (right).
@@ -170,8 +208,9 @@ fn invert_row(disparity: &[f32], sign: f32, threshold: f32, side: Side, out: &mu
         let Some((first, last)) = integer_span(start, end, width) else {
             return;
         };
-        for (x_alpha, value) in out.iter_mut().enumerate().take(last + 1).skip(first) {
-            *value = x as f32 + (x_alpha as f32 - start) / length;
+        let inverse = 1.0 / length;
+        for (x_alpha, value) in out[first..=last].iter_mut().enumerate() {
+            *value = x as f32 + ((first + x_alpha) as f32 - start) * inverse;
         }
     };
     if width < 2 {
@@ -184,11 +223,22 @@ fn invert_row(disparity: &[f32], sign: f32, threshold: f32, side: Side, out: &mu
 }
 
 /// The integers of `[start, end]` that are pixel indices of a row of `width`, if any.
-/// Clamps in floating point before casting, so huge or negative ends are safe.
+/// Clamps in floating point before casting (a cast of a non-negative float truncates, which
+/// is its floor), so huge or negative ends are safe; no `ceil`/`floor` library calls.
+#[inline]
 fn integer_span(start: f32, end: f32, width: usize) -> Option<(usize, usize)> {
-    let first = start.ceil().max(0.0);
-    let last = end.floor().min((width - 1) as f32);
-    (first <= last).then_some((first as usize, last as usize))
+    let last = (width - 1) as f32;
+    if !(end >= 0.0 && start <= last) {
+        return None;
+    }
+    let first = if start <= 0.0 {
+        0
+    } else {
+        let truncated = start as usize;
+        truncated + usize::from((truncated as f32) < start)
+    };
+    let last = end.min(last) as usize;
+    (first <= last).then_some((first, last))
 }
 
 /// Fills unknown (non-finite) disparities along each scanline with the block matcher's rule:
