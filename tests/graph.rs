@@ -575,3 +575,34 @@ fn example_synthetic_runs_without_input_files() {
     assert!(before > 20.0 && after > 20.0, "{before} {after}");
     assert!(dir.path().join("out/synthetic_right.exr").is_file());
 }
+
+#[test]
+fn given_disparities_on_the_beachball_stereo_exr() {
+    // A real multi-view EXR with Nuke disparity layers, through the example pipeline.
+    let plate = crate::support::shared_data().join("openexr/Beachball/singlepart.0001.exr");
+    let dir = tempfile::tempdir().unwrap();
+    let text = example("given_disparities.toml")
+        .replace("plates/shot010_disparity.exr", &plate.display().to_string().replace('\\', "/"));
+    let graph = load_in(dir.path(), &text, None);
+    let outcome = run_in(&graph, false);
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    let written = dir.path().join("out/shot010_new.exr");
+    let frame =
+        interaxial_io::read_stereo_frame(&written, &interaxial_io::StereoReadOptions::default()).unwrap();
+    let original =
+        interaxial_io::read_stereo_frame(&plate, &interaxial_io::StereoReadOptions::default()).unwrap();
+    assert_eq!(frame.left, original.left, "the left view is kept as it is");
+    assert_eq!(frame.right.size(), original.right.size());
+    let changed = frame
+        .right
+        .plane(0)
+        .data()
+        .iter()
+        .zip(original.right.plane(0).data())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        changed > frame.right.width() * frame.right.height() / 100,
+        "the right view moved: {changed} pixels changed"
+    );
+}
