@@ -606,3 +606,69 @@ fn given_disparities_on_the_beachball_stereo_exr() {
         "the right view moved: {changed} pixels changed"
     );
 }
+
+#[test]
+fn several_frames_into_one_file_is_refused_before_running() {
+    let text = "frames = \"1-3\"\n[nodes.s]\ntype = \"scene\"\nwidth = 8\nheight = 8\n\
+                [nodes.out]\ntype = \"write\"\nimage = \"s.left\"\npath = \"still.exr\"\n";
+    let graph = parse(text);
+    let err = plan::plan(&graph, &[], false).unwrap_err();
+    assert!(err.to_string().contains("test.toml:6:8: node `out`: the run has 3 frames"), "{err}");
+    let single = parse(&text.replace("frames = \"1-3\"", "frames = \"2\""));
+    assert!(plan::plan(&single, &[], false).is_ok());
+}
+
+/// A node type made at run time, with an owned declaration (as the OpenFX host adapter makes
+/// them): it panics, standing for a bug in a plug-in.
+#[derive(Debug)]
+struct Panicking(interaxial_graph::NodeDeclaration);
+
+impl interaxial_graph::node::NodeKind for Panicking {
+    fn declaration(&self) -> &interaxial_graph::NodeDeclaration {
+        &self.0
+    }
+    fn is_sink(&self) -> bool {
+        true
+    }
+    fn run(
+        &self,
+        _context: &mut interaxial_graph::node::NodeContext<'_>,
+    ) -> Result<(), interaxial_graph::error::NodeError> {
+        panic!("plug-in bug")
+    }
+}
+
+#[test]
+fn run_time_node_types_check_like_built_ins_and_a_panic_fails_only_the_frame() {
+    use interaxial_graph::declaration::{Channels, PortDeclaration, PortType};
+    let declaration = interaxial_graph::NodeDeclaration {
+        type_name: "ofx.test.panic".to_owned().into(),
+        label: "Panics".to_owned().into(),
+        doc: "for tests".to_owned().into(),
+        inputs: vec![PortDeclaration {
+            name: "source".to_owned().into(),
+            port_type: PortType::Image(Channels::Any),
+            required: true,
+            doc: "any image".to_owned().into(),
+        }]
+        .into(),
+        outputs: Vec::new().into(),
+        params: Vec::new().into(),
+    };
+    let mut catalog = Catalog::builtin();
+    catalog.add(std::sync::Arc::new(Panicking(declaration)));
+    let options = LoadOptions { catalog: &catalog, overrides: &[], frames: None };
+    let text = "frames = \"1-2\"\n[nodes.s]\ntype = \"scene\"\nwidth = 8\nheight = 8\n[nodes.p]\ntype = \"ofx.test.panic\"\nsource = \"s.disparity_left\"\n";
+    let err = pipeline::parse(text, "test.toml", Path::new("."), options).unwrap_err();
+    assert_eq!(err.diagnostics[0].kind, ErrorKind::TypeMismatch, "{err}");
+    let graph =
+        pipeline::parse(&text.replace("s.disparity_left", "s.left"), "test.toml", Path::new("."), options)
+            .unwrap();
+    let plan = plan::plan(&graph, &[], false).unwrap();
+    let outcome =
+        run::run(&graph, &plan, &RunOptions { threads: Some(1), keep_going: true }, &Silent).unwrap();
+    assert_eq!(outcome.report.frames_failed, 2);
+    let error = outcome.first_error.unwrap();
+    assert_eq!((error.frame, error.node.as_str()), (Some(1), "p"));
+    assert!(error.message.contains("plug-in bug"), "{error}");
+}

@@ -219,6 +219,11 @@ pub trait NodeKind: Send + Sync + fmt::Debug {
         false
     }
 
+    /// Whether the node writes files (each frame must then name its own).
+    fn writes_files(&self) -> bool {
+        false
+    }
+
     /// Whether the node reads or writes a different file per frame (a frame placeholder).
     fn uses_frames(&self, params: &Params) -> bool {
         let _ = params;

@@ -198,6 +198,21 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
         ));
     }
 
+    // Several frames into one file: every frame would overwrite the last.
+    let frame_count = graph.frames.as_ref().map_or(1, |range| range.frames().len());
+    let fixed_output = graph.nodes.iter().enumerate().find(|(index, node)| {
+        active[*index] && node.kind.writes_files() && !node.kind.uses_frames(&node.params)
+    });
+    if let (true, Some((_, node))) = (frame_count > 1, fixed_output) {
+        return Err(fail(
+            format!(
+                "node `{}`: the run has {frame_count} frames but its path has no frame placeholder (`####` or `%04d`): each frame would overwrite the last",
+                node.name
+            ),
+            node.origin.clone(),
+        ));
+    }
+
     // Waves.
     let mut wave = vec![0usize; graph.nodes.len()];
     for &index in &order {

@@ -407,7 +407,7 @@ fn run_node(
         Action::Shortcut { outputs, .. } => {
             ("shortcut", apply_shortcuts(&mut context, outputs, node.declaration()))
         }
-        _ => ("ran", node.kind.run(&mut context)),
+        _ => ("ran", run_guarded(node.kind.as_ref(), &mut context)),
     };
     let result = result.and_then(|()| {
         for port in &step.demanded_outputs {
@@ -432,6 +432,19 @@ fn run_node(
         outputs: context.take_outputs(),
         error,
     }
+}
+
+/// Runs a node; a panic inside it (a bug) fails the frame with a message instead of ending
+/// the whole run.
+fn run_guarded(kind: &dyn crate::node::NodeKind, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| kind.run(context))).unwrap_or_else(|panic| {
+        let what = panic
+            .downcast_ref::<&str>()
+            .map(|text| (*text).to_owned())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_owned());
+        Err(NodeError::new(format!("internal error (please report): {what}")))
+    })
 }
 
 fn apply_shortcuts(

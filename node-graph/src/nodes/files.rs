@@ -238,6 +238,10 @@ impl NodeKind for Write {
         &registry::WRITE
     }
 
+    fn writes_files(&self) -> bool {
+        true
+    }
+
     fn is_sink(&self) -> bool {
         true
     }
