@@ -4,7 +4,8 @@
 //! with defaults, ranges and docs) and [`registry`] the explicit list of built-in node types;
 //! both are usable from a `cdylib` (no global constructors, no I/O). With the default
 //! `runner` feature the crate also reads pipeline files ([`pipeline`]), plans which nodes a
-//! frame needs ([`plan`]) and runs frame sequences ([`run`]).
+//! frame needs ([`plan`]) and runs frame sequences ([`run`]). Node types discovered at run time
+//! (OpenFX plug-ins) join the built-in ones in a [`node::Catalog`], with owned declarations.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
