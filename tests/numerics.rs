@@ -229,7 +229,9 @@ fn report_writes_its_csv_table_and_plot() {
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("scheme,knob,time_ms,max_abs_err,rms_err,psnr,ssim"));
     let rows: Vec<Vec<&str>> = lines.map(|line| line.split(',').collect()).collect();
-    for scheme in ["paper", "stable", "exact", "pipeline:none", "pipeline:stable", "pipeline:exact"] {
+    let schemes =
+        ["paper", "stable", "exact", "pipeline:none", "pipeline:stable", "matched:none", "matched:exact"];
+    for scheme in schemes {
         assert!(rows.iter().any(|row| row[0] == scheme), "no {scheme} row in\n{csv}");
     }
     // The most expensive exact run reaches the f32 floor; the errors fall as the knob grows.
@@ -238,7 +240,7 @@ fn report_writes_its_csv_table_and_plot() {
     assert!(*exact.last().unwrap() < 1e-5, "exact errors {exact:?}");
     assert!(exact.first().unwrap() > exact.last().unwrap());
     let pipeline_psnr: Vec<f64> =
-        rows.iter().filter(|row| row[0].starts_with("pipeline")).map(|row| row[5].parse().unwrap()).collect();
+        rows.iter().filter(|row| row[0].contains(':')).map(|row| row[5].parse().unwrap()).collect();
     assert!(pipeline_psnr.iter().all(|&p| p > 20.0), "pipeline PSNR {pipeline_psnr:?}");
     let stiff = std::fs::read_to_string(out.join("stiff.csv")).unwrap();
     let growth = |scheme: &str| -> f64 {

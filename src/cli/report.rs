@@ -1,7 +1,9 @@
 //! `interaxial report`: error against run time of each diffusion scheme, swept over its cost
 //! knob (paper: iterations at Δt = 0.3; stable: explicit steps at T = 6; exact: Chebyshev
-//! terms K), measured against `exp(−T·L)·u₀` computed in `f64`; the growth of the stiff
-//! checkerboard per scheme. Writes `report.csv`, `stiff.csv` and `error_vs_time.svg`.
+//! terms K), measured against `exp(−T·L)·u₀` computed in `f64`; the whole pipeline at a few
+//! diffusion settings with the scene's exact disparities (`pipeline:*`) and the block
+//! matcher's (`matched:*`), scored by PSNR/SSIM against the exact view; the growth of the
+//! stiff checkerboard per scheme. Writes `report.csv`, `stiff.csv` and `error_vs_time.svg`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,6 +16,7 @@ use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{
     self, ActiveSet, DiffusionParams, Plan, STABLE_SAFETY, Scheme, terms_for_tolerance,
 };
+use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::metrics::{psnr, ssim};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
@@ -84,7 +87,8 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     );
     let input = Input { image, conductance, set };
     let mut rows = diffusion_rows(&input, args.repeats);
-    rows.extend(pipeline_rows(&stereo, args.repeats)?);
+    rows.extend(pipeline_rows("pipeline", &stereo, args.repeats)?);
+    rows.extend(pipeline_rows("matched", &stereo.matched()?, args.repeats)?);
     let stiff = stiff_rows()?;
 
     print_table(&rows);
@@ -105,9 +109,27 @@ struct Stereo {
     disparity_left: Plane,
     disparity_right: Plane,
     truth: Image,
+    disparity_max: f32,
 }
 
-/// The view at `ALPHA` is synthesized from the scene's exact disparities.
+impl Stereo {
+    /// The same pair with the block matcher's disparities instead of the exact ones.
+    fn matched(&self) -> anyhow::Result<Stereo> {
+        let max_disparity = ((self.disparity_max / 16.0).ceil() as usize).max(1) * 16;
+        let params = MatchParams { max_disparity, ..MatchParams::DEFAULT };
+        let pair = block_match(&self.left, &self.right, &params).context("block matcher")?;
+        Ok(Stereo {
+            left: self.left.clone(),
+            right: self.right.clone(),
+            disparity_left: pair.left,
+            disparity_right: pair.right,
+            truth: self.truth.clone(),
+            disparity_max: self.disparity_max,
+        })
+    }
+}
+
+/// The position of the synthesized view.
 const ALPHA: f32 = 0.5;
 
 fn stereo_scene(width: usize, height: usize) -> anyhow::Result<Stereo> {
@@ -118,6 +140,7 @@ fn stereo_scene(width: usize, height: usize) -> anyhow::Result<Stereo> {
         disparity_left: scene.disparity_left(),
         disparity_right: scene.disparity_right(),
         truth: scene.view(ALPHA)?,
+        disparity_max: scene.disparity_max(),
     })
 }
 
@@ -235,17 +258,18 @@ fn median(times: &mut [f64]) -> f64 {
     times[times.len() / 2]
 }
 
-/// The whole pipeline (stages 1–4) at a few settings, scored against the scene's exact view.
-fn pipeline_rows(stereo: &Stereo, repeats: u32) -> anyhow::Result<Vec<Row>> {
+/// The whole pipeline (stages 1–4) at a few settings, scored against the scene's exact view;
+/// rows are named `{prefix}:{scheme}` (`none` = no diffusion).
+fn pipeline_rows(prefix: &str, stereo: &Stereo, repeats: u32) -> anyhow::Result<Vec<Row>> {
     let defaults = DiffusionParams::DEFAULT;
     let settings: [(&str, Option<DiffusionParams>); 7] = [
-        ("pipeline:none", None),
-        ("pipeline:paper", Some(DiffusionParams { scheme: Scheme::Paper, ..defaults })),
-        ("pipeline:stable", Some(DiffusionParams { iterations: 10, ..defaults })),
-        ("pipeline:stable", Some(defaults)),
-        ("pipeline:stable", Some(DiffusionParams { iterations: 40, ..defaults })),
-        ("pipeline:exact", Some(DiffusionParams { scheme: Scheme::Exact, tolerance: 1e-3, ..defaults })),
-        ("pipeline:exact", Some(DiffusionParams { scheme: Scheme::Exact, ..defaults })),
+        ("none", None),
+        ("paper", Some(DiffusionParams { scheme: Scheme::Paper, ..defaults })),
+        ("stable", Some(DiffusionParams { iterations: 10, ..defaults })),
+        ("stable", Some(defaults)),
+        ("stable", Some(DiffusionParams { iterations: 40, ..defaults })),
+        ("exact", Some(DiffusionParams { scheme: Scheme::Exact, tolerance: 1e-3, ..defaults })),
+        ("exact", Some(DiffusionParams { scheme: Scheme::Exact, ..defaults })),
     ];
     let mut rows = Vec::new();
     for (name, params) in settings {
@@ -268,7 +292,7 @@ fn pipeline_rows(stereo: &Stereo, repeats: u32) -> anyhow::Result<Vec<Row>> {
             _ => steps,
         };
         rows.push(Row {
-            scheme: name.into(),
+            scheme: format!("{prefix}:{name}"),
             knob,
             time_ms: median(&mut times),
             max_abs_err: None,
