@@ -430,7 +430,7 @@ fn plot(rows: &[Row], source: &str) -> anyhow::Result<String> {
         let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
         let mut chart = ChartBuilder::on(&root)
-            .caption(format!("diffusion: max error vs time ({source})"), ("sans-serif", 22))
+            .caption(format!("diffusion: max error vs time ({source})"), ("sans-serif", 20))
             .margin(16)
             .x_label_area_size(44)
             .y_label_area_size(72)
@@ -439,6 +439,8 @@ fn plot(rows: &[Row], source: &str) -> anyhow::Result<String> {
         chart
             .configure_mesh()
             .x_desc("median wall time (ms)")
+            .x_labels(8)
+            .x_label_formatter(&|v| format!("{v:.0}"))
             .y_desc("max |u - exp(-TL) u0|")
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .draw()
