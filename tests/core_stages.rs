@@ -2,7 +2,7 @@
 //! captured middle view.
 
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps, fill_unknown_disparity};
-use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::metrics::psnr;
 use interaxial_core::synthesis::{SynthesisMode, Visibility, synthesize};
 use interaxial_core::{Image, Plane};
@@ -51,7 +51,7 @@ fn synthesize_scene(name: &str, alpha: f32, mode: SynthesisMode) -> (f64, f32) {
     let view = synthesize(&left, &right, &maps).unwrap();
     let truth = read_image(&scene.folder.join("view3.png")).unwrap();
     let score = psnr(&truth, &view.image, 1.0).unwrap();
-    let map = confidence(&view.image, &left, &right, &maps, &ConfidenceParams::DEFAULT).unwrap();
+    let map = confidence(&view.image, &left, &right, &maps, &PAPER_DETECTION).unwrap();
     let nonzero = map.data().iter().filter(|&&v| v != 0.0).count() as f32 / map.data().len() as f32;
     assert!(map.data().iter().all(|v| (0.0..=1.0).contains(v)), "{name}: confidence outside [0, 1]");
     let holes = view.mask.data().iter().filter(|&&c| c == Visibility::Hole.code()).count();
@@ -71,6 +71,20 @@ fn paper_synthesis_on_middlebury_meets_its_floors() {
     }
 }
 
+/// The paper's detection: the top 5% of the artifact map.
+const PAPER_DETECTION: ConfidenceParams =
+    ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };
+
+fn run(
+    left: &Image,
+    right: &Image,
+    d_left: &Plane,
+    d_right: &Plane,
+    params: &BackwardMapParams,
+) -> (Image, Plane) {
+    run_with(left, right, d_left, d_right, params, &PAPER_DETECTION)
+}
+
 /// A textured row pattern with no two equal neighbours, `[0, 1)`, per channel.
 fn texture(x: f32, y: usize, c: usize) -> f32 {
     let v = (x * 0.37 + y as f32 * 0.11 + c as f32).sin() * 0.5 + 0.5;
@@ -88,16 +102,17 @@ fn paper(alpha: f32) -> BackwardMapParams {
     BackwardMapParams { alpha, mode: SynthesisMode::Paper, ..BackwardMapParams::DEFAULT }
 }
 
-fn run(
+fn run_with(
     left: &Image,
     right: &Image,
     d_left: &Plane,
     d_right: &Plane,
     params: &BackwardMapParams,
+    confidence_params: &ConfidenceParams,
 ) -> (Image, Plane) {
     let maps = backward_maps(d_left, d_right, params).unwrap();
     let view = synthesize(left, right, &maps).unwrap();
-    let map = confidence(&view.image, left, right, &maps, &ConfidenceParams::DEFAULT).unwrap();
+    let map = confidence(&view.image, left, right, &maps, confidence_params).unwrap();
     (view.image, map)
 }
 
@@ -176,7 +191,7 @@ fn ties_at_the_threshold_are_all_dropped() {
     for fraction in [0.05, 0.0, 0.5, 1.0] {
         let maps = backward_maps(&d, &d, &paper(0.5)).unwrap();
         let view = synthesize(&left, &right, &maps).unwrap();
-        let params = ConfidenceParams { max_fraction: fraction, ..ConfidenceParams::DEFAULT };
+        let params = ConfidenceParams { max_fraction: fraction, ..PAPER_DETECTION };
         let map = confidence(&view.image, &left, &right, &maps, &params).unwrap();
         let nonzero = map.data().iter().filter(|&&v| v != 0.0).count();
         assert!(nonzero as f32 <= fraction * (width * height) as f32, "{fraction}: {nonzero}");
@@ -185,10 +200,11 @@ fn ties_at_the_threshold_are_all_dropped() {
 
 /// Runs every stage and checks outputs are finite (when the inputs are) and maps bounded.
 fn survives(left: &Image, right: &Image, d_left: &Plane, d_right: &Plane, finite_input: bool) {
-    for mode in SynthesisMode::ALL {
+    for (mode, detection) in SynthesisMode::ALL.into_iter().zip(Detection::ALL) {
         for alpha in [0.0, 0.3, 0.5, 1.0] {
             let params = BackwardMapParams { alpha, mode, ..BackwardMapParams::DEFAULT };
-            let (view, map) = run(left, right, d_left, d_right, &params);
+            let confidence_params = ConfidenceParams { detection, ..ConfidenceParams::DEFAULT };
+            let (view, map) = run_with(left, right, d_left, d_right, &params, &confidence_params);
             assert!(map.data().iter().all(|v| (0.0..=1.0).contains(v)), "{mode:?} {alpha}: map {map:?}");
             if finite_input {
                 assert!(
@@ -251,4 +267,29 @@ fn mismatched_inputs_are_clear_errors() {
     let bad = ConfidenceParams { max_fraction: f32::NAN, ..ConfidenceParams::DEFAULT };
     let err = confidence(&left, &left, &right, &maps, &bad).unwrap_err().to_string();
     assert!(err.contains("`max_fraction`"), "{err}");
+}
+
+#[test]
+fn consistent_detection_is_silent_on_a_clean_view_and_marks_a_planted_artifact() {
+    let (width, height, d) = (64, 40, 4.0);
+    let (left, right, disparity) = shifted_pair(width, height, d);
+    let consistent = ConfidenceParams { detection: Detection::Consistent, ..ConfidenceParams::DEFAULT };
+    let (_, map) = run_with(&left, &right, &disparity, &disparity, &paper(0.5), &consistent);
+    assert!(map.data().iter().all(|&v| v == 0.0), "a consistent pair must give an all-zero map");
+
+    // A bright 4x4 blotch in the right view only: the views disagree there.
+    let mut damaged = right.clone();
+    for plane in damaged.planes_mut() {
+        for y in 18..22 {
+            for x in 30..34 {
+                plane.set(x, y, 5.0);
+            }
+        }
+    }
+    let (_, map) = run_with(&left, &damaged, &disparity, &disparity, &paper(0.5), &consistent);
+    let marked: Vec<(usize, usize)> =
+        (0..width * height).filter(|&i| map.data()[i] > 0.0).map(|i| (i % width, i / width)).collect();
+    assert!(!marked.is_empty(), "the planted artifact must be marked");
+    // The view at alpha 0.5 sees right pixel x at x + 2: the blotch lands at x 32..36.
+    assert!(marked.iter().all(|&(x, y)| (30..38).contains(&x) && (16..24).contains(&y)), "{marked:?}");
 }

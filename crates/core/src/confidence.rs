@@ -23,6 +23,16 @@
 //! so it lies in [0, 1]; an all-zero map (a constant image, a perfect synthesis) stays zero.
 //! A pixel whose evidence is non-finite (a non-finite input sample) counts as the worst
 //! artifact: it is selected first and gets value 1.
+//!
+//! **Consistent detection (the default).** The paper's rule marks 5% of every image, even
+//! a perfect synthesis, and the diffusion then blurs real texture. [`Detection::Consistent`]
+//! keeps the paper's map only where the evidence is real: the two originals, sampled
+//! through the maps, disagree by more than [`DISAGREEMENT_SIGMAS`] robust standard
+//! deviations of their disagreement over the whole view; the Laplacian difference exceeds
+//! [`TEXTURE_RATIO`] × (local texture energy — the 3×3 maximum of the smaller of the two
+//! originals' absolute Laplacians — + its own robust noise level);
+//! and the pixel belongs to an 8-connected group of at least [`MIN_COMPONENT`] such pixels.
+//! The `max_fraction` cap still applies.
 
 use rayon::prelude::*;
 
@@ -37,18 +47,34 @@ use crate::synthesis::{SynthesisMode, Taps, Views};
 pub enum Detection {
     /// The paper's rule: keep the top `max_fraction` of the artifact map, whatever the scene.
     Paper,
+    /// Only real inconsistencies: pixels where the two views disagree far beyond the
+    /// image's own noise level (a robust estimate, `1.4826 × median`), where the Laplacian
+    /// difference is large against the local texture energy of the originals (so fine
+    /// texture is not mistaken for an artifact), in connected groups of at least
+    /// [`MIN_COMPONENT`] pixels. A clean synthesis gives an all-zero map.
+    Consistent,
 }
 
+/// Left/right disagreement threshold of [`Detection::Consistent`], in robust standard
+/// deviations of the disagreement over the pixels both views see.
+pub const DISAGREEMENT_SIGMAS: f32 = 6.0;
+/// Laplacian-difference threshold of [`Detection::Consistent`], relative to the local
+/// texture energy of the originals plus the difference's own robust noise level.
+pub const TEXTURE_RATIO: f32 = 2.0;
+/// Smallest 8-connected group of pixels [`Detection::Consistent`] keeps.
+pub const MIN_COMPONENT: usize = 6;
+
 impl Detection {
-    /// The default detection.
-    pub const DEFAULT: Self = Self::Paper;
+    /// The default detection: `Consistent`.
+    pub const DEFAULT: Self = Self::Consistent;
     /// Every detection, in declaration order.
-    pub const ALL: [Self; 1] = [Self::Paper];
+    pub const ALL: [Self; 2] = [Self::Paper, Self::Consistent];
 
     /// The name pipeline files and the CLI use.
     pub const fn name(self) -> &'static str {
         match self {
             Self::Paper => "paper",
+            Self::Consistent => "consistent",
         }
     }
 
@@ -78,7 +104,7 @@ pub struct ConfidenceParams {
 }
 
 impl ConfidenceParams {
-    /// The paper's 5%, default detection.
+    /// The paper's 5% cap, default (`consistent`) detection.
     pub const DEFAULT: Self = Self { max_fraction: 0.05, detection: Detection::DEFAULT };
     /// Valid `max_fraction`.
     pub const MAX_FRACTION: ParamRange = ParamRange::new("max_fraction", 0.0, 1.0);
@@ -121,6 +147,14 @@ pub fn confidence(
     let evidence = Evidence::new(synthesized, left, right, maps)?;
     let (intensity, laplacian) = evidence.intensity_and_laplacian();
     let mut score = product(&dilate_3x3(&laplacian), &intensity);
+    if params.detection == Detection::Consistent {
+        let inconsistent = evidence.inconsistencies();
+        for (value, keep) in score.data_mut().iter_mut().zip(inconsistent) {
+            if !keep {
+                *value = 0.0;
+            }
+        }
+    }
     keep_largest(score.data_mut(), params.max_fraction);
     normalise_by_max(score.data_mut());
     Ok(score)
@@ -170,6 +204,83 @@ impl<'a> Evidence<'a> {
             SynthesisMode::Enhanced => self.differences::<4, 2>(measures),
         };
         (intensity, laplacian)
+    }
+
+    /// The pixels [`Detection::Consistent`] marks (row-major).
+    fn inconsistencies(&self) -> Vec<bool> {
+        let (width, height) = self.synthesized.size();
+        let laplacian = [&self.synthesized, &self.left, &self.right].map(|plane| filter(plane, laplacian_at));
+        let mut disagreement = vec![f32::NAN; width * height];
+        let mut lap_difference = vec![0.0f32; width * height];
+        let mut texture = vec![0.0f32; width * height];
+        match self.mode {
+            SynthesisMode::Paper => {
+                self.consistency_terms::<2>(&laplacian, &mut disagreement, &mut lap_difference, &mut texture)
+            }
+            SynthesisMode::Enhanced => {
+                self.consistency_terms::<4>(&laplacian, &mut disagreement, &mut lap_difference, &mut texture)
+            }
+        }
+        let both: Vec<f32> = disagreement.iter().copied().filter(|v| !v.is_nan()).collect();
+        let sigma = robust_sigma(both);
+        let lap_sigma = robust_sigma(lap_difference.clone());
+        let texture = dilate_3x3(&Plane::from_vec(width, height, texture).expect("same size"));
+        let mut marked: Vec<bool> = (0..width * height)
+            .into_par_iter()
+            .map(|i| {
+                let d = disagreement[i];
+                !d.is_nan()
+                    && d > DISAGREEMENT_SIGMAS * sigma
+                    && lap_difference[i] > TEXTURE_RATIO * (texture.data()[i] + lap_sigma)
+            })
+            .collect();
+        remove_small_components(&mut marked, width, height, MIN_COMPONENT);
+        marked
+    }
+
+    /// Per pixel: the left/right disagreement `|I_l − I_r|` where both views see it (NaN
+    /// elsewhere), the smaller of the Laplacian differences to each valid view, and the
+    /// smaller absolute Laplacian of the valid views (texture energy: real texture is in
+    /// both views, an artifact of one view is not texture).
+    fn consistency_terms<const N: usize>(
+        &self,
+        laplacian: &[Plane; 3],
+        disagreement: &mut [f32],
+        lap_difference: &mut [f32],
+        texture: &mut [f32],
+    ) {
+        let width = self.synthesized.width();
+        disagreement
+            .par_chunks_mut(width)
+            .zip(lap_difference.par_chunks_mut(width))
+            .zip(texture.par_chunks_mut(width))
+            .enumerate()
+            .for_each(|(y, ((disagreement, lap_difference), texture))| {
+                let left_map = self.views.left_map.map(|map| map.row(y));
+                let right_map = self.views.right_map.map(|map| map.row(y));
+                for x in 0..width {
+                    let taps = |map: Option<&[f32]>| {
+                        map.map(|row| row[x]).filter(|s| s.is_finite()).map(|s| Taps::<N>::at(s, width))
+                    };
+                    let lap = laplacian[0].row(y)[x];
+                    let from_left =
+                        taps(left_map).map(|t| (t.apply(self.left.row(y)), t.apply(laplacian[1].row(y))));
+                    let from_right =
+                        taps(right_map).map(|t| (t.apply(self.right.row(y)), t.apply(laplacian[2].row(y))));
+                    let (d, l, e) = match (from_left, from_right) {
+                        (Some(a), Some(b)) => (
+                            (a.0 - b.0).abs(),
+                            (lap - a.1).abs().min((lap - b.1).abs()),
+                            a.1.abs().min(b.1.abs()),
+                        ),
+                        (Some(a), None) | (None, Some(a)) => (f32::NAN, (lap - a.1).abs(), a.1.abs()),
+                        (None, None) => (f32::NAN, 0.0, 0.0),
+                    };
+                    disagreement[x] = d;
+                    lap_difference[x] = l;
+                    texture[x] = e;
+                }
+            });
     }
 
     /// Gradient difference: L1 norm of the difference of the central-difference gradients.
@@ -222,6 +333,50 @@ impl<'a> Evidence<'a> {
             }
         });
         outputs
+    }
+}
+
+/// A robust standard deviation of non-negative deviations: `1.4826 × median` (the
+/// median absolute deviation from zero); 0 for no values. Non-finite values count as large.
+fn robust_sigma(mut values: Vec<f32>) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let middle = values.len() / 2;
+    let (_, &mut median, _) = values.select_nth_unstable_by(middle, f32::total_cmp);
+    if median.is_finite() { 1.4826 * median } else { 0.0 }
+}
+
+/// Unmarks the 8-connected groups of marked pixels smaller than `min_size`.
+fn remove_small_components(marked: &mut [bool], width: usize, height: usize, min_size: usize) {
+    let mut seen = vec![false; marked.len()];
+    let mut stack = Vec::new();
+    let mut component = Vec::new();
+    for start in 0..marked.len() {
+        if !marked[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        stack.push(start);
+        component.clear();
+        while let Some(index) = stack.pop() {
+            component.push(index);
+            let (x, y) = (index % width, index / width);
+            for ny in y.saturating_sub(1)..=(y + 1).min(height - 1) {
+                for nx in x.saturating_sub(1)..=(x + 1).min(width - 1) {
+                    let neighbour = ny * width + nx;
+                    if marked[neighbour] && !seen[neighbour] {
+                        seen[neighbour] = true;
+                        stack.push(neighbour);
+                    }
+                }
+            }
+        }
+        if component.len() < min_size {
+            for &index in &component {
+                marked[index] = false;
+            }
+        }
     }
 }
 
