@@ -4,4 +4,5 @@
 //! named by `INTERAXIAL_SHARED_DATA`) find it through [`support::shared_data`].
 
 mod core_stages;
+mod quality;
 mod support;

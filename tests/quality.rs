@@ -1,0 +1,141 @@
+//! Quality floors of `interaxial eval` on shared Middlebury scenes with ground-truth
+//! disparities at alpha 0.5, and "artifact removal never lowers PSNR". The floors sit a
+//! little below the measured figures (README, quality section) so a regression fails and
+//! noise does not.
+
+use std::path::Path;
+use std::process::Command;
+
+use crate::support::shared_data;
+
+/// Small scenes covering a 2003 set (Teddy), fine texture (Cloth1) and many disparity
+/// holes (Flowerpots).
+const SCENES: &str = "Teddy,Cloth1,Flowerpots";
+
+/// One row of `eval.csv`, by column name.
+struct Row {
+    scene: String,
+    psnr_before: f64,
+    psnr_after: f64,
+    ssim_before: f64,
+    ssim_after: f64,
+}
+
+fn eval(out: &Path, scenes: &str, extra: &[&str]) -> Vec<Row> {
+    let data = shared_data().join("middlebury");
+    let output = Command::new(env!("CARGO_BIN_EXE_interaxial"))
+        .args(["eval", "--data"])
+        .arg(&data)
+        .args(["--alpha", "0.5", "--scenes", scenes, "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .expect("run interaxial eval");
+    assert!(output.status.success(), "eval failed: {}", String::from_utf8_lossy(&output.stderr));
+    let csv = std::fs::read_to_string(out.join("eval.csv")).expect("eval.csv");
+    assert!(out.join("eval.md").is_file());
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    lines
+        .map(|line| line.split(',').collect::<Vec<_>>())
+        .filter(|fields| !fields[0].starts_with("mean"))
+        .map(|fields| {
+            let number = |name: &str| fields[column(name)].parse::<f64>().expect(name);
+            Row {
+                scene: fields[column("scene")].to_owned(),
+                psnr_before: number("psnr_before"),
+                psnr_after: number("psnr_after"),
+                ssim_before: number("ssim_before"),
+                ssim_after: number("ssim_after"),
+            }
+        })
+        .collect()
+}
+
+fn check_floors_and_removal(rows: &[Row], floors: &[(&str, f64)], label: &str) {
+    assert_eq!(rows.len(), floors.len(), "{label}: one row per scene");
+    for (scene, floor) in floors {
+        let row = rows.iter().find(|row| row.scene == *scene).expect(scene);
+        assert!(row.psnr_before >= *floor, "{label} {scene}: {:.3} dB < floor {floor}", row.psnr_before);
+        assert!(
+            row.psnr_after >= row.psnr_before - 0.05,
+            "{label} {scene}: removal lowers PSNR {:.3} -> {:.3}",
+            row.psnr_before,
+            row.psnr_after
+        );
+        assert!(
+            row.ssim_after >= row.ssim_before - 0.0005,
+            "{label} {scene}: removal lowers SSIM {:.4} -> {:.4}",
+            row.ssim_before,
+            row.ssim_after
+        );
+    }
+}
+
+#[test]
+fn enhanced_and_paper_modes_meet_their_floors_and_removal_never_hurts() {
+    let dir = tempfile::tempdir().unwrap();
+    // Measured: enhanced 31.39, 43.00, 32.05 dB; paper 29.74, 41.46, 31.57 dB.
+    let enhanced = eval(&dir.path().join("enhanced"), SCENES, &["--mode", "enhanced"]);
+    check_floors_and_removal(
+        &enhanced,
+        &[("Teddy", 31.2), ("Cloth1", 42.8), ("Flowerpots", 31.85)],
+        "enhanced",
+    );
+    let paper = eval(&dir.path().join("paper"), SCENES, &["--mode", "paper"]);
+    check_floors_and_removal(&paper, &[("Teddy", 29.55), ("Cloth1", 41.25), ("Flowerpots", 31.4)], "paper");
+    for (e, p) in enhanced.iter().zip(&paper) {
+        assert_eq!(e.scene, p.scene);
+        assert!(
+            e.psnr_before >= p.psnr_before + 0.3,
+            "{}: enhanced {:.3} vs paper {:.3}",
+            e.scene,
+            e.psnr_before,
+            p.psnr_before
+        );
+    }
+}
+
+#[test]
+fn the_paper_detection_blurs_fine_texture_and_the_default_does_not() {
+    // Cloth1 is fine texture: the paper's top-5% rule smooths it (measured 43.00 -> 41.92 dB).
+    let dir = tempfile::tempdir().unwrap();
+    let paper = eval(dir.path(), "Cloth1", &["--detection", "paper"]);
+    let cloth = paper.iter().find(|row| row.scene == "Cloth1").unwrap();
+    assert!(
+        cloth.psnr_after < cloth.psnr_before - 0.5,
+        "{:.3} -> {:.3}",
+        cloth.psnr_before,
+        cloth.psnr_after
+    );
+}
+
+#[test]
+fn eval_errors_name_the_problem_and_write_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_interaxial"))
+            .arg("eval")
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap()
+    };
+    let missing = dir.path().join("no-such-folder");
+    let output = run(&["--data", missing.to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("scenes.tsv"));
+    let data = shared_data().join("middlebury");
+    let output = run(&["--data", data.to_str().unwrap(), "--scenes", "Atlantis"]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("Atlantis"));
+    let output = run(&["--data", data.to_str().unwrap(), "--mode", "fancy"]);
+    assert_eq!(output.status.code(), Some(2));
+    let output = run(&["--data", data.to_str().unwrap(), "--alpha", "1.5"]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("`alpha`"));
+    assert!(!out.exists(), "no output on error");
+}
