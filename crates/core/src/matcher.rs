@@ -19,7 +19,7 @@
 //! 4. **Hole filling** ([`fill_unknown_disparity`]): each rejected pixel takes the farthest
 //!    (smallest) of the nearest surviving disparities on its left and on its right along the
 //!    scanline: the paper's "highest depth".
-//! 5. **3×3 median** ([`median3x3`]), with replicated borders.
+//! 5. **3×3 median**, with replicated borders.
 //!
 //! Disparities are whole pixels. Aggregation uses running box sums (vertical column sums
 //! updated row by row, then a horizontal running sum), so the cost does not grow with the
@@ -27,6 +27,7 @@
 
 use rayon::prelude::*;
 
+use crate::backward_map::fill_unknown_disparity;
 use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
 use crate::param::ParamRange;
@@ -106,8 +107,14 @@ pub struct DisparityPair {
 const MAX_DISPARITY_LIMIT: usize = (1 << DISPARITY_BITS) - 1;
 const DISPARITY_BITS: u32 = 11;
 /// Quantisation levels of a sample: 8 bits. With at most 3 channels and a 31×31 window, a
-/// column sum fits `u16` and a window cost shifted by [`DISPARITY_BITS`] fits `i32`.
+/// column sum fits `u16` and a window cost shifted by [`DISPARITY_BITS`] stays below
+/// `0x7F80_0000`, the first non-finite `f32` bit pattern (see [`slide_and_keep_cheapest`]).
 const LEVELS: f32 = 255.0;
+const LARGEST_WINDOW_COST: u64 = 31 * 31 * 3 * LEVELS as u64;
+const _: () = assert!(31 * 3 * (LEVELS as u64) <= u16::MAX as u64);
+const _: () = assert!(
+    (LARGEST_WINDOW_COST << DISPARITY_BITS) + MAX_DISPARITY_LIMIT as u64 + NORMAL as u64 <= 0x7F80_0000
+);
 
 /// Matches a rectified pair: both disparity maps, cross-checked, hole-filled and median
 /// filtered (see the [module docs](self)). The images must share size and channel count and
@@ -120,11 +127,31 @@ pub fn block_match(left: &Image, right: &Image, params: &MatchParams) -> Result<
     }
     params.validate_for(width, height)?;
     let (raw_left, raw_right) = winner_takes_all(left, right, params)?;
-    let (checked_left, checked_right) = cross_check(&raw_left, &raw_right, params.cross_check_tolerance);
-    Ok(DisparityPair {
-        left: median3x3(&fill_unknown_disparity(&checked_left)),
-        right: median3x3(&fill_unknown_disparity(&checked_right)),
-    })
+    let tolerance = params.cross_check_tolerance.floor() as u16;
+    let (mut checked_left, mut checked_right) = cross_check(&raw_left, &raw_right, width, tolerance);
+    let to_plane = |disparity: Vec<u16>| {
+        let filtered = median3x3(&fill_holes(disparity, width, height)?, width);
+        Plane::from_vec(width, height, filtered.into_iter().map(f32::from).collect())
+    };
+    let (left, right) = rayon::join(
+        || to_plane(std::mem::take(&mut checked_left)),
+        || to_plane(std::mem::take(&mut checked_right)),
+    );
+    Ok(DisparityPair { left: left?, right: right? })
+}
+
+/// A disparity that the cross-check rejected.
+const UNKNOWN: u16 = u16::MAX;
+
+/// Fills the rejected disparities with the farthest neighbouring depth along the scanline
+/// ([`fill_unknown_disparity`]); rows with no surviving disparity become 0, the farthest.
+fn fill_holes(disparity: Vec<u16>, width: usize, height: usize) -> Result<Vec<u16>> {
+    let with_nan =
+        disparity.into_iter().map(|d| if d == UNKNOWN { f32::NAN } else { f32::from(d) }).collect();
+    let filled = fill_unknown_disparity(&Plane::from_vec(width, height, with_nan)?);
+    // Filled values are surviving disparities, so they convert back exactly; NaN (an empty
+    // row) casts to 0.
+    Ok(filled.data().iter().map(|&d| d as u16).collect())
 }
 
 /// Both images quantised to 8-bit levels, planar, the right one mirrored per row and padded
@@ -149,17 +176,19 @@ impl Quantized {
         let (width, height) = left.size();
         let padded = width + max_disparity + 1;
         let left =
-            (0..channels).map(|c| left.plane(c).data().iter().map(|&v| quantize(v)).collect()).collect();
+            (0..channels).map(|c| left.plane(c).data().par_iter().map(|&v| quantize(v)).collect()).collect();
         let right_mirrored = (0..channels)
             .map(|c| {
                 let plane = right.plane(c);
                 let mut mirrored = vec![0u16; padded * height];
-                for (y, out) in mirrored.chunks_exact_mut(padded).enumerate() {
+                mirrored.par_chunks_exact_mut(padded).enumerate().for_each(|(y, out)| {
                     let row = plane.row(y);
-                    for (j, sample) in out.iter_mut().enumerate() {
-                        *sample = quantize(row[width.saturating_sub(1 + j)]);
+                    let (inside, beyond) = out.split_at_mut(width);
+                    for (sample, &v) in inside.iter_mut().zip(row.iter().rev()) {
+                        *sample = quantize(v);
                     }
-                }
+                    beyond.fill(quantize(row[0]));
+                });
                 mirrored
             })
             .collect();
@@ -172,25 +201,33 @@ fn peak_sample(image: &Image, what: &str, channels: usize) -> Result<f32> {
     let mut peak = 0.0f32;
     for c in 0..channels {
         let plane = image.plane(c);
-        if let Some(index) = plane.data().iter().position(|v| !v.is_finite()) {
-            let (x, y) = (index % plane.width(), index / plane.width());
-            return Err(CoreError::InvalidImage(format!(
-                "{what} has a non-finite sample ({}) at x={x}, y={y}, channel {c}",
-                plane.data()[index]
-            )));
+        let finite_peak = plane
+            .data()
+            .par_iter()
+            .try_fold(|| 0.0f32, |m, &v| if v.is_finite() { Some(m.max(v)) } else { None })
+            .try_reduce(|| 0.0, |a, b| Some(a.max(b)));
+        match finite_peak {
+            Some(p) => peak = peak.max(p),
+            None => {
+                let index = plane.data().iter().position(|v| !v.is_finite()).unwrap_or(0);
+                let (x, y) = (index % plane.width(), index / plane.width());
+                return Err(CoreError::InvalidImage(format!(
+                    "{what} has a non-finite sample ({}) at x={x}, y={y}, channel {c}",
+                    plane.data()[index]
+                )));
+            }
         }
-        peak = plane.data().iter().fold(peak, |m, &v| m.max(v));
     }
     Ok(peak)
 }
 
 /// Raw winner-takes-all disparities of both views (whole pixels, no cross-check).
-fn winner_takes_all(left: &Image, right: &Image, params: &MatchParams) -> Result<(Plane, Plane)> {
+fn winner_takes_all(left: &Image, right: &Image, params: &MatchParams) -> Result<(Vec<u16>, Vec<u16>)> {
     let quantized = Quantized::new(left, right, params.max_disparity)?;
     let (width, height) = left.size();
     let band = height.div_ceil(4 * rayon::current_num_threads()).max(16);
-    let mut disparity_left = vec![0.0f32; width * height];
-    let mut disparity_right = vec![0.0f32; width * height];
+    let mut disparity_left = vec![0u16; width * height];
+    let mut disparity_right = vec![0u16; width * height];
     disparity_left
         .par_chunks_mut(band * width)
         .zip(disparity_right.par_chunks_mut(band * width))
@@ -203,7 +240,7 @@ fn winner_takes_all(left: &Image, right: &Image, params: &MatchParams) -> Result
                 _ => matcher.run::<3>(index * band, out_left, out_right),
             }
         });
-    Ok((Plane::from_vec(width, height, disparity_left)?, Plane::from_vec(width, height, disparity_right)?))
+    Ok((disparity_left, disparity_right))
 }
 
 /// Matches one band of rows with its own column sums.
@@ -226,7 +263,7 @@ impl<'a> BandMatcher<'a> {
     }
 
     /// Fills `out_left`/`out_right` (whole rows from `first_row`) with raw disparities.
-    fn run<const N: usize>(&self, first_row: usize, out_left: &mut [f32], out_right: &mut [f32]) {
+    fn run<const N: usize>(&self, first_row: usize, out_left: &mut [u16], out_right: &mut [u16]) {
         let width = self.quantized.width;
         let radius = self.radius as isize;
         // column_sums[x * candidates + d]: SAD of column x over the window's rows, at d.
@@ -235,7 +272,7 @@ impl<'a> BandMatcher<'a> {
             self.update_column_sums::<N>(&mut column_sums, self.clamp_row(first_row, offset), None);
         }
         let mut window_costs = vec![0i32; self.candidates];
-        let mut best_right = vec![i32::MAX; width];
+        let mut best_right = vec![f32::MAX; width];
         let rows = out_left.chunks_exact_mut(width).zip(out_right.chunks_exact_mut(width));
         for (row_index, (row_left, row_right)) in rows.enumerate() {
             let y = first_row + row_index;
@@ -281,9 +318,9 @@ impl<'a> BandMatcher<'a> {
         &self,
         column_sums: &[u16],
         window_costs: &mut [i32],
-        best_right: &mut [i32],
-        row_left: &mut [f32],
-        row_right: &mut [f32],
+        best_right: &mut [f32],
+        row_left: &mut [u16],
+        row_right: &mut [u16],
     ) {
         let (width, n) = (self.quantized.width, self.candidates);
         let column = |x: isize| {
@@ -297,21 +334,29 @@ impl<'a> BandMatcher<'a> {
                 *cost += i32::from(sum);
             }
         }
-        best_right.fill(i32::MAX);
-        let mask = (1i32 << DISPARITY_BITS) - 1;
+        best_right.fill(f32::MAX);
+        let mask = (1u32 << DISPARITY_BITS) - 1;
         for (x, out) in row_left.iter_mut().enumerate() {
-            if x > 0 {
-                let (entering, leaving) = (column(x as isize + radius), column(x as isize - radius - 1));
-                slide_window(window_costs, entering, leaving);
-            }
+            // At x = 0 the window is already in place: entering and leaving cancel.
+            let (entering, leaving) = if x == 0 {
+                (column(0), column(0))
+            } else {
+                (column(x as isize + radius), column(x as isize - radius - 1))
+            };
             // Only disparities that keep the match inside the right image: x − d ≥ 0.
             let usable = n.min(x + 1);
+            slide_window(&mut window_costs[usable..], &entering[usable..], &leaving[usable..]);
             let start = width - 1 - x;
-            let best = keep_cheapest(&window_costs[..usable], &mut best_right[start..start + usable]);
-            *out = (best & mask) as f32;
+            let best = slide_and_keep_cheapest(
+                &mut window_costs[..usable],
+                &entering[..usable],
+                &leaving[..usable],
+                &mut best_right[start..start + usable],
+            );
+            *out = (best & mask) as u16;
         }
         for (x, out) in row_right.iter_mut().enumerate() {
-            *out = (best_right[width - 1 - x] & mask) as f32;
+            *out = ((best_right[width - 1 - x].to_bits() - NORMAL) & mask) as u16;
         }
     }
 }
@@ -358,109 +403,120 @@ fn slide_window(window_costs: &mut [i32], entering: &[u16], leaving: &[u16]) {
     }
 }
 
-/// Packs each cost with its disparity (`cost << DISPARITY_BITS | d`, so the smallest key is the
-/// cheapest disparity, ties to the smaller one), keeps the element-wise minimum in
+/// Added to every key so that it is a normal float (subnormal operands are slow).
+const NORMAL: u32 = 0x0080_0000;
+/// Lanes of the explicit minimum accumulator in [`slide_and_keep_cheapest`].
+const LANES: usize = 8;
+
+/// Slides the horizontal box one pixel (as [`slide_window`]), then packs each cost with its
+/// disparity into a key, `cost << DISPARITY_BITS | d`, so that the smallest key is the
+/// cheapest disparity (ties to the smaller one). Keeps the element-wise minimum key in
 /// `best_right` (the right pixels `x − d`, mirrored) and returns the minimum key.
-fn keep_cheapest(window_costs: &[i32], best_right: &mut [i32]) -> i32 {
-    let best_right = &mut best_right[..window_costs.len()];
-    let mut best = i32::MAX;
-    for (d, (&cost, right)) in window_costs.iter().zip(best_right.iter_mut()).enumerate() {
-        let key = (cost << DISPARITY_BITS) | d as i32;
-        best = best.min(key);
-        *right = (*right).min(key);
+///
+/// Keys are handled as `f32` bit patterns: non-negative integers below `0x7F80_0000` order
+/// exactly like the finite floats they encode, and `if a < b { a } else { b }` on floats is a
+/// single SIMD instruction on every x86-64, where the integer minimum is not.
+fn slide_and_keep_cheapest(
+    window_costs: &mut [i32],
+    entering: &[u16],
+    leaving: &[u16],
+    best_right: &mut [f32],
+) -> u32 {
+    let n = window_costs.len();
+    let (entering, leaving, best_right) = (&entering[..n], &leaving[..n], &mut best_right[..n]);
+    let key = |cost: i32, d: usize| f32::from_bits(((cost << DISPARITY_BITS) | d as i32) as u32 + NORMAL);
+    let min = |a: f32, b: f32| if a < b { a } else { b };
+    let step =
+        |costs: &mut [i32], add: &[u16], remove: &[u16], right: &mut [f32], best: &mut [f32], base: usize| {
+            for lane in 0..costs.len() {
+                let cost = costs[lane] + i32::from(add[lane]) - i32::from(remove[lane]);
+                costs[lane] = cost;
+                let k = key(cost, base + lane);
+                best[lane] = min(best[lane], k);
+                right[lane] = min(right[lane], k);
+            }
+        };
+    let full = n - n % LANES;
+    let mut lanes = [f32::MAX; LANES];
+    let chunks = window_costs[..full]
+        .chunks_exact_mut(LANES)
+        .zip(entering[..full].chunks_exact(LANES))
+        .zip(leaving[..full].chunks_exact(LANES))
+        .zip(best_right[..full].chunks_exact_mut(LANES));
+    for (index, (((costs, add), remove), right)) in chunks.enumerate() {
+        let costs: &mut [i32; LANES] = costs.try_into().expect("chunk of LANES");
+        let add: &[u16; LANES] = add.try_into().expect("chunk of LANES");
+        let remove: &[u16; LANES] = remove.try_into().expect("chunk of LANES");
+        let right: &mut [f32; LANES] = right.try_into().expect("chunk of LANES");
+        step(costs, add, remove, right, &mut lanes, index * LANES);
     }
-    best
+    let mut tail = [f32::MAX; LANES];
+    let rest = n - full;
+    step(
+        &mut window_costs[full..],
+        &entering[full..],
+        &leaving[full..],
+        &mut best_right[full..],
+        &mut tail[..rest],
+        full,
+    );
+    let best = lanes.into_iter().chain(tail).fold(f32::MAX, min);
+    best.to_bits() - NORMAL
 }
 
-/// Left-right consistency: a disparity survives (else NaN) when the other map, at the pixel
-/// it points to, agrees within `tolerance`.
-fn cross_check(left: &Plane, right: &Plane, tolerance: f32) -> (Plane, Plane) {
-    let check = |own: &Plane, other: &Plane, direction: f32| {
-        let width = own.width();
-        let mut out = own.clone();
-        out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-            let other_row = other.row(y);
+/// Left-right consistency: a disparity survives (else [`UNKNOWN`]) when the other map, at the
+/// pixel it points to, agrees within `tolerance`.
+fn cross_check(left: &[u16], right: &[u16], width: usize, tolerance: u16) -> (Vec<u16>, Vec<u16>) {
+    let check = |own: &[u16], other: &[u16], towards_left: bool| {
+        let mut out = own.to_vec();
+        out.par_chunks_mut(width).zip(other.par_chunks(width)).for_each(|(row, other_row)| {
             for (x, d) in row.iter_mut().enumerate() {
-                let target = x as f32 + direction * *d;
-                let agrees = target >= 0.0
-                    && target < width as f32
-                    && (other_row[target as usize] - *d).abs() <= tolerance;
+                let target =
+                    if towards_left { x.checked_sub(usize::from(*d)) } else { Some(x + usize::from(*d)) };
+                let agrees =
+                    target.and_then(|t| other_row.get(t)).is_some_and(|o| o.abs_diff(*d) <= tolerance);
                 if !agrees {
-                    *d = f32::NAN;
+                    *d = UNKNOWN;
                 }
             }
         });
         out
     };
-    (check(left, right, -1.0), check(right, left, 1.0))
+    rayon::join(|| check(left, right, true), || check(right, left, false))
 }
 
-/// Fills unknown (non-finite) disparities along each scanline with the farthest of the
-/// nearest known disparities on either side (the smaller value; the only one at a row end).
-/// A row with no known disparity becomes 0 (the farthest depth).
-pub fn fill_unknown_disparity(disparity: &Plane) -> Plane {
-    let mut out = disparity.clone();
-    let width = out.width();
+/// 3×3 median filter with replicated borders, on row-major samples. Each 3-sample column is
+/// sorted once; the median of nine is the median of (largest low, median of middles,
+/// smallest high).
+fn median3x3(data: &[u16], width: usize) -> Vec<u16> {
+    let mut out = vec![0u16; data.len()];
     if width == 0 {
         return out;
     }
-    out.data_mut().par_chunks_mut(width).for_each(fill_row);
-    out
-}
-
-fn fill_row(row: &mut [f32]) {
-    let mut x = 0;
-    let mut previous: Option<f32> = None;
-    while x < row.len() {
-        if row[x].is_finite() {
-            previous = Some(row[x]);
-            x += 1;
-            continue;
-        }
-        let end = row[x..].iter().position(|d| d.is_finite()).map_or(row.len(), |offset| x + offset);
-        let next = row.get(end).copied();
-        let fill = match (previous, next) {
-            (Some(a), Some(b)) => a.min(b),
-            (Some(a), None) => a,
-            (None, Some(b)) => b,
-            (None, None) => 0.0,
-        };
-        row[x..end].fill(fill);
-        x = end;
-    }
-}
-
-/// 3×3 median filter with replicated borders. Each 3-sample column is sorted once; the median
-/// of nine is the median of (largest low, median of middles, smallest high).
-pub fn median3x3(plane: &Plane) -> Plane {
-    let (width, height) = plane.size();
-    let mut out = plane.clone();
-    if width == 0 || height == 0 {
-        return out;
-    }
-    out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-        let (above, here, below) =
-            (plane.row(y.saturating_sub(1)), plane.row(y), plane.row((y + 1).min(height - 1)));
-        let columns: Vec<[f32; 3]> = (0..width).map(|x| sort3(above[x], here[x], below[x])).collect();
-        for (x, out) in row.iter_mut().enumerate() {
+    let height = data.len() / width;
+    let row = |y: usize| &data[y * width..(y + 1) * width];
+    out.par_chunks_mut(width).enumerate().for_each(|(y, out_row)| {
+        let (above, here, below) = (row(y.saturating_sub(1)), row(y), row((y + 1).min(height - 1)));
+        let columns: Vec<[u16; 3]> =
+            above.iter().zip(here).zip(below).map(|((&a, &b), &c)| sort3(a, b, c)).collect();
+        for (x, out) in out_row.iter_mut().enumerate() {
             let (a, b, c) = (columns[x.saturating_sub(1)], columns[x], columns[(x + 1).min(width - 1)]);
             let low = a[0].max(b[0]).max(c[0]);
             let high = a[2].min(b[2]).min(c[2]);
-            let middle = median3(a[1], b[1], c[1]);
-            *out = median3(low, middle, high);
+            *out = median3(low, median3(a[1], b[1], c[1]), high);
         }
     });
     out
 }
 
-fn sort3(a: f32, b: f32, c: f32) -> [f32; 3] {
+fn sort3(a: u16, b: u16, c: u16) -> [u16; 3] {
     let (a, b) = (a.min(b), a.max(b));
     let (b, c) = (b.min(c), b.max(c));
     let (a, b) = (a.min(b), a.max(b));
     [a, b, c]
 }
 
-fn median3(a: f32, b: f32, c: f32) -> f32 {
+fn median3(a: u16, b: u16, c: u16) -> u16 {
     a.min(b).max(a.max(b).min(c))
 }
 
@@ -469,48 +525,41 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fill_takes_the_farther_neighbour() {
-        let nan = f32::NAN;
-        let plane = Plane::from_vec(8, 1, vec![nan, 5.0, nan, nan, 2.0, nan, 7.0, nan]).unwrap();
-        let filled = fill_unknown_disparity(&plane);
-        assert_eq!(filled.data(), &[5.0, 5.0, 2.0, 2.0, 2.0, 2.0, 7.0, 7.0]);
-        let empty = fill_unknown_disparity(&Plane::filled(3, 1, nan));
-        assert_eq!(empty.data(), &[0.0; 3]);
+    fn holes_take_the_farther_neighbour_and_empty_rows_the_farthest_depth() {
+        let u = UNKNOWN;
+        let filled = fill_holes(vec![u, 5, u, u, 2, u, 7, u, u, u, u, u, u, u, u, u], 8, 2).unwrap();
+        assert_eq!(filled, [5, 5, 2, 2, 2, 2, 7, 7, 0, 0, 0, 0, 0, 0, 0, 0]);
     }
 
     #[test]
     fn median_removes_isolated_outliers_and_keeps_edges() {
-        let mut plane = Plane::from_fn(6, 5, |x, _| if x < 3 { 1.0 } else { 4.0 });
-        let step = plane.clone();
-        plane.set(1, 2, 90.0);
-        assert_eq!(median3x3(&plane), step);
+        let step: Vec<u16> = (0..30).map(|i| if i % 6 < 3 { 1 } else { 4 }).collect();
+        let mut noisy = step.clone();
+        noisy[2 * 6 + 1] = 90;
+        assert_eq!(median3x3(&noisy, 6), step);
     }
 
     #[test]
     fn median_of_nine_matches_sorting() {
-        let values: Vec<f32> = (0..49).map(|i| ((i * 37) % 23) as f32).collect();
-        let plane = Plane::from_vec(7, 7, values).unwrap();
-        let filtered = median3x3(&plane);
+        let values: Vec<u16> = (0..49).map(|i| ((i * 37) % 23) as u16).collect();
+        let filtered = median3x3(&values, 7);
         for y in 1..6 {
             for x in 1..6 {
-                let mut window: Vec<f32> = (0..9).map(|k| plane.get(x + k % 3 - 1, y + k / 3 - 1)).collect();
-                window.sort_by(f32::total_cmp);
-                assert_eq!(filtered.get(x, y), window[4], "at {x},{y}");
+                let mut window: Vec<u16> =
+                    (0..9).map(|k| values[(y + k / 3 - 1) * 7 + x + k % 3 - 1]).collect();
+                window.sort_unstable();
+                assert_eq!(filtered[y * 7 + x], window[4], "at {x},{y}");
             }
         }
     }
 
     #[test]
     fn cross_check_rejects_inconsistent_pixels() {
-        let left = Plane::from_vec(4, 1, vec![0.0, 1.0, 1.0, 3.0]).unwrap();
-        let right = Plane::from_vec(4, 1, vec![1.0, 1.0, 0.0, 0.0]).unwrap();
-        let (l, r) = cross_check(&left, &right, 0.0);
-        // left x=3, d=3 → right x=0 holds 1: rejected. left x=2, d=1 → right x=1 holds 1: kept.
-        assert!(l.get(3, 0).is_nan());
-        assert_eq!(l.get(2, 0), 1.0);
+        let (l, r) = cross_check(&[0, 1, 1, 3], &[1, 1, 0, 0], 4, 0);
+        // left x=0, d=0 → right x=0 holds 1: rejected. left x=2, d=1 → right x=1 holds 1: kept.
+        assert_eq!(l, [UNKNOWN, 1, 1, UNKNOWN]);
         // right x=0, d=1 → left x=1 holds 1: kept. right x=2, d=0 → left x=2 holds 1: rejected.
-        assert_eq!(r.get(0, 0), 1.0);
-        assert!(r.get(2, 0).is_nan());
+        assert_eq!(r, [1, 1, UNKNOWN, UNKNOWN]);
     }
 
     #[test]
