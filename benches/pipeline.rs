@@ -4,8 +4,14 @@
 //!
 //! Run with `cargo bench --bench pipeline`; the README's performance section lists the
 //! figures and the machine they came from.
+//!
+//! Besides divan's wall-clock table, each benchmark prints the CPU time of all threads per
+//! iteration (Linux, from `/proc/self/stat`): on a shared machine wall-clock times grow with
+//! the load, the work done does not. On an idle machine the wall time of a stage lies between
+//! its CPU time divided by the cores and its CPU time.
 
 use std::sync::LazyLock;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use divan::{Bencher, black_box};
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
@@ -56,22 +62,49 @@ fn main() {
     divan::main();
 }
 
+/// CPU seconds used so far by all threads of this process, when the OS tells.
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are the 12th and 13th.
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    let ticks: f64 = fields.get(11)?.parse::<f64>().ok()? + fields.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Runs `work` under divan and prints its CPU time per iteration.
+fn bench_with_cpu_time<T>(bencher: Bencher, name: &str, work: impl Fn() -> T + Sync) {
+    let iterations = AtomicU64::new(0);
+    let start = process_cpu_seconds();
+    bencher.bench(|| {
+        iterations.fetch_add(1, Ordering::Relaxed);
+        work()
+    });
+    if let (Some(start), Some(end)) = (start, process_cpu_seconds()) {
+        let count = iterations.load(Ordering::Relaxed).max(1) as f64;
+        eprintln!("cpu time per iteration  {name:<32} {:8.1} ms", 1e3 * (end - start) / count);
+    }
+}
+
 #[divan::bench(sample_count = 20)]
 fn backward_maps_hd(bencher: Bencher) {
     let f = &*HD;
-    bencher.bench(|| backward_maps(black_box(&f.disparity_left), &f.disparity_right, &map_params()).unwrap());
+    bench_with_cpu_time(bencher, "backward_maps_hd", || {
+        backward_maps(black_box(&f.disparity_left), &f.disparity_right, &map_params()).unwrap()
+    });
 }
 
 #[divan::bench(sample_count = 20)]
 fn synthesize_hd(bencher: Bencher) {
     let f = &*HD;
-    bencher.bench(|| synthesize(black_box(&f.left), &f.right, &f.maps).unwrap());
+    bench_with_cpu_time(bencher, "synthesize_hd", || {
+        synthesize(black_box(&f.left), &f.right, &f.maps).unwrap()
+    });
 }
 
 #[divan::bench(sample_count = 20)]
 fn confidence_hd(bencher: Bencher) {
     let f = &*HD;
-    bencher.bench(|| {
+    bench_with_cpu_time(bencher, "confidence_hd", || {
         confidence(black_box(&f.synthesis.image), &f.left, &f.right, &f.maps, &ConfidenceParams::DEFAULT)
             .unwrap()
     });
@@ -81,7 +114,10 @@ fn confidence_hd(bencher: Bencher) {
 fn diffuse_hd(bencher: Bencher, scheme: Scheme) {
     let f = &*HD;
     let params = DiffusionParams { scheme, ..DiffusionParams::DEFAULT };
-    bencher.bench(|| diffuse(black_box(&f.synthesis.image), &f.confidence, &params).unwrap());
+    let name = format!("diffuse_hd/{scheme}");
+    bench_with_cpu_time(bencher, &name, || {
+        diffuse(black_box(&f.synthesis.image), &f.confidence, &params).unwrap()
+    });
 }
 
 /// Backward maps, synthesis, confidence and diffusion from given disparities (target: 40 ms).
@@ -96,21 +132,25 @@ fn four_stages(f: &Fixture, disparity_left: &Plane, disparity_right: &Plane) -> 
 #[divan::bench(sample_count = 20)]
 fn four_stages_hd(bencher: Bencher) {
     let f = &*HD;
-    bencher.bench(|| four_stages(f, black_box(&f.disparity_left), &f.disparity_right));
+    bench_with_cpu_time(bencher, "four_stages_hd", || {
+        four_stages(f, black_box(&f.disparity_left), &f.disparity_right)
+    });
 }
 
 /// The block matcher at max disparity 144 (target: 250 ms).
 #[divan::bench(sample_count = 10)]
 fn block_match_hd(bencher: Bencher) {
     let f = &*HD;
-    bencher.bench(|| block_match(black_box(&f.left), &f.right, &match_params()).unwrap());
+    bench_with_cpu_time(bencher, "block_match_hd", || {
+        block_match(black_box(&f.left), &f.right, &match_params()).unwrap()
+    });
 }
 
 /// Matcher, then the four stages on its disparities: the `--match` pipeline.
 #[divan::bench(sample_count = 10)]
 fn pipeline_with_matcher_hd(bencher: Bencher) {
     let f = &*HD;
-    bencher.bench(|| {
+    bench_with_cpu_time(bencher, "pipeline_with_matcher_hd", || {
         let pair = block_match(black_box(&f.left), &f.right, &match_params()).unwrap();
         four_stages(f, &pair.left, &pair.right)
     });
