@@ -10,4 +10,5 @@ mod graph;
 mod io_errors;
 mod matcher;
 mod numerics;
+mod quality;
 mod support;
