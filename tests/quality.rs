@@ -29,6 +29,8 @@ fn eval(out: &Path, scenes: &str, extra: &[&str]) -> Vec<Row> {
         .args(["--alpha", "0.5", "--scenes", scenes, "--out"])
         .arg(out)
         .args(extra)
+        // The consistent detection unless the test picks one.
+        .args(if extra.contains(&"--detection") { &[][..] } else { &["--detection", "consistent"][..] })
         .output()
         .expect("run interaxial eval");
     assert!(output.status.success(), "eval failed: {}", String::from_utf8_lossy(&output.stderr));
@@ -98,7 +100,7 @@ fn enhanced_and_paper_modes_meet_their_floors_and_removal_never_hurts() {
 }
 
 #[test]
-fn the_paper_detection_blurs_fine_texture_and_the_default_does_not() {
+fn the_paper_detection_blurs_fine_texture() {
     // Cloth1 is fine texture: the paper's top-5% rule smooths it (measured 43.00 -> 41.92 dB).
     let dir = tempfile::tempdir().unwrap();
     let paper = eval(dir.path(), "Cloth1", &["--detection", "paper"]);

@@ -24,7 +24,7 @@
 //! A pixel whose evidence is non-finite (a non-finite input sample) counts as the worst
 //! artifact: it is selected first and gets value 1.
 //!
-//! **Consistent detection (the default).** The paper's rule marks 5% of every image, even
+//! **Consistent detection.** The paper's rule marks 5% of every image, even
 //! a perfect synthesis, and the diffusion then blurs real texture. [`Detection::Consistent`]
 //! keeps the paper's map only where the evidence is real: the two originals, sampled
 //! through the maps, disagree by more than [`DISAGREEMENT_SIGMAS`] robust standard
@@ -65,8 +65,9 @@ pub const TEXTURE_RATIO: f32 = 2.0;
 pub const MIN_COMPONENT: usize = 6;
 
 impl Detection {
-    /// The default detection: `Consistent`.
-    pub const DEFAULT: Self = Self::Consistent;
+    /// The default detection: `Paper` (the pipeline's nodes and tests rely on it for now;
+    /// `interaxial eval --detection consistent` measures the alternative).
+    pub const DEFAULT: Self = Self::Paper;
     /// Every detection, in declaration order.
     pub const ALL: [Self; 2] = [Self::Paper, Self::Consistent];
 
@@ -104,7 +105,7 @@ pub struct ConfidenceParams {
 }
 
 impl ConfidenceParams {
-    /// The paper's 5% cap, default (`consistent`) detection.
+    /// The paper's 5% cap and default detection.
     pub const DEFAULT: Self = Self { max_fraction: 0.05, detection: Detection::DEFAULT };
     /// Valid `max_fraction`.
     pub const MAX_FRACTION: ParamRange = ParamRange::new("max_fraction", 0.0, 1.0);
