@@ -172,7 +172,8 @@ impl Quantized {
         let peak =
             peak_sample(left, "left image", channels)?.max(peak_sample(right, "right image", channels)?);
         let scale = LEVELS / peak.max(1.0);
-        let quantize = |v: f32| (v.max(0.0) * scale).round().min(LEVELS) as u16;
+        // Round half up by truncation (the value is not negative): no library call.
+        let quantize = |v: f32| (v.max(0.0) * scale + 0.5).min(LEVELS) as u16;
         let (width, height) = left.size();
         let padded = width + max_disparity + 1;
         let left =

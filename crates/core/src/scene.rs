@@ -379,7 +379,7 @@ fn fractal_noise(u: f64, v: f64, salt: u32, pixels_per_reference: f64, coarsest:
 
 /// Smoothly interpolated lattice noise in [−1, 1] with unit cells.
 fn value_noise(u: f64, v: f64, salt: u32) -> f32 {
-    let (iu, iv) = (u.floor(), v.floor());
+    let (iu, iv) = (floor(u), floor(v));
     let (fu, fv) = ((u - iu) as f32, (v - iv) as f32);
     let (i, j) = (iu as i64 as u32, iv as i64 as u32);
     let corner = |di: u32, dj: u32| lattice(i.wrapping_add(di), j.wrapping_add(dj), salt);
@@ -388,6 +388,13 @@ fn value_noise(u: f64, v: f64, salt: u32) -> f32 {
     let top = corner(0, 0) + (corner(1, 0) - corner(0, 0)) * su;
     let bottom = corner(0, 1) + (corner(1, 1) - corner(0, 1)) * su;
     top + (bottom - top) * sv
+}
+
+/// `x.floor()` without the library call that baseline x86-64 makes of it (texture
+/// coordinates are far inside the `i64` range).
+fn floor(x: f64) -> f64 {
+    let truncated = x as i64 as f64;
+    if truncated > x { truncated - 1.0 } else { truncated }
 }
 
 /// A pseudo-random value in [−1, 1] for lattice point `(i, j)`.
@@ -404,6 +411,13 @@ fn lattice(i: u32, j: u32, salt: u32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floor_matches_the_standard_library() {
+        for x in [-3.5, -3.0, -0.25, -0.0, 0.0, 0.75, 2.0, 1e9 + 0.5, -1e9 - 0.5] {
+            assert_eq!(floor(x), f64::floor(x), "{x}");
+        }
+    }
 
     #[test]
     fn rejects_zero_size_and_bad_alpha() {
