@@ -146,6 +146,20 @@ fn block_match_hd(bencher: Bencher) {
     });
 }
 
+/// The matcher's cost does not grow with the window (running box sums): 960×540 scene, max
+/// disparity 72, windows 5, 9 and 21.
+#[divan::bench(sample_count = 10, args = [5, 9, 21])]
+fn block_match_window_960(bencher: Bencher, window: usize) {
+    static SCENE: LazyLock<(Image, Image)> = LazyLock::new(|| {
+        let scene = SyntheticScene::new(960, 540).expect("960x540 scene");
+        (scene.left(), scene.right())
+    });
+    let (left, right) = &*SCENE;
+    let params = MatchParams { window, max_disparity: 72, ..MatchParams::DEFAULT };
+    let name = format!("block_match_window_960/{window}");
+    bench_with_cpu_time(bencher, &name, || block_match(black_box(left), right, &params).unwrap());
+}
+
 /// Matcher, then the four stages on its disparities: the `--match` pipeline.
 #[divan::bench(sample_count = 10)]
 fn pipeline_with_matcher_hd(bencher: Bencher) {

@@ -70,6 +70,22 @@ fn matcher_works_on_single_channel_images() {
     assert!(left >= 0.90, "grey d_l within 1 px on {:.1}% of unoccluded pixels", 100.0 * left);
 }
 
+#[test]
+fn matcher_handles_hdr_frames() {
+    // Scene-referred frames go above 1: samples are scaled by the peak before quantisation.
+    let scene = scene();
+    let brighten = |image: Image| {
+        let planes = image.into_planes().into_iter().map(|plane| {
+            let (w, h) = plane.size();
+            Plane::from_vec(w, h, plane.into_vec().into_iter().map(|v| 6.0 * v * v).collect()).unwrap()
+        });
+        Image::from_planes(planes.collect()).unwrap()
+    };
+    let pair = block_match(&brighten(scene.left()), &brighten(scene.right()), &params_for(&scene)).unwrap();
+    let left = fraction_within_one_pixel(&pair.left, &scene.disparity_left(), &scene.occlusion_left());
+    assert!(left >= 0.90, "HDR d_l within 1 px on {:.1}% of unoccluded pixels", 100.0 * left);
+}
+
 /// Linear interpolation of `row` at `x` (inside the row).
 fn sample(row: &[f32], x: f32) -> f32 {
     let x0 = (x.floor() as usize).min(row.len() - 1);
