@@ -5,13 +5,13 @@
 //! Run with `cargo bench --bench pipeline`; the README's performance section lists the
 //! figures and the machine they came from.
 //!
-//! Besides divan's wall-clock table, each benchmark prints the CPU time of all threads per
+//! Besides divan's wall-clock table, the run ends with the CPU time of all threads per
 //! iteration (Linux, from `/proc/self/stat`): on a shared machine wall-clock times grow with
 //! the load, the work done does not. On an idle machine the wall time of a stage lies between
 //! its CPU time divided by the cores and its CPU time.
 
-use std::sync::LazyLock;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{LazyLock, Mutex};
 
 use divan::{Bencher, black_box};
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
@@ -60,7 +60,14 @@ fn match_params() -> MatchParams {
 
 fn main() {
     divan::main();
+    let lines = CPU_TIMES.lock().map(|lines| lines.join("\n")).unwrap_or_default();
+    if !lines.is_empty() {
+        println!("\nCPU time of all threads per iteration\n{lines}");
+    }
 }
+
+/// One line per benchmark, printed after divan's table.
+static CPU_TIMES: Mutex<Vec<String>> = Mutex::new(Vec::new());
 
 /// CPU seconds used so far by all threads of this process, when the OS tells.
 fn process_cpu_seconds() -> Option<f64> {
@@ -71,7 +78,7 @@ fn process_cpu_seconds() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-/// Runs `work` under divan and prints its CPU time per iteration.
+/// Runs `work` under divan and records its CPU time per iteration.
 fn bench_with_cpu_time<T>(bencher: Bencher, name: &str, work: impl Fn() -> T + Sync) {
     let iterations = AtomicU64::new(0);
     let start = process_cpu_seconds();
@@ -81,7 +88,10 @@ fn bench_with_cpu_time<T>(bencher: Bencher, name: &str, work: impl Fn() -> T + S
     });
     if let (Some(start), Some(end)) = (start, process_cpu_seconds()) {
         let count = iterations.load(Ordering::Relaxed).max(1) as f64;
-        eprintln!("cpu time per iteration  {name:<32} {:8.1} ms", 1e3 * (end - start) / count);
+        let line = format!("  {name:<32} {:8.1} ms", 1e3 * (end - start) / count);
+        if let Ok(mut lines) = CPU_TIMES.lock() {
+            lines.push(line);
+        }
     }
 }
 
