@@ -482,6 +482,7 @@ fn keep_going_records_the_missing_frame_and_runs_the_others() {
     assert_eq!((failed.frame, failed.ok), (Some(1002), false));
     let json = serde_json::to_value(&outcome.report).unwrap();
     assert_eq!(json["frames"][1]["error"]["node"], "plate", "{json}");
+    assert!(json["planned"].as_object().unwrap().is_empty(), "every node runs: {json}");
 }
 
 #[test]
@@ -514,6 +515,7 @@ fn example_confidence_only_explains_that_diffusion_is_skipped() {
     let outcome = run::run(&graph, &plan, &RunOptions::default(), &Silent).unwrap();
     assert!(outcome.ok(), "{:?}", outcome.first_error);
     assert!(outcome.report.frames[0].nodes.iter().all(|n| n.node != "clean"));
+    assert_eq!(outcome.report.planned["clean"], "skipped: not needed by any output");
     let map = interaxial_io::read_map(&dir.path().join("out/confidence.exr"), "confidence").unwrap();
     assert!(map.data().iter().all(|c| (0.0..=1.0).contains(c)));
     assert!(map.data().iter().any(|&c| c > 0.0));
@@ -528,4 +530,79 @@ fn frame_patterns_need_frames() {
     assert!(err.to_string().contains("frame placeholder"), "{err}");
     let graph = load_in(dir.path(), &text, Some("7"));
     assert!(plan::plan(&graph, &[], false).is_ok());
+}
+
+#[test]
+fn a_repeated_node_runs_once_per_frame() {
+    // Two chains that each match the same pair with the same parameters.
+    let text = format!(
+        "{CHAIN}\n[nodes.disp_a]\ntype = \"match\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmax_disparity = 10\n\
+         [nodes.disp_b]\ntype = \"match\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmax_disparity = 10\n\
+         [nodes.maps_a]\ntype = \"backward_maps\"\ndisparity_left = \"disp_a.disparity_left\"\ndisparity_right = \"disp_a.disparity_right\"\n\
+         [nodes.maps_b]\ntype = \"backward_maps\"\ndisparity_left = \"disp_b.disparity_left\"\ndisparity_right = \"disp_b.disparity_right\"\nalpha = 0.25\n"
+    );
+    let graph = parse(&text);
+    let requested = ["maps_a.maps".to_owned(), "maps_b.maps".to_owned(), "disp_b.disparity_left".to_owned()];
+    let plan = plan::plan(&graph, &requested, false).unwrap();
+    let Action::Skip { reason } = step(&graph, &plan, "disp_b") else { panic!("{:?}", plan.steps) };
+    assert!(reason.contains("as `disp_a`"), "{reason}");
+    assert_eq!(step(&graph, &plan, "maps_b"), &Action::Run, "different alpha: not a repeat");
+    let outcome = run::run(&graph, &plan, &RunOptions::default(), &Silent).unwrap();
+    let ran: Vec<_> = outcome.report.frames[0].nodes.iter().map(|n| n.node.as_str()).collect();
+    assert_eq!(ran.iter().filter(|name| name.starts_with("disp")).count(), 1, "{ran:?}");
+    let Some(Value::Disparity(plane)) = outcome.outputs.get("disp_b.disparity_left") else { panic!() };
+    assert_eq!(plane.size(), (48, 32));
+    let (Some(Value::BackwardMaps(a)), Some(Value::BackwardMaps(b))) =
+        (outcome.outputs.get("maps_a.maps"), outcome.outputs.get("maps_b.maps"))
+    else {
+        panic!("{:?}", outcome.outputs.keys())
+    };
+    assert_eq!((a.alpha, b.alpha), (0.5, 0.25));
+}
+
+#[test]
+fn example_synthetic_runs_without_input_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = |text: &str| Override::parse(text).unwrap();
+    let overrides = [set("scene.width=64"), set("scene.height=40"), set("disp.max_disparity=12")];
+    let catalog = Catalog::builtin();
+    let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
+    let graph = pipeline::parse(&example("synthetic.toml"), "synthetic.toml", dir.path(), options).unwrap();
+    let outcome = run_in(&graph, false);
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    let metrics = &outcome.report.frames[0].metrics;
+    let (before, after) = (metrics["before"]["psnr"].unwrap(), metrics["after"]["psnr"].unwrap());
+    assert!(before > 20.0 && after > 20.0, "{before} {after}");
+    assert!(dir.path().join("out/synthetic_right.exr").is_file());
+}
+
+#[test]
+fn given_disparities_on_the_beachball_stereo_exr() {
+    // A real multi-view EXR with Nuke disparity layers, through the example pipeline.
+    let plate = crate::support::shared_data().join("openexr/Beachball/singlepart.0001.exr");
+    let dir = tempfile::tempdir().unwrap();
+    let text = example("given_disparities.toml")
+        .replace("plates/shot010_disparity.exr", &plate.display().to_string().replace('\\', "/"));
+    let graph = load_in(dir.path(), &text, None);
+    let outcome = run_in(&graph, false);
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    let written = dir.path().join("out/shot010_new.exr");
+    let frame =
+        interaxial_io::read_stereo_frame(&written, &interaxial_io::StereoReadOptions::default()).unwrap();
+    let original =
+        interaxial_io::read_stereo_frame(&plate, &interaxial_io::StereoReadOptions::default()).unwrap();
+    assert_eq!(frame.left, original.left, "the left view is kept as it is");
+    assert_eq!(frame.right.size(), original.right.size());
+    let changed = frame
+        .right
+        .plane(0)
+        .data()
+        .iter()
+        .zip(original.right.plane(0).data())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        changed > frame.right.width() * frame.right.height() / 100,
+        "the right view moved: {changed} pixels changed"
+    );
 }

@@ -9,4 +9,6 @@ mod exr_compositing;
 mod graph;
 mod io_errors;
 mod matcher;
+mod numerics;
+mod quality;
 mod support;
