@@ -1,0 +1,690 @@
+//! The OpenFX actions: describe, describe-in-context, instances, clip preferences, regions,
+//! identity, frame views and render. Each takes the safe wrappers of [`crate::host`].
+
+use std::ffi::{CStr, CString, c_void};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use interaxial_core::Image;
+use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType, PortType};
+use interaxial_ofx_abi::*;
+
+use crate::compute::{self, Inputs, Setting, Settings, Value};
+use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
+use crate::error::{Failure, Result};
+use crate::host::{self, Clip, Effect, HostImage, ParamValue, Props, ValueKind};
+use crate::pixels::{self, intersect, rect_size};
+
+/// How many effects of this library are loaded; the suites are dropped when the last unloads.
+static LOADED: AtomicUsize = AtomicUsize::new(0);
+
+/// Per-instance data, stored in the instance's `OfxPropInstanceData`.
+#[derive(Debug)]
+struct Instance {
+    context: Context,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Context {
+    Filter,
+    General,
+}
+
+/// Runs `action` for effect `index`.
+pub fn dispatch(
+    index: usize,
+    action: &CStr,
+    handle: *const c_void,
+    in_args: OfxPropertySetHandle,
+    out_args: OfxPropertySetHandle,
+) -> Result<OfxStatus> {
+    let spec = effects::effects()
+        .get(index)
+        .ok_or_else(|| Failure::new(kOfxStatErrBadIndex, format!("no effect {index}")))?;
+    let action = action.to_bytes();
+    let is = |name: &CStr| action == name.to_bytes();
+    if is(kOfxActionLoad) {
+        host::load()?;
+        LOADED.fetch_add(1, Ordering::SeqCst);
+        return Ok(kOfxStatOK);
+    }
+    if is(kOfxActionUnload) {
+        if LOADED.fetch_sub(1, Ordering::SeqCst) == 1 {
+            host::unload();
+        }
+        return Ok(kOfxStatOK);
+    }
+    if is(kOfxActionDescribe) {
+        describe(spec, Effect::new(handle)?)?;
+    } else if is(kOfxImageEffectActionDescribeInContext) {
+        let context = Props::new(in_args, "inArgs")?.string(kOfxImageEffectPropContext, 0)?;
+        describe_in_context(spec, Effect::new(handle)?, &context)?;
+    } else if is(kOfxActionCreateInstance) {
+        create_instance(spec, Effect::new(handle)?)?;
+    } else if is(kOfxActionDestroyInstance) {
+        destroy_instance(Effect::new(handle)?)?;
+    } else {
+        return instance_action(spec, action, handle, in_args, out_args);
+    }
+    Ok(kOfxStatOK)
+}
+
+/// Actions on a live instance.
+fn instance_action(
+    spec: &EffectSpec,
+    action: &[u8],
+    handle: *const c_void,
+    in_args: OfxPropertySetHandle,
+    out_args: OfxPropertySetHandle,
+) -> Result<OfxStatus> {
+    let is = |name: &CStr| action == name.to_bytes();
+    let handled = [
+        kOfxImageEffectActionRender,
+        kOfxImageEffectActionIsIdentity,
+        kOfxImageEffectActionGetRegionOfDefinition,
+        kOfxImageEffectActionGetRegionsOfInterest,
+        kOfxImageEffectActionGetClipPreferences,
+        kFnOfxImageEffectActionGetFrameViewsNeeded,
+    ];
+    if !handled.iter().any(|name| is(name)) {
+        return Ok(kOfxStatReplyDefault);
+    }
+    let effect = Effect::new(handle)?;
+    let context = instance(&effect)?.context;
+    let call = Call { spec, effect, context };
+    if is(kOfxImageEffectActionRender) {
+        call.render(Props::new(in_args, "inArgs")?)?;
+    } else if is(kOfxImageEffectActionIsIdentity) {
+        return call.is_identity(Props::new(in_args, "inArgs")?, Props::new(out_args, "outArgs")?);
+    } else if is(kOfxImageEffectActionGetRegionOfDefinition) {
+        return call.region_of_definition(Props::new(in_args, "inArgs")?, Props::new(out_args, "outArgs")?);
+    } else if is(kOfxImageEffectActionGetRegionsOfInterest) {
+        call.regions_of_interest(Props::new(in_args, "inArgs")?, Props::new(out_args, "outArgs")?)?;
+    } else if is(kOfxImageEffectActionGetClipPreferences) {
+        call.clip_preferences(Props::new(out_args, "outArgs")?)?;
+    } else {
+        call.frame_views_needed(Props::new(in_args, "inArgs")?, Props::new(out_args, "outArgs")?)?;
+    }
+    Ok(kOfxStatOK)
+}
+
+fn describe(spec: &EffectSpec, effect: Effect) -> Result<()> {
+    let props = effect.props()?;
+    props.set_string(kOfxPropLabel, 0, &spec.label)?;
+    props.set_string(kOfxImageEffectPluginPropGrouping, 0, c"Interaxial")?;
+    let _ = props.set_string(kOfxPropPluginDescription, 0, &spec.description);
+    let mut contexts = Vec::new();
+    if spec.general {
+        contexts.push(kOfxImageEffectContextGeneral);
+    }
+    if spec.filter {
+        contexts.push(kOfxImageEffectContextFilter);
+    }
+    props.set_strings(kOfxImageEffectPropSupportedContexts, &contexts)?;
+    props.set_strings(
+        kOfxImageEffectPropSupportedPixelDepths,
+        &[kOfxBitDepthByte, kOfxBitDepthShort, kOfxBitDepthFloat],
+    )?;
+    props.set_int(kOfxImageEffectPropSupportsMultiResolution, 0, 1)?;
+    props.set_int(kOfxImageEffectPropSupportsTiles, 0, 1)?;
+    props.set_int(kOfxImageEffectPropTemporalClipAccess, 0, 0)?;
+    props.set_int(kOfxImageEffectPluginPropSingleInstance, 0, 0)?;
+    props.set_int(kOfxImageEffectPluginPropHostFrameThreading, 0, 0)?;
+    props.set_string(kOfxImageEffectPluginRenderThreadSafety, 0, kOfxImageEffectRenderFullySafe)?;
+    // Inputs of any depth are converted, so mixed depths are fine.
+    let _ = props.set_int(kOfxImageEffectPropSupportsMultipleClipDepths, 0, 1);
+    // The Nuke view extension: unknown to hosts without it, which may refuse the property.
+    let _ = props.set_int(kFnOfxImageEffectPropViewAware, 0, 1);
+    let _ = props.set_int(kFnOfxImageEffectPropViewInvariance, 0, 0);
+    Ok(())
+}
+
+fn describe_in_context(spec: &EffectSpec, effect: Effect, context: &str) -> Result<()> {
+    let general = context.as_bytes() == kOfxImageEffectContextGeneral.to_bytes();
+    let filter = context.as_bytes() == kOfxImageEffectContextFilter.to_bytes();
+    if !(general && spec.general || filter && spec.filter) {
+        return Err(Failure::new(
+            kOfxStatErrUnsupported,
+            format!("{} does not support context {context}", spec.label.to_string_lossy()),
+        ));
+    }
+    if general {
+        for clip in &spec.clips {
+            define_input_clip(&effect, &clip.name, clip.optional, &clip.doc)?;
+        }
+    } else {
+        define_input_clip(&effect, kOfxImageEffectSimpleSourceClipName, false, "the stereo frame")?;
+    }
+    let output = effect.define_clip(kOfxImageEffectOutputClipName)?;
+    output.set_strings(
+        kOfxImageEffectPropSupportedComponents,
+        &[kOfxImageComponentRGBA, kOfxImageComponentRGB, kOfxImageComponentAlpha],
+    )?;
+    let _ = output.set_int(kOfxImageEffectPropSupportsTiles, 0, 1);
+    let params = effect.param_set()?;
+    for param in &spec.params {
+        define_param(&params, param)?;
+    }
+    Ok(())
+}
+
+fn define_input_clip(effect: &Effect, name: &CStr, optional: bool, doc: &str) -> Result<()> {
+    let clip = effect.define_clip(name)?;
+    clip.set_strings(
+        kOfxImageEffectPropSupportedComponents,
+        &[kOfxImageComponentRGBA, kOfxImageComponentRGB, kOfxImageComponentAlpha],
+    )?;
+    clip.set_int(kOfxImageClipPropOptional, 0, i32::from(optional))?;
+    let _ = clip.set_int(kOfxImageEffectPropSupportsTiles, 0, 1);
+    let _ = clip.set_int(kOfxImageClipPropIsMask, 0, 0);
+    let _ = clip.set_string(kOfxPropLabel, 0, name);
+    let _ = clip.set_string(kOfxImageClipPropFieldExtraction, 0, kOfxImageFieldExtractDoubled);
+    let _ = doc;
+    Ok(())
+}
+
+fn cstring(text: &str) -> CString {
+    CString::new(text.replace('\0', " ")).unwrap_or_default()
+}
+
+/// Defines one parameter from its declaration: type, label, hint, default, range.
+fn define_param(params: &host::ParamSet, param: &ParamDeclaration) -> Result<()> {
+    let name = cstring(&param.name);
+    let param_type = match param.param_type {
+        ParamType::Float => kOfxParamTypeDouble,
+        ParamType::Int => kOfxParamTypeInteger,
+        ParamType::Bool => kOfxParamTypeBoolean,
+        ParamType::Choice(_) => kOfxParamTypeChoice,
+        // Files are the host's business: no effect has path or text parameters.
+        ParamType::Text | ParamType::Path => return Ok(()),
+    };
+    let props = params.define(param_type, &name)?;
+    // Cosmetic properties a host may not know are set on a best-effort basis.
+    let _ = props.set_string(kOfxPropLabel, 0, &cstring(&label_of(&param.name)));
+    let _ = props.set_string(kOfxParamPropHint, 0, &cstring(&param.doc));
+    let _ = props.set_string(kOfxParamPropScriptName, 0, &name);
+    let _ = props.set_int(kOfxParamPropAnimates, 0, 1);
+    match (&param.param_type, &param.default) {
+        (ParamType::Float, DefaultValue::Number(default)) => {
+            props.set_double(kOfxParamPropDefault, 0, *default)?;
+            if let Some(range) = param.range {
+                for (name, value) in [
+                    (kOfxParamPropMin, range.min),
+                    (kOfxParamPropMax, range.max),
+                    (kOfxParamPropDisplayMin, range.min),
+                    (kOfxParamPropDisplayMax, range.max),
+                ] {
+                    let _ = props.set_double(name, 0, value);
+                }
+            }
+            let _ = props.set_string(kOfxParamPropDoubleType, 0, kOfxParamDoubleTypePlain);
+        }
+        (ParamType::Int, DefaultValue::Number(default)) => {
+            props.set_int(kOfxParamPropDefault, 0, *default as i32)?;
+            if let Some(range) = param.range {
+                let clamp = |value: f64| value.clamp(i32::MIN as f64, i32::MAX as f64) as i32;
+                for (name, value) in [
+                    (kOfxParamPropMin, range.min),
+                    (kOfxParamPropMax, range.max),
+                    (kOfxParamPropDisplayMin, range.min),
+                    (kOfxParamPropDisplayMax, range.max),
+                ] {
+                    let _ = props.set_int(name, 0, clamp(value));
+                }
+            }
+        }
+        (ParamType::Bool, DefaultValue::Bool(default)) => {
+            props.set_int(kOfxParamPropDefault, 0, i32::from(*default))?
+        }
+        (ParamType::Choice(choices), default) => {
+            for (index, choice) in choices.iter().enumerate() {
+                props.set_string(kOfxParamPropChoiceOption, index, &cstring(&label_of(choice)))?;
+            }
+            let default_index = match default {
+                DefaultValue::Text(word) => choices.iter().position(|choice| choice == word).unwrap_or(0),
+                _ => 0,
+            };
+            props.set_int(kOfxParamPropDefault, 0, default_index as i32)?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+fn create_instance(spec: &EffectSpec, effect: Effect) -> Result<()> {
+    let props = effect.props()?;
+    let context = props.string(kOfxImageEffectPropContext, 0)?;
+    let context = if context.as_bytes() == kOfxImageEffectContextFilter.to_bytes() && spec.filter {
+        Context::Filter
+    } else if context.as_bytes() == kOfxImageEffectContextGeneral.to_bytes() && spec.general {
+        Context::General
+    } else {
+        return Err(Failure::new(kOfxStatErrUnsupported, format!("context {context} was not described")));
+    };
+    let instance = Box::into_raw(Box::new(Instance { context }));
+    if let Err(failure) = props.set_pointer(kOfxPropInstanceData, instance.cast()) {
+        // SAFETY-free path: the box was never handed out, take it back.
+        drop(take_box(instance));
+        return Err(failure);
+    }
+    Ok(())
+}
+
+fn destroy_instance(effect: Effect) -> Result<()> {
+    let props = effect.props()?;
+    let data = props.pointer(kOfxPropInstanceData)?;
+    if data.is_null() {
+        return Err(Failure::new(kOfxStatErrBadHandle, "destroy of an effect that has no instance data"));
+    }
+    props.set_pointer(kOfxPropInstanceData, std::ptr::null_mut())?;
+    drop(take_box(data.cast()));
+    Ok(())
+}
+
+#[allow(unsafe_code)]
+fn take_box(instance: *mut Instance) -> Box<Instance> {
+    // SAFETY: `instance` came from `Box::into_raw` in `create_instance` and is taken back
+    // exactly once (the property is cleared first in `destroy_instance`).
+    unsafe { Box::from_raw(instance) }
+}
+
+#[allow(unsafe_code)]
+fn instance(effect: &Effect) -> Result<&'static Instance> {
+    let data = effect.props()?.pointer(kOfxPropInstanceData)?;
+    if data.is_null() {
+        return Err(Failure::new(
+            kOfxStatErrBadHandle,
+            "the effect has no instance (OfxActionCreateInstance was not called)",
+        ));
+    }
+    // SAFETY: a non-null instance-data pointer on our effect was set by `create_instance`
+    // and stays valid until `destroy_instance`, which the host calls after all other actions.
+    Ok(unsafe { &*data.cast::<Instance>() })
+}
+
+/// One action on one instance.
+struct Call<'a> {
+    spec: &'a EffectSpec,
+    effect: Effect,
+    context: Context,
+}
+
+impl Call<'_> {
+    /// The input clip names of this instance's context.
+    fn input_clips(&self) -> Vec<CString> {
+        match self.context {
+            Context::Filter => vec![kOfxImageEffectSimpleSourceClipName.to_owned()],
+            Context::General => self.spec.clips.iter().map(|clip| clip.name.clone()).collect(),
+        }
+    }
+
+    /// The clip that defines the output's extent: Source, or the first input.
+    fn main_clip(&self) -> CString {
+        self.input_clips().swap_remove(0)
+    }
+
+    fn settings(&self, time: f64) -> Result<Settings> {
+        let params = self.effect.param_set()?;
+        let mut settings = Settings::defaults(&self.spec.params);
+        for param in &self.spec.params {
+            let name = cstring(&param.name);
+            let value = match &param.param_type {
+                ParamType::Float => params.value(&name, ValueKind::Double, time)?,
+                ParamType::Int | ParamType::Bool | ParamType::Choice(_) => {
+                    params.value(&name, ValueKind::Int, time)?
+                }
+                ParamType::Text | ParamType::Path => continue,
+            };
+            let setting = match (&param.param_type, value) {
+                (ParamType::Float, ParamValue::Double(value)) => Setting::Number(value),
+                (ParamType::Int, ParamValue::Int(value)) => Setting::Number(f64::from(value)),
+                (ParamType::Bool, ParamValue::Int(value)) => Setting::Bool(value != 0),
+                (ParamType::Choice(choices), ParamValue::Int(index)) => {
+                    let word = usize::try_from(index).ok().and_then(|index| choices.get(index)).ok_or_else(
+                        || {
+                            Failure::new(
+                                kOfxStatErrValue,
+                                format!("parameter `{}`: choice {index} does not exist", param.name),
+                            )
+                        },
+                    )?;
+                    Setting::Word((*word).to_owned())
+                }
+                _ => {
+                    return Err(Failure::failed(format!(
+                        "parameter `{}` returned a value of the wrong type",
+                        param.name
+                    )));
+                }
+            };
+            settings.set(param, setting)?;
+        }
+        Ok(settings)
+    }
+
+    fn alpha(&self, time: f64) -> Option<f64> {
+        if !matches!(self.spec.kind, Kind::NovelView | Kind::PackedStereo) {
+            return None;
+        }
+        self.settings(time).ok()?.number("alpha").ok()
+    }
+
+    fn is_identity(&self, in_args: Props, out_args: Props) -> Result<OfxStatus> {
+        let time = in_args.double(kOfxPropTime, 0)?;
+        let view = in_args.int(kFnOfxImageEffectPropView, 0).ok();
+        let Some(alpha) = self.alpha(time) else { return Ok(kOfxStatReplyDefault) };
+        let packed = self.spec.kind == Kind::PackedStereo;
+        let clip = match self.context {
+            // The left view stays the original.
+            Context::Filter if !packed && (alpha == 0.0 || alpha == 1.0 || view == Some(0)) => {
+                self.main_clip()
+            }
+            Context::Filter if packed && alpha == 1.0 => self.main_clip(),
+            Context::General if alpha == 0.0 || view == Some(0) => c"Left".to_owned(),
+            Context::General if alpha == 1.0 => {
+                let right_connected =
+                    self.effect.clip(c"Right").map(|clip| clip.connected()).unwrap_or(false);
+                if right_connected { c"Right".to_owned() } else { c"Left".to_owned() }
+            }
+            _ => return Ok(kOfxStatReplyDefault),
+        };
+        out_args.set_string(kOfxPropName, 0, &clip)?;
+        out_args.set_double(kOfxPropTime, 0, time)?;
+        Ok(kOfxStatOK)
+    }
+
+    fn region_of_definition(&self, in_args: Props, out_args: Props) -> Result<OfxStatus> {
+        let time = in_args.double(kOfxPropTime, 0)?;
+        let clip = self.effect.clip(&self.main_clip())?;
+        if !clip.connected() {
+            return Ok(kOfxStatReplyDefault);
+        }
+        let rod = clip.region_of_definition(time)?;
+        out_args.set_doubles(kOfxImageEffectPropRegionOfDefinition, &[rod.x1, rod.y1, rod.x2, rod.y2])?;
+        Ok(kOfxStatOK)
+    }
+
+    /// Rows above and below the window the render reads, or `None` for the whole frame.
+    fn vertical_reach(&self) -> Option<usize> {
+        match self.spec.kind {
+            Kind::Stage(node) => compute::vertical_reach(&node.type_name),
+            Kind::NovelView | Kind::PackedStereo => None,
+        }
+    }
+
+    fn regions_of_interest(&self, in_args: Props, out_args: Props) -> Result<()> {
+        let time = in_args.double(kOfxPropTime, 0)?;
+        let [_, y1, _, y2] = in_args.doubles::<4>(kOfxImageEffectPropRegionOfInterest)?;
+        let scale = in_args.doubles::<2>(kOfxImageEffectPropRenderScale).unwrap_or([1.0, 1.0]);
+        for name in self.input_clips() {
+            let clip = self.effect.clip(&name)?;
+            if !clip.connected() {
+                continue;
+            }
+            let rod = clip.region_of_definition(time)?;
+            // Full rows always; only the needed rows when the stage is per scanline.
+            let (roi_y1, roi_y2) = match self.vertical_reach() {
+                Some(rows) => {
+                    let margin = rows as f64 / scale[1].max(1e-9);
+                    ((y1 - margin).max(rod.y1), (y2 + margin).min(rod.y2))
+                }
+                None => (rod.y1, rod.y2),
+            };
+            let property =
+                cstring(&format!("{}{}", kOfxImageClipPropRoI.to_string_lossy(), name.to_string_lossy()));
+            out_args.set_doubles(&property, &[rod.x1, roi_y1, rod.x2, roi_y2.max(roi_y1)])?;
+        }
+        Ok(())
+    }
+
+    fn clip_preferences(&self, out_args: Props) -> Result<()> {
+        let mut clips = self.input_clips();
+        clips.push(kOfxImageEffectOutputClipName.to_owned());
+        for name in clips {
+            let name = name.to_string_lossy();
+            let components = cstring(&format!("{}{name}", kOfxImageClipPropComponents.to_string_lossy()));
+            let depth = cstring(&format!("{}{name}", kOfxImageClipPropDepth.to_string_lossy()));
+            out_args.set_string(&components, 0, kOfxImageComponentRGBA)?;
+            out_args.set_string(&depth, 0, kOfxBitDepthFloat)?;
+        }
+        Ok(())
+    }
+
+    fn frame_views_needed(&self, in_args: Props, out_args: Props) -> Result<()> {
+        let time = in_args.double(kOfxPropTime, 0)?;
+        for name in self.input_clips() {
+            let property = cstring(&format!(
+                "{}{}",
+                kFnOfxImageClipPropFrameRangeView.to_string_lossy(),
+                name.to_string_lossy()
+            ));
+            out_args.set_doubles(&property, &[time, time, 0.0, time, time, 1.0])?;
+        }
+        Ok(())
+    }
+
+    /// The left and right views: the `Left` and `Right` clips, or views 0 and 1 of one clip
+    /// (`Source`, or `Left` with `Right` unconnected) through the Nuke plane suite.
+    fn stereo_pair(&self, time: f64) -> Result<(HostImage, HostImage)> {
+        let (left_clip, right_clip) = match self.context {
+            Context::Filter => (self.effect.clip(kOfxImageEffectSimpleSourceClipName)?, None),
+            Context::General => {
+                let right = self.effect.clip(c"Right")?;
+                (self.effect.clip(c"Left")?, right.connected().then_some(right))
+            }
+        };
+        let fetch = |clip: &Clip, view: Option<i32>, name: &str| {
+            clip.image(time, view)?.ok_or_else(|| {
+                Failure::failed(format!("the host gave no image for clip {name} at time {time}"))
+            })
+        };
+        match right_clip {
+            Some(right) => Ok((fetch(&left_clip, None, "Left")?, fetch(&right, None, "Right")?)),
+            None => {
+                if self.effect.view_count().is_none_or(|count| count < 2) {
+                    return Err(Failure::missing(
+                        "this effect needs the left and right views: connect the Right clip, or use a view-aware host \
+                         (Nuke plane suite v2) with a stereo project",
+                    ));
+                }
+                Ok((fetch(&left_clip, Some(0), "left view")?, fetch(&left_clip, Some(1), "right view")?))
+            }
+        }
+    }
+
+    fn render(&self, in_args: Props) -> Result<()> {
+        let time = in_args.double(kOfxPropTime, 0)?;
+        let [x1, y1, x2, y2] = in_args.ints::<4>(kOfxImageEffectPropRenderWindow)?;
+        let window = OfxRectI { x1, y1, x2, y2 };
+        let (width, height) = rect_size(window);
+        if width == 0 || height == 0 {
+            return Err(Failure::new(kOfxStatErrValue, format!("empty render window {x1},{y1}–{x2},{y2}")));
+        }
+        let scale = in_args.doubles::<2>(kOfxImageEffectPropRenderScale).unwrap_or([1.0, 1.0]);
+        let view = in_args.int(kFnOfxImageEffectPropView, 0).ok();
+        let settings = self.settings(time)?;
+        let output_clip = self.effect.clip(kOfxImageEffectOutputClipName)?;
+        let (region, value) = match self.spec.kind {
+            Kind::NovelView => self.render_novel_view(time, view, scale[0], &settings)?,
+            Kind::PackedStereo => self.render_packed(time, scale[0], &settings)?,
+            Kind::Stage(node) => {
+                self.render_stage(&node.type_name, &node.outputs, time, window, scale[0], &settings)?
+            }
+        };
+        if self.effect.aborted() {
+            return Ok(());
+        }
+        let mut output = output_clip
+            .image(time, None)?
+            .ok_or_else(|| Failure::failed(format!("the host gave no Output image at time {time}")))?;
+        pixels::write_output(&mut output, window, region, &value);
+        Ok(())
+    }
+
+    fn render_novel_view(
+        &self,
+        time: f64,
+        view: Option<i32>,
+        scale: f64,
+        settings: &Settings,
+    ) -> Result<(OfxRectI, Value)> {
+        let (left, right) = self.stereo_pair(time)?;
+        let region = left.bounds;
+        let left_image = pixels::read_image(&left, region);
+        if view == Some(0) {
+            return Ok((region, Value::Image(left_image)));
+        }
+        let right_image = pixels::read_image(&right, region);
+        let disparities = match self.context {
+            Context::General => self.disparities(time, region, scale as f32)?,
+            Context::Filter => None,
+        };
+        let image = compute::novel_view(&left_image, &right_image, disparities, settings, scale)?;
+        Ok((region, Value::Image(image)))
+    }
+
+    /// Both disparity clips when both are connected, else `None` (the matcher runs).
+    fn disparities(
+        &self,
+        time: f64,
+        region: OfxRectI,
+        scale: f32,
+    ) -> Result<Option<(interaxial_core::Plane, interaxial_core::Plane)>> {
+        let left = self.effect.clip(c"DisparityLeft")?;
+        let right = self.effect.clip(c"DisparityRight")?;
+        if !(left.connected() && right.connected()) {
+            return Ok(None);
+        }
+        let fetch = |clip: &Clip, name: &str| {
+            clip.image(time, None)?
+                .ok_or_else(|| Failure::failed(format!("the host gave no image for clip {name}")))
+        };
+        let (left, right) = (fetch(&left, "DisparityLeft")?, fetch(&right, "DisparityRight")?);
+        Ok(Some((pixels::read_plane(&left, region, scale), pixels::read_plane(&right, region, scale))))
+    }
+
+    fn render_packed(&self, time: f64, scale: f64, settings: &Settings) -> Result<(OfxRectI, Value)> {
+        let source = self.effect.clip(kOfxImageEffectSimpleSourceClipName)?;
+        let source =
+            source.image(time, None)?.ok_or_else(|| Failure::failed("the host gave no Source image"))?;
+        let region = source.bounds;
+        let frame = pixels::read_image(&source, region);
+        let side_by_side = settings.word("packing")? == effects::PACKINGS[0];
+        let (width, height) = frame.size();
+        let (view_width, view_height) = if side_by_side { (width / 2, height) } else { (width, height / 2) };
+        if (side_by_side && width % 2 != 0)
+            || (!side_by_side && height % 2 != 0)
+            || view_width == 0
+            || view_height == 0
+        {
+            return Err(Failure::failed(format!(
+                "a {} frame needs an even, non-zero {}; got {width}x{height}",
+                if side_by_side { "side-by-side" } else { "top-bottom" },
+                if side_by_side { "width" } else { "height" }
+            )));
+        }
+        let (dx, dy) = if side_by_side { (view_width, 0) } else { (0, view_height) };
+        let channels = frame.channels();
+        let view = |offset_x: usize, offset_y: usize| {
+            Image::from_fn(view_width, view_height, channels, |c, x, y| {
+                frame.plane(c).get(x + offset_x, y + offset_y)
+            })
+        };
+        let (left, right) = (view(0, 0), view(dx, dy));
+        let new_view = compute::novel_view(&left, &right, None, settings, scale)?;
+        let packed = Image::from_fn(width, height, channels, |c, x, y| {
+            if x < dx || y < dy && !side_by_side || (side_by_side && x < view_width) {
+                left.plane(c).get(x.min(view_width - 1), y.min(view_height - 1))
+            } else {
+                new_view.plane(c).get(x - dx, y - dy)
+            }
+        });
+        Ok((region, Value::Image(packed)))
+    }
+
+    fn render_stage(
+        &self,
+        type_name: &str,
+        outputs: &[interaxial_graph::PortDeclaration],
+        time: f64,
+        window: OfxRectI,
+        scale: f64,
+        settings: &Settings,
+    ) -> Result<(OfxRectI, Value)> {
+        let uses_pair = self.spec.clips.iter().any(|clip| clip.port == "left")
+            && self.spec.clips.iter().any(|clip| clip.port == "right");
+        let mut inputs = Inputs::default();
+        let mut region = None;
+        if uses_pair {
+            let (left, right) = self.stereo_pair(time)?;
+            let rows = self.rows(left.bounds, window);
+            inputs.insert("left", Value::Image(pixels::read_image(&left, rows)));
+            inputs.insert("right", Value::Image(pixels::read_image(&right, rows)));
+            region = Some(rows);
+        }
+        for clip in &self.spec.clips {
+            if inputs.has(&clip.port) {
+                continue;
+            }
+            let handle = self.effect.clip(&clip.name)?;
+            if !handle.connected() {
+                if clip.optional {
+                    continue;
+                }
+                return Err(Failure::failed(format!(
+                    "clip {} is not connected",
+                    clip.name.to_string_lossy()
+                )));
+            }
+            let image = handle.image(time, None)?.ok_or_else(|| {
+                Failure::failed(format!("the host gave no image for clip {}", clip.name.to_string_lossy()))
+            })?;
+            let rows = *region.get_or_insert_with(|| self.rows(image.bounds, window));
+            inputs.insert(&clip.port, read_port(clip, &image, rows, scale as f32));
+        }
+        let region = region.ok_or_else(|| Failure::failed("the effect has no input"))?;
+        let mut results = compute::run_stage(type_name, &inputs, settings, scale)?;
+        let wanted = if outputs.len() > 1 {
+            settings.word(effects::OUTPUT_PARAM)?.to_owned()
+        } else {
+            outputs[0].name.to_string()
+        };
+        let index = results
+            .iter()
+            .position(|(name, _)| *name == wanted)
+            .ok_or_else(|| Failure::failed(format!("node `{type_name}` has no output `{wanted}`")))?;
+        Ok((region, results.swap_remove(index).1))
+    }
+
+    /// The region a stage computes: full rows of the input, limited to the rows the window
+    /// needs when the stage is per scanline.
+    fn rows(&self, bounds: OfxRectI, window: OfxRectI) -> OfxRectI {
+        match self.vertical_reach() {
+            Some(reach) => {
+                let reach = reach as i32;
+                intersect(
+                    bounds,
+                    OfxRectI { x1: bounds.x1, y1: window.y1 - reach, x2: bounds.x2, y2: window.y2 + reach },
+                )
+            }
+            None => bounds,
+        }
+    }
+}
+
+/// A clip's pixels as the value its port carries. Backward maps keep alpha in B.
+fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -> Value {
+    match clip.port_type {
+        PortType::Image(_) | PortType::Raster => Value::Image(pixels::read_image(image, region)),
+        PortType::Disparity => Value::Disparity(pixels::read_plane(image, region, scale)),
+        PortType::Confidence => Value::Confidence(pixels::read_plane(image, region, 1.0)),
+        PortType::Mask => Value::Mask(pixels::read_plane(image, region, 1.0)),
+        PortType::BackwardMaps => {
+            let alpha = pixels::read_image(image, region)
+                .planes()
+                .get(2)
+                .map_or(0.5, |plane| plane.data().first().copied().unwrap_or(0.5));
+            Value::Maps(pixels::read_maps(image, region, alpha))
+        }
+        PortType::Scalar => Value::Confidence(pixels::read_plane(image, region, 1.0)),
+    }
+}

@@ -1,0 +1,291 @@
+//! The plugin's effects, generated from the node registry: one per image-processing stage
+//! node, plus the all-in-one Novel View and its packed-stereo variant. Clip names are the
+//! node's port names in CamelCase (`disparity_left` → `DisparityLeft`), parameters are the
+//! node's parameters with their defaults, ranges and docs.
+
+use std::borrow::Cow;
+use std::ffi::CString;
+use std::sync::OnceLock;
+
+use interaxial_graph::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
+use interaxial_graph::registry::{self, BACKWARD_MAPS, CONFIDENCE, DIFFUSE, MATCH};
+
+/// What an effect computes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    /// One node of the registry.
+    Stage(&'static NodeDeclaration),
+    /// Left + right (+ optional disparities) → the new right view, artifacts removed.
+    NovelView,
+    /// The same on one packed (side-by-side or top-bottom) stereo frame.
+    PackedStereo,
+}
+
+/// An input clip of an effect in the General context.
+#[derive(Debug, Clone)]
+pub struct ClipSpec {
+    /// The clip name (`Left`, `DisparityLeft`).
+    pub name: CString,
+    /// The port it feeds (`left`, `disparity_left`).
+    pub port: Cow<'static, str>,
+    /// What it carries.
+    pub port_type: PortType,
+    /// Whether the effect renders without it.
+    pub optional: bool,
+    /// Tooltip.
+    pub doc: Cow<'static, str>,
+}
+
+/// One effect as the plugin describes it.
+#[derive(Debug, Clone)]
+pub struct EffectSpec {
+    pub kind: Kind,
+    /// Reverse-DNS plugin identifier.
+    pub identifier: CString,
+    pub label: CString,
+    pub description: CString,
+    /// Input clips of the General context (the Filter context has only `Source`).
+    pub clips: Vec<ClipSpec>,
+    /// Parameters, in the order they are shown.
+    pub params: Vec<ParamDeclaration>,
+    /// Whether the effect also offers the Filter context (one stereo `Source` clip).
+    pub filter: bool,
+    /// Whether it offers the General context.
+    pub general: bool,
+}
+
+/// The plugin-only parameter of the packed-stereo effect: how the two views share a frame.
+pub const PACKINGS: &[&str] = &["side_by_side", "top_bottom"];
+/// The parameter choosing which output port of a multi-output node the Output clip shows.
+pub const OUTPUT_PARAM: &str = "output";
+
+fn packing_param() -> ParamDeclaration {
+    ParamDeclaration::choice(
+        "packing",
+        PACKINGS,
+        PACKINGS[0],
+        "how the frame holds the two views: left | right side by side, or left above right",
+    )
+}
+
+/// `disparity_left` → `DisparityLeft`.
+pub fn clip_name(port: &str) -> CString {
+    let name: String = port
+        .split('_')
+        .map(|word| {
+            let mut chars = word.chars();
+            chars
+                .next()
+                .map(|first| first.to_ascii_uppercase().to_string() + chars.as_str())
+                .unwrap_or_default()
+        })
+        .collect();
+    CString::new(name).expect("port names have no NUL")
+}
+
+/// `expansion_threshold` → `Expansion threshold`.
+pub fn label_of(name: &str) -> String {
+    let spaced = name.replace('_', " ");
+    let mut chars = spaced.chars();
+    chars.next().map(|first| first.to_ascii_uppercase().to_string() + chars.as_str()).unwrap_or_default()
+}
+
+fn c(text: &str) -> CString {
+    CString::new(text.replace('\0', " ")).expect("NULs removed")
+}
+
+/// Whether a node becomes an effect: it has inputs, and every port is a picture-like value a
+/// clip can carry (so `read`, `write` and `compare` stay graph-only).
+fn is_stage(node: &NodeDeclaration) -> bool {
+    let clip_like = |port: &PortDeclaration| {
+        matches!(
+            port.port_type,
+            PortType::Image(_)
+                | PortType::Disparity
+                | PortType::BackwardMaps
+                | PortType::Confidence
+                | PortType::Mask
+        )
+    };
+    !node.inputs.is_empty()
+        && !node.outputs.is_empty()
+        && node.inputs.iter().all(clip_like)
+        && node.outputs.iter().all(clip_like)
+}
+
+fn clip_of(port: &PortDeclaration, optional: bool) -> ClipSpec {
+    ClipSpec {
+        name: clip_name(&port.name),
+        port: port.name.clone(),
+        port_type: port.port_type,
+        optional: optional || !port.required,
+        doc: port.doc.clone(),
+    }
+}
+
+/// The parameters of several nodes, each name once, in order.
+fn merged_params(nodes: &[&NodeDeclaration]) -> Vec<ParamDeclaration> {
+    let mut params: Vec<ParamDeclaration> = Vec::new();
+    for node in nodes {
+        for param in node.params.iter() {
+            if !params.iter().any(|known| known.name == param.name) {
+                params.push(param.clone());
+            }
+        }
+    }
+    params
+}
+
+fn stage(node: &'static NodeDeclaration) -> EffectSpec {
+    let has_left = node.input("left").is_some();
+    // With a view-aware host, `Right` may stay unconnected: the right view of `Left` is used.
+    let clips = node.inputs.iter().map(|port| clip_of(port, has_left && port.name == "right")).collect();
+    let mut params = node.params.to_vec();
+    if node.outputs.len() > 1 {
+        let choices: Vec<&'static str> = node.outputs.iter().map(|port| leak_name(&port.name)).collect();
+        params.push(ParamDeclaration {
+            name: Cow::Borrowed(OUTPUT_PARAM),
+            param_type: interaxial_graph::declaration::ParamType::Choice(Cow::Owned(choices.clone())),
+            default: interaxial_graph::declaration::DefaultValue::Text(Cow::Borrowed(choices[0])),
+            range: None,
+            doc: Cow::Borrowed("which output of the node the Output clip shows"),
+        });
+    }
+    EffectSpec {
+        kind: Kind::Stage(node),
+        identifier: c(&format!("org.interaxial.{}", node.type_name)),
+        label: c(&format!("{} (Interaxial)", node.label)),
+        description: c(&node.doc),
+        clips,
+        params,
+        filter: false,
+        general: true,
+    }
+}
+
+/// Output port names of built-in nodes are `'static`; owned ones (never built in) are leaked
+/// once, as the effect table lives for the whole process.
+#[allow(clippy::ptr_arg)] // the Borrowed case is what makes it 'static
+fn leak_name(name: &Cow<'static, str>) -> &'static str {
+    match name {
+        Cow::Borrowed(name) => name,
+        Cow::Owned(name) => Box::leak(name.clone().into_boxed_str()),
+    }
+}
+
+fn novel_view_params() -> Vec<ParamDeclaration> {
+    merged_params(&[&BACKWARD_MAPS, &MATCH, &CONFIDENCE, &DIFFUSE])
+}
+
+fn novel_view() -> EffectSpec {
+    let mut clips: Vec<ClipSpec> =
+        MATCH.inputs.iter().map(|port| clip_of(port, port.name == "right")).collect();
+    clips.extend(BACKWARD_MAPS.inputs.iter().map(|port| clip_of(port, true)));
+    EffectSpec {
+        kind: Kind::NovelView,
+        identifier: c("org.interaxial.NovelView"),
+        label: c("Novel View (Interaxial)"),
+        description: c(
+            "Changes the camera baseline of a stereo pair: keeps the left view and synthesizes the right view at \
+             position alpha between the cameras (backward maps, synthesis), then finds the synthesis artifacts and \
+             diffuses them away. Without disparity clips, disparities come from the block matcher. In the Filter \
+             context the Source clip must carry both views (view-aware hosts).",
+        ),
+        clips,
+        params: novel_view_params(),
+        filter: true,
+        general: true,
+    }
+}
+
+fn packed_stereo() -> EffectSpec {
+    let mut params = vec![packing_param()];
+    params.extend(novel_view_params());
+    EffectSpec {
+        kind: Kind::PackedStereo,
+        identifier: c("org.interaxial.NovelViewPacked"),
+        label: c("Novel View, packed stereo (Interaxial)"),
+        description: c(
+            "Novel View on one frame holding both views side by side (left | right) or top-bottom (left above \
+             right); disparities come from the block matcher and the output keeps the packing.",
+        ),
+        clips: Vec::new(),
+        params,
+        filter: true,
+        general: false,
+    }
+}
+
+/// Every effect, built once on first use (no global constructor runs at library load).
+pub fn effects() -> &'static [EffectSpec] {
+    static EFFECTS: OnceLock<Vec<EffectSpec>> = OnceLock::new();
+    EFFECTS.get_or_init(|| {
+        let mut effects: Vec<EffectSpec> = vec![novel_view(), packed_stereo()];
+        effects.extend(registry::registry().iter().copied().filter(|node| is_stage(node)).map(stage));
+        effects
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clip_names_are_camel_case_ports() {
+        assert_eq!(clip_name("disparity_left").to_str().unwrap(), "DisparityLeft");
+        assert_eq!(clip_name("left").to_str().unwrap(), "Left");
+        assert_eq!(label_of("max_fraction"), "Max fraction");
+    }
+
+    #[test]
+    fn every_stage_node_is_an_effect_and_graph_only_nodes_are_not() {
+        let names: Vec<String> = effects()
+            .iter()
+            .filter_map(|effect| match effect.kind {
+                Kind::Stage(node) => Some(node.type_name.to_string()),
+                _ => None,
+            })
+            .collect();
+        for expected in ["match", "backward_maps", "synthesize", "confidence", "diffuse"] {
+            assert!(names.iter().any(|name| name == expected), "{expected} missing from {names:?}");
+        }
+        for graph_only in ["read", "write", "compare"] {
+            assert!(!names.iter().any(|name| name == graph_only), "{graph_only} must not be an effect");
+        }
+    }
+
+    #[test]
+    fn novel_view_has_every_stage_parameter_once_and_the_general_clips() {
+        let effect = &effects()[0];
+        assert_eq!(effect.kind, Kind::NovelView);
+        let clips: Vec<&str> = effect.clips.iter().map(|clip| clip.name.to_str().unwrap()).collect();
+        assert_eq!(clips, ["Left", "Right", "DisparityLeft", "DisparityRight"]);
+        assert!(
+            effect
+                .clips
+                .iter()
+                .filter(|clip| clip.name.to_str().unwrap().starts_with("Disparity"))
+                .all(|clip| clip.optional)
+        );
+        for node in [&BACKWARD_MAPS, &MATCH, &CONFIDENCE, &DIFFUSE] {
+            for param in node.params.iter() {
+                assert_eq!(
+                    effect.params.iter().filter(|p| p.name == param.name).count(),
+                    1,
+                    "{}",
+                    param.name
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn identifiers_are_unique_reverse_dns_without_spaces() {
+        let mut ids: Vec<&str> = effects().iter().map(|effect| effect.identifier.to_str().unwrap()).collect();
+        assert!(ids.iter().all(|id| id.starts_with("org.interaxial.") && !id.contains(' ')));
+        ids.sort_unstable();
+        let count = ids.len();
+        ids.dedup();
+        assert_eq!(ids.len(), count);
+    }
+}

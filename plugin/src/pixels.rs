@@ -1,0 +1,186 @@
+//! Pixel conversion between host images (byte, short or float; RGBA, RGB or Alpha; rows
+//! bottom-up with any row stride) and core images (planar `f32`, rows top-down).
+//!
+//! A *region* is the rectangle of absolute pixel coordinates a core image covers: core pixel
+//! `(x, y)` is host pixel `(region.x1 + x, region.y2 − 1 − y)`.
+
+use interaxial_core::{Image, Plane};
+use interaxial_ofx_abi::OfxRectI;
+
+use crate::compute::Value;
+use crate::host::{Depth, HostImage};
+
+/// Width and height of a rectangle (0 when empty or inverted).
+pub fn rect_size(rect: OfxRectI) -> (usize, usize) {
+    ((rect.x2 - rect.x1).max(0) as usize, (rect.y2 - rect.y1).max(0) as usize)
+}
+
+/// The intersection of two rectangles (possibly empty).
+pub fn intersect(a: OfxRectI, b: OfxRectI) -> OfxRectI {
+    OfxRectI { x1: a.x1.max(b.x1), y1: a.y1.max(b.y1), x2: a.x2.min(b.x2), y2: a.y2.min(b.y2) }
+}
+
+fn decode(depth: Depth, bytes: &[u8]) -> f32 {
+    match depth {
+        Depth::Byte => f32::from(bytes[0]) / 255.0,
+        Depth::Short => f32::from(u16::from_ne_bytes([bytes[0], bytes[1]])) / 65535.0,
+        Depth::Float => f32::from_ne_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
+    }
+}
+
+fn encode(depth: Depth, value: f32, out: &mut [u8]) {
+    match depth {
+        Depth::Byte => out[0] = (value.clamp(0.0, 1.0) * 255.0).round() as u8,
+        Depth::Short => {
+            out[..2].copy_from_slice(&((value.clamp(0.0, 1.0) * 65535.0).round() as u16).to_ne_bytes())
+        }
+        Depth::Float => out[..4].copy_from_slice(&value.to_ne_bytes()),
+    }
+}
+
+/// Sample `channel` of the host pixel at absolute `(x, y)`, or `None` outside the bounds.
+fn sample(image: &HostImage, channel: usize, x: i32, y: i32) -> Option<f32> {
+    let bounds = image.bounds;
+    if x < bounds.x1 || x >= bounds.x2 || y < bounds.y1 || y >= bounds.y2 {
+        return None;
+    }
+    let size = image.depth.bytes();
+    let start = ((x - bounds.x1) as usize * image.components + channel) * size;
+    Some(decode(image.depth, &image.row(y)[start..start + size]))
+}
+
+/// All channels of a host image over `region` (0 outside its bounds).
+pub fn read_image(image: &HostImage, region: OfxRectI) -> Image {
+    let (width, height) = rect_size(region);
+    Image::from_fn(width, height, image.components, |c, x, y| {
+        sample(image, c, region.x1 + x as i32, region.y2 - 1 - y as i32).unwrap_or(0.0)
+    })
+}
+
+/// One map from a host image over `region`: R (or A of an Alpha image) times `scale`; NaN
+/// outside the bounds (unknown).
+pub fn read_plane(image: &HostImage, region: OfxRectI, scale: f32) -> Plane {
+    let (width, height) = rect_size(region);
+    Plane::from_fn(width, height, |x, y| {
+        sample(image, 0, region.x1 + x as i32, region.y2 - 1 - y as i32)
+            .map_or(f32::NAN, |value| value * scale)
+    })
+}
+
+/// Backward maps from a host image over `region`: source x of the left view in R, of the
+/// right view in G, in absolute pixel coordinates.
+pub fn read_maps(
+    image: &HostImage,
+    region: OfxRectI,
+    alpha: f32,
+) -> interaxial_core::backward_map::BackwardMaps {
+    let (width, height) = rect_size(region);
+    let offset = region.x1 as f32;
+    let channel = |c: usize| {
+        Plane::from_fn(width, height, |x, y| {
+            sample(image, c.min(image.components - 1), region.x1 + x as i32, region.y2 - 1 - y as i32)
+                .map_or(f32::NAN, |value| value - offset)
+        })
+    };
+    interaxial_core::backward_map::BackwardMaps { left: Some(channel(0)), right: Some(channel(1)), alpha }
+}
+
+/// Channel `c` of an output pixel showing `value` at core pixel `(x, y)`; `x_offset` turns core
+/// x coordinates (backward maps) into absolute ones.
+fn output_sample(value: &Value, c: usize, components: usize, x: usize, y: usize, x_offset: f32) -> f32 {
+    let is_alpha = (components == 4 && c == 3) || components == 1;
+    match value {
+        Value::Image(image) => {
+            if components == 1 {
+                return image.plane(image.channels() - 1).get(x, y);
+            }
+            if c < image.channels() && !(image.channels() < 3 && c > 0) {
+                image.plane(c).get(x, y)
+            } else if is_alpha {
+                1.0
+            } else {
+                image.plane(0).get(x, y)
+            }
+        }
+        Value::Maps(maps) => {
+            let map =
+                |plane: &Option<Plane>| plane.as_ref().map_or(f32::NAN, |plane| plane.get(x, y) + x_offset);
+            match c {
+                _ if is_alpha => 1.0,
+                0 => map(&maps.left),
+                1 => map(&maps.right),
+                _ => 0.0,
+            }
+        }
+        Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => {
+            if is_alpha && components == 4 { 1.0 } else { plane.get(x, y) }
+        }
+    }
+}
+
+/// Writes `value` (covering `region`) into the output image inside `window`; pixels of the
+/// window outside `region` become 0.
+pub fn write_output(output: &mut HostImage, window: OfxRectI, region: OfxRectI, value: &Value) {
+    let target = intersect(window, output.bounds);
+    let components = output.components;
+    let depth = output.depth;
+    let size = depth.bytes();
+    let x_offset = region.x1 as f32;
+    for y in target.y1..target.y2 {
+        let bounds_x1 = output.bounds.x1;
+        let row = output.row_mut(y);
+        for x in target.x1..target.x2 {
+            let inside = x >= region.x1 && x < region.x2 && y >= region.y1 && y < region.y2;
+            for c in 0..components {
+                let sample = if inside {
+                    output_sample(
+                        value,
+                        c,
+                        components,
+                        (x - region.x1) as usize,
+                        (region.y2 - 1 - y) as usize,
+                        x_offset,
+                    )
+                } else {
+                    0.0
+                };
+                let start = ((x - bounds_x1) as usize * components + c) * size;
+                encode(depth, sample, &mut row[start..start + size]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn byte_and_short_round_trip_through_float() {
+        for depth in [Depth::Byte, Depth::Short] {
+            let mut bytes = [0u8; 4];
+            for value in [0.0, 0.2, 0.5, 1.0] {
+                encode(depth, value, &mut bytes);
+                let back = decode(depth, &bytes);
+                let step = if depth == Depth::Byte { 1.0 / 255.0 } else { 1.0 / 65535.0 };
+                assert!((back - value).abs() <= step / 2.0 + 1e-7, "{depth:?} {value} → {back}");
+            }
+        }
+        let mut bytes = [0u8; 4];
+        encode(Depth::Byte, 7.0, &mut bytes);
+        assert_eq!(bytes[0], 255, "out-of-range values clamp");
+        encode(Depth::Float, -0.25, &mut bytes);
+        assert_eq!(decode(Depth::Float, &bytes), -0.25, "float keeps the value as is");
+    }
+
+    #[test]
+    fn intersection_of_disjoint_rectangles_is_empty() {
+        let a = OfxRectI { x1: 0, y1: 0, x2: 4, y2: 4 };
+        let b = OfxRectI { x1: 5, y1: 1, x2: 9, y2: 3 };
+        assert_eq!(rect_size(intersect(a, b)), (0, 2));
+        assert_eq!(
+            intersect(a, OfxRectI { x1: 2, y1: 2, x2: 9, y2: 9 }),
+            OfxRectI { x1: 2, y1: 2, x2: 4, y2: 4 }
+        );
+    }
+}
