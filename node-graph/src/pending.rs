@@ -1,7 +1,7 @@
 //! Stand-ins for the core parameter constants (`DEFAULT` and one `ParamRange` per numeric
 //! field) until the core declares them itself. The core's inherent constants take precedence
 //! over these trait constants as soon as they exist; then this file is deleted.
-#![allow(missing_docs)]
+#![allow(missing_docs, dead_code, unused_imports)]
 
 use interaxial_core::ParamRange;
 use interaxial_core::backward_map::BackwardMapParams;
@@ -10,7 +10,7 @@ use interaxial_core::diffusion::{DiffusionParams, Scheme};
 use interaxial_core::matcher::MatchParams;
 
 pub trait PendingBackwardMapConstants {
-    const DEFAULT: BackwardMapParams = BackwardMapParams { alpha: 0.5, expansion_threshold: 2.0 };
+    const DEFAULT: BackwardMapParams = BackwardMapParams::DEFAULT;
     const ALPHA: ParamRange = ParamRange::new("alpha", -1.0, 2.0);
     const EXPANSION_THRESHOLD: ParamRange = ParamRange::new("expansion_threshold", 1.0, 100.0);
 }
@@ -25,14 +25,13 @@ pub trait PendingMatchConstants {
 impl PendingMatchConstants for MatchParams {}
 
 pub trait PendingConfidenceConstants {
-    const DEFAULT: ConfidenceParams = ConfidenceParams { max_fraction: 0.05 };
+    const DEFAULT: ConfidenceParams = ConfidenceParams::DEFAULT;
     const MAX_FRACTION: ParamRange = ParamRange::new("max_fraction", 0.0, 1.0);
 }
 impl PendingConfidenceConstants for ConfidenceParams {}
 
 pub trait PendingDiffusionConstants {
-    const DEFAULT: DiffusionParams =
-        DiffusionParams { scheme: Scheme::Stable, time_step: 0.3, iterations: 20 };
+    const DEFAULT: DiffusionParams = DiffusionParams::DEFAULT;
     const TIME_STEP: ParamRange = ParamRange::new("time_step", 1e-4, 10.0);
     const ITERATIONS: ParamRange = ParamRange::new("iterations", 0.0, 10000.0);
 }

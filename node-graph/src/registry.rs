@@ -196,7 +196,7 @@ pub static CONFIDENCE: NodeDeclaration = node!(
 );
 
 /// The words of `diffuse.scheme`, in the order of the core's enum.
-pub const SCHEMES: &[&str] = &["paper", "stable"];
+pub const SCHEMES: &[&str] = &["paper", "stable", "exact"];
 
 /// `diffuse`: stage 4.
 pub static DIFFUSE: NodeDeclaration = node!(
@@ -239,6 +239,7 @@ pub const fn scheme_name(scheme: interaxial_core::diffusion::Scheme) -> &'static
     match scheme {
         interaxial_core::diffusion::Scheme::Paper => SCHEMES[0],
         interaxial_core::diffusion::Scheme::Stable => SCHEMES[1],
+        interaxial_core::diffusion::Scheme::Exact => SCHEMES[2],
     }
 }
 

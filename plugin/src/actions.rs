@@ -671,7 +671,7 @@ impl Call<'_> {
     }
 }
 
-/// A clip's pixels as the value its port carries. Backward maps keep alpha in B.
+/// A clip's pixels as the value its port carries.
 fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -> Value {
     match clip.port_type {
         PortType::Image(_) | PortType::Raster => Value::Image(pixels::read_image(image, region)),
@@ -679,11 +679,14 @@ fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -
         PortType::Confidence => Value::Confidence(pixels::read_plane(image, region, 1.0)),
         PortType::Mask => Value::Mask(pixels::read_plane(image, region, 1.0)),
         PortType::BackwardMaps => {
-            let alpha = pixels::read_image(image, region)
-                .planes()
-                .get(2)
-                .map_or(0.5, |plane| plane.data().first().copied().unwrap_or(0.5));
-            Value::Maps(pixels::read_maps(image, region, alpha))
+            // R, G: the maps; B: alpha; A: the synthesis mode (see `pixels::mode_code`).
+            let planes = pixels::read_image(image, region);
+            let first =
+                |channel: usize| planes.planes().get(channel).and_then(|plane| plane.data().first().copied());
+            let alpha = first(2).unwrap_or(0.5);
+            let mode =
+                first(3).map_or(interaxial_core::synthesis::SynthesisMode::DEFAULT, pixels::mode_of_code);
+            Value::Maps(pixels::read_maps(image, region, alpha, mode))
         }
         PortType::Scalar => Value::Confidence(pixels::read_plane(image, region, 1.0)),
     }

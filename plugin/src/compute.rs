@@ -9,7 +9,6 @@ use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType};
-use interaxial_graph::registry::SCHEMES;
 
 use crate::error::{Failure, Result};
 
@@ -109,6 +108,7 @@ pub fn backward_map_params(settings: &Settings) -> Result<BackwardMapParams> {
     Ok(BackwardMapParams {
         alpha: settings.number("alpha")? as f32,
         expansion_threshold: settings.number("expansion_threshold")? as f32,
+        ..BackwardMapParams::DEFAULT
     })
 }
 
@@ -121,18 +121,19 @@ pub fn match_params(settings: &Settings, scale: f64) -> Result<MatchParams> {
 }
 
 pub fn confidence_params(settings: &Settings) -> Result<ConfidenceParams> {
-    Ok(ConfidenceParams { max_fraction: settings.number("max_fraction")? as f32 })
+    Ok(ConfidenceParams {
+        max_fraction: settings.number("max_fraction")? as f32,
+        ..ConfidenceParams::DEFAULT
+    })
 }
 
 pub fn diffusion_params(settings: &Settings) -> Result<DiffusionParams> {
-    let scheme = match settings.word("scheme")? {
-        word if word == SCHEMES[0] => Scheme::Paper,
-        _ => Scheme::Stable,
-    };
+    let scheme: Scheme = settings.word("scheme")?.parse()?;
     Ok(DiffusionParams {
         scheme,
         time_step: settings.number("time_step")? as f32,
         iterations: settings.number("iterations")? as u32,
+        ..DiffusionParams::DEFAULT
     })
 }
 
@@ -253,8 +254,10 @@ pub fn novel_view(
 /// frame; diffusion and the matcher reach across rows).
 pub fn vertical_reach(type_name: &str) -> Option<usize> {
     match type_name {
-        // Both work one scanline at a time (Devernay & Ramos Peon, sections 2–3).
-        "backward_maps" | "synthesize" => Some(0),
+        // Synthesis works one scanline at a time (Devernay & Ramos Peon, section 3).
+        "synthesize" => Some(0),
+        // Per scanline too, after the enhanced mode's 3×3 foreground growth of the disparities.
+        "backward_maps" => Some(1),
         _ => None,
     }
 }

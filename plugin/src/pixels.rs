@@ -4,6 +4,8 @@
 //! A *region* is the rectangle of absolute pixel coordinates a core image covers: core pixel
 //! `(x, y)` is host pixel `(region.x1 + x, region.y2 − 1 − y)`.
 
+use interaxial_core::backward_map::BackwardMaps;
+use interaxial_core::synthesis::SynthesisMode;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::OfxRectI;
 
@@ -69,11 +71,7 @@ pub fn read_plane(image: &HostImage, region: OfxRectI, scale: f32) -> Plane {
 
 /// Backward maps from a host image over `region`: source x of the left view in R, of the
 /// right view in G, in absolute pixel coordinates.
-pub fn read_maps(
-    image: &HostImage,
-    region: OfxRectI,
-    alpha: f32,
-) -> interaxial_core::backward_map::BackwardMaps {
+pub fn read_maps(image: &HostImage, region: OfxRectI, alpha: f32, mode: SynthesisMode) -> BackwardMaps {
     let (width, height) = rect_size(region);
     let offset = region.x1 as f32;
     let channel = |c: usize| {
@@ -82,7 +80,17 @@ pub fn read_maps(
                 .map_or(f32::NAN, |value| value - offset)
         })
     };
-    interaxial_core::backward_map::BackwardMaps { left: Some(channel(0)), right: Some(channel(1)), alpha }
+    BackwardMaps { left: Some(channel(0)), right: Some(channel(1)), alpha, mode }
+}
+
+/// How a backward-maps clip stores the synthesis mode (in A; alpha is in B).
+pub fn mode_code(mode: SynthesisMode) -> f32 {
+    SynthesisMode::ALL.iter().position(|known| *known == mode).unwrap_or(0) as f32
+}
+
+/// The mode stored as [`mode_code`].
+pub fn mode_of_code(code: f32) -> SynthesisMode {
+    SynthesisMode::ALL.get(code.round().max(0.0) as usize).copied().unwrap_or(SynthesisMode::DEFAULT)
 }
 
 /// Channel `c` of an output pixel showing `value` at core pixel `(x, y)`; `x_offset` turns core
@@ -106,10 +114,10 @@ fn output_sample(value: &Value, c: usize, components: usize, x: usize, y: usize,
             let map =
                 |plane: &Option<Plane>| plane.as_ref().map_or(f32::NAN, |plane| plane.get(x, y) + x_offset);
             match c {
-                _ if is_alpha => 1.0,
+                _ if is_alpha => mode_code(maps.mode),
                 0 => map(&maps.left),
                 1 => map(&maps.right),
-                _ => 0.0,
+                _ => maps.alpha,
             }
         }
         Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => {
