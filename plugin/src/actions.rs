@@ -289,7 +289,13 @@ fn take_box(instance: *mut Instance) -> Box<Instance> {
 
 #[allow(unsafe_code)]
 fn instance(effect: &Effect) -> Result<&'static Instance> {
-    let data = effect.props()?.pointer(kOfxPropInstanceData)?;
+    let no_instance = || {
+        Failure::new(
+            kOfxStatErrBadHandle,
+            "the effect has no instance (OfxActionCreateInstance was not called)",
+        )
+    };
+    let data = effect.props()?.pointer(kOfxPropInstanceData).map_err(|_| no_instance())?;
     if data.is_null() {
         return Err(Failure::new(
             kOfxStatErrBadHandle,

@@ -33,7 +33,6 @@ ofx_strings! {
     kOfxParametricParameterSuite = c"OfxParametricParameterSuite";
     kOfxInteractSuite = c"OfxInteractSuite";
     kOfxVegasStereoscopicImageEffectSuite = c"OfxVegasStereoscopicImageEffectSuite";
-    kFnOfxImageEffectPlaneSuite = c"uk.co.thefoundry.OfxImageEffectPlaneSuite";
     // Generic actions
     kOfxActionLoad = c"OfxActionLoad";
     kOfxActionDescribe = c"OfxActionDescribe";
@@ -369,6 +368,8 @@ ofx_strings! {
     kOfxImageClipPropPAR = c"OfxImageClipPropPAR_";
     /// Prefix of the frames-needed outArgs (`+ clip name`); no C macro.
     kOfxImageClipPropFrameRange = c"OfxImageClipPropFrameRange_";
+    /// Name of the Nuke plane suite (the value keeps `Fn`).
+    kFnOfxImageEffectPlaneSuite = c"uk.co.thefoundry.FnOfxImageEffectPlaneSuite";
 }
 
 /// The constants whose value is not derived from their name by the usual rule, with the value
@@ -406,6 +407,7 @@ pub const EXCEPTIONS: &[(&str, &str)] = &[
     ("kOfxImageClipPropRoI", "OfxImageClipPropRoI_"),
     ("kFnOfxImagePlaneBackwardMotionVector", "uk.co.thefoundry.OfxImagePlaneBackMotionVector"),
     ("kFnOfxImageEffectActionGetClipComponentsPropString", "uk.co.thefoundry.OfxNeededComp_"),
+    ("kFnOfxImageEffectPlaneSuite", "uk.co.thefoundry.FnOfxImageEffectPlaneSuite"),
     ("kFnOfxImageClipPropFrameRangeView", "OfxImageClipPropFrameRangeView_"),
     ("kOfxImageClipPropComponents", "OfxImageClipPropComponents_"),
     ("kOfxImageClipPropDepth", "OfxImageClipPropDepth_"),
@@ -445,6 +447,7 @@ mod tests {
         assert_eq!(kOfxImageEffectPropSupportsMultipleClipDepths, c"OfxImageEffectPropMultipleClipDepths");
         assert_eq!(kOfxImagePreMultiplied, c"OfxImageAlphaPremultiplied");
         assert_eq!(kOfxHostNativeOriginBottomLeft, c"kOfxImageEffectHostPropNativeOriginBottomLeft");
+        assert_eq!(kFnOfxImageEffectPlaneSuite, c"uk.co.thefoundry.FnOfxImageEffectPlaneSuite");
     }
 
     #[test]
