@@ -84,6 +84,7 @@ ofx_strings! {
     kOfxPropChangeReason = c"OfxPropChangeReason";
     kOfxPropEffectInstance = c"OfxPropEffectInstance";
     kOfxPropHostOSHandle = c"OfxPropHostOSHandle";
+    kOfxPropParamSetNeedsSyncing = c"OfxPropParamSetNeedsSyncing";
     // Change reasons
     kOfxChangeUserEdited = c"OfxChangeUserEdited";
     kOfxChangePluginEdited = c"OfxChangePluginEdited";
@@ -356,6 +357,8 @@ ofx_strings! {
     kOfxImageClipPropRoI = c"OfxImageClipPropRoI_";
     /// Nuke backward motion plane (note \"Back\").
     kFnOfxImagePlaneBackwardMotionVector = c"uk.co.thefoundry.OfxImagePlaneBackMotionVector";
+    /// Nuke plane suite name (keeps the `Fn` of the macro name, unlike the other Nuke strings).
+    kFnOfxImageEffectPlaneSuite = c"uk.co.thefoundry.FnOfxImageEffectPlaneSuite";
     /// Prefix of the Nuke get-clip-components outArgs (`+ clip name`).
     kFnOfxImageEffectActionGetClipComponentsPropString = c"uk.co.thefoundry.OfxNeededComp_";
     /// Prefix of the Nuke frame-views-needed outArgs (`+ clip name`); triples `[start, end, view]`.
@@ -368,8 +371,6 @@ ofx_strings! {
     kOfxImageClipPropPAR = c"OfxImageClipPropPAR_";
     /// Prefix of the frames-needed outArgs (`+ clip name`); no C macro.
     kOfxImageClipPropFrameRange = c"OfxImageClipPropFrameRange_";
-    /// Name of the Nuke plane suite (the value keeps `Fn`).
-    kFnOfxImageEffectPlaneSuite = c"uk.co.thefoundry.FnOfxImageEffectPlaneSuite";
 }
 
 /// The constants whose value is not derived from their name by the usual rule, with the value
@@ -406,8 +407,8 @@ pub const EXCEPTIONS: &[(&str, &str)] = &[
     ("kOfxImageEffectRetimerParamName", "SourceTime"),
     ("kOfxImageClipPropRoI", "OfxImageClipPropRoI_"),
     ("kFnOfxImagePlaneBackwardMotionVector", "uk.co.thefoundry.OfxImagePlaneBackMotionVector"),
-    ("kFnOfxImageEffectActionGetClipComponentsPropString", "uk.co.thefoundry.OfxNeededComp_"),
     ("kFnOfxImageEffectPlaneSuite", "uk.co.thefoundry.FnOfxImageEffectPlaneSuite"),
+    ("kFnOfxImageEffectActionGetClipComponentsPropString", "uk.co.thefoundry.OfxNeededComp_"),
     ("kFnOfxImageClipPropFrameRangeView", "OfxImageClipPropFrameRangeView_"),
     ("kOfxImageClipPropComponents", "OfxImageClipPropComponents_"),
     ("kOfxImageClipPropDepth", "OfxImageClipPropDepth_"),
@@ -447,7 +448,6 @@ mod tests {
         assert_eq!(kOfxImageEffectPropSupportsMultipleClipDepths, c"OfxImageEffectPropMultipleClipDepths");
         assert_eq!(kOfxImagePreMultiplied, c"OfxImageAlphaPremultiplied");
         assert_eq!(kOfxHostNativeOriginBottomLeft, c"kOfxImageEffectHostPropNativeOriginBottomLeft");
-        assert_eq!(kFnOfxImageEffectPlaneSuite, c"uk.co.thefoundry.FnOfxImageEffectPlaneSuite");
     }
 
     #[test]
