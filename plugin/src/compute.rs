@@ -4,11 +4,14 @@
 
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, confidence};
-use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
+use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType};
+use interaxial_graph::node::ParamProblem;
+use interaxial_graph::nodes::stages::{BackwardMapsNode, Confidence, Diffuse, Match};
+use interaxial_graph::value::{ParamValue, Params};
 
 use crate::error::{Failure, Result};
 
@@ -102,39 +105,44 @@ impl Settings {
     }
 }
 
-/// Core parameters of the stages, from settings. `scale` is the render scale: distances in
-/// pixels of the full-resolution frame shrink with it.
+/// The settings as the graph's parameter values, so the plugin builds the core parameter
+/// structs with the graph nodes' own `core_params` (one mapping for both).
+fn graph_params(settings: &Settings) -> Params {
+    let mut params = Params::default();
+    for (name, value) in &settings.values {
+        let value = match value {
+            Setting::Number(number) => ParamValue::Number(*number),
+            Setting::Bool(flag) => ParamValue::Bool(*flag),
+            Setting::Word(word) => ParamValue::Text(word.clone()),
+        };
+        params.insert(name.clone(), value);
+    }
+    params
+}
+
+fn problem(problem: ParamProblem) -> Failure {
+    Failure::new(interaxial_ofx_abi::kOfxStatErrValue, problem.message)
+}
+
+/// Core parameters of the stages. `scale` is the render scale: the matcher's search range,
+/// in pixels of the full-resolution frame, shrinks with it.
 pub fn backward_map_params(settings: &Settings) -> Result<BackwardMapParams> {
-    Ok(BackwardMapParams {
-        alpha: settings.number("alpha")? as f32,
-        expansion_threshold: settings.number("expansion_threshold")? as f32,
-        ..BackwardMapParams::DEFAULT
-    })
+    BackwardMapsNode::core_params(&graph_params(settings)).map_err(problem)
 }
 
 pub fn match_params(settings: &Settings, scale: f64) -> Result<MatchParams> {
-    Ok(MatchParams {
-        window: settings.number("window")? as usize,
-        max_disparity: (settings.number("max_disparity")? * scale).ceil() as usize,
-        cross_check_tolerance: settings.number("cross_check_tolerance")? as f32,
-    })
+    let mut params = graph_params(settings);
+    let max_disparity = settings.number("max_disparity")?;
+    params.insert("max_disparity", ParamValue::Number((max_disparity * scale).ceil()));
+    Match::core_params(&params).map_err(problem)
 }
 
 pub fn confidence_params(settings: &Settings) -> Result<ConfidenceParams> {
-    Ok(ConfidenceParams {
-        max_fraction: settings.number("max_fraction")? as f32,
-        ..ConfidenceParams::DEFAULT
-    })
+    Confidence::core_params(&graph_params(settings)).map_err(problem)
 }
 
 pub fn diffusion_params(settings: &Settings) -> Result<DiffusionParams> {
-    let scheme: Scheme = settings.word("scheme")?.parse()?;
-    Ok(DiffusionParams {
-        scheme,
-        time_step: settings.number("time_step")? as f32,
-        iterations: settings.number("iterations")? as u32,
-        ..DiffusionParams::DEFAULT
-    })
+    Diffuse::core_params(&graph_params(settings)).map_err(problem)
 }
 
 /// The inputs of one stage, by port name.
