@@ -5,3 +5,4 @@
 
 mod core_stages;
 mod support;
+mod ofx_plugin;

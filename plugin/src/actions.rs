@@ -597,12 +597,10 @@ impl Call<'_> {
         };
         let (left, right) = (view(0, 0), view(dx, dy));
         let new_view = compute::novel_view(&left, &right, None, settings, scale)?;
+        // The same packing out: the original left view, then the new right view.
         let packed = Image::from_fn(width, height, channels, |c, x, y| {
-            if x < dx || y < dy && !side_by_side || (side_by_side && x < view_width) {
-                left.plane(c).get(x.min(view_width - 1), y.min(view_height - 1))
-            } else {
-                new_view.plane(c).get(x - dx, y - dy)
-            }
+            let in_first = if side_by_side { x < view_width } else { y < view_height };
+            if in_first { left.plane(c).get(x, y) } else { new_view.plane(c).get(x - dx, y - dy) }
         });
         Ok((region, Value::Image(packed)))
     }

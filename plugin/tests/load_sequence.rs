@@ -15,23 +15,28 @@ use interaxial_ofx_abi::*;
 use crate::host::{self, EffectObj, Host, Pixels, Plugin, Prop, PropSet, call};
 
 const NOVEL_VIEW: &str = "org.interaxial.NovelView";
-const WIDTH: usize = 48;
-const HEIGHT: usize = 24;
+pub const WIDTH: usize = 48;
+pub const HEIGHT: usize = 24;
 
 /// A loaded, described Novel View with one instance in `context`.
-struct Session {
+pub struct Session {
     plugin: Plugin,
-    entry: OfxPlugin,
+    pub entry: OfxPlugin,
     _host: Host,
-    descriptor: Box<EffectObj>,
-    described: Box<EffectObj>,
-    instance: Box<EffectObj>,
+    pub descriptor: Box<EffectObj>,
+    pub described: Box<EffectObj>,
+    pub instance: Box<EffectObj>,
 }
 
 impl Session {
     fn start(context: &CStr, views: bool) -> Self {
+        Self::start_effect(NOVEL_VIEW, context, views)
+    }
+
+    /// Loads the library and takes `identifier` up to a created instance in `context`.
+    pub fn start_effect(identifier: &str, context: &CStr, views: bool) -> Self {
         let plugin = Plugin::load();
-        let entry = plugin.find(NOVEL_VIEW);
+        let entry = plugin.find(identifier);
         let host = Host::new(views);
         host::set_host(&entry, &host);
         assert_eq!(call(&entry, kOfxActionLoad, None, None, None), kOfxStatOK);
@@ -48,7 +53,7 @@ impl Session {
         Self { plugin, entry, _host: host, descriptor, described, instance }
     }
 
-    fn action(&self, action: &CStr, in_args: Option<&PropSet>, out_args: Option<&PropSet>) -> OfxStatus {
+    pub fn action(&self, action: &CStr, in_args: Option<&PropSet>, out_args: Option<&PropSet>) -> OfxStatus {
         call(&self.entry, action, Some(&self.instance), in_args, out_args)
     }
 
@@ -77,7 +82,7 @@ impl Session {
         (self.action(kOfxImageEffectActionRender, Some(&in_args), None), output)
     }
 
-    fn finish(self) {
+    pub fn finish(self) {
         assert_eq!(self.action(kOfxActionDestroyInstance, None, None), kOfxStatOK);
         assert_eq!(self.instance.props.pointer("OfxPropInstanceData"), 0, "instance data freed");
         assert_eq!(call(&self.entry, kOfxActionUnload, None, None, None), kOfxStatOK);
@@ -86,12 +91,12 @@ impl Session {
     }
 }
 
-fn rect((width, height): (usize, usize)) -> OfxRectI {
+pub fn rect((width, height): (usize, usize)) -> OfxRectI {
     OfxRectI { x1: 0, y1: 0, x2: width as i32, y2: height as i32 }
 }
 
 /// A core image as host pixels (core row 0 = top = host row height − 1).
-fn to_host(image: &Image, depth: &CStr, negative_stride: bool) -> Arc<Pixels> {
+pub fn to_host(image: &Image, depth: &CStr, negative_stride: bool) -> Arc<Pixels> {
     let (width, height) = image.size();
     let pixels = Pixels::new(rect((width, height)), depth, 4, negative_stride);
     for y in 0..height {
@@ -105,12 +110,12 @@ fn to_host(image: &Image, depth: &CStr, negative_stride: bool) -> Arc<Pixels> {
     Arc::new(pixels)
 }
 
-fn plane_to_host(plane: &Plane, negative_stride: bool) -> Arc<Pixels> {
+pub fn plane_to_host(plane: &Plane, negative_stride: bool) -> Arc<Pixels> {
     to_host(&Image::from_planes(vec![plane.clone()]).unwrap(), kOfxBitDepthFloat, negative_stride)
 }
 
 /// The scene's views with an alpha channel of 1 (RGBA, as the host delivers them).
-fn rgba(image: Image) -> Image {
+pub fn rgba(image: Image) -> Image {
     let (width, height) = image.size();
     let mut planes = image.into_planes();
     planes.truncate(3);
@@ -122,7 +127,7 @@ fn rgba(image: Image) -> Image {
 }
 
 /// The core pipeline with the declared defaults: what the render must equal.
-fn core_novel_view(left: &Image, right: &Image, disparity_left: &Plane, disparity_right: &Plane) -> Image {
+pub fn core_novel_view(left: &Image, right: &Image, disparity_left: &Plane, disparity_right: &Plane) -> Image {
     let maps = backward_maps(disparity_left, disparity_right, &BackwardMapParams::DEFAULT).unwrap();
     let synthesis = synthesize(left, right, &maps).unwrap();
     let artifacts = confidence(&synthesis.image, left, right, &maps, &ConfidenceParams::DEFAULT).unwrap();
@@ -130,11 +135,11 @@ fn core_novel_view(left: &Image, right: &Image, disparity_left: &Plane, disparit
 }
 
 /// Output pixels as a core image (`scale` = 255 for byte outputs read as integers).
-fn from_host(pixels: &Pixels, width: usize, height: usize) -> Image {
+pub fn from_host(pixels: &Pixels, width: usize, height: usize) -> Image {
     Image::from_fn(width, height, 4, |c, x, y| pixels.get(x as i32, (height - 1 - y) as i32, c))
 }
 
-fn scene(width: usize, height: usize) -> SyntheticScene {
+pub fn scene(width: usize, height: usize) -> SyntheticScene {
     SyntheticScene::with_seed(width, height, 7).unwrap()
 }
 
@@ -283,35 +288,35 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
 }
 
 #[test]
-fn byte_inputs_render_to_within_one_level_of_the_core_pipeline() {
+fn byte_and_short_inputs_render_to_within_one_level_of_the_core_pipeline() {
     let _lock = host::lock();
     let session = Session::start(kOfxImageEffectContextGeneral, false);
     let full = scene(WIDTH, HEIGHT);
-    let quantize = |image: &Image| {
-        let image = rgba(image.clone());
-        Image::from_fn(WIDTH, HEIGHT, 4, |c, x, y| {
-            (image.plane(c).get(x, y).clamp(0.0, 1.0) * 255.0).round() / 255.0
-        })
-    };
-    let (left, right) = (quantize(&full.left()), quantize(&full.right()));
     let (dl, dr) = (full.disparity_left(), full.disparity_right());
-    connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthByte);
-    let output = Arc::new(Pixels::new(rect((WIDTH, HEIGHT)), kOfxBitDepthByte, 4, true));
-    session.instance.connect("Output", vec![(0, output.clone())]);
-    let in_args = PropSet::default();
-    in_args.set(kOfxPropTime, Prop::Double(vec![1.0]));
-    in_args.set(kOfxImageEffectPropRenderWindow, Prop::Int(vec![0, 0, WIDTH as i32, HEIGHT as i32]));
-    in_args.set(kOfxImageEffectPropRenderScale, Prop::Double(vec![1.0, 1.0]));
-    assert_eq!(session.action(kOfxImageEffectActionRender, Some(&in_args), None), kOfxStatOK);
-    let expected = core_novel_view(&left, &right, &dl, &dr);
-    let rendered = from_host(&output, WIDTH, HEIGHT);
-    let mut worst = 0.0f32;
-    for c in 0..4 {
-        for (got, want) in rendered.plane(c).data().iter().zip(expected.plane(c).data()) {
-            worst = worst.max((got / 255.0 - want.clamp(0.0, 1.0)).abs());
+    for (depth, levels) in [(kOfxBitDepthByte, 255.0f32), (kOfxBitDepthShort, 65535.0)] {
+        let quantize = |image: &Image| {
+            let image = rgba(image.clone());
+            Image::from_fn(WIDTH, HEIGHT, 4, |c, x, y| (image.plane(c).get(x, y).clamp(0.0, 1.0) * levels).round() / levels)
+        };
+        let (left, right) = (quantize(&full.left()), quantize(&full.right()));
+        connect_pair(&session.instance, &left, &right, &dl, &dr, depth);
+        let output = Arc::new(Pixels::new(rect((WIDTH, HEIGHT)), depth, 4, true));
+        session.instance.connect("Output", vec![(0, output.clone())]);
+        let in_args = PropSet::default();
+        in_args.set(kOfxPropTime, Prop::Double(vec![1.0]));
+        in_args.set(kOfxImageEffectPropRenderWindow, Prop::Int(vec![0, 0, WIDTH as i32, HEIGHT as i32]));
+        in_args.set(kOfxImageEffectPropRenderScale, Prop::Double(vec![1.0, 1.0]));
+        assert_eq!(session.action(kOfxImageEffectActionRender, Some(&in_args), None), kOfxStatOK);
+        let expected = core_novel_view(&left, &right, &dl, &dr);
+        let rendered = from_host(&output, WIDTH, HEIGHT);
+        let mut worst = 0.0f32;
+        for c in 0..4 {
+            for (got, want) in rendered.plane(c).data().iter().zip(expected.plane(c).data()) {
+                worst = worst.max((got / levels - want.clamp(0.0, 1.0)).abs());
+            }
         }
+        assert!(worst <= 1.0 / levels, "{depth:?}: largest error {worst}");
     }
-    assert!(worst <= 1.0 / 255.0, "largest byte error {worst}");
     session.finish();
 }
 

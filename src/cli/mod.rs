@@ -4,6 +4,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod ofx;
+
 /// Change a stereo shot's camera baseline: synthesize a new right view, find its artifacts,
 /// smooth them away.
 #[derive(Debug, Parser)]
@@ -14,9 +16,15 @@ pub struct Cli {
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// OpenFX plugin packaging.
+    #[command(subcommand)]
+    Ofx(ofx::OfxCommand),
+}
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    match cli.command {}
+    match cli.command {
+        Command::Ofx(command) => ofx::run(command),
+    }
 }
