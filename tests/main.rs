@@ -4,5 +4,6 @@
 //! named by `INTERAXIAL_SHARED_DATA`) find it through [`support::shared_data`].
 
 mod core_stages;
-mod support;
+mod matcher;
 mod ofx_plugin;
+mod support;
