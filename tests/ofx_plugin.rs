@@ -26,8 +26,10 @@ fn bundle(out: &Path, library: &Path) -> std::process::Output {
 }
 
 fn entries(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> =
-        fs::read_dir(dir).unwrap().map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     names.sort();
     names
 }
@@ -50,7 +52,11 @@ fn bundle_has_the_openfx_layout_and_replaces_an_old_one() {
     assert!(String::from_utf8_lossy(&result.stderr).contains("OFX_PLUGIN_PATH"));
 
     // A second run replaces the bundle and leaves nothing else behind.
-    fs::write(&library, b"\x7fELF-new-build-----------------------------------------------------------------").unwrap();
+    fs::write(
+        &library,
+        b"\x7fELF-new-build-----------------------------------------------------------------",
+    )
+    .unwrap();
     let result = bundle(&out, &library);
     assert!(result.status.success());
     assert_eq!(fs::read(&binary).unwrap(), fs::read(&library).unwrap());

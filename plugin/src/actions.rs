@@ -6,9 +6,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use interaxial_core::Image;
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType, PortType};
+use interaxial_graph::value::Value;
 use interaxial_ofx_abi::*;
+use std::sync::Arc;
 
-use crate::compute::{self, Inputs, Setting, Settings, Value};
+use crate::compute::{self, Inputs, Setting, Settings};
 use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
 use crate::error::{Failure, Result};
 use crate::host::{self, Clip, Effect, HostImage, ParamValue, Props, ValueKind};
@@ -537,15 +539,15 @@ impl Call<'_> {
         let region = left.bounds;
         let left_image = pixels::read_image(&left, region);
         if view == Some(0) {
-            return Ok((region, Value::Image(left_image)));
+            return Ok((region, Value::Image(Arc::new(left_image))));
         }
         let right_image = pixels::read_image(&right, region);
         let disparities = match self.context {
             Context::General => self.disparities(time, region, scale as f32)?,
             Context::Filter => None,
         };
-        let image = compute::novel_view(&left_image, &right_image, disparities, settings, scale)?;
-        Ok((region, Value::Image(image)))
+        let image = compute::novel_view(left_image, right_image, disparities, settings, scale)?;
+        Ok((region, Value::Image(Arc::new(image))))
     }
 
     /// Both disparity clips when both are connected, else `None` (the matcher runs).
@@ -596,13 +598,13 @@ impl Call<'_> {
             })
         };
         let (left, right) = (view(0, 0), view(dx, dy));
-        let new_view = compute::novel_view(&left, &right, None, settings, scale)?;
+        let new_view = compute::novel_view(left.clone(), right, None, settings, scale)?;
         // The same packing out: the original left view, then the new right view.
         let packed = Image::from_fn(width, height, channels, |c, x, y| {
             let in_first = if side_by_side { x < view_width } else { y < view_height };
             if in_first { left.plane(c).get(x, y) } else { new_view.plane(c).get(x - dx, y - dy) }
         });
-        Ok((region, Value::Image(packed)))
+        Ok((region, Value::Image(Arc::new(packed))))
     }
 
     fn render_stage(
@@ -621,12 +623,12 @@ impl Call<'_> {
         if uses_pair {
             let (left, right) = self.stereo_pair(time)?;
             let rows = self.rows(left.bounds, window);
-            inputs.insert("left", Value::Image(pixels::read_image(&left, rows)));
-            inputs.insert("right", Value::Image(pixels::read_image(&right, rows)));
+            inputs.insert("left".to_owned(), Value::Image(Arc::new(pixels::read_image(&left, rows))));
+            inputs.insert("right".to_owned(), Value::Image(Arc::new(pixels::read_image(&right, rows))));
             region = Some(rows);
         }
         for clip in &self.spec.clips {
-            if inputs.has(&clip.port) {
+            if inputs.contains_key(clip.port.as_ref()) {
                 continue;
             }
             let handle = self.effect.clip(&clip.name)?;
@@ -643,10 +645,10 @@ impl Call<'_> {
                 Failure::failed(format!("the host gave no image for clip {}", clip.name.to_string_lossy()))
             })?;
             let rows = *region.get_or_insert_with(|| self.rows(image.bounds, window));
-            inputs.insert(&clip.port, read_port(clip, &image, rows, scale as f32));
+            inputs.insert(clip.port.to_string(), read_port(clip, &image, rows, scale as f32));
         }
         let region = region.ok_or_else(|| Failure::failed("the effect has no input"))?;
-        let mut results = compute::run_stage(type_name, &inputs, settings, scale)?;
+        let mut results = compute::run_node(type_name, inputs, settings, scale)?;
         let wanted = if outputs.len() > 1 {
             settings.word(effects::OUTPUT_PARAM)?.to_owned()
         } else {
@@ -678,10 +680,10 @@ impl Call<'_> {
 /// A clip's pixels as the value its port carries.
 fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -> Value {
     match clip.port_type {
-        PortType::Image(_) | PortType::Raster => Value::Image(pixels::read_image(image, region)),
-        PortType::Disparity => Value::Disparity(pixels::read_plane(image, region, scale)),
-        PortType::Confidence => Value::Confidence(pixels::read_plane(image, region, 1.0)),
-        PortType::Mask => Value::Mask(pixels::read_plane(image, region, 1.0)),
+        PortType::Image(_) | PortType::Raster => Value::Image(Arc::new(pixels::read_image(image, region))),
+        PortType::Disparity => Value::Disparity(Arc::new(pixels::read_plane(image, region, scale))),
+        PortType::Confidence => Value::Confidence(Arc::new(pixels::read_plane(image, region, 1.0))),
+        PortType::Mask => Value::Mask(Arc::new(pixels::read_plane(image, region, 1.0))),
         PortType::BackwardMaps => {
             // R, G: the maps; B: alpha; A: the synthesis mode (see `pixels::mode_code`).
             let planes = pixels::read_image(image, region);
@@ -690,8 +692,10 @@ fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -
             let alpha = first(2).unwrap_or(0.5);
             let mode =
                 first(3).map_or(interaxial_core::synthesis::SynthesisMode::DEFAULT, pixels::mode_of_code);
-            Value::Maps(pixels::read_maps(image, region, alpha, mode))
+            Value::BackwardMaps(Arc::new(pixels::read_maps(image, region, alpha, mode)))
         }
-        PortType::Scalar => Value::Confidence(pixels::read_plane(image, region, 1.0)),
+        PortType::Scalar => Value::Scalar(f64::from(
+            pixels::read_plane(image, region, 1.0).data().first().copied().unwrap_or(0.0),
+        )),
     }
 }

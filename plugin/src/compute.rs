@@ -1,29 +1,17 @@
-//! What the effects compute, on core images: the stage nodes and the Novel View chain, with
-//! parameter values read by the names the node declarations give them. These call the same
-//! core functions as the node graph, so a render equals the graph's result.
+//! What the effects compute: the graph's own node implementations (looked up in the built-in
+//! catalog and run on one frame), with parameter values read by the names the node
+//! declarations give them. A render therefore runs exactly the code the node graph runs.
 
-use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
-use interaxial_core::confidence::{ConfidenceParams, confidence};
-use interaxial_core::diffusion::{DiffusionParams, diffuse};
-use interaxial_core::matcher::{MatchParams, block_match};
-use interaxial_core::synthesis::synthesize;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+
 use interaxial_core::{Image, Plane};
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType};
-use interaxial_graph::node::ParamProblem;
-use interaxial_graph::nodes::stages::{BackwardMapsNode, Confidence, Diffuse, Match};
-use interaxial_graph::value::{ParamValue, Params};
+use interaxial_graph::node::{Catalog, NodeContext};
+use interaxial_graph::value::{ParamValue, Params, Value};
 
 use crate::error::{Failure, Result};
-
-/// A value flowing through a port, in core types.
-#[derive(Debug, Clone)]
-pub enum Value {
-    Image(Image),
-    Disparity(Plane),
-    Maps(BackwardMaps),
-    Confidence(Plane),
-    Mask(Plane),
-}
 
 /// A parameter's value as the effect read it.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,156 +93,96 @@ impl Settings {
     }
 }
 
-/// The settings as the graph's parameter values, so the plugin builds the core parameter
-/// structs with the graph nodes' own `core_params` (one mapping for both).
-fn graph_params(settings: &Settings) -> Params {
-    let mut params = Params::default();
-    for (name, value) in &settings.values {
-        let value = match value {
-            Setting::Number(number) => ParamValue::Number(*number),
-            Setting::Bool(flag) => ParamValue::Bool(*flag),
-            Setting::Word(word) => ParamValue::Text(word.clone()),
-        };
-        params.insert(name.clone(), value);
-    }
-    params
-}
-
-fn problem(problem: ParamProblem) -> Failure {
-    Failure::new(interaxial_ofx_abi::kOfxStatErrValue, problem.message)
-}
-
-/// Core parameters of the stages. `scale` is the render scale: the matcher's search range,
-/// in pixels of the full-resolution frame, shrinks with it.
-pub fn backward_map_params(settings: &Settings) -> Result<BackwardMapParams> {
-    BackwardMapsNode::core_params(&graph_params(settings)).map_err(problem)
-}
-
-pub fn match_params(settings: &Settings, scale: f64) -> Result<MatchParams> {
-    let mut params = graph_params(settings);
-    let max_disparity = settings.number("max_disparity")?;
-    params.insert("max_disparity", ParamValue::Number((max_disparity * scale).ceil()));
-    Match::core_params(&params).map_err(problem)
-}
-
-pub fn confidence_params(settings: &Settings) -> Result<ConfidenceParams> {
-    Confidence::core_params(&graph_params(settings)).map_err(problem)
-}
-
-pub fn diffusion_params(settings: &Settings) -> Result<DiffusionParams> {
-    Diffuse::core_params(&graph_params(settings)).map_err(problem)
-}
-
-/// The inputs of one stage, by port name.
-#[derive(Debug, Default)]
-pub struct Inputs {
-    values: Vec<(String, Value)>,
-}
-
-impl Inputs {
-    pub fn insert(&mut self, port: &str, value: Value) {
-        self.values.push((port.to_owned(), value));
-    }
-
-    pub fn has(&self, port: &str) -> bool {
-        self.values.iter().any(|(name, _)| name == port)
-    }
-
-    fn get(&self, port: &str) -> Result<&Value> {
-        self.values
-            .iter()
-            .find(|(name, _)| name == port)
-            .map(|(_, value)| value)
-            .ok_or_else(|| Failure::failed(format!("input `{port}` is not connected")))
-    }
-
-    pub fn image(&self, port: &str) -> Result<&Image> {
-        match self.get(port)? {
-            Value::Image(image) => Ok(image),
-            _ => Err(Failure::failed(format!("input `{port}` is not an image"))),
+impl Settings {
+    /// The settings as the graph's parameter values. `scale` is the render scale: the
+    /// matcher's search range, in pixels of the full-resolution frame, shrinks with it.
+    fn graph_params(&self, scale: f64) -> Params {
+        let mut params = Params::default();
+        for (name, value) in &self.values {
+            let value = match value {
+                Setting::Number(number) if name == "max_disparity" => {
+                    ParamValue::Number((number * scale).ceil())
+                }
+                Setting::Number(number) => ParamValue::Number(*number),
+                Setting::Bool(flag) => ParamValue::Bool(*flag),
+                Setting::Word(word) => ParamValue::Text(word.clone()),
+            };
+            params.insert(name.clone(), value);
         }
-    }
-
-    pub fn plane(&self, port: &str) -> Result<&Plane> {
-        match self.get(port)? {
-            Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => Ok(plane),
-            _ => Err(Failure::failed(format!("input `{port}` is not a single-channel map"))),
-        }
-    }
-
-    pub fn maps(&self, port: &str) -> Result<&BackwardMaps> {
-        match self.get(port)? {
-            Value::Maps(maps) => Ok(maps),
-            _ => Err(Failure::failed(format!("input `{port}` is not a pair of backward maps"))),
-        }
+        params
     }
 }
 
-/// Runs the stage node `type_name`; returns its outputs by port name.
-pub fn run_stage(
+fn catalog() -> &'static Catalog {
+    static CATALOG: OnceLock<Catalog> = OnceLock::new();
+    CATALOG.get_or_init(Catalog::builtin)
+}
+
+/// The inputs of one node, by port name.
+pub type Inputs = BTreeMap<String, Value>;
+
+/// Runs the built-in node `type_name` on `inputs`; returns its outputs by port name.
+pub fn run_node(
     type_name: &str,
-    inputs: &Inputs,
+    inputs: Inputs,
     settings: &Settings,
     scale: f64,
-) -> Result<Vec<(&'static str, Value)>> {
-    Ok(match type_name {
-        "match" => {
-            let pair =
-                block_match(inputs.image("left")?, inputs.image("right")?, &match_params(settings, scale)?)?;
-            vec![
-                ("disparity_left", Value::Disparity(pair.left)),
-                ("disparity_right", Value::Disparity(pair.right)),
-            ]
-        }
-        "backward_maps" => {
-            let params = backward_map_params(settings)?;
-            let maps =
-                backward_maps(inputs.plane("disparity_left")?, inputs.plane("disparity_right")?, &params)?;
-            vec![("maps", Value::Maps(maps))]
-        }
-        "synthesize" => {
-            let result = synthesize(inputs.image("left")?, inputs.image("right")?, inputs.maps("maps")?)?;
-            vec![("image", Value::Image(result.image)), ("mask", Value::Mask(result.mask))]
-        }
-        "confidence" => {
-            let map = confidence(
-                inputs.image("image")?,
-                inputs.image("left")?,
-                inputs.image("right")?,
-                inputs.maps("maps")?,
-                &confidence_params(settings)?,
-            )?;
-            vec![("confidence", Value::Confidence(map))]
-        }
-        "diffuse" => {
-            let result =
-                diffuse(inputs.image("image")?, inputs.plane("confidence")?, &diffusion_params(settings)?)?;
-            vec![("image", Value::Image(result.image))]
-        }
-        other => return Err(Failure::failed(format!("node type `{other}` has no plugin implementation"))),
-    })
+) -> Result<Vec<(String, Value)>> {
+    let kind = catalog()
+        .find(type_name)
+        .ok_or_else(|| Failure::failed(format!("node type `{type_name}` is not built in")))?;
+    let params = settings.graph_params(scale);
+    kind.check_params(&params)
+        .map_err(|problem| Failure::new(interaxial_ofx_abi::kOfxStatErrValue, problem.message))?;
+    let demanded: Vec<String> = kind.declaration().outputs.iter().map(|port| port.name.to_string()).collect();
+    let mut context = NodeContext::new(type_name, None, &params, Path::new("."), &demanded, inputs);
+    kind.run(&mut context).map_err(|error| Failure::failed(format!("{type_name}: {error}")))?;
+    Ok(context.take_outputs())
 }
 
-/// The Novel View chain: disparities (given, or from the matcher), backward maps, synthesis,
-/// artifact map, diffusion. Returns the new right view.
+/// Output `port` of a node's outputs.
+fn output(outputs: Vec<(String, Value)>, port: &str) -> Result<Value> {
+    outputs
+        .into_iter()
+        .find(|(name, _)| name == port)
+        .map(|(_, value)| value)
+        .ok_or_else(|| Failure::failed(format!("no output `{port}`")))
+}
+
+/// The Novel View chain, node by node as a pipeline file would wire it: disparities (given,
+/// or from `match`), `backward_maps`, `synthesize`, `confidence`, `diffuse`. Returns the new
+/// right view.
 pub fn novel_view(
-    left: &Image,
-    right: &Image,
+    left: Image,
+    right: Image,
     disparities: Option<(Plane, Plane)>,
     settings: &Settings,
     scale: f64,
 ) -> Result<Image> {
+    let (left, right) = (Value::Image(Arc::new(left)), Value::Image(Arc::new(right)));
+    let pair = |a: (&str, &Value), b: (&str, &Value)| {
+        Inputs::from([(a.0.to_owned(), a.1.clone()), (b.0.to_owned(), b.1.clone())])
+    };
     let (disparity_left, disparity_right) = match disparities {
-        Some(pair) => pair,
+        Some((dl, dr)) => (Value::Disparity(Arc::new(dl)), Value::Disparity(Arc::new(dr))),
         None => {
-            let pair = block_match(left, right, &match_params(settings, scale)?)?;
-            (pair.left, pair.right)
+            let outputs = run_node("match", pair(("left", &left), ("right", &right)), settings, scale)?;
+            let dl = output(outputs.clone(), "disparity_left")?;
+            (dl, output(outputs, "disparity_right")?)
         }
     };
-    let maps = backward_maps(&disparity_left, &disparity_right, &backward_map_params(settings)?)?;
-    let synthesis = synthesize(left, right, &maps)?;
-    let artifacts = confidence(&synthesis.image, left, right, &maps, &confidence_params(settings)?)?;
-    Ok(diffuse(&synthesis.image, &artifacts, &diffusion_params(settings)?)?.image)
+    let inputs = pair(("disparity_left", &disparity_left), ("disparity_right", &disparity_right));
+    let maps = output(run_node("backward_maps", inputs, settings, scale)?, "maps")?;
+    let mut inputs = pair(("left", &left), ("right", &right));
+    inputs.insert("maps".to_owned(), maps.clone());
+    let synthesized = output(run_node("synthesize", inputs.clone(), settings, scale)?, "image")?;
+    inputs.insert("image".to_owned(), synthesized.clone());
+    let artifacts = output(run_node("confidence", inputs, settings, scale)?, "confidence")?;
+    let inputs = pair(("image", &synthesized), ("confidence", &artifacts));
+    match output(run_node("diffuse", inputs, settings, scale)?, "image")? {
+        Value::Image(image) => Ok(Arc::unwrap_or_clone(image)),
+        other => Err(Failure::failed(format!("diffuse gave {}, not an image", other.port_type()))),
+    }
 }
 
 /// How many rows above and below the render window a stage needs, or `None` when its result

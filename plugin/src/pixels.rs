@@ -9,8 +9,8 @@ use interaxial_core::synthesis::SynthesisMode;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::OfxRectI;
 
-use crate::compute::Value;
 use crate::host::{Depth, HostImage};
+use interaxial_graph::value::Value;
 
 /// Width and height of a rectangle (0 when empty or inverted).
 pub fn rect_size(rect: OfxRectI) -> (usize, usize) {
@@ -110,7 +110,7 @@ fn output_sample(value: &Value, c: usize, components: usize, x: usize, y: usize,
                 image.plane(0).get(x, y)
             }
         }
-        Value::Maps(maps) => {
+        Value::BackwardMaps(maps) => {
             let map =
                 |plane: &Option<Plane>| plane.as_ref().map_or(f32::NAN, |plane| plane.get(x, y) + x_offset);
             match c {
@@ -123,6 +123,7 @@ fn output_sample(value: &Value, c: usize, components: usize, x: usize, y: usize,
         Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => {
             if is_alpha && components == 4 { 1.0 } else { plane.get(x, y) }
         }
+        Value::Scalar(value) => *value as f32,
     }
 }
 

@@ -59,7 +59,7 @@ impl Session {
 
     /// Renders `window` at `scale` (and `view`, if any) into a fresh float RGBA output of
     /// `size`; returns the status and the output.
-    fn render(
+    pub fn render(
         &self,
         window: OfxRectI,
         scale: f64,
@@ -127,7 +127,12 @@ pub fn rgba(image: Image) -> Image {
 }
 
 /// The core pipeline with the declared defaults: what the render must equal.
-pub fn core_novel_view(left: &Image, right: &Image, disparity_left: &Plane, disparity_right: &Plane) -> Image {
+pub fn core_novel_view(
+    left: &Image,
+    right: &Image,
+    disparity_left: &Plane,
+    disparity_right: &Plane,
+) -> Image {
     let maps = backward_maps(disparity_left, disparity_right, &BackwardMapParams::DEFAULT).unwrap();
     let synthesis = synthesize(left, right, &maps).unwrap();
     let artifacts = confidence(&synthesis.image, left, right, &maps, &ConfidenceParams::DEFAULT).unwrap();
@@ -296,7 +301,9 @@ fn byte_and_short_inputs_render_to_within_one_level_of_the_core_pipeline() {
     for (depth, levels) in [(kOfxBitDepthByte, 255.0f32), (kOfxBitDepthShort, 65535.0)] {
         let quantize = |image: &Image| {
             let image = rgba(image.clone());
-            Image::from_fn(WIDTH, HEIGHT, 4, |c, x, y| (image.plane(c).get(x, y).clamp(0.0, 1.0) * levels).round() / levels)
+            Image::from_fn(WIDTH, HEIGHT, 4, |c, x, y| {
+                (image.plane(c).get(x, y).clamp(0.0, 1.0) * levels).round() / levels
+            })
         };
         let (left, right) = (quantize(&full.left()), quantize(&full.right()));
         connect_pair(&session.instance, &left, &right, &dl, &dr, depth);

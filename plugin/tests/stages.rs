@@ -33,7 +33,10 @@ fn backward_maps_effect_equals_the_core_and_reads_only_the_rows_it_needs() {
     roi_in.set(kOfxImageEffectPropRegionOfInterest, Prop::Double(vec![10.0, 5.0, 20.0, 9.0]));
     roi_in.set(kOfxImageEffectPropRenderScale, Prop::Double(vec![1.0, 1.0]));
     let roi_out = PropSet::default();
-    assert_eq!(session.action(kOfxImageEffectActionGetRegionsOfInterest, Some(&roi_in), Some(&roi_out)), kOfxStatOK);
+    assert_eq!(
+        session.action(kOfxImageEffectActionGetRegionsOfInterest, Some(&roi_in), Some(&roi_out)),
+        kOfxStatOK
+    );
     assert_eq!(roi_out.doubles("OfxImageClipPropRoI_DisparityLeft"), [0.0, 4.0, WIDTH as f64, 10.0]);
 
     let (status, full) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
@@ -68,10 +71,13 @@ fn synthesize_effect_reads_maps_from_a_clip_and_offers_both_outputs() {
     let _lock = host::lock();
     let scene = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(scene.left()), rgba(scene.right()));
-    let maps = backward_maps(&scene.disparity_left(), &scene.disparity_right(), &BackwardMapParams::DEFAULT).unwrap();
+    let maps = backward_maps(&scene.disparity_left(), &scene.disparity_right(), &BackwardMapParams::DEFAULT)
+        .unwrap();
     // The maps as a backward_maps effect would write them: R left, G right, B alpha, A mode.
-    let nan_free = |map: &Option<Plane>| map.clone().unwrap_or_else(|| Plane::filled(WIDTH, HEIGHT, f32::NAN));
-    let mode = interaxial_core::synthesis::SynthesisMode::ALL.iter().position(|m| *m == maps.mode).unwrap() as f32;
+    let nan_free =
+        |map: &Option<Plane>| map.clone().unwrap_or_else(|| Plane::filled(WIDTH, HEIGHT, f32::NAN));
+    let mode =
+        interaxial_core::synthesis::SynthesisMode::ALL.iter().position(|m| *m == maps.mode).unwrap() as f32;
     let maps_image = Image::from_planes(vec![
         nan_free(&maps.left),
         nan_free(&maps.right),
@@ -106,7 +112,8 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
     let pair = block_match(&left, &right, &MatchParams { max_disparity, ..MatchParams::DEFAULT }).unwrap();
     let new_view = core_novel_view(&left, &right, &pair.left, &pair.right);
 
-    let session = Session::start_effect("org.interaxial.NovelViewPacked", kOfxImageEffectContextFilter, false);
+    let session =
+        Session::start_effect("org.interaxial.NovelViewPacked", kOfxImageEffectContextFilter, false);
     session.instance.set_param("max_disparity", max_disparity as f64);
     for (packing, side_by_side) in [(0.0, true), (1.0, false)] {
         session.instance.set_param("packing", packing);
@@ -118,7 +125,9 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
                 (false, _, false) => second.plane(c).get(x, y - HEIGHT),
             })
         };
-        session.instance.connect("Source", vec![(0, to_host(&pack(&left, &right), kOfxBitDepthFloat, false))]);
+        session
+            .instance
+            .connect("Source", vec![(0, to_host(&pack(&left, &right), kOfxBitDepthFloat, false))]);
         let (status, output) = session.render(rect((width, height)), 1.0, (width, height), None);
         assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
         assert_eq!(from_host(&output, width, height), pack(&left, &new_view), "side by side: {side_by_side}");

@@ -97,21 +97,30 @@ fn build_library() -> anyhow::Result<PathBuf> {
 
 /// The cdylib file of `interaxial-ofx` in cargo's JSON messages.
 fn cdylib_from_cargo_messages(messages: &str) -> Option<PathBuf> {
-    messages.lines().filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok()).find_map(|message| {
-        let target = message.get("target")?;
-        let is_plugin = target.get("name")?.as_str()? == "interaxial_ofx"
-            && target.get("kind")?.as_array()?.iter().any(|kind| kind == "cdylib");
-        if message.get("reason")?.as_str()? != "compiler-artifact" || !is_plugin {
-            return None;
-        }
-        let suffix = std::env::consts::DLL_SUFFIX;
-        message.get("filenames")?.as_array()?.iter().filter_map(|name| name.as_str()).find(|name| name.ends_with(suffix)).map(PathBuf::from)
-    })
+    messages.lines().filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok()).find_map(
+        |message| {
+            let target = message.get("target")?;
+            let is_plugin = target.get("name")?.as_str()? == "interaxial_ofx"
+                && target.get("kind")?.as_array()?.iter().any(|kind| kind == "cdylib");
+            if message.get("reason")?.as_str()? != "compiler-artifact" || !is_plugin {
+                return None;
+            }
+            let suffix = std::env::consts::DLL_SUFFIX;
+            message
+                .get("filenames")?
+                .as_array()?
+                .iter()
+                .filter_map(|name| name.as_str())
+                .find(|name| name.ends_with(suffix))
+                .map(PathBuf::from)
+        },
+    )
 }
 
 /// Checks that `library` looks like a shared library of this platform.
 fn check_library(library: &Path) -> anyhow::Result<()> {
-    let bytes = fs::read(library).with_context(|| format!("cannot read plugin library {}", library.display()))?;
+    let bytes =
+        fs::read(library).with_context(|| format!("cannot read plugin library {}", library.display()))?;
     let magic: &[u8] = match std::env::consts::OS {
         "linux" => b"\x7fELF",
         "windows" => b"MZ",
@@ -182,11 +191,15 @@ fn write_bundle(library: &Path, out: &Path) -> anyhow::Result<PathBuf> {
 fn replace_dir(staging: &Path, target: &Path) -> anyhow::Result<()> {
     if target.exists() {
         let old = target.with_extension(format!("bundle.old-{}", std::process::id()));
-        fs::rename(target, &old).with_context(|| format!("cannot move the old bundle {} aside", target.display()))?;
-        fs::rename(staging, target).with_context(|| format!("cannot move the new bundle to {}", target.display()))?;
-        fs::remove_dir_all(&old).with_context(|| format!("cannot remove the old bundle {}", old.display()))?;
+        fs::rename(target, &old)
+            .with_context(|| format!("cannot move the old bundle {} aside", target.display()))?;
+        fs::rename(staging, target)
+            .with_context(|| format!("cannot move the new bundle to {}", target.display()))?;
+        fs::remove_dir_all(&old)
+            .with_context(|| format!("cannot remove the old bundle {}", old.display()))?;
     } else {
-        fs::rename(staging, target).with_context(|| format!("cannot move the new bundle to {}", target.display()))?;
+        fs::rename(staging, target)
+            .with_context(|| format!("cannot move the new bundle to {}", target.display()))?;
     }
     Ok(())
 }
@@ -205,7 +218,10 @@ mod tests {
             r#"{"reason":"build-finished","success":true}"#,
         );
         if std::env::consts::DLL_SUFFIX == ".so" {
-            assert_eq!(cdylib_from_cargo_messages(messages), Some(PathBuf::from("/t/release/libinteraxial_ofx.so")));
+            assert_eq!(
+                cdylib_from_cargo_messages(messages),
+                Some(PathBuf::from("/t/release/libinteraxial_ofx.so"))
+            );
         }
         assert_eq!(cdylib_from_cargo_messages(r#"{"reason":"build-finished","success":true}"#), None);
     }
