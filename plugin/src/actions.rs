@@ -508,7 +508,10 @@ impl Call<'_> {
             return Err(Failure::new(kOfxStatErrValue, format!("empty render window {x1},{y1}–{x2},{y2}")));
         }
         let scale = in_args.doubles::<2>(kOfxImageEffectPropRenderScale).unwrap_or([1.0, 1.0]);
-        let view = in_args.int(kFnOfxImageEffectPropView, 0).ok();
+        let view = in_args
+            .int(kFnOfxImageEffectPropView, 0)
+            .or_else(|_| in_args.int(kOfxImageEffectPropRenderView, 0))
+            .ok();
         let settings = self.settings(time)?;
         let output_clip = self.effect.clip(kOfxImageEffectOutputClipName)?;
         let (region, value) = match self.spec.kind {

@@ -94,24 +94,10 @@ fn c(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).expect("NULs removed")
 }
 
-/// Whether a node becomes an effect: it has inputs, and every port is a picture-like value a
-/// clip can carry (so `read`, `write` and `compare` stay graph-only).
-fn is_stage(node: &NodeDeclaration) -> bool {
-    let clip_like = |port: &PortDeclaration| {
-        matches!(
-            port.port_type,
-            PortType::Image(_)
-                | PortType::Disparity
-                | PortType::BackwardMaps
-                | PortType::Confidence
-                | PortType::Mask
-        )
-    };
-    !node.inputs.is_empty()
-        && !node.outputs.is_empty()
-        && node.inputs.iter().all(clip_like)
-        && node.outputs.iter().all(clip_like)
-}
+/// The nodes offered as single-stage effects: the paper's four stages and its matcher. Their
+/// outputs have the size of their inputs, which an effect's output clip needs; the other
+/// nodes (files, the synthetic scene, side-by-side viewing, comparison) stay graph-only.
+pub const STAGE_NODES: &[&str] = &["match", "backward_maps", "synthesize", "confidence", "diffuse"];
 
 fn clip_of(port: &PortDeclaration, optional: bool) -> ClipSpec {
     ClipSpec {
@@ -221,7 +207,7 @@ pub fn effects() -> &'static [EffectSpec] {
     static EFFECTS: OnceLock<Vec<EffectSpec>> = OnceLock::new();
     EFFECTS.get_or_init(|| {
         let mut effects: Vec<EffectSpec> = vec![novel_view(), packed_stereo()];
-        effects.extend(registry::registry().iter().copied().filter(|node| is_stage(node)).map(stage));
+        effects.extend(STAGE_NODES.iter().filter_map(|name| registry::find(name)).map(stage));
         effects
     })
 }
@@ -249,7 +235,7 @@ mod tests {
         for expected in ["match", "backward_maps", "synthesize", "confidence", "diffuse"] {
             assert!(names.iter().any(|name| name == expected), "{expected} missing from {names:?}");
         }
-        for graph_only in ["read", "write", "compare"] {
+        for graph_only in ["read", "write", "compare", "scene", "side_by_side"] {
             assert!(!names.iter().any(|name| name == graph_only), "{graph_only} must not be an effect");
         }
     }

@@ -19,6 +19,7 @@ pub struct Suites {
     pub param: &'static OfxParameterSuiteV1,
     pub message: Option<&'static OfxMessageSuiteV1>,
     pub planes: Option<&'static FnOfxImageEffectPlaneSuiteV2>,
+    pub vegas: Option<&'static OfxVegasStereoscopicImageEffectSuiteV1>,
 }
 
 // SAFETY: the suites are tables of function pointers the host keeps alive and callable from
@@ -60,7 +61,7 @@ pub fn load() -> Result<()> {
         // SAFETY: `fetchSuite` is the host's function; the name is a valid C string.
         unsafe { fetch(host.host, name.as_ptr(), version) }
     };
-    // SAFETY (all four casts below): a non-null suite pointer returned for this name and
+    // SAFETY (all the casts below): a non-null suite pointer returned for this name and
     // version points at the suite struct of that version, which the host keeps alive.
     let property = unsafe { get(kOfxPropertySuite, 1).cast::<OfxPropertySuiteV1>().as_ref() };
     let effect = unsafe { get(kOfxImageEffectSuite, 1).cast::<OfxImageEffectSuiteV1>().as_ref() };
@@ -68,12 +69,18 @@ pub fn load() -> Result<()> {
     let message = unsafe { get(kOfxMessageSuite, 1).cast::<OfxMessageSuiteV1>().as_ref() };
     let planes =
         unsafe { get(kFnOfxImageEffectPlaneSuite, 2).cast::<FnOfxImageEffectPlaneSuiteV2>().as_ref() };
+    let vegas = unsafe {
+        get(kOfxVegasStereoscopicImageEffectSuite, 1)
+            .cast::<OfxVegasStereoscopicImageEffectSuiteV1>()
+            .as_ref()
+    };
     let suites = Suites {
         property: property.ok_or_else(|| Failure::missing("the host has no OfxPropertySuite v1"))?,
         effect: effect.ok_or_else(|| Failure::missing("the host has no OfxImageEffectSuite v1"))?,
         param: param.ok_or_else(|| Failure::missing("the host has no OfxParameterSuite v1"))?,
         message,
         planes,
+        vegas,
     };
     *SUITES.write().unwrap_or_else(|poisoned| poisoned.into_inner()) = Some(suites);
     Ok(())
@@ -309,9 +316,12 @@ impl Effect {
         Ok(Clip { handle: clip, props: Props::new(props, "clip")?, suites: self.suites })
     }
 
-    /// The number of views (Nuke plane suite v2), if the host has the suite.
+    /// The number of views (Nuke plane suite v2; 2 with the Vegas stereoscopic suite), if the
+    /// host has one of them.
     pub fn view_count(&self) -> Option<i32> {
-        let get = self.suites.planes?.getViewCount?;
+        let Some(get) = self.suites.planes.and_then(|suite| suite.getViewCount) else {
+            return self.suites.vegas.and_then(|suite| suite.clipGetStereoscopicImage).map(|_| 2);
+        };
         let mut count = 0;
         // SAFETY: instance handle from the host, valid out pointer.
         (unsafe { get(self.handle, &mut count) } == kOfxStatOK).then_some(count)
@@ -408,12 +418,18 @@ impl Clip {
         Ok(rect)
     }
 
-    /// Fetches the image at `time` (of `view` through the plane suite v2 when asked and
-    /// available). `None` when the host has no image there.
+    /// Fetches the image at `time` (of `view` through the Nuke plane suite v2, or the Vegas
+    /// stereoscopic suite, when asked and available). `None` when the host has no image there.
     pub fn image(&self, time: f64, view: Option<i32>) -> Result<Option<HostImage>> {
         let mut image = ptr::null_mut();
-        let status = match (view, self.suites.planes.and_then(|suite| suite.clipGetImagePlane)) {
-            (Some(view), Some(get_plane)) => {
+        let planes = self.suites.planes.and_then(|suite| suite.clipGetImagePlane);
+        let vegas = self.suites.vegas.and_then(|suite| suite.clipGetStereoscopicImage);
+        let status = match (view, planes, vegas) {
+            (Some(view), None, Some(get_view)) => {
+                // SAFETY: clip handle from the host; null region = whole RoD.
+                unsafe { get_view(self.handle, time, view, ptr::null(), &mut image) }
+            }
+            (Some(view), Some(get_plane), _) => {
                 // SAFETY: clip handle from the host, valid plane name; null region = whole RoD.
                 unsafe {
                     get_plane(

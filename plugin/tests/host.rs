@@ -819,6 +819,20 @@ unsafe extern "C" fn get_view_count(_h: OfxImageEffectHandle, out: *mut c_int) -
     kOfxStatOK
 }
 
+unsafe extern "C" fn get_stereoscopic_image(
+    h: OfxImageClipHandle,
+    _time: OfxTime,
+    view: c_int,
+    _region: *const OfxRectD,
+    out: *mut OfxPropertySetHandle,
+) -> OfxStatus {
+    let Some(clip) = clip(h) else { return kOfxStatErrBadHandle };
+    hand_out(clip, view, out)
+}
+
+static VEGAS_SUITE: OfxVegasStereoscopicImageEffectSuiteV1 =
+    OfxVegasStereoscopicImageEffectSuiteV1 { clipGetStereoscopicImage: Some(get_stereoscopic_image) };
+
 static PLANE_SUITE: FnOfxImageEffectPlaneSuiteV2 = FnOfxImageEffectPlaneSuiteV2 {
     clipGetImagePlane: Some(get_image_plane),
     clipGetRegionOfDefinition: None,
@@ -831,17 +845,28 @@ unsafe extern "C" fn fetch_suite(
     name: *const c_char,
     version: c_int,
 ) -> *const c_void {
-    let views = props(host).is_some_and(|host| host.ints("test.views") == [1]);
+    let views = props(host).map(|host| host.ints("test.views")).unwrap_or_default();
+    let (nuke, vegas) = (views == [ViewSuite::Nuke as i32], views == [ViewSuite::Vegas as i32]);
     match (c_str(name).as_str(), version) {
         ("OfxPropertySuite", 1) => std::ptr::from_ref(&PROPERTY_SUITE).cast(),
         ("OfxImageEffectSuite", 1) => std::ptr::from_ref(&EFFECT_SUITE).cast(),
         ("OfxParameterSuite", 1) => std::ptr::from_ref(param_suite()).cast(),
         ("OfxMessageSuite", 1) => std::ptr::from_ref(message_suite()).cast(),
-        ("uk.co.thefoundry.FnOfxImageEffectPlaneSuite", 2) if views => {
-            std::ptr::from_ref(&PLANE_SUITE).cast()
-        }
+        ("uk.co.thefoundry.FnOfxImageEffectPlaneSuite", 2) if nuke => std::ptr::from_ref(&PLANE_SUITE).cast(),
+        ("OfxVegasStereoscopicImageEffectSuite", 1) if vegas => std::ptr::from_ref(&VEGAS_SUITE).cast(),
         _ => std::ptr::null(),
     }
+}
+
+/// Which stereo extension the host offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ViewSuite {
+    /// None: a mono host (Resolve, MLT).
+    None = 0,
+    /// The Nuke plane suite v2 with two views.
+    Nuke = 1,
+    /// The Sony Vegas stereoscopic suite.
+    Vegas = 2,
 }
 
 /// The host: its description and the `OfxHost` struct handed to `setHost`.
@@ -852,12 +877,12 @@ pub struct Host {
 }
 
 impl Host {
-    /// A host; `views` = whether it offers the Nuke plane suite v2 (two views).
-    pub fn new(views: bool) -> Self {
+    /// A host offering `views` for stereo.
+    pub fn new(views: ViewSuite) -> Self {
         let props = Box::new(PropSet::default());
         props.set_str(kOfxPropName, c"org.interaxial.testhost");
         props.set_str(kOfxPropType, kOfxTypeImageEffectHost);
-        props.set_int(c"test.views", i32::from(views));
+        props.set_int(c"test.views", views as i32);
         let ofx = Box::new(OfxHost { host: props.handle(), fetchSuite: Some(fetch_suite) });
         Self { props, ofx }
     }

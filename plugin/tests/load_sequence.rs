@@ -12,7 +12,7 @@ use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::*;
 
-use crate::host::{self, EffectObj, Host, Pixels, Plugin, Prop, PropSet, call};
+use crate::host::{self, EffectObj, Host, Pixels, Plugin, Prop, PropSet, ViewSuite, call};
 
 const NOVEL_VIEW: &str = "org.interaxial.NovelView";
 pub const WIDTH: usize = 48;
@@ -26,15 +26,16 @@ pub struct Session {
     pub descriptor: Box<EffectObj>,
     pub described: Box<EffectObj>,
     pub instance: Box<EffectObj>,
+    views: ViewSuite,
 }
 
 impl Session {
-    fn start(context: &CStr, views: bool) -> Self {
+    fn start(context: &CStr, views: ViewSuite) -> Self {
         Self::start_effect(NOVEL_VIEW, context, views)
     }
 
     /// Loads the library and takes `identifier` up to a created instance in `context`.
-    pub fn start_effect(identifier: &str, context: &CStr, views: bool) -> Self {
+    pub fn start_effect(identifier: &str, context: &CStr, views: ViewSuite) -> Self {
         let plugin = Plugin::load();
         let entry = plugin.find(identifier);
         let host = Host::new(views);
@@ -50,7 +51,7 @@ impl Session {
         assert_eq!(status, kOfxStatOK);
         let instance = EffectObj::instance_of(&described, context);
         assert_eq!(call(&entry, kOfxActionCreateInstance, Some(&instance), None, None), kOfxStatOK);
-        Self { plugin, entry, _host: host, descriptor, described, instance }
+        Self { plugin, entry, _host: host, descriptor, described, instance, views }
     }
 
     pub fn action(&self, action: &CStr, in_args: Option<&PropSet>, out_args: Option<&PropSet>) -> OfxStatus {
@@ -76,8 +77,10 @@ impl Session {
         );
         in_args.set(kOfxImageEffectPropRenderScale, Prop::Double(vec![scale, scale]));
         in_args.set_str(kOfxImageEffectPropFieldToRender, kOfxImageFieldNone);
-        if let Some(view) = view {
-            in_args.set_int(kFnOfxImageEffectPropView, view);
+        match (view, self.views) {
+            (Some(view), ViewSuite::Vegas) => in_args.set_int(kOfxImageEffectPropRenderView, view),
+            (Some(view), _) => in_args.set_int(kFnOfxImageEffectPropView, view),
+            (None, _) => {}
         }
         (self.action(kOfxImageEffectActionRender, Some(&in_args), None), output)
     }
@@ -159,7 +162,7 @@ fn connect_pair(instance: &EffectObj, left: &Image, right: &Image, dl: &Plane, d
 #[test]
 fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextGeneral, false);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     let props = &session.descriptor.props;
     assert_eq!(
         props.strings("OfxImageEffectPropSupportedContexts"),
@@ -206,7 +209,7 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
 #[test]
 fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextGeneral, false);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     let full = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(full.left()), rgba(full.right()));
     let (dl, dr) = (full.disparity_left(), full.disparity_right());
@@ -295,7 +298,7 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
 #[test]
 fn byte_and_short_inputs_render_to_within_one_level_of_the_core_pipeline() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextGeneral, false);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     let full = scene(WIDTH, HEIGHT);
     let (dl, dr) = (full.disparity_left(), full.disparity_right());
     for (depth, levels) in [(kOfxBitDepthByte, 255.0f32), (kOfxBitDepthShort, 65535.0)] {
@@ -328,9 +331,15 @@ fn byte_and_short_inputs_render_to_within_one_level_of_the_core_pipeline() {
 }
 
 #[test]
-fn filter_context_reads_both_views_of_source_through_the_plane_suite() {
+fn filter_context_reads_both_views_of_source_through_the_nuke_or_vegas_suite() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextFilter, true);
+    for suite in [ViewSuite::Nuke, ViewSuite::Vegas] {
+        filter_context_renders_both_views(suite);
+    }
+}
+
+fn filter_context_renders_both_views(suite: ViewSuite) {
+    let session = Session::start(kOfxImageEffectContextFilter, suite);
     let clips: Vec<String> =
         session.described.clips.lock().unwrap().iter().map(|clip| clip.name.clone()).collect();
     assert_eq!(clips, ["Source", "Output"]);
@@ -356,7 +365,7 @@ fn filter_context_reads_both_views_of_source_through_the_plane_suite() {
     // View 0 stays the original left view; view 1 is the new view, from the matcher's disparities.
     let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), Some(0));
     assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
-    assert_eq!(from_host(&output, WIDTH, HEIGHT), left);
+    assert_eq!(from_host(&output, WIDTH, HEIGHT), left, "{suite:?}");
     let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), Some(1));
     assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
     let params = interaxial_core::matcher::MatchParams {
@@ -364,14 +373,18 @@ fn filter_context_reads_both_views_of_source_through_the_plane_suite() {
         ..interaxial_core::matcher::MatchParams::DEFAULT
     };
     let pair = interaxial_core::matcher::block_match(&left, &right, &params).unwrap();
-    assert_eq!(from_host(&output, WIDTH, HEIGHT), core_novel_view(&left, &right, &pair.left, &pair.right));
+    assert_eq!(
+        from_host(&output, WIDTH, HEIGHT),
+        core_novel_view(&left, &right, &pair.left, &pair.right),
+        "{suite:?}"
+    );
     session.finish();
 }
 
 #[test]
 fn bad_host_use_gets_status_codes_and_messages_not_crashes() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextGeneral, false);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     host::MESSAGES.lock().unwrap().clear();
     let render_args = |window: [i32; 4]| {
         let args = PropSet::default();
@@ -474,7 +487,7 @@ fn every_effect_loads_describes_and_describes_in_its_contexts() {
     ] {
         assert!(ids.iter().any(|known| known == id), "{id} missing from {ids:?}");
     }
-    let host = Host::new(false);
+    let host = Host::new(ViewSuite::None);
     for entry in &plugin.plugins {
         // SAFETY: NUL-terminated strings owned by the library.
         assert_eq!(unsafe { CStr::from_ptr(entry.pluginApi) }, kOfxImageEffectPluginApi);

@@ -8,7 +8,7 @@ use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::*;
 
-use crate::host::{self, Pixels, Prop, PropSet};
+use crate::host::{self, Pixels, Prop, PropSet, ViewSuite};
 use crate::load_sequence::{
     HEIGHT, Session, WIDTH, core_novel_view, from_host, plane_to_host, rect, rgba, scene, to_host,
 };
@@ -21,7 +21,8 @@ fn same(a: f32, b: f32) -> bool {
 #[test]
 fn backward_maps_effect_equals_the_core_and_reads_only_the_rows_it_needs() {
     let _lock = host::lock();
-    let session = Session::start_effect("org.interaxial.backward_maps", kOfxImageEffectContextGeneral, false);
+    let session =
+        Session::start_effect("org.interaxial.backward_maps", kOfxImageEffectContextGeneral, ViewSuite::None);
     let scene = scene(WIDTH, HEIGHT);
     let (dl, dr) = (scene.disparity_left(), scene.disparity_right());
     session.instance.connect("DisparityLeft", vec![(0, plane_to_host(&dl, false))]);
@@ -86,7 +87,8 @@ fn synthesize_effect_reads_maps_from_a_clip_and_offers_both_outputs() {
     ])
     .unwrap();
 
-    let session = Session::start_effect("org.interaxial.synthesize", kOfxImageEffectContextGeneral, false);
+    let session =
+        Session::start_effect("org.interaxial.synthesize", kOfxImageEffectContextGeneral, ViewSuite::None);
     session.instance.connect("Left", vec![(0, to_host(&left, kOfxBitDepthFloat, false))]);
     session.instance.connect("Right", vec![(0, to_host(&right, kOfxBitDepthFloat, false))]);
     session.instance.connect("Maps", vec![(0, to_host(&maps_image, kOfxBitDepthFloat, false))]);
@@ -112,8 +114,11 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
     let pair = block_match(&left, &right, &MatchParams { max_disparity, ..MatchParams::DEFAULT }).unwrap();
     let new_view = core_novel_view(&left, &right, &pair.left, &pair.right);
 
-    let session =
-        Session::start_effect("org.interaxial.NovelViewPacked", kOfxImageEffectContextFilter, false);
+    let session = Session::start_effect(
+        "org.interaxial.NovelViewPacked",
+        kOfxImageEffectContextFilter,
+        ViewSuite::None,
+    );
     session.instance.set_param("max_disparity", max_disparity as f64);
     for (packing, side_by_side) in [(0.0, true), (1.0, false)] {
         session.instance.set_param("packing", packing);
