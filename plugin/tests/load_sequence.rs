@@ -296,6 +296,36 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
 }
 
 #[test]
+fn parameter_values_set_in_the_host_reach_the_core() {
+    let _lock = host::lock();
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
+    let full = scene(WIDTH, HEIGHT);
+    let (left, right) = (rgba(full.left()), rgba(full.right()));
+    let (dl, dr) = (full.disparity_left(), full.disparity_right());
+    connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthFloat);
+    let paper = interaxial_core::synthesis::SynthesisMode::Paper;
+    let mode_index = interaxial_core::synthesis::SynthesisMode::ALL.iter().position(|m| *m == paper).unwrap();
+    session.instance.set_param("alpha", 0.25);
+    session.instance.set_param("mode", mode_index as f64);
+    session.instance.set_param("iterations", 5.0);
+    session.instance.set_param("max_fraction", 0.2);
+    let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
+    assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
+
+    let maps_params = BackwardMapParams { alpha: 0.25, mode: paper, ..BackwardMapParams::DEFAULT };
+    let maps = backward_maps(&dl, &dr, &maps_params).unwrap();
+    let synthesis = synthesize(&left, &right, &maps).unwrap();
+    let confidence_params = ConfidenceParams { max_fraction: 0.2, ..ConfidenceParams::DEFAULT };
+    let artifacts = confidence(&synthesis.image, &left, &right, &maps, &confidence_params).unwrap();
+    let diffusion_params = DiffusionParams { iterations: 5, ..DiffusionParams::DEFAULT };
+    let expected = diffuse(&synthesis.image, &artifacts, &diffusion_params).unwrap().image;
+    let rendered = from_host(&output, WIDTH, HEIGHT);
+    assert_eq!(rendered, expected);
+    assert_ne!(rendered, core_novel_view(&left, &right, &dl, &dr), "the settings changed the result");
+    session.finish();
+}
+
+#[test]
 fn byte_and_short_inputs_render_to_within_one_level_of_the_core_pipeline() {
     let _lock = host::lock();
     let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
