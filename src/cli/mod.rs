@@ -9,6 +9,7 @@ mod demo;
 mod eval;
 mod nodes;
 mod ofx;
+mod report;
 mod run;
 mod stage;
 mod synth;
@@ -39,6 +40,8 @@ enum Command {
     /// OpenFX plugin packaging.
     #[command(subcommand)]
     Ofx(ofx::OfxCommand),
+    /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
+    Report(report::ReportArgs),
 }
 
 /// A mistake on the command line (exit code 2), as opposed to a failure while working.
@@ -63,5 +66,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Stage(args) => stage::main(args),
         Command::Eval(args) => eval::run(args),
         Command::Ofx(command) => ofx::run(command),
+        Command::Report(args) => report::run(args),
     }
 }

@@ -40,7 +40,8 @@ pub enum YAxis {
 }
 
 impl YAxis {
-    /// `+1` or `−1`: the factor turning a stored `.y` into a row offset (rows grow downwards).
+    /// `+1` or `−1`: the factor turning a stored `.y` into a row offset (rows grow downwards),
+    /// and back.
     fn row_sign(self) -> f32 {
         match self {
             Self::Up => -1.0,
@@ -168,7 +169,7 @@ pub fn read_nuke_disparity(file: &ExrFile, y_axis: YAxis) -> Result<Option<NukeD
         d_l: read(Some(right_x), -1.0)?,
         d_r: read(Some(left_x), 1.0)?,
         dy_l: read(find_disparity_channel(file, "disparityR", "y"), row)?,
-        dy_r: read(find_disparity_channel(file, "disparityL", "y"), -row)?,
+        dy_r: read(find_disparity_channel(file, "disparityL", "y"), row)?,
     }))
 }
 
@@ -186,6 +187,31 @@ impl StereoFrame {
         let mut file = self.file.clone();
         file.replace_colour(Some(&self.right_view), new_right, options.sample_type)?;
         file.write(path, options)
+    }
+}
+
+impl StereoFrame {
+    /// Writes the frame's file with `view` added to its views (the original right view stays),
+    /// keeping everything else bit for bit; see [`ExrFile::add_view`].
+    pub fn write_with_added_view(
+        &self,
+        path: &Path,
+        view: &str,
+        image: &Image,
+        options: &ExrWriteOptions,
+    ) -> Result<()> {
+        let mut file = self.file.clone();
+        file.add_view(view, image, options.sample_type)?;
+        file.write(path, options)
+    }
+
+    /// The data window the synthesized view gets in [`StereoFrame::write_with_new_view`]: the
+    /// right view's.
+    pub fn new_view_data_window(&self) -> Window {
+        self.file
+            .find(Some(&self.right_view), "R")
+            .or_else(|| self.file.find(Some(&self.right_view), "Y"))
+            .map_or_else(|| self.file.display_window(), |channel| channel.data_window)
     }
 }
 
@@ -283,7 +309,7 @@ pub fn write_stereo(
             };
             let planes = [
                 ("disparityL", "x", scaled(&disparity.d_r, 1.0)),
-                ("disparityL", "y", scaled(&disparity.dy_r, -row)),
+                ("disparityL", "y", scaled(&disparity.dy_r, row)),
                 ("disparityR", "x", scaled(&disparity.d_l, -1.0)),
                 ("disparityR", "y", scaled(&disparity.dy_l, row)),
             ];
