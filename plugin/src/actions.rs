@@ -127,7 +127,10 @@ fn describe(spec: &EffectSpec, effect: Effect) -> Result<()> {
         &[kOfxBitDepthByte, kOfxBitDepthShort, kOfxBitDepthFloat],
     )?;
     props.set_int(kOfxImageEffectPropSupportsMultiResolution, 0, 1)?;
-    props.set_int(kOfxImageEffectPropSupportsTiles, 0, 1)?;
+    // Tiles only help effects that read the rows they write; a whole-frame effect would
+    // recompute the frame for every tile, so it asks the host for whole frames.
+    let tiles = i32::from(effect_vertical_reach(spec).is_some());
+    props.set_int(kOfxImageEffectPropSupportsTiles, 0, tiles)?;
     props.set_int(kOfxImageEffectPropTemporalClipAccess, 0, 0)?;
     props.set_int(kOfxImageEffectPluginPropSingleInstance, 0, 0)?;
     props.set_int(kOfxImageEffectPluginPropHostFrameThreading, 0, 0)?;
@@ -149,19 +152,20 @@ fn describe_in_context(spec: &EffectSpec, effect: Effect, context: &str) -> Resu
             format!("{} does not support context {context}", spec.label.to_string_lossy()),
         ));
     }
+    let tiles = i32::from(effect_vertical_reach(spec).is_some());
     if general {
         for clip in &spec.clips {
-            define_input_clip(&effect, &clip.name, clip.optional, &clip.doc)?;
+            define_input_clip(&effect, &clip.name, clip.optional, tiles, &clip.doc)?;
         }
     } else {
-        define_input_clip(&effect, kOfxImageEffectSimpleSourceClipName, false, "the stereo frame")?;
+        define_input_clip(&effect, kOfxImageEffectSimpleSourceClipName, false, tiles, "the stereo frame")?;
     }
     let output = effect.define_clip(kOfxImageEffectOutputClipName)?;
     output.set_strings(
         kOfxImageEffectPropSupportedComponents,
         &[kOfxImageComponentRGBA, kOfxImageComponentRGB, kOfxImageComponentAlpha],
     )?;
-    let _ = output.set_int(kOfxImageEffectPropSupportsTiles, 0, 1);
+    let _ = output.set_int(kOfxImageEffectPropSupportsTiles, 0, tiles);
     let params = effect.param_set()?;
     for param in &spec.params {
         define_param(&params, param)?;
@@ -169,18 +173,19 @@ fn describe_in_context(spec: &EffectSpec, effect: Effect, context: &str) -> Resu
     Ok(())
 }
 
-fn define_input_clip(effect: &Effect, name: &CStr, optional: bool, doc: &str) -> Result<()> {
+fn define_input_clip(effect: &Effect, name: &CStr, optional: bool, tiles: i32, doc: &str) -> Result<()> {
     let clip = effect.define_clip(name)?;
     clip.set_strings(
         kOfxImageEffectPropSupportedComponents,
         &[kOfxImageComponentRGBA, kOfxImageComponentRGB, kOfxImageComponentAlpha],
     )?;
     clip.set_int(kOfxImageClipPropOptional, 0, i32::from(optional))?;
-    let _ = clip.set_int(kOfxImageEffectPropSupportsTiles, 0, 1);
+    let _ = clip.set_int(kOfxImageEffectPropSupportsTiles, 0, tiles);
     let _ = clip.set_int(kOfxImageClipPropIsMask, 0, 0);
     let _ = clip.set_string(kOfxPropLabel, 0, name);
+    // The port's doc line, where a host shows a clip's long label (tooltips).
+    let _ = clip.set_string(kOfxPropLongLabel, 0, &cstring(doc));
     let _ = clip.set_string(kOfxImageClipPropFieldExtraction, 0, kOfxImageFieldExtractDoubled);
-    let _ = doc;
     Ok(())
 }
 
@@ -309,6 +314,14 @@ fn instance(effect: &Effect) -> Result<&'static Instance> {
     Ok(unsafe { &*data.cast::<Instance>() })
 }
 
+/// Rows above and below the render window an effect reads, or `None` for the whole frame.
+fn effect_vertical_reach(spec: &EffectSpec) -> Option<usize> {
+    match spec.kind {
+        Kind::Stage(node) => compute::vertical_reach(&node.type_name),
+        Kind::NovelView | Kind::PackedStereo => None,
+    }
+}
+
 /// One action on one instance.
 struct Call<'a> {
     spec: &'a EffectSpec,
@@ -413,10 +426,7 @@ impl Call<'_> {
 
     /// Rows above and below the window the render reads, or `None` for the whole frame.
     fn vertical_reach(&self) -> Option<usize> {
-        match self.spec.kind {
-            Kind::Stage(node) => compute::vertical_reach(&node.type_name),
-            Kind::NovelView | Kind::PackedStereo => None,
-        }
+        effect_vertical_reach(self.spec)
     }
 
     fn regions_of_interest(&self, in_args: Props, out_args: Props) -> Result<()> {

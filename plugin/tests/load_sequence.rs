@@ -173,6 +173,11 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
         ["OfxBitDepthByte", "OfxBitDepthShort", "OfxBitDepthFloat"]
     );
     assert_eq!(props.ints("uk.co.thefoundry.OfxImageEffectPropViewAware"), [1]);
+    assert_eq!(
+        props.ints("OfxImageEffectPropSupportsTiles"),
+        [0],
+        "a whole-frame effect asks for whole frames"
+    );
     let clips: Vec<String> =
         session.described.clips.lock().unwrap().iter().map(|clip| clip.name.clone()).collect();
     assert_eq!(clips, ["Left", "Right", "DisparityLeft", "DisparityRight", "Output"]);

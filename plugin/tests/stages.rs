@@ -27,6 +27,11 @@ fn backward_maps_effect_equals_the_core_and_reads_only_the_rows_it_needs() {
     let (dl, dr) = (scene.disparity_left(), scene.disparity_right());
     session.instance.connect("DisparityLeft", vec![(0, plane_to_host(&dl, false))]);
     session.instance.connect("DisparityRight", vec![(0, plane_to_host(&dr, true))]);
+    assert_eq!(
+        session.descriptor.props.ints("OfxImageEffectPropSupportsTiles"),
+        [1],
+        "per-scanline: tiles welcome"
+    );
 
     // Full rows, the window's rows plus the one-row stencil of the enhanced mode.
     let roi_in = PropSet::default();
