@@ -389,25 +389,42 @@ impl Call<'_> {
         self.settings(time).ok()?.number("alpha").ok()
     }
 
+    /// Whether both views come from one clip (`Source`, or `Left` with `Right` unconnected),
+    /// as views 0 and 1 of a view-aware host; then output view 0 is the original left view.
+    fn pair_from_one_clip(&self) -> bool {
+        match self.context {
+            Context::Filter => true,
+            Context::General => !self.effect.clip(c"Right").is_ok_and(|clip| clip.connected()),
+        }
+    }
+
+    /// The view being rendered (Nuke extension, or the Vegas render view).
+    fn view(in_args: &Props) -> Option<i32> {
+        in_args
+            .int(kFnOfxImageEffectPropView, 0)
+            .or_else(|_| in_args.int(kOfxImageEffectPropRenderView, 0))
+            .ok()
+    }
+
     fn is_identity(&self, in_args: Props, out_args: Props) -> Result<OfxStatus> {
         let time = in_args.double(kOfxPropTime, 0)?;
-        let view = in_args.int(kFnOfxImageEffectPropView, 0).ok();
+        let view = Self::view(&in_args);
         let Some(alpha) = self.alpha(time) else { return Ok(kOfxStatReplyDefault) };
-        let packed = self.spec.kind == Kind::PackedStereo;
-        let clip = match self.context {
-            // The left view stays the original.
-            Context::Filter if !packed && (alpha == 0.0 || alpha == 1.0 || view == Some(0)) => {
-                self.main_clip()
-            }
-            Context::Filter if packed && alpha == 1.0 => self.main_clip(),
-            Context::General if alpha == 0.0 || view == Some(0) => c"Left".to_owned(),
-            Context::General if alpha == 1.0 => {
-                let right_connected =
-                    self.effect.clip(c"Right").map(|clip| clip.connected()).unwrap_or(false);
-                if right_connected { c"Right".to_owned() } else { c"Left".to_owned() }
-            }
-            _ => return Ok(kOfxStatReplyDefault),
+        let clip = if self.spec.kind == Kind::PackedStereo {
+            // The packed frame is the output only when the new view is the right view.
+            (alpha == 1.0).then(|| self.main_clip())
+        } else if self.pair_from_one_clip() {
+            // View 0 stays the original; at alpha 1 each view is the input's own view. (At
+            // alpha 0, view 1 must show view 0, which an identity cannot say.)
+            (view == Some(0) || alpha == 1.0).then(|| self.main_clip())
+        } else if alpha == 0.0 {
+            Some(c"Left".to_owned())
+        } else if alpha == 1.0 {
+            Some(c"Right".to_owned())
+        } else {
+            None
         };
+        let Some(clip) = clip else { return Ok(kOfxStatReplyDefault) };
         out_args.set_string(kOfxPropName, 0, &clip)?;
         out_args.set_double(kOfxPropTime, 0, time)?;
         Ok(kOfxStatOK)
@@ -518,10 +535,7 @@ impl Call<'_> {
             return Err(Failure::new(kOfxStatErrValue, format!("empty render window {x1},{y1}–{x2},{y2}")));
         }
         let scale = in_args.doubles::<2>(kOfxImageEffectPropRenderScale).unwrap_or([1.0, 1.0]);
-        let view = in_args
-            .int(kFnOfxImageEffectPropView, 0)
-            .or_else(|_| in_args.int(kOfxImageEffectPropRenderView, 0))
-            .ok();
+        let view = Self::view(&in_args);
         let settings = self.settings(time)?;
         let output_clip = self.effect.clip(kOfxImageEffectOutputClipName)?;
         let (region, value) = match self.spec.kind {
@@ -551,7 +565,7 @@ impl Call<'_> {
         let (left, right) = self.stereo_pair(time)?;
         let region = left.bounds;
         let left_image = pixels::read_image(&left, region);
-        if view == Some(0) {
+        if view == Some(0) && self.pair_from_one_clip() {
             return Ok((region, Value::Image(Arc::new(left_image))));
         }
         let right_image = pixels::read_image(&right, region);

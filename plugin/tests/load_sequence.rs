@@ -331,6 +331,33 @@ fn parameter_values_set_in_the_host_reach_the_core() {
 }
 
 #[test]
+fn a_view_aware_host_with_separate_left_and_right_clips_gets_the_new_view_in_every_view() {
+    // A view-aware host rendering mono clips asks for view 0: with explicit Left and Right
+    // clips that view is still the new view, not a pass-through of Left.
+    let _lock = host::lock();
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::Nuke);
+    let full = scene(WIDTH, HEIGHT);
+    let (left, right) = (rgba(full.left()), rgba(full.right()));
+    let (dl, dr) = (full.disparity_left(), full.disparity_right());
+    connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthFloat);
+    let identity_in = PropSet::default();
+    identity_in.set(kOfxPropTime, Prop::Double(vec![1.0]));
+    identity_in.set_int(kFnOfxImageEffectPropView, 0);
+    let out = PropSet::default();
+    assert_eq!(
+        session.action(kOfxImageEffectActionIsIdentity, Some(&identity_in), Some(&out)),
+        kOfxStatReplyDefault
+    );
+    let expected = core_novel_view(&left, &right, &dl, &dr);
+    for view in [0, 1] {
+        let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), Some(view));
+        assert_eq!(status, kOfxStatOK);
+        assert_eq!(from_host(&output, WIDTH, HEIGHT), expected, "view {view}");
+    }
+    session.finish();
+}
+
+#[test]
 fn byte_and_short_inputs_render_to_within_one_level_of_the_core_pipeline() {
     let _lock = host::lock();
     let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
@@ -396,6 +423,18 @@ fn filter_context_renders_both_views(suite: ViewSuite) {
         kOfxStatOK
     );
     assert_eq!(out_args.doubles("OfxImageClipPropFrameRangeView_Source"), [3.0, 3.0, 0.0, 3.0, 3.0, 1.0]);
+
+    // isIdentity: view 0 is Source's own view; view 1 at alpha 0.5 renders.
+    for (view, expected) in [(0, kOfxStatOK), (1, kOfxStatReplyDefault)] {
+        let identity_in = PropSet::default();
+        identity_in.set(kOfxPropTime, Prop::Double(vec![1.0]));
+        match suite {
+            ViewSuite::Vegas => identity_in.set_int(kOfxImageEffectPropRenderView, view),
+            _ => identity_in.set_int(kFnOfxImageEffectPropView, view),
+        }
+        let out = PropSet::default();
+        assert_eq!(session.action(kOfxImageEffectActionIsIdentity, Some(&identity_in), Some(&out)), expected);
+    }
 
     // View 0 stays the original left view; view 1 is the new view, from the matcher's disparities.
     let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), Some(0));
