@@ -193,6 +193,13 @@ fn cstring(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).unwrap_or_default()
 }
 
+/// A number as the shortest decimal of its `f32` when it is one (the core's parameters are
+/// `f32`: `0.05f32` is declared as 0.05000000074505806 and shown as 0.05).
+fn tidy(value: f64) -> f64 {
+    let single = value as f32;
+    if f64::from(single) == value { single.to_string().parse().unwrap_or(value) } else { value }
+}
+
 /// Defines one parameter from its declaration: type, label, hint, default, range.
 fn define_param(params: &host::ParamSet, param: &ParamDeclaration) -> Result<()> {
     let name = cstring(&param.name);
@@ -212,7 +219,7 @@ fn define_param(params: &host::ParamSet, param: &ParamDeclaration) -> Result<()>
     let _ = props.set_int(kOfxParamPropAnimates, 0, 1);
     match (&param.param_type, &param.default) {
         (ParamType::Float, DefaultValue::Number(default)) => {
-            props.set_double(kOfxParamPropDefault, 0, *default)?;
+            props.set_double(kOfxParamPropDefault, 0, tidy(*default))?;
             if let Some(range) = param.range {
                 for (name, value) in [
                     (kOfxParamPropMin, range.min),
@@ -220,7 +227,7 @@ fn define_param(params: &host::ParamSet, param: &ParamDeclaration) -> Result<()>
                     (kOfxParamPropDisplayMin, range.min),
                     (kOfxParamPropDisplayMax, range.max),
                 ] {
-                    let _ = props.set_double(name, 0, value);
+                    let _ = props.set_double(name, 0, tidy(value));
                 }
             }
             let _ = props.set_string(kOfxParamPropDoubleType, 0, kOfxParamDoubleTypePlain);
@@ -724,5 +731,16 @@ fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -
         PortType::Scalar => Value::Scalar(f64::from(
             pixels::read_plane(image, region, 1.0).data().first().copied().unwrap_or(0.0),
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tidy_shows_f32_values_as_their_shortest_decimal() {
+        assert_eq!(super::tidy(f64::from(0.05f32)), 0.05);
+        assert_eq!(super::tidy(f64::from(0.3f32)), 0.3);
+        assert_eq!(super::tidy(0.1), 0.1, "an f64 that is not an f32 stays");
+        assert_eq!(0.05f64 as f32, 0.05f32, "the core still gets the same f32");
     }
 }
