@@ -67,6 +67,14 @@ fn a_truncated_exr_is_named() {
 }
 
 #[test]
+fn damaged_files_without_an_extension_are_recognised_as_exr() {
+    let path = shared_data().join("openexr/Damaged/openexr_2.2.0_memory_allocation_error_2_exr");
+    let err = read_image(&path).unwrap_err();
+    assert!(matches!(err, IoError::ImplausibleSize { .. }), "{err}");
+    assert_names(&err, &path, "lists 23068682 chunks, whose offset table alone exceeds the file");
+}
+
+#[test]
 fn a_truncated_pfm_is_named() {
     let folder = tempfile::tempdir().unwrap();
     let path = folder.path().join("d.pfm");
@@ -164,6 +172,27 @@ fn non_finite_samples_are_refused_where_not_allowed() {
     write_maps(&map, &[("d", image.plane(2))], &ExrWriteOptions::default()).unwrap();
     let back = read_map(&map, "d").unwrap();
     assert!(back.get(3, 1).is_nan() && back.get(0, 2) == f32::INFINITY);
+}
+
+#[test]
+fn a_nan_new_view_is_refused_and_nothing_is_written() {
+    let frame =
+        read_stereo_frame(&shared_data().join("openexr/MultiView/Fog.exr"), &StereoReadOptions::default())
+            .unwrap();
+    let folder = tempfile::tempdir().unwrap();
+    let output = folder.path().join("out.exr");
+    let mut new_right = frame.right.clone();
+    new_right.plane_mut(0).set(10, 20, f32::NAN);
+    let err = frame.write_with_new_view(&output, &new_right, &ExrWriteOptions::default()).unwrap_err();
+    assert_names(
+        &err,
+        &output,
+        "the new view colour channel 0 has 1 non-finite samples (first at x=10, y=20)",
+    );
+    let err =
+        write_stereo(&output, &frame.left, &new_right, None, &StereoWriteOptions::default()).unwrap_err();
+    assert_names(&err, &output, "right view colour channel 0 has 1 non-finite");
+    assert!(entries(folder.path()).is_empty());
 }
 
 #[test]

@@ -9,5 +9,7 @@ mod exr_compositing;
 mod graph;
 mod io_errors;
 mod matcher;
+mod numerics;
 mod ofx_plugin;
+mod quality;
 mod support;

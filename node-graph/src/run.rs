@@ -128,6 +128,8 @@ pub struct RunReport {
     pub ms: f64,
     /// Per node: totals over the frames.
     pub nodes: BTreeMap<String, NodeTotal>,
+    /// The nodes the plan left out or replaced by short-cuts, and why (as `--explain` says).
+    pub planned: BTreeMap<String, String>,
     /// Every frame, in frame-range order.
     pub frames: Vec<FrameReport>,
 }
@@ -177,23 +179,33 @@ pub fn run(
     progress.start(frames.len());
     let stop = AtomicBool::new(false);
     let started = Instant::now();
-    let results: Vec<Option<(FrameReport, BTreeMap<String, Value>)>> = pool.install(|| {
-        frames
-            .par_iter()
-            .with_max_len(1)
-            .map(|&frame| {
-                if stop.load(Ordering::SeqCst) {
-                    return None;
-                }
-                let (report, outputs) = run_frame(graph, plan, frame);
-                if !report.ok && !options.keep_going {
-                    stop.store(true, Ordering::SeqCst);
-                }
-                progress.frame_done(&report);
-                Some((report, outputs))
-            })
-            .collect()
-    });
+    // At most one frame per worker is in flight: a frame's intermediates are the memory bound.
+    let in_flight = pool.current_num_threads().max(1);
+    let mut results: Vec<Option<(FrameReport, BTreeMap<String, Value>)>> = Vec::with_capacity(frames.len());
+    for batch in frames.chunks(in_flight) {
+        if stop.load(Ordering::SeqCst) {
+            results.extend(batch.iter().map(|_| None));
+            continue;
+        }
+        let batch_results: Vec<_> = pool.install(|| {
+            batch
+                .par_iter()
+                .with_max_len(1)
+                .map(|&frame| {
+                    if stop.load(Ordering::SeqCst) {
+                        return None;
+                    }
+                    let (report, outputs) = run_frame(graph, plan, frame);
+                    if !report.ok && !options.keep_going {
+                        stop.store(true, Ordering::SeqCst);
+                    }
+                    progress.frame_done(&report);
+                    Some((report, outputs))
+                })
+                .collect()
+        });
+        results.extend(batch_results);
+    }
     let frames_not_run = results.iter().filter(|result| result.is_none()).count();
     let mut outputs = BTreeMap::new();
     let mut reports = Vec::new();
@@ -230,9 +242,26 @@ pub fn run(
         frames_not_run,
         ms: millis(started),
         nodes: totals,
+        planned: planned(graph, plan),
         frames: reports,
     };
     Ok(RunOutcome { report, first_error, outputs })
+}
+
+fn planned(graph: &Graph, plan: &Plan) -> BTreeMap<String, String> {
+    let mut planned = BTreeMap::new();
+    for (node, step) in graph.nodes.iter().zip(&plan.steps) {
+        match &step.action {
+            Action::Run => {}
+            Action::Skip { reason } => {
+                planned.insert(node.name.clone(), format!("skipped: {reason}"));
+            }
+            Action::Shortcut { reason, .. } => {
+                planned.insert(node.name.clone(), format!("short-cut: {reason}"));
+            }
+        }
+    }
+    planned
 }
 
 fn millis(since: Instant) -> f64 {
@@ -285,12 +314,11 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
         let jobs: Vec<(usize, BTreeMap<String, Value>)> = wave
             .iter()
             .map(|&index| {
-                let node = &graph.nodes[index];
                 let inputs = plan.steps[index]
                     .needed_inputs
                     .iter()
                     .filter_map(|port| {
-                        let source = node.inputs.get(port)?;
+                        let source = plan.inputs[index].get(port)?;
                         let value = values.values.get(&(source.node, source.port.clone()))?;
                         Some((port.clone(), value.clone()))
                     })
@@ -301,9 +329,8 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
         let results: Vec<NodeResult> =
             jobs.into_par_iter().map(|(index, inputs)| run_node(graph, plan, index, frame, inputs)).collect();
         for &index in wave {
-            let node = &graph.nodes[index];
             for port in &plan.steps[index].needed_inputs {
-                if let Some(source) = node.inputs.get(port) {
+                if let Some(source) = plan.inputs[index].get(port) {
                     values.read(&(source.node, source.port.clone()));
                 }
             }
@@ -325,8 +352,8 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
             }
             for (port, value) in result.outputs {
                 let key = (result.index, port);
-                if plan.requested.contains(&key) {
-                    requested.insert(format!("{}.{}", node.name, key.1), value.clone());
+                for (_, _, label) in plan.requested.iter().filter(|(i, p, _)| (*i, p) == (key.0, &key.1)) {
+                    requested.insert(label.clone(), value.clone());
                 }
                 if values.readers.get(&key).is_some_and(|&count| count > 0) {
                     values.values.insert(key, value);

@@ -1,7 +1,9 @@
 //! `interaxial report`: error against run time of each diffusion scheme, swept over its cost
 //! knob (paper: iterations at Δt = 0.3; stable: explicit steps at T = 6; exact: Chebyshev
-//! terms K), measured against `exp(−T·L)·u₀` computed in `f64`; the growth of the stiff
-//! checkerboard per scheme. Writes `report.csv`, `stiff.csv` and `error_vs_time.svg`.
+//! terms K), measured against `exp(−T·L)·u₀` computed in `f64`; the whole pipeline at a few
+//! diffusion settings with the scene's exact disparities (`pipeline:*`) and the block
+//! matcher's (`matched:*`), scored by PSNR/SSIM against the exact view; the growth of the
+//! stiff checkerboard per scheme. Writes `report.csv`, `stiff.csv` and `error_vs_time.svg`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -9,9 +11,15 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::Context;
+use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
+use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{
     self, ActiveSet, DiffusionParams, Plan, STABLE_SAFETY, Scheme, terms_for_tolerance,
 };
+use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::metrics::{psnr, ssim};
+use interaxial_core::scene::SyntheticScene;
+use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 
 /// Arguments of `interaxial report`.
@@ -63,7 +71,9 @@ struct Row {
 /// Runs the report.
 pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let (width, height) = args.size;
-    let (image, conductance, source) = diffusion_input(width, height)?;
+    let stereo = stereo_scene(width, height)?;
+    let (image, conductance) = synthesize_with_artifacts(&stereo)?;
+    let source = format!("synthetic scene {width}x{height}, exact disparities, alpha {ALPHA}");
     let set = ActiveSet::new(&conductance).context("conductance map")?;
     let nonzero = conductance.data().iter().filter(|&&c| c > 0.0).count();
     println!(
@@ -77,7 +87,8 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     );
     let input = Input { image, conductance, set };
     let mut rows = diffusion_rows(&input, args.repeats);
-    rows.extend(pipeline_rows(width, height, args.repeats)?);
+    rows.extend(pipeline_rows("pipeline", &stereo, args.repeats)?);
+    rows.extend(pipeline_rows("matched", &stereo.matched()?, args.repeats)?);
     let stiff = stiff_rows()?;
 
     print_table(&rows);
@@ -91,32 +102,55 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The image and artifact map the diffusion sweep runs on.
-fn diffusion_input(width: usize, height: usize) -> anyhow::Result<(Image, Plane, String)> {
-    Ok((stand_in_image(width, height), stand_in_conductance(width, height), "stand-in".into()))
+/// The synthetic scene's stereo pair, its exact disparities and the exact view at alpha.
+struct Stereo {
+    left: Image,
+    right: Image,
+    disparity_left: Plane,
+    disparity_right: Plane,
+    truth: Image,
+    disparity_max: f32,
 }
 
-/// A textured RGB frame in [0, 1].
-fn stand_in_image(width: usize, height: usize) -> Image {
-    Image::from_fn(width, height, 3, |c, x, y| {
-        let (x, y) = (x as f32, y as f32);
-        let phase = c as f32;
-        0.5 + 0.2 * (0.37 * x + phase).sin() * (0.23 * y).cos() + 0.25 * (0.05 * (x + 2.0 * y)).sin()
+impl Stereo {
+    /// The same pair with the block matcher's disparities instead of the exact ones.
+    fn matched(&self) -> anyhow::Result<Stereo> {
+        let max_disparity = ((self.disparity_max / 16.0).ceil() as usize).max(1) * 16;
+        let params = MatchParams { max_disparity, ..MatchParams::DEFAULT };
+        let pair = block_match(&self.left, &self.right, &params).context("block matcher")?;
+        Ok(Stereo {
+            left: self.left.clone(),
+            right: self.right.clone(),
+            disparity_left: pair.left,
+            disparity_right: pair.right,
+            truth: self.truth.clone(),
+            disparity_max: self.disparity_max,
+        })
+    }
+}
+
+/// The position of the synthesized view.
+const ALPHA: f32 = 0.5;
+
+fn stereo_scene(width: usize, height: usize) -> anyhow::Result<Stereo> {
+    let scene = SyntheticScene::new(width, height).context("synthetic scene")?;
+    Ok(Stereo {
+        left: scene.left(),
+        right: scene.right(),
+        disparity_left: scene.disparity_left(),
+        disparity_right: scene.disparity_right(),
+        truth: scene.view(ALPHA)?,
+        disparity_max: scene.disparity_max(),
     })
 }
 
-/// An artifact map like the confidence stage's: ~5% non-zero, in bands along object edges,
-/// normalised to a maximum of 1.
-fn stand_in_conductance(width: usize, height: usize) -> Plane {
-    Plane::from_fn(width, height, |x, y| {
-        let band = (x + y / 8) % 64;
-        if band < 3 {
-            let t = ((x * 7 + y * 13) % 17) as f32 / 16.0;
-            (0.2 + 0.8 * t).min(1.0) * if band == 1 { 1.0 } else { 0.6 }
-        } else {
-            0.0
-        }
-    })
+/// Stages 1–3: the synthesized view and its artifact map.
+fn synthesize_with_artifacts(stereo: &Stereo) -> anyhow::Result<(Image, Plane)> {
+    let params = BackwardMapParams { alpha: ALPHA, ..BackwardMapParams::DEFAULT };
+    let maps = backward_maps(&stereo.disparity_left, &stereo.disparity_right, &params)?;
+    let view = synthesize(&stereo.left, &stereo.right, &maps)?;
+    let map = confidence(&view.image, &stereo.left, &stereo.right, &maps, &ConfidenceParams::DEFAULT)?;
+    Ok((view.image, map))
 }
 
 /// The sweep of each scheme's cost knob, timed and compared with the f64 reference.
@@ -224,9 +258,51 @@ fn median(times: &mut [f64]) -> f64 {
     times[times.len() / 2]
 }
 
-/// The whole pipeline at a few settings, scored against the synthetic scene's exact view.
-fn pipeline_rows(_width: usize, _height: usize, _repeats: u32) -> anyhow::Result<Vec<Row>> {
-    Ok(Vec::new())
+/// The whole pipeline (stages 1–4) at a few settings, scored against the scene's exact view;
+/// rows are named `{prefix}:{scheme}` (`none` = no diffusion).
+fn pipeline_rows(prefix: &str, stereo: &Stereo, repeats: u32) -> anyhow::Result<Vec<Row>> {
+    let defaults = DiffusionParams::DEFAULT;
+    let settings: [(&str, Option<DiffusionParams>); 7] = [
+        ("none", None),
+        ("paper", Some(DiffusionParams { scheme: Scheme::Paper, ..defaults })),
+        ("stable", Some(DiffusionParams { iterations: 10, ..defaults })),
+        ("stable", Some(defaults)),
+        ("stable", Some(DiffusionParams { iterations: 40, ..defaults })),
+        ("exact", Some(DiffusionParams { scheme: Scheme::Exact, tolerance: 1e-3, ..defaults })),
+        ("exact", Some(DiffusionParams { scheme: Scheme::Exact, ..defaults })),
+    ];
+    let mut rows = Vec::new();
+    for (name, params) in settings {
+        let mut times = Vec::new();
+        let mut result = None;
+        for _ in 0..repeats {
+            let start = Instant::now();
+            let (mut image, map) = synthesize_with_artifacts(stereo)?;
+            let steps = match &params {
+                Some(params) => diffusion::diffuse_in_place(&mut image, &map, params)?.steps,
+                None => 0,
+            };
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+            result = Some((image, steps));
+        }
+        let (image, steps) = result.expect("at least one repetition");
+        let knob = match params {
+            Some(DiffusionParams { scheme: Scheme::Exact, .. }) => steps + 1,
+            Some(params) if params.scheme == Scheme::Stable => params.iterations,
+            _ => steps,
+        };
+        rows.push(Row {
+            scheme: format!("{prefix}:{name}"),
+            knob,
+            time_ms: median(&mut times),
+            max_abs_err: None,
+            rms_err: None,
+            psnr: Some(psnr(&stereo.truth, &image, 1.0)?),
+            ssim: Some(ssim(&stereo.truth, &image, 1.0)?),
+            default: params.is_some_and(|p| p == defaults),
+        });
+    }
+    Ok(rows)
 }
 
 /// Growth of the output range over the input range on the stiff cases, per scheme.
@@ -242,9 +318,9 @@ fn stiff_rows() -> anyhow::Result<Vec<Stiff>> {
     let size = 64;
     let checkerboard = Image::from_fn(size, size, 1, |_, x, y| if (x + y) % 2 == 0 { 1.0 } else { 0.0 });
     let cases = [
-        ("checkerboard, c = 1 everywhere", Plane::filled(size, size, 1.0)),
-        ("checkerboard, 4x4 plateau of c = 1", plateau(size, 4)),
-        ("checkerboard, 9x9 plateau of c = 1", plateau(size, 9)),
+        ("checkerboard, c=1 everywhere", Plane::filled(size, size, 1.0)),
+        ("checkerboard, 4x4 plateau of c=1", plateau(size, 4)),
+        ("checkerboard, 9x9 plateau of c=1", plateau(size, 9)),
     ];
     let mut rows = Vec::new();
     for (case, conductance) in cases {
@@ -293,8 +369,11 @@ fn csv(rows: &[Row]) -> String {
 fn stiff_csv(rows: &[Stiff]) -> String {
     let mut text = String::from("case,scheme,growth,min,max\n");
     for row in rows {
-        let _ =
-            writeln!(text, "{},{},{:.4},{},{}", row.case, row.scheme, row.growth, row.range.0, row.range.1);
+        let _ = writeln!(
+            text,
+            "\"{}\",{},{:.4},{},{}",
+            row.case, row.scheme, row.growth, row.range.0, row.range.1
+        );
     }
     text
 }

@@ -104,12 +104,12 @@ pub(crate) fn check_plausible_size(path: &Path, file_bytes: u64, headers: &[Head
 /// Runs decoder code, turning a panic into [`IoError::DecoderPanic`] for `path`.
 ///
 /// With `exr` 1.74.3 no file of OpenEXR's damaged-file corpus (`openexr/Damaged/`, 75 files,
-/// checked in debug and release builds) panics the decoder once the size check has run; without
-/// that check `openexr_2.2.0_memory_allocation_error_2_exr` (23 million chunks announced in a
-/// 20 kB file) makes it request 590 GB, an abort no `catch_unwind` could stop. The guard stays
-/// because fuzzed files outside the corpus have panicked earlier `exr` versions (index out of
-/// bounds, arithmetic overflow with debug assertions), and no panic may reach a host
-/// application through the plugin.
+/// checked with the test build, whose overflow checks turn arithmetic overflow into panics too)
+/// panics the decoder once the size check has run; without that check
+/// `openexr_2.2.0_memory_allocation_error_2_exr` (23 million chunks announced in a 20 kB file)
+/// makes it request 590 GB, an abort no `catch_unwind` could stop. The guard stays for fuzzed
+/// files outside the corpus (the decoder indexes buffers with sizes read from the file), because
+/// no panic may reach a host application through the plugin.
 pub(crate) fn catch_decoder_panic<T>(path: &Path, decode: impl FnOnce() -> Result<T>) -> Result<T> {
     catch_panic(decode)
         .unwrap_or_else(|message| Err(IoError::DecoderPanic { path: path.to_owned(), message }))
@@ -180,6 +180,27 @@ mod tests {
         .unwrap_err();
         assert!(matches!(err, IoError::DecoderPanic { .. }), "{err}");
         assert_eq!(err.to_string(), "shot.0001.exr: damaged file: the decoder failed (index out of bounds)");
+    }
+
+    /// A constant image is the best case of every compression: each must still read, i.e. its
+    /// real expansion stays within the bound (printed with `--nocapture`).
+    #[test]
+    fn constant_images_compress_within_the_bounds() {
+        use crate::exr_file::{Compression, ExrFile, ExrWriteOptions, SampleType};
+        let folder = tempfile::tempdir().unwrap();
+        let plane = interaxial_core::Plane::filled(512, 512, 0.25);
+        for compression in Compression::ALL {
+            let path = folder.path().join(format!("{compression}.exr"));
+            let options =
+                ExrWriteOptions { compression: Some(compression), sample_type: Some(SampleType::F16) };
+            crate::format::write_maps(&path, &[("R", &plane), ("G", &plane)], &options).unwrap();
+            let file_bytes = std::fs::metadata(&path).unwrap().len();
+            let ratio = (512 * 512 * 2 * 2) as f64 / file_bytes as f64;
+            println!("{compression}: {file_bytes} bytes, expansion {ratio:.0}");
+            let file = ExrFile::read(&path).unwrap_or_else(|err| panic!("{compression}: {err}"));
+            assert!(ratio < max_expansion(compression.to_exr()) as f64, "{compression}: {ratio}");
+            assert!((file.map("G").unwrap().get(511, 511) - 0.25).abs() < 1e-3, "{compression}");
+        }
     }
 
     #[test]
