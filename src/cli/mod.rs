@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod eval;
 mod nodes;
+mod ofx;
 mod report;
 mod run;
 mod stage;
@@ -36,6 +37,9 @@ enum Command {
     Stage(stage::StageArgs),
     /// Measure the pipeline against real captured views (PSNR/SSIM tables).
     Eval(eval::EvalArgs),
+    /// OpenFX plugin packaging.
+    #[command(subcommand)]
+    Ofx(ofx::OfxCommand),
     /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
     Report(report::ReportArgs),
 }
@@ -61,6 +65,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Nodes(args) => nodes::main(args),
         Command::Stage(args) => stage::main(args),
         Command::Eval(args) => eval::run(args),
+        Command::Ofx(command) => ofx::run(command),
         Command::Report(args) => report::run(args),
     }
 }
