@@ -49,10 +49,13 @@ pub struct EvalArgs {
     /// Artifact detection of the confidence stage.
     #[arg(long, default_value = Detection::DEFAULT.name(), value_parser = parse_detection)]
     detection: Detection,
-    /// Enhanced mode without these improvements (comma-separated: foreground_growth,
+    /// The mode without these improvements (comma-separated: foreground_growth,
     /// keep_nearer, cubic_sampling, background_fill, edge_smoothing), to measure each one.
     #[arg(long, value_delimiter = ',')]
     without: Vec<String>,
+    /// The mode plus these improvements (same names).
+    #[arg(long, value_delimiter = ',')]
+    with: Vec<String>,
     /// Only these scenes (comma-separated names from `scenes.tsv`); default: all.
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
@@ -186,6 +189,9 @@ fn load(scene: &Scene, args: &EvalArgs) -> anyhow::Result<Inputs> {
 /// The mode's improvements minus `--without`.
 fn enhancements(args: &EvalArgs) -> anyhow::Result<Enhancements> {
     let mut enhancements = args.mode.enhancements();
+    for name in &args.with {
+        enhancements.set(name, true)?;
+    }
     for name in &args.without {
         enhancements.set(name, false)?;
     }
@@ -321,7 +327,11 @@ fn markdown(rows: &[Row], args: &EvalArgs) -> String {
         "Disparities: {:?}, mode: {}{}, detection: {}. PSNR in dB (RGB, peak 1, all pixels).\n",
         args.disparity,
         args.mode.name(),
-        if args.without.is_empty() { String::new() } else { format!(" without {}", args.without.join(", ")) },
+        [("with", &args.with), ("without", &args.without)]
+            .iter()
+            .filter(|(_, names)| !names.is_empty())
+            .map(|(word, names)| format!(" {word} {}", names.join(", ")))
+            .collect::<String>(),
         args.detection.name()
     );
     let _ = writeln!(text, "| {} |", COLUMNS.join(" | "));

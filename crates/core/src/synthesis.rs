@@ -63,7 +63,7 @@ impl SynthesisMode {
     pub const fn enhancements(self) -> Enhancements {
         match self {
             Self::Paper => Enhancements::NONE,
-            Self::Enhanced => Enhancements::ALL,
+            Self::Enhanced => Enhancements::ENHANCED,
         }
     }
 }
@@ -99,12 +99,13 @@ impl Enhancements {
         background_fill: false,
         edge_smoothing: false,
     };
-    /// All of them: enhanced mode.
-    pub const ALL: Self = Self {
+    /// Enhanced mode: every improvement that measured a gain. Background-side hole filling
+    /// (rows only) measured −0.01 dB on the shared scenes and stays off.
+    pub const ENHANCED: Self = Self {
         foreground_growth: true,
         keep_nearer: true,
         cubic_sampling: true,
-        background_fill: true,
+        background_fill: false,
         edge_smoothing: true,
     };
     /// The switch names, as [`Enhancements::set`] spells them.
