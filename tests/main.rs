@@ -10,5 +10,6 @@ mod graph;
 mod io_errors;
 mod matcher;
 mod numerics;
+mod ofx_plugin;
 mod quality;
 mod support;
