@@ -1,5 +1,6 @@
 //! Diffusion on the HD synthetic scene: the view synthesized at alpha 0.5 from the exact
-//! disparities and its artifact map (stages 1–3, run once). Times building the active set,
+//! disparities and its artifact map by the paper's detection (5% non-zero; stages 1–3 run
+//! once). Times building the active set,
 //! each scheme at its default setting, and an all-zero map.
 //! `cargo bench --bench diffusion`
 
@@ -7,7 +8,7 @@ use std::sync::OnceLock;
 
 use divan::Bencher;
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
-use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{self, ActiveSet, DiffusionParams, Scheme};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
@@ -27,7 +28,9 @@ fn input() -> &'static (Image, Plane) {
             backward_maps(&scene.disparity_left(), &scene.disparity_right(), &BackwardMapParams::DEFAULT)
                 .unwrap();
         let view = synthesize(&left, &right, &maps).unwrap();
-        let map = confidence(&view.image, &left, &right, &maps, &ConfidenceParams::DEFAULT).unwrap();
+        // The paper's detection fills its 5% quota on any scene: the most diffusion work.
+        let params = ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };
+        let map = confidence(&view.image, &left, &right, &maps, &params).unwrap();
         (view.image, map)
     })
 }

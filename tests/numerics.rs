@@ -5,7 +5,7 @@
 use std::process::Command;
 
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
-use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, DiffusionStats, Scheme, diffuse};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
@@ -178,13 +178,14 @@ fn a_constant_image_gets_no_diffusion_work() {
 
 #[test]
 fn diffusion_cost_follows_the_artifacts_kept() {
-    // The same scene with at most 1% and at most 10% of the pixels kept by the confidence:
+    // The same scene with at most 1% and at most 10% of the pixels kept by the paper's
+    // detection (which fills its quota on any scene):
     // the diffusion work (pixel updates) grows with the active pixels, not the frame.
     let scene = SyntheticScene::new(240, 135).unwrap();
     let (left, right) = (scene.left(), scene.right());
     let (d_left, d_right) = (scene.disparity_left(), scene.disparity_right());
     let run = |fraction: f32| {
-        let params = ConfidenceParams { max_fraction: fraction, ..ConfidenceParams::DEFAULT };
+        let params = ConfidenceParams { max_fraction: fraction, detection: Detection::Paper };
         pipeline(&left, &right, &d_left, &d_right, 0.5, &params, Scheme::Paper).stats
     };
     let (few, many) = (run(0.01), run(0.10));

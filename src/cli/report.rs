@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
-use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{
     self, ActiveSet, DiffusionParams, Plan, STABLE_SAFETY, Scheme, terms_for_tolerance,
 };
@@ -72,8 +72,10 @@ struct Row {
 pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     let (width, height) = args.size;
     let stereo = stereo_scene(width, height)?;
-    let (image, conductance) = synthesize_with_artifacts(&stereo)?;
-    let source = format!("synthetic scene {width}x{height}, exact disparities, alpha {ALPHA}");
+    // The paper's detection fills its 5% quota on any scene: the most work for the diffusion.
+    let paper_detection = ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };
+    let (image, conductance) = synthesize_with(&stereo, &paper_detection)?;
+    let source = format!("synthetic scene {width}x{height}, alpha {ALPHA}, paper detection");
     let set = ActiveSet::new(&conductance).context("conductance map")?;
     let nonzero = conductance.data().iter().filter(|&&c| c > 0.0).count();
     println!(
@@ -144,12 +146,17 @@ fn stereo_scene(width: usize, height: usize) -> anyhow::Result<Stereo> {
     })
 }
 
-/// Stages 1–3: the synthesized view and its artifact map.
+/// Stages 1–3 with the default detection: the synthesized view and its artifact map.
 fn synthesize_with_artifacts(stereo: &Stereo) -> anyhow::Result<(Image, Plane)> {
+    synthesize_with(stereo, &ConfidenceParams::DEFAULT)
+}
+
+/// Stages 1–3 with `params`.
+fn synthesize_with(stereo: &Stereo, detection: &ConfidenceParams) -> anyhow::Result<(Image, Plane)> {
     let params = BackwardMapParams { alpha: ALPHA, ..BackwardMapParams::DEFAULT };
     let maps = backward_maps(&stereo.disparity_left, &stereo.disparity_right, &params)?;
     let view = synthesize(&stereo.left, &stereo.right, &maps)?;
-    let map = confidence(&view.image, &stereo.left, &stereo.right, &maps, &ConfidenceParams::DEFAULT)?;
+    let map = confidence(&view.image, &stereo.left, &stereo.right, &maps, detection)?;
     Ok((view.image, map))
 }
 
