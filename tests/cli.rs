@@ -155,6 +155,9 @@ fn synth_writes_its_outputs_and_json_report() {
             gt.to_str().unwrap(),
             "--json",
             "report.json",
+            // The paper's detection always keeps its 5%: the fraction below is then non-zero.
+            "--set",
+            "confidence.detection=paper",
         ],
         dir.path(),
     );

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
-use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::scene::SyntheticScene;
@@ -291,6 +291,8 @@ fn a_graph_run_equals_the_core_functions_bit_for_bit() {
             "disp.disparity_left\"\ndisparity_right = \"disp.disparity_right"
         )
     );
+    // The paper's detection always keeps its 5%, so the diffusion has work to compare.
+    let text = text.replace("type = \"confidence\"\n", "type = \"confidence\"\ndetection = \"paper\"\n");
     let graph = parse(&text);
     let options = RunOptions { threads: Some(2), keep_going: false };
     let outcome = run::run(&graph, &plan_for(&graph, "clean.image"), &options, &Silent).unwrap();
@@ -302,7 +304,8 @@ fn a_graph_run_equals_the_core_functions_bit_for_bit() {
         block_match(&left, &right, &MatchParams { max_disparity: 12, ..MatchParams::DEFAULT }).unwrap();
     let maps = backward_maps(&pair.left, &pair.right, &BackwardMapParams::DEFAULT).unwrap();
     let view = synthesize(&left, &right, &maps).unwrap();
-    let map = confidence(&view.image, &left, &right, &maps, &ConfidenceParams::DEFAULT).unwrap();
+    let paper = ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };
+    let map = confidence(&view.image, &left, &right, &maps, &paper).unwrap();
     let expected = if map.data().iter().all(|&c| c == 0.0) {
         view.image.clone()
     } else {

@@ -65,9 +65,9 @@ pub const TEXTURE_RATIO: f32 = 2.0;
 pub const MIN_COMPONENT: usize = 6;
 
 impl Detection {
-    /// The default detection: `Paper` (the pipeline's nodes and tests rely on it for now;
-    /// `interaxial eval --detection consistent` measures the alternative).
-    pub const DEFAULT: Self = Self::Paper;
+    /// The default detection: `Consistent`, so artifact removal leaves a correct synthesis
+    /// alone (`Paper` reproduces the published method).
+    pub const DEFAULT: Self = Self::Consistent;
     /// Every detection, in declaration order.
     pub const ALL: [Self; 2] = [Self::Paper, Self::Consistent];
 
