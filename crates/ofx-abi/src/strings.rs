@@ -33,7 +33,6 @@ ofx_strings! {
     kOfxParametricParameterSuite = c"OfxParametricParameterSuite";
     kOfxInteractSuite = c"OfxInteractSuite";
     kOfxVegasStereoscopicImageEffectSuite = c"OfxVegasStereoscopicImageEffectSuite";
-    kFnOfxImageEffectPlaneSuite = c"uk.co.thefoundry.OfxImageEffectPlaneSuite";
     // Generic actions
     kOfxActionLoad = c"OfxActionLoad";
     kOfxActionDescribe = c"OfxActionDescribe";
@@ -85,6 +84,7 @@ ofx_strings! {
     kOfxPropChangeReason = c"OfxPropChangeReason";
     kOfxPropEffectInstance = c"OfxPropEffectInstance";
     kOfxPropHostOSHandle = c"OfxPropHostOSHandle";
+    kOfxPropParamSetNeedsSyncing = c"OfxPropParamSetNeedsSyncing";
     // Change reasons
     kOfxChangeUserEdited = c"OfxChangeUserEdited";
     kOfxChangePluginEdited = c"OfxChangePluginEdited";
@@ -357,6 +357,8 @@ ofx_strings! {
     kOfxImageClipPropRoI = c"OfxImageClipPropRoI_";
     /// Nuke backward motion plane (note \"Back\").
     kFnOfxImagePlaneBackwardMotionVector = c"uk.co.thefoundry.OfxImagePlaneBackMotionVector";
+    /// Nuke plane suite name (keeps the `Fn` of the macro name, unlike the other Nuke strings).
+    kFnOfxImageEffectPlaneSuite = c"uk.co.thefoundry.FnOfxImageEffectPlaneSuite";
     /// Prefix of the Nuke get-clip-components outArgs (`+ clip name`).
     kFnOfxImageEffectActionGetClipComponentsPropString = c"uk.co.thefoundry.OfxNeededComp_";
     /// Prefix of the Nuke frame-views-needed outArgs (`+ clip name`); triples `[start, end, view]`.
@@ -405,6 +407,7 @@ pub const EXCEPTIONS: &[(&str, &str)] = &[
     ("kOfxImageEffectRetimerParamName", "SourceTime"),
     ("kOfxImageClipPropRoI", "OfxImageClipPropRoI_"),
     ("kFnOfxImagePlaneBackwardMotionVector", "uk.co.thefoundry.OfxImagePlaneBackMotionVector"),
+    ("kFnOfxImageEffectPlaneSuite", "uk.co.thefoundry.FnOfxImageEffectPlaneSuite"),
     ("kFnOfxImageEffectActionGetClipComponentsPropString", "uk.co.thefoundry.OfxNeededComp_"),
     ("kFnOfxImageClipPropFrameRangeView", "OfxImageClipPropFrameRangeView_"),
     ("kOfxImageClipPropComponents", "OfxImageClipPropComponents_"),
