@@ -1,0 +1,551 @@
+//! Running a plugin: an [`Instance`] of one context, with parameter values, rendered frame by
+//! frame on planar `f32` images. Depths and components are negotiated from what the plugin
+//! declares (supported depths, each clip's supported components, its clip preferences).
+
+use std::collections::HashMap;
+use std::ffi::CStr;
+use std::sync::{Arc, Mutex};
+
+use interaxial_core::Image;
+use interaxial_ofx_abi::*;
+
+use crate::effect::{ClipFeed, Effect, ParamValue, ValueShape, lock, name, strings};
+use crate::error::{HostError, Result};
+use crate::handles::Owned;
+use crate::pixels::{BitDepth, BufferLayout, Components, PixelFormat, deinterleave, interleave};
+use crate::plugin::{Context, ContextInfo, Plugin, call};
+use crate::props::{Openness, PropValues, PropertySet, c_string};
+
+/// The views of a stereo input, in OFX view order.
+pub const STEREO_VIEW_NAMES: [&str; 2] = ["left", "right"];
+
+/// One frame to render: the images of each connected input clip, each with one view (mono)
+/// or two (left, right).
+#[derive(Debug, Clone, Copy)]
+pub struct RenderRequest<'a> {
+    /// The frame number.
+    pub time: f64,
+    /// `(clip name, views)` for each connected input clip.
+    pub inputs: &'a [(&'a str, &'a [Image])],
+}
+
+/// A live plugin instance.
+#[derive(Debug)]
+pub struct Instance {
+    plugin: Arc<Plugin>,
+    context: Context,
+    effect: Owned<Effect>,
+    /// Serialises renders of this instance (clip feeds are per instance).
+    render_lock: Mutex<()>,
+}
+
+impl Instance {
+    /// Creates an instance in `context` (default: the plugin's preferred one).
+    pub fn new(plugin: &Arc<Plugin>, context: Option<Context>) -> Result<Self> {
+        let id = &plugin.info.identifier;
+        let (context, descriptor) = match context {
+            Some(wanted) => plugin.descriptors.iter().find(|(c, _)| *c == wanted),
+            None => plugin.descriptors.first(),
+        }
+        .ok_or_else(|| HostError::Plugin {
+            plugin: id.clone(),
+            reason: format!(
+                "does not support the {} context",
+                context.map_or("requested", Context::short_name)
+            ),
+        })?;
+        let effect = Owned::new(Effect::instance(descriptor, context.ofx_name()));
+        let instance =
+            Self { plugin: Arc::clone(plugin), context: *context, effect, render_lock: Mutex::new(()) };
+        instance.action(kOfxActionCreateInstance, None, None, true)?;
+        Ok(instance)
+    }
+
+    /// The plugin.
+    pub fn plugin(&self) -> &Arc<Plugin> {
+        &self.plugin
+    }
+
+    /// The context this instance runs in.
+    pub fn context(&self) -> Context {
+        self.context
+    }
+
+    /// What this context offers.
+    pub fn context_info(&self) -> &ContextInfo {
+        let found = self.plugin.info.contexts.iter().find(|c| c.context == self.context);
+        found.unwrap_or(&self.plugin.info.contexts[0])
+    }
+
+    /// Messages the plugin posted, `(type, text)`, oldest first.
+    pub fn messages(&self) -> Vec<(String, String)> {
+        lock(&self.effect.messages).clone()
+    }
+
+    fn id(&self) -> &str {
+        &self.plugin.info.identifier
+    }
+
+    /// Runs an action; `default_ok`: `kOfxStatReplyDefault` counts as success.
+    fn action(
+        &self,
+        action: &CStr,
+        in_args: Option<&Owned<PropertySet>>,
+        out_args: Option<&Owned<PropertySet>>,
+        default_ok: bool,
+    ) -> Result<OfxStatus> {
+        let status = call(self.plugin.entry, action, self.effect.handle(), in_args, out_args);
+        let accepted = status == kOfxStatOK || (default_ok && status == kOfxStatReplyDefault);
+        if accepted {
+            Ok(status)
+        } else {
+            Err(HostError::Action {
+                plugin: self.id().to_owned(),
+                action: name(action).to_owned(),
+                status,
+                message: self.effect.last_error_message(),
+            })
+        }
+    }
+
+    /// The current value of a parameter.
+    pub fn param(&self, param_name: &str) -> Option<ParamValue> {
+        let params = lock(&self.effect.params.params);
+        params.iter().find(|p| p.name == param_name).map(|p| lock(&p.value).clone())
+    }
+
+    /// Sets a parameter, checking its shape and declared range, and tells the plugin
+    /// (`OfxActionInstanceChanged`).
+    pub fn set_param(&self, param_name: &str, value: ParamValue) -> Result<()> {
+        let bad = |reason: String| HostError::Param {
+            plugin: self.id().to_owned(),
+            param: param_name.to_owned(),
+            reason,
+        };
+        {
+            let params = lock(&self.effect.params.params);
+            let param = params
+                .iter()
+                .find(|p| p.name == param_name)
+                .ok_or_else(|| bad("no such parameter".into()))?;
+            check_value(&param.props, param.shape, &param.param_type, &value).map_err(bad)?;
+            *lock(&param.value) = value;
+        }
+        let in_args = Owned::new(PropertySet::new("instance-changed arguments", Openness::Closed));
+        let define = |key: &CStr, values: PropValues| in_args.define(name(key), values, true, false);
+        define(kOfxPropType, strings(&[kOfxTypeParameter]));
+        define(kOfxPropName, PropValues::strings(&[param_name]));
+        define(kOfxPropChangeReason, strings(&[kOfxChangeUserEdited]));
+        define(kOfxPropTime, PropValues::Double(vec![0.0]));
+        define(kOfxImageEffectPropRenderScale, PropValues::Double(vec![1.0, 1.0]));
+        self.action(kOfxActionBeginInstanceChanged, Some(&in_args), None, true)?;
+        self.action(kOfxActionInstanceChanged, Some(&in_args), None, true)?;
+        self.action(kOfxActionEndInstanceChanged, Some(&in_args), None, true)?;
+        Ok(())
+    }
+
+    /// Renders one frame; returns one image per view (two when any input is stereo).
+    pub fn render(&self, request: &RenderRequest<'_>) -> Result<Vec<Image>> {
+        let _instance = lock(&self.render_lock);
+        let unsafe_plugin = self.plugin.info.thread_safety == name(kOfxImageEffectRenderUnsafe);
+        let _plugin = unsafe_plugin.then(|| lock(&self.plugin.render_lock));
+        crate::suites::misc::CURRENT_TIME.set(request.time);
+        let result = self.render_locked(request);
+        self.clear_feeds();
+        crate::suites::image_effect::release_leaked_images(&self.effect.what);
+        result
+    }
+
+    fn clip_error(&self, clip: &str, reason: impl Into<String>) -> HostError {
+        HostError::Clip { plugin: self.id().to_owned(), clip: clip.to_owned(), reason: reason.into() }
+    }
+
+    fn render_locked(&self, request: &RenderRequest<'_>) -> Result<Vec<Image>> {
+        let inputs = self.check_inputs(request)?;
+        let output_name = name(kOfxImageEffectOutputClipName);
+        let (width, height) = inputs.first().map(|(_, views)| views[0].size()).ok_or_else(|| {
+            self.clip_error(output_name, "no input is connected; generators are not supported")
+        })?;
+        let view_count = inputs.iter().map(|(_, views)| views.len()).max().unwrap_or(1);
+        let formats = self.negotiate(&inputs)?;
+        self.set_project(width, height, view_count);
+        self.install_feeds(request.time, &inputs, &formats, width, height)?;
+        let output_format = formats[output_name];
+        (0..view_count)
+            .map(|view| self.render_view(request.time, view, view_count, width, height, output_format))
+            .collect()
+    }
+
+    /// The connected inputs, checked: known clip names, 1 or 2 views of one size, every
+    /// mandatory clip connected. Returned in clip definition order.
+    fn check_inputs<'a>(&self, request: &RenderRequest<'a>) -> Result<Vec<(String, &'a [Image])>> {
+        let info = self.context_info();
+        let output_name = name(kOfxImageEffectOutputClipName);
+        for (clip, _) in request.inputs {
+            if *clip == output_name || !info.clips.iter().any(|c| c.name == *clip) {
+                let known: Vec<&str> =
+                    info.clips.iter().map(|c| c.name.as_str()).filter(|c| *c != output_name).collect();
+                return Err(self.clip_error(
+                    clip,
+                    format!("no such input clip (the plugin's inputs: {})", known.join(", ")),
+                ));
+            }
+        }
+        let mut inputs = Vec::new();
+        for clip in info.clips.iter().filter(|c| c.name != output_name) {
+            match request.inputs.iter().find(|(name, _)| *name == clip.name) {
+                Some((_, views)) => {
+                    if views.is_empty() || views.len() > 2 {
+                        return Err(self.clip_error(
+                            &clip.name,
+                            format!("{} views given; expected 1 or 2", views.len()),
+                        ));
+                    }
+                    if views.len() == 2 && views[0].size() != views[1].size() {
+                        return Err(self.clip_error(&clip.name, "left and right views differ in size"));
+                    }
+                    if views[0].width() == 0
+                        || views[0].height() == 0
+                        || views[0].width() > i32::MAX as usize / 16
+                        || views[0].height() > i32::MAX as usize / 16
+                    {
+                        return Err(self.clip_error(
+                            &clip.name,
+                            format!("unusable image size {}x{}", views[0].width(), views[0].height()),
+                        ));
+                    }
+                    inputs.push((clip.name.clone(), *views));
+                }
+                None if clip.optional => {}
+                None => return Err(self.clip_error(&clip.name, "mandatory clip is not connected")),
+            }
+        }
+        Ok(inputs)
+    }
+
+    /// The format of every connected clip (and the output), after the plugin's clip preferences.
+    fn negotiate(&self, inputs: &[(String, &[Image])]) -> Result<HashMap<String, PixelFormat>> {
+        let plugin_depths = &self.plugin.info.depths;
+        let depth = *plugin_depths.last().ok_or_else(|| HostError::Plugin {
+            plugin: self.id().to_owned(),
+            reason: "declares no supported pixel depth (OfxImageEffectPropSupportedPixelDepths)".into(),
+        })?;
+        let info = self.context_info();
+        let output_name = name(kOfxImageEffectOutputClipName);
+        let mut proposed = HashMap::new();
+        for (clip_name, views) in inputs {
+            let clip = info.clips.iter().find(|c| c.name == *clip_name).expect("checked input");
+            let components = choose_components(views[0].channels(), &clip.components)
+                .ok_or_else(|| self.clip_error(clip_name, "accepts none of RGBA, RGB, Alpha"))?;
+            proposed.insert(clip_name.clone(), PixelFormat { depth, components });
+        }
+        let output = info
+            .clips
+            .iter()
+            .find(|c| c.name == output_name)
+            .ok_or_else(|| self.clip_error(output_name, "the plugin defined no Output clip"))?;
+        let first_input = inputs.first().map(|(clip, _)| proposed[clip].components);
+        let output_components = first_input
+            .filter(|c| output.components.is_empty() || output.components.contains(c))
+            .or_else(|| choose_components(4, &output.components))
+            .ok_or_else(|| self.clip_error(output_name, "accepts none of RGBA, RGB, Alpha"))?;
+        proposed.insert(output_name.to_owned(), PixelFormat { depth, components: output_components });
+
+        let out_args = Owned::new(PropertySet::new("clip-preferences results", Openness::Open));
+        for (clip, format) in &proposed {
+            out_args.set_all(
+                &format!("{}{clip}", name(kOfxImageClipPropComponents)),
+                PropValues::strings(&[format.components.ofx_name()]),
+            );
+            out_args.set_all(
+                &format!("{}{clip}", name(kOfxImageClipPropDepth)),
+                PropValues::strings(&[format.depth.ofx_name()]),
+            );
+            out_args.set_all(&format!("{}{clip}", name(kOfxImageClipPropPAR)), PropValues::Double(vec![1.0]));
+        }
+        out_args.set_all(name(kOfxImageEffectPropFrameRate), PropValues::Double(vec![24.0]));
+        out_args.set_all(name(kOfxImageClipPropFieldOrder), strings(&[kOfxImageFieldNone]));
+        out_args.set_all(name(kOfxImageEffectPropPreMultiplication), strings(&[kOfxImageUnPreMultiplied]));
+        out_args.set_all(name(kOfxImageClipPropContinuousSamples), PropValues::Int(vec![0]));
+        out_args.set_all(name(kOfxImageEffectFrameVarying), PropValues::Int(vec![0]));
+        // Clip properties must already say what is connected and in which format.
+        for clip in lock(&self.effect.clips).iter() {
+            let format = proposed.get(&clip.name);
+            clip.set_connected(format.is_some(), 0.0);
+            if let Some(format) = format {
+                clip.set_format(*format, *format);
+            }
+        }
+        self.action(kOfxImageEffectActionGetClipPreferences, None, Some(&out_args), true)?;
+
+        let mut chosen = HashMap::new();
+        for (clip, unmapped) in proposed {
+            let components_key = format!("{}{clip}", name(kOfxImageClipPropComponents));
+            let depth_key = format!("{}{clip}", name(kOfxImageClipPropDepth));
+            let components_text = out_args.string(&components_key).unwrap_or_default();
+            let depth_text = out_args.string(&depth_key).unwrap_or_default();
+            let components = Components::from_ofx_name(&components_text).ok_or_else(|| {
+                self.clip_error(
+                    &clip,
+                    format!("clip preferences ask for unsupported components {components_text:?}"),
+                )
+            })?;
+            let depth = BitDepth::from_ofx_name(&depth_text)
+                .filter(|d| plugin_depths.contains(d))
+                .ok_or_else(|| {
+                    self.clip_error(
+                        &clip,
+                        format!("clip preferences ask for unsupported depth {depth_text:?}"),
+                    )
+                })?;
+            let format = PixelFormat { depth, components };
+            self.effect.with_clip(&clip, |c| c.set_format(format, unmapped));
+            chosen.insert(clip, format);
+        }
+        Ok(chosen)
+    }
+
+    fn set_project(&self, width: usize, height: usize, view_count: usize) {
+        let size = PropValues::Double(vec![width as f64, height as f64]);
+        self.effect.props.set_all(name(kOfxImageEffectPropProjectSize), size.clone());
+        self.effect.props.set_all(name(kOfxImageEffectPropProjectExtent), size);
+        let names: Vec<_> = if view_count == 2 {
+            STEREO_VIEW_NAMES.iter().map(|n| c_string(n)).collect()
+        } else {
+            vec![c_string("main")]
+        };
+        lock(&self.effect.views).names = names;
+    }
+
+    fn install_feeds(
+        &self,
+        time: f64,
+        inputs: &[(String, &[Image])],
+        formats: &HashMap<String, PixelFormat>,
+        width: usize,
+        height: usize,
+    ) -> Result<()> {
+        let output_name = name(kOfxImageEffectOutputClipName);
+        for clip in lock(&self.effect.clips).iter() {
+            let input = inputs.iter().find(|(n, _)| *n == clip.name);
+            let connected = input.is_some() || clip.name == output_name;
+            clip.set_connected(connected, time);
+            let feed = match (input, formats.get(&clip.name)) {
+                (Some((_, views)), Some(format)) => Some(ClipFeed {
+                    time,
+                    format: *format,
+                    width: views[0].width(),
+                    height: views[0].height(),
+                    views: views.to_vec(),
+                    buffers: HashMap::new(),
+                    is_output: false,
+                    current_view: 0,
+                }),
+                (None, Some(format)) if clip.name == output_name => Some(ClipFeed {
+                    time,
+                    format: *format,
+                    width,
+                    height,
+                    views: Vec::new(),
+                    buffers: HashMap::new(),
+                    is_output: true,
+                    current_view: 0,
+                }),
+                _ => None,
+            };
+            *lock(&clip.feed) = feed;
+        }
+        Ok(())
+    }
+
+    fn clear_feeds(&self) {
+        for clip in lock(&self.effect.clips).iter() {
+            *lock(&clip.feed) = None;
+        }
+    }
+
+    fn render_args(
+        &self,
+        time: f64,
+        view: usize,
+        view_count: usize,
+        width: usize,
+        height: usize,
+    ) -> Owned<PropertySet> {
+        let args = Owned::new(PropertySet::new("render arguments", Openness::Closed));
+        let define = |key: &CStr, values: PropValues| args.define(name(key), values, true, false);
+        define(kOfxPropTime, PropValues::Double(vec![time]));
+        define(kOfxImageEffectPropFieldToRender, strings(&[kOfxImageFieldNone]));
+        define(kOfxImageEffectPropRenderWindow, PropValues::Int(vec![0, 0, width as i32, height as i32]));
+        define(kOfxImageEffectPropRenderScale, PropValues::Double(vec![1.0, 1.0]));
+        define(kOfxImageEffectPropSequentialRenderStatus, PropValues::Int(vec![0]));
+        define(kOfxImageEffectPropInteractiveRenderStatus, PropValues::Int(vec![0]));
+        define(kOfxImageEffectPropRenderQualityDraft, PropValues::Int(vec![0]));
+        define(kOfxImageEffectPropFrameRange, PropValues::Double(vec![time, time]));
+        define(kOfxImageEffectPropFrameStep, PropValues::Double(vec![1.0]));
+        define(kOfxPropIsInteractive, PropValues::Int(vec![0]));
+        define(kFnOfxImageEffectPropView, PropValues::Int(vec![view as i32]));
+        define(kOfxImageEffectPropViewsToRender, PropValues::Int(vec![view_count as i32]));
+        define(kOfxImageEffectPropRenderView, PropValues::Int(vec![view as i32]));
+        args
+    }
+
+    fn render_view(
+        &self,
+        time: f64,
+        view: usize,
+        view_count: usize,
+        width: usize,
+        height: usize,
+        output_format: PixelFormat,
+    ) -> Result<Image> {
+        for clip in lock(&self.effect.clips).iter() {
+            if let Some(feed) = lock(&clip.feed).as_mut() {
+                feed.current_view = view;
+                if feed.is_output {
+                    feed.buffers.clear();
+                }
+            }
+        }
+        lock(&self.effect.views).current = view;
+        let args = self.render_args(time, view, view_count, width, height);
+
+        let identity_out = Owned::new(PropertySet::new("is-identity results", Openness::Open));
+        identity_out.set_all(name(kOfxPropName), PropValues::strings(&[""]));
+        identity_out.set_all(name(kOfxPropTime), PropValues::Double(vec![time]));
+        let status = self.action(kOfxImageEffectActionIsIdentity, Some(&args), Some(&identity_out), true)?;
+        if status == kOfxStatOK {
+            let clip = identity_out.string(name(kOfxPropName)).unwrap_or_default();
+            return self.identity_image(&clip, view, output_format);
+        }
+
+        self.action(kOfxImageEffectActionBeginSequenceRender, Some(&args), None, true)?;
+        let rendered = self.action(kOfxImageEffectActionRender, Some(&args), None, false);
+        let ended = self.action(kOfxImageEffectActionEndSequenceRender, Some(&args), None, true);
+        rendered?;
+        ended?;
+        self.read_output(view)
+    }
+
+    /// The image of `clip` for `view`, as the plugin would have seen it, for an identity answer.
+    fn identity_image(&self, clip: &str, view: usize, output_format: PixelFormat) -> Result<Image> {
+        let image = self.effect.with_clip(clip, |c| {
+            lock(&c.feed).as_ref().filter(|f| !f.is_output).and_then(|f| {
+                let image = if f.views.len() == 1 { f.views.first() } else { f.views.get(view) };
+                image.cloned()
+            })
+        });
+        let image = image.flatten().ok_or_else(|| HostError::Plugin {
+            plugin: self.id().to_owned(),
+            reason: format!(
+                "{} named {clip:?}, which is not a connected input clip",
+                name(kOfxImageEffectActionIsIdentity)
+            ),
+        })?;
+        // Round-trip through the output format, so identity and rendered frames match in kind.
+        let (width, height) = image.size();
+        let buffer = interleave(&image, output_format);
+        let row_bytes = (width * output_format.pixel_bytes()) as isize;
+        let layout = BufferLayout { bottom_row_offset: 0, row_bytes, width, height, format: output_format };
+        deinterleave(&buffer, layout).map_err(|err| self.clip_error(clip, err.to_string()))
+    }
+
+    fn read_output(&self, view: usize) -> Result<Image> {
+        let output_name = name(kOfxImageEffectOutputClipName);
+        let read = self.effect.with_clip(output_name, |clip| {
+            let mut feed = lock(&clip.feed);
+            let feed = feed.as_mut()?;
+            let (width, height, format) = (feed.width, feed.height, feed.format);
+            let fetched = feed.buffers.contains_key(&view);
+            let buffer = feed.buffer(view)?;
+            let row_bytes = (width * format.pixel_bytes()) as isize;
+            let layout = BufferLayout { bottom_row_offset: 0, row_bytes, width, height, format };
+            Some((fetched, deinterleave(buffer, layout)))
+        });
+        match read.flatten() {
+            Some((true, Ok(image))) => Ok(image),
+            Some((false, _)) => Err(HostError::Plugin {
+                plugin: self.id().to_owned(),
+                reason: format!(
+                    "{} returned OK without fetching the Output image",
+                    name(kOfxImageEffectActionRender)
+                ),
+            }),
+            Some((true, Err(err))) => Err(self.clip_error(output_name, err.to_string())),
+            None => Err(self.clip_error(output_name, "no output image")),
+        }
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        if let Err(err) = self.action(kOfxActionDestroyInstance, None, None, true) {
+            crate::report::note(err.to_string());
+        }
+    }
+}
+
+/// The components to give a clip for an image of `channels` planes: the lossless ones if the
+/// clip takes them, else the richest it takes (an empty list means "anything").
+fn choose_components(channels: usize, supported: &[Components]) -> Option<Components> {
+    let accepts = |c: &Components| supported.is_empty() || supported.contains(c);
+    Components::natural_for(channels).filter(accepts).or_else(|| Components::ALL.into_iter().find(accepts))
+}
+
+/// Checks a user value against a parameter's shape and declared range.
+fn check_value(
+    props: &PropertySet,
+    shape: ValueShape,
+    param_type: &str,
+    value: &ParamValue,
+) -> std::result::Result<(), String> {
+    let range = |values: &[f64]| -> std::result::Result<(), String> {
+        let min = props.doubles(name(kOfxParamPropMin));
+        let max = props.doubles(name(kOfxParamPropMax));
+        for (i, v) in values.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(format!("{v} is not a finite number"));
+            }
+            let lo = min.get(i).copied().unwrap_or(f64::NEG_INFINITY);
+            let hi = max.get(i).copied().unwrap_or(f64::INFINITY);
+            if *v < lo || *v > hi {
+                return Err(format!("{v} is outside the declared range [{lo}, {hi}]"));
+            }
+        }
+        Ok(())
+    };
+    match (shape, value) {
+        (ValueShape::Int(n), ParamValue::Int(v)) if v.len() == n => {
+            if param_type == name(kOfxParamTypeChoice) {
+                let options = props.strings(name(kOfxParamPropChoiceOption)).len();
+                if v[0] < 0 || v[0] as usize >= options.max(1) {
+                    return Err(format!("choice index {} outside 0..{options}", v[0]));
+                }
+                return Ok(());
+            }
+            if param_type == name(kOfxParamTypeBoolean) {
+                return if matches!(v[0], 0 | 1) {
+                    Ok(())
+                } else {
+                    Err(format!("{} is not a boolean", v[0]))
+                };
+            }
+            range(&v.iter().map(|x| f64::from(*x)).collect::<Vec<_>>())
+        }
+        (ValueShape::Double(n), ParamValue::Double(v)) if v.len() == n => range(v),
+        (ValueShape::String, ParamValue::String(_)) => Ok(()),
+        (ValueShape::None, _) => Err("has no value (group, page or button)".into()),
+        (shape, value) => Err(format!("expects {}, got {value:?}", describe_shape(shape))),
+    }
+}
+
+fn describe_shape(shape: ValueShape) -> String {
+    match shape {
+        ValueShape::Int(1) => "one integer".into(),
+        ValueShape::Int(n) => format!("{n} integers"),
+        ValueShape::Double(1) => "one number".into(),
+        ValueShape::Double(n) => format!("{n} numbers"),
+        ValueShape::String => "a string".into(),
+        ValueShape::None => "nothing".into(),
+    }
+}

@@ -1,0 +1,41 @@
+//! A minimal OpenFX image-effect host: finds `.ofx` bundles, loads them with immediate symbol
+//! binding, and runs their effects on the project's planar `f32` images.
+//!
+//! - [`discovery`]: `OFX_PLUGIN_PATH` then `/usr/OFX/Plugins`, bundle layout, `@` folders skipped.
+//! - [`scan`] / [`Plugin`]: load, describe and describe-in-context; failures are [`Problem`]s.
+//! - [`Instance`]: parameters, depth and component negotiation, isIdentity and render per view.
+//! - The host suites (property, image effect, parameter, memory, multithread, message v1/v2,
+//!   progress v1/v2, timeline, Nuke plane suite v1/v2, Vegas stereoscopic) live in `suites`;
+//!   the C-variadic entries of the parameter and message suites in a small C shim (`csrc/`).
+//!
+//! `unsafe` appears only where the host calls into a plugin or a plugin calls back, each block
+//! with its `// SAFETY:` reasoning; no panic crosses into a plugin (every callback catches them).
+
+pub mod discovery;
+mod effect;
+mod error;
+mod handles;
+mod host;
+mod instance;
+pub mod pixels;
+mod plugin;
+mod props;
+mod report;
+mod suites;
+#[doc(hidden)]
+pub mod testing;
+mod variadic;
+
+pub use effect::{ParamValue, ValueShape, value_shape};
+pub use error::{HostError, Result};
+pub use host::HOST_NAME;
+pub use instance::{Instance, RenderRequest, STEREO_VIEW_NAMES};
+pub use plugin::{
+    ClipInfo, Context, ContextInfo, ParamInfo, Plugin, PluginInfo, Problem, Scan, load_bundle, scan,
+};
+pub use report::take_diagnostics;
+
+/// Scans the default search path (`OFX_PLUGIN_PATH`, then `/usr/OFX/Plugins`).
+pub fn scan_default() -> Scan {
+    scan(&discovery::default_search_roots())
+}

@@ -1,0 +1,523 @@
+//! Loading plugins: open each bundle's binary with immediate binding, check its entry points,
+//! API name and version, run load / describe / describe-in-context, and record what each plugin
+//! offers ([`PluginInfo`]). Any failure is a [`Problem`] for that binary or plugin; the scan goes on.
+
+use std::ffi::{CStr, c_void};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use interaxial_ofx_abi::*;
+use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
+
+use crate::discovery::{Bundle, find_bundles};
+use crate::effect::{Effect, ParamValue, ValueShape, default_value, lock, name};
+use crate::error::{HostError, Result};
+use crate::handles::Owned;
+use crate::pixels::{BitDepth, Components};
+use crate::props::PropertySet;
+
+/// A contexts this host can instantiate plugins in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Context {
+    /// One `Source` clip, one `Output` clip.
+    Filter,
+    /// Any clips.
+    General,
+}
+
+impl Context {
+    /// Both contexts, in order of preference for graph nodes (General exposes every clip).
+    pub const ALL: [Context; 2] = [Context::General, Context::Filter];
+
+    /// The OFX context string.
+    pub fn ofx_name(self) -> &'static CStr {
+        match self {
+            Self::Filter => kOfxImageEffectContextFilter,
+            Self::General => kOfxImageEffectContextGeneral,
+        }
+    }
+
+    /// The short name used in pipeline files (`filter`, `general`).
+    pub fn short_name(self) -> &'static str {
+        match self {
+            Self::Filter => "filter",
+            Self::General => "general",
+        }
+    }
+
+    /// Parses a short name.
+    pub fn from_short_name(text: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.short_name() == text)
+    }
+}
+
+/// Something wrong with one binary or one plugin of a scan.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Problem {
+    /// The bundle or binary.
+    pub path: PathBuf,
+    /// The plugin identifier, when the binary got that far.
+    pub plugin: Option<String>,
+    /// What went wrong.
+    pub reason: String,
+}
+
+impl std::fmt::Display for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.plugin {
+            Some(plugin) => write!(f, "{} (plugin {plugin}): {}", self.path.display(), self.reason),
+            None => write!(f, "{}: {}", self.path.display(), self.reason),
+        }
+    }
+}
+
+/// The result of scanning search folders.
+#[derive(Debug, Default)]
+pub struct Scan {
+    /// The plugins that loaded and described themselves, in search order.
+    pub plugins: Vec<Arc<Plugin>>,
+    /// Binaries and plugins that were skipped, with the reason.
+    pub problems: Vec<Problem>,
+    /// The folders searched.
+    pub roots: Vec<PathBuf>,
+}
+
+impl Scan {
+    /// The first plugin with `identifier` (search order wins, as in other hosts).
+    pub fn find(&self, identifier: &str) -> Result<&Arc<Plugin>> {
+        self.plugins.iter().find(|p| p.info.identifier == identifier).ok_or_else(|| HostError::NotFound {
+            identifier: identifier.to_owned(),
+            searched: self.roots.clone(),
+        })
+    }
+}
+
+/// Scans `roots` (see [`crate::discovery`]) and loads every plugin found.
+pub fn scan(roots: &[PathBuf]) -> Scan {
+    let (bundles, scan_problems) = find_bundles(roots);
+    let mut scan = Scan { roots: roots.to_vec(), ..Scan::default() };
+    scan.problems.extend(scan_problems.into_iter().map(|p| Problem {
+        path: p.path,
+        plugin: None,
+        reason: p.reason,
+    }));
+    for bundle in bundles {
+        let (plugins, problems) = load_bundle(&bundle);
+        scan.plugins.extend(plugins);
+        scan.problems.extend(problems);
+    }
+    scan
+}
+
+/// A clip as a plugin described it in one context.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClipInfo {
+    /// Clip name (`Source`, `Output`, `Left`…).
+    pub name: String,
+    /// Label.
+    pub label: String,
+    /// Whether it may be left unconnected.
+    pub optional: bool,
+    /// Whether it is a mask.
+    pub is_mask: bool,
+    /// Components it accepts, in the plugin's order.
+    pub components: Vec<Components>,
+}
+
+/// A parameter as a plugin described it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamInfo {
+    /// Script name.
+    pub name: String,
+    /// OFX type (`OfxParamTypeDouble`…).
+    pub param_type: String,
+    /// How values travel.
+    pub shape: ValueShape,
+    /// Label.
+    pub label: String,
+    /// Hint (tooltip).
+    pub hint: String,
+    /// Declared default.
+    pub default: ParamValue,
+    /// Declared minimum per dimension (numeric parameters).
+    pub min: Vec<f64>,
+    /// Declared maximum per dimension.
+    pub max: Vec<f64>,
+    /// Options of a choice parameter.
+    pub choices: Vec<String>,
+    /// Hidden from users.
+    pub secret: bool,
+}
+
+impl ParamInfo {
+    /// The OFX type without its `OfxParamType` prefix (`Double`, `RGBA`…).
+    pub fn short_type(&self) -> &str {
+        self.param_type.strip_prefix("OfxParamType").unwrap_or(&self.param_type)
+    }
+
+    /// Whether the parameter carries a value (not a group, page or button).
+    pub fn has_value(&self) -> bool {
+        self.shape != ValueShape::None
+    }
+}
+
+/// The clips and parameters of one context.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContextInfo {
+    /// The context.
+    pub context: Context,
+    /// Clips in definition order (the output clip included).
+    pub clips: Vec<ClipInfo>,
+    /// Parameters in definition order.
+    pub params: Vec<ParamInfo>,
+}
+
+/// What a plugin offers, as it described itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PluginInfo {
+    /// Reverse-DNS identifier.
+    pub identifier: String,
+    /// Major and minor version.
+    pub version: (u32, u32),
+    /// Label.
+    pub label: String,
+    /// Description.
+    pub description: String,
+    /// Menu grouping.
+    pub grouping: String,
+    /// Pixel depths it renders, shallowest first.
+    pub depths: Vec<BitDepth>,
+    /// Whether it is view-aware (Nuke multi-view extension).
+    pub view_aware: bool,
+    /// Whether it accepts clips of different depths.
+    pub multiple_clip_depths: bool,
+    /// Render thread safety (`OfxImageEffectRenderFullySafe`…).
+    pub thread_safety: String,
+    /// The contexts this host can use, in order of preference.
+    pub contexts: Vec<ContextInfo>,
+    /// The `.ofx` binary.
+    pub binary: PathBuf,
+}
+
+impl PluginInfo {
+    /// The preferred context (General if offered, else Filter), or the one asked for.
+    pub fn context(&self, wanted: Option<Context>) -> Option<&ContextInfo> {
+        match wanted {
+            Some(context) => self.contexts.iter().find(|c| c.context == context),
+            None => self.contexts.first(),
+        }
+    }
+}
+
+/// An open plugin binary; closed when the last plugin of it is dropped.
+#[derive(Debug)]
+struct Binary {
+    _library: Library,
+}
+
+/// A loaded, described plugin, ready to be instantiated.
+#[derive(Debug)]
+pub struct Plugin {
+    /// What it offers.
+    pub info: PluginInfo,
+    pub(crate) entry: OfxPluginEntryPoint,
+    pub(crate) descriptors: Vec<(Context, Owned<Effect>)>,
+    /// Serialises renders of plugins that are not fully thread safe.
+    pub(crate) render_lock: Mutex<()>,
+    _describe: Owned<Effect>,
+    // Declared last: the library stays open until the descriptors above are gone.
+    _binary: Arc<Binary>,
+}
+
+impl Drop for Plugin {
+    fn drop(&mut self) {
+        let status = call(self.entry, kOfxActionUnload, std::ptr::null(), None, None);
+        if !succeeded(status) {
+            crate::report::note(format!(
+                "plugin {}: OfxActionUnload returned {}",
+                self.info.identifier,
+                status_name(status)
+            ));
+        }
+    }
+}
+
+/// Calls a plugin's main entry.
+pub(crate) fn call(
+    entry: OfxPluginEntryPoint,
+    action: &CStr,
+    handle: *const c_void,
+    in_args: Option<&Owned<PropertySet>>,
+    out_args: Option<&Owned<PropertySet>>,
+) -> OfxStatus {
+    let in_args = in_args.map_or(std::ptr::null_mut(), |p| p.handle());
+    let out_args = out_args.map_or(std::ptr::null_mut(), |p| p.handle());
+    // SAFETY: `entry` is the plugin's non-null main entry, from a library kept open while the
+    // plugin exists; the action is a NUL-terminated constant and the handles are live objects
+    // registered for the plugin to pass back.
+    unsafe { entry(action.as_ptr(), handle, in_args, out_args) }
+}
+
+/// OK, or "do the default": the two answers that mean an action went well.
+pub(crate) fn succeeded(status: OfxStatus) -> bool {
+    status == kOfxStatOK || status == kOfxStatReplyDefault
+}
+
+fn problem(path: &Path, plugin: Option<&str>, reason: impl Into<String>) -> Problem {
+    Problem { path: path.to_path_buf(), plugin: plugin.map(str::to_owned), reason: reason.into() }
+}
+
+/// Opens a bundle's binary and loads each plugin in it.
+pub fn load_bundle(bundle: &Bundle) -> (Vec<Arc<Plugin>>, Vec<Problem>) {
+    let path = &bundle.binary;
+    // SAFETY: opening a plugin runs its initialisers; installing a plugin is trusting it, as in
+    // every OpenFX host. RTLD_NOW makes unresolved symbols fail here rather than mid-render.
+    let library = match unsafe { Library::open(Some(path.as_path()), RTLD_NOW | RTLD_LOCAL) } {
+        Ok(library) => library,
+        Err(err) => {
+            return (Vec::new(), vec![problem(path, None, format!("cannot load: {}", with_sources(&err)))]);
+        }
+    };
+    // SAFETY: the symbol types are the OFX signatures of these mandatory exports.
+    let symbols = unsafe {
+        (
+            library.get::<OfxGetNumberOfPluginsFn>(OFX_GET_NUMBER_OF_PLUGINS),
+            library.get::<OfxGetPluginFn>(OFX_GET_PLUGIN),
+        )
+    };
+    let (count_fn, get_fn) = match symbols {
+        (Ok(count), Ok(get)) => (*count, *get),
+        (Err(err), _) | (_, Err(err)) => {
+            let reason = format!("not an OpenFX plugin binary: {}", with_sources(&err));
+            return (Vec::new(), vec![problem(path, None, reason)]);
+        }
+    };
+    // SAFETY: optional OFX 1.5 export with this signature, looked up by name.
+    if let Ok(set_host) = unsafe { library.get::<OfxSetHostExportFn>("OfxSetHost") } {
+        // SAFETY: the host struct lives for the whole process.
+        let status = unsafe { set_host(crate::host::ofx_host()) };
+        if status != kOfxStatOK {
+            return (
+                Vec::new(),
+                vec![problem(path, None, format!("OfxSetHost returned {}", status_name(status)))],
+            );
+        }
+    }
+    let binary = Arc::new(Binary { _library: library });
+    // SAFETY: a mandatory export called with no arguments.
+    let count = unsafe { count_fn() };
+    if !(0..=10_000).contains(&count) {
+        return (Vec::new(), vec![problem(path, None, format!("OfxGetNumberOfPlugins returned {count}"))]);
+    }
+    let mut plugins = Vec::new();
+    let mut problems = Vec::new();
+    for index in 0..count {
+        match load_plugin(&binary, path, get_fn, index) {
+            Ok(plugin) => plugins.push(Arc::new(plugin)),
+            Err(p) => problems.push(p),
+        }
+    }
+    (plugins, problems)
+}
+
+/// An error and its chain of sources, `: `-separated (the loader's own message is a source).
+fn with_sources(err: &dyn std::error::Error) -> String {
+    let mut text = err.to_string();
+    let mut source = err.source();
+    while let Some(inner) = source {
+        text.push_str(": ");
+        text.push_str(&inner.to_string());
+        source = inner.source();
+    }
+    text
+}
+
+/// The plugin struct's fields, checked.
+struct Entry {
+    identifier: String,
+    version: (u32, u32),
+    set_host: OfxSetHostFn,
+    main: OfxPluginEntryPoint,
+}
+
+fn read_entry(path: &Path, get_fn: OfxGetPluginFn, index: i32) -> Result<Entry, Problem> {
+    // SAFETY: a mandatory export; `index` is below the count the plugin gave.
+    let raw = unsafe { get_fn(index) };
+    if raw.is_null() {
+        return Err(problem(path, None, format!("OfxGetPlugin({index}) returned null")));
+    }
+    // SAFETY: non-null pointer to the plugin's static `OfxPlugin`, which it owns for as long as
+    // the library is loaded; read by copy.
+    let plugin = unsafe { raw.read() };
+    let read_text = |ptr: *const std::ffi::c_char| {
+        // SAFETY: the struct's strings are NUL-terminated static strings when non-null.
+        (!ptr.is_null()).then(|| unsafe { CStr::from_ptr(ptr) }.to_string_lossy().into_owned())
+    };
+    let identifier =
+        read_text(plugin.pluginIdentifier).filter(|id| !id.is_empty() && !id.contains(char::is_whitespace));
+    let Some(identifier) = identifier else {
+        return Err(problem(path, None, format!("plugin {index} has a missing or malformed identifier")));
+    };
+    let api = read_text(plugin.pluginApi).unwrap_or_default();
+    if api != name(kOfxImageEffectPluginApi) {
+        return Err(problem(
+            path,
+            Some(&identifier),
+            format!("unsupported plugin API {api:?} (expected {:?})", name(kOfxImageEffectPluginApi)),
+        ));
+    }
+    if plugin.apiVersion != kOfxImageEffectPluginApiVersion {
+        return Err(problem(
+            path,
+            Some(&identifier),
+            format!("unsupported API version {} (expected 1)", plugin.apiVersion),
+        ));
+    }
+    let (Some(set_host), Some(main)) = (plugin.setHost, plugin.mainEntry) else {
+        return Err(problem(path, Some(&identifier), "setHost or mainEntry is null"));
+    };
+    Ok(Entry { identifier, version: (plugin.pluginVersionMajor, plugin.pluginVersionMinor), set_host, main })
+}
+
+fn load_plugin(
+    binary: &Arc<Binary>,
+    path: &Path,
+    get_fn: OfxGetPluginFn,
+    index: i32,
+) -> Result<Plugin, Problem> {
+    let entry = read_entry(path, get_fn, index)?;
+    let id = entry.identifier.as_str();
+    let fail = |action: &CStr, status: OfxStatus, effect: Option<&Effect>| {
+        let message =
+            effect.and_then(Effect::last_error_message).map(|m| format!(": {m}")).unwrap_or_default();
+        problem(path, Some(id), format!("{} returned {}{message}", name(action), status_name(status)))
+    };
+    // SAFETY: non-null `setHost` of the plugin; the host struct lives for the whole process.
+    unsafe { (entry.set_host)(crate::host::ofx_host()) };
+    let status = call(entry.main, kOfxActionLoad, std::ptr::null(), None, None);
+    if !succeeded(status) {
+        return Err(fail(kOfxActionLoad, status, None));
+    }
+    // From here on the plugin must be unloaded if we give up on it.
+    let unload = || {
+        call(entry.main, kOfxActionUnload, std::ptr::null(), None, None);
+    };
+    let describe = Owned::new(Effect::descriptor(id, &path.to_string_lossy()));
+    let status = call(entry.main, kOfxActionDescribe, describe.handle(), None, None);
+    if !succeeded(status) {
+        unload();
+        return Err(fail(kOfxActionDescribe, status, Some(&describe)));
+    }
+    let supported = describe.props.strings(name(kOfxImageEffectPropSupportedContexts));
+    let mut descriptors = Vec::new();
+    let mut context_failures = Vec::new();
+    for context in Context::ALL {
+        if !supported.iter().any(|c| c == name(context.ofx_name())) {
+            continue;
+        }
+        let descriptor = Owned::new(Effect::context_descriptor(&describe, context.ofx_name()));
+        let in_args =
+            Owned::new(PropertySet::new("describe-in-context arguments", crate::props::Openness::Closed));
+        in_args.define(
+            name(kOfxImageEffectPropContext),
+            crate::effect::strings(&[context.ofx_name()]),
+            true,
+            false,
+        );
+        let status = call(
+            entry.main,
+            kOfxImageEffectActionDescribeInContext,
+            descriptor.handle(),
+            Some(&in_args),
+            None,
+        );
+        if succeeded(status) {
+            descriptors.push((context, descriptor));
+        } else {
+            context_failures
+                .push(fail(kOfxImageEffectActionDescribeInContext, status, Some(&descriptor)).reason);
+        }
+    }
+    if descriptors.is_empty() {
+        unload();
+        let reason = if context_failures.is_empty() {
+            format!("supports none of the contexts this host offers (it lists {})", supported.join(", "))
+        } else {
+            context_failures.join("; ")
+        };
+        return Err(problem(path, Some(id), reason));
+    }
+    let info = describe_info(&entry, path, &describe, &descriptors);
+    Ok(Plugin {
+        info,
+        entry: entry.main,
+        descriptors,
+        render_lock: Mutex::new(()),
+        _describe: describe,
+        _binary: Arc::clone(binary),
+    })
+}
+
+fn describe_info(
+    entry: &Entry,
+    path: &Path,
+    describe: &Effect,
+    descriptors: &[(Context, Owned<Effect>)],
+) -> PluginInfo {
+    let props = &describe.props;
+    let text = |key: &CStr| props.string(name(key)).unwrap_or_default();
+    let mut depths: Vec<BitDepth> = props
+        .strings(name(kOfxImageEffectPropSupportedPixelDepths))
+        .iter()
+        .filter_map(|d| BitDepth::from_ofx_name(d))
+        .collect();
+    depths.sort();
+    depths.dedup();
+    let contexts = descriptors.iter().map(|(context, effect)| context_info(*context, effect)).collect();
+    PluginInfo {
+        identifier: entry.identifier.clone(),
+        version: entry.version,
+        label: text(kOfxPropLabel),
+        description: text(kOfxPropPluginDescription),
+        grouping: text(kOfxImageEffectPluginPropGrouping),
+        depths,
+        view_aware: props.int(name(kFnOfxImageEffectPropViewAware)).unwrap_or(0) != 0,
+        multiple_clip_depths: props.int(name(kOfxImageEffectPropSupportsMultipleClipDepths)).unwrap_or(0)
+            != 0,
+        thread_safety: text(kOfxImageEffectPluginRenderThreadSafety),
+        contexts,
+        binary: path.to_path_buf(),
+    }
+}
+
+fn context_info(context: Context, effect: &Effect) -> ContextInfo {
+    let clips = lock(&effect.clips)
+        .iter()
+        .map(|clip| ClipInfo {
+            name: clip.name.clone(),
+            label: clip.props.string(name(kOfxPropLabel)).unwrap_or_else(|| clip.name.clone()),
+            optional: clip.is_optional(),
+            is_mask: clip.props.int(name(kOfxImageClipPropIsMask)).unwrap_or(0) != 0,
+            components: clip.supported_components(),
+        })
+        .collect();
+    let params = lock(&effect.params.params)
+        .iter()
+        .map(|param| {
+            let props = &param.props;
+            ParamInfo {
+                name: param.name.clone(),
+                param_type: param.param_type.clone(),
+                shape: param.shape,
+                label: props.string(name(kOfxPropLabel)).unwrap_or_else(|| param.name.clone()),
+                hint: props.string(name(kOfxParamPropHint)).unwrap_or_default(),
+                default: default_value(props, param.shape),
+                min: props.doubles(name(kOfxParamPropMin)),
+                max: props.doubles(name(kOfxParamPropMax)),
+                choices: props.strings(name(kOfxParamPropChoiceOption)),
+                secret: props.int(name(kOfxParamPropSecret)).unwrap_or(0) != 0,
+            }
+        })
+        .collect();
+    ContextInfo { context, clips, params }
+}

@@ -1,0 +1,86 @@
+//! Rendering through the invert test plugin: float exactness, byte negotiation, failures.
+
+use interaxial_core::Image;
+use interaxial_ofx_host::{Context, Instance, RenderRequest};
+
+use crate::{load_one, scan_built};
+
+fn ramp(channels: usize) -> Image {
+    Image::from_fn(7, 5, channels, |c, x, y| ((c + 1) * (x + 3 * y)) as f32 / 40.0)
+}
+
+fn render_one(instance: &Instance, image: &Image) -> Image {
+    let views = [image.clone()];
+    let inputs = [("Source", &views[..])];
+    let mut out =
+        instance.render(&RenderRequest { time: 1.0, inputs: &inputs }).unwrap_or_else(|err| panic!("{err}"));
+    assert_eq!(out.len(), 1);
+    out.remove(0)
+}
+
+#[test]
+fn float_invert_is_exact_and_keeps_orientation_and_alpha() {
+    let (_dir, plugin) = load_one("invert", "org.interaxial.test.invert");
+    for context in [Context::Filter, Context::General] {
+        let instance = Instance::new(&plugin, Some(context)).unwrap();
+        for channels in [3, 4] {
+            let image = ramp(channels);
+            let out = render_one(&instance, &image);
+            assert_eq!(out.channels(), channels);
+            for c in 0..channels {
+                for (o, i) in out.plane(c).data().iter().zip(image.plane(c).data()) {
+                    let expected = if c == 3 { *i } else { 1.0 - i };
+                    assert_eq!(*o, expected, "channel {c}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_byte_only_plugin_gets_bytes_and_the_result_is_quantised() {
+    let (_dir, scan) = scan_built(&[("invert", "Invert8", &["BYTE_ONLY"])]);
+    let plugin = scan.find("org.interaxial.test.invert8").unwrap();
+    let instance = Instance::new(plugin, None).unwrap();
+    let image = ramp(4);
+    let out = render_one(&instance, &image);
+    for c in 0..3 {
+        for (o, i) in out.plane(c).data().iter().zip(image.plane(c).data()) {
+            let byte = (i.clamp(0.0, 1.0) * 255.0).round();
+            let expected = (255.0 - byte) / 255.0;
+            assert!((o - expected).abs() < 1e-6, "{o} vs {expected}");
+        }
+    }
+    // A grey (one-channel) input is widened to what the clip accepts.
+    let grey = ramp(1);
+    let out = render_one(&instance, &grey);
+    assert_eq!(out.channels(), 4);
+}
+
+#[test]
+fn wrong_inputs_are_errors_naming_the_clip() {
+    let (_dir, plugin) = load_one("invert", "org.interaxial.test.invert");
+    let instance = Instance::new(&plugin, None).unwrap();
+    let err = instance.render(&RenderRequest { time: 0.0, inputs: &[] }).unwrap_err().to_string();
+    assert!(err.contains("clip Source") && err.contains("not connected"), "{err}");
+    let image = ramp(4);
+    let views = [image];
+    let inputs = [("Sauce", &views[..])];
+    let err = instance.render(&RenderRequest { time: 0.0, inputs: &inputs }).unwrap_err().to_string();
+    assert!(err.contains("clip Sauce") && err.contains("Source"), "{err}");
+}
+
+#[test]
+fn a_failing_render_names_plugin_action_status_and_message() {
+    // The views plugin fails its render when the `view` it is asked for does not exist (view 1
+    // of a mono input).
+    let (_dir, plugin) = load_one("views", "org.interaxial.test.views");
+    let instance = Instance::new(&plugin, None).unwrap();
+    instance.set_param("view", interaxial_ofx_host::ParamValue::Int(vec![1])).unwrap();
+    let image = ramp(4);
+    let views = [image];
+    let inputs = [("Source", &views[..])];
+    let err = instance.render(&RenderRequest { time: 0.0, inputs: &inputs }).unwrap_err().to_string();
+    assert!(err.contains("org.interaxial.test.views"), "{err}");
+    assert!(err.contains("OfxImageEffectActionRender returned kOfxStatFailed"), "{err}");
+}
