@@ -235,22 +235,40 @@ pub trait NodeKind: Send + Sync + fmt::Debug {
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError>;
 }
 
+/// A node type whose concrete kind depends on the node's own settings: `type = "ofx"` with
+/// `plugin = "<identifier>"` becomes the node type of that OpenFX plug-in. The pipeline reader
+/// asks the family to resolve each node of its type before checking the node's keys.
+pub trait NodeFamily: Send + Sync + fmt::Debug {
+    /// The `type = "…"` name.
+    fn type_name(&self) -> &str;
+
+    /// The concrete node type for a node whose string-valued keys are read by `setting`
+    /// (`setting("plugin")`); relative paths are relative to `base_dir`. The error says what
+    /// is missing or unknown, naming the key.
+    fn resolve(
+        &self,
+        setting: &dyn Fn(&str) -> Option<String>,
+        base_dir: &Path,
+    ) -> Result<Arc<dyn NodeKind>, String>;
+}
+
 /// The node types a pipeline may use: the built-in ones plus any added at run time (for
 /// example, OpenFX plug-ins found by the host adapter).
 #[derive(Debug, Clone)]
 pub struct Catalog {
     kinds: Vec<Arc<dyn NodeKind>>,
+    families: Vec<Arc<dyn NodeFamily>>,
 }
 
 impl Catalog {
     /// The built-in node types of [`crate::registry::registry`].
     pub fn builtin() -> Self {
-        Self { kinds: crate::nodes::builtin_kinds() }
+        Self { kinds: crate::nodes::builtin_kinds(), families: Vec::new() }
     }
 
     /// An empty catalog (for tests and embedders that bring their own types).
     pub fn empty() -> Self {
-        Self { kinds: Vec::new() }
+        Self { kinds: Vec::new(), families: Vec::new() }
     }
 
     /// Adds (or replaces, by type name) a node type.
@@ -265,13 +283,106 @@ impl Catalog {
         self.kinds.iter().find(|kind| kind.declaration().type_name == type_name)
     }
 
-    /// Every type name, in catalog order.
+    /// Adds (or replaces, by type name) a family of node types.
+    pub fn add_family(&mut self, family: Arc<dyn NodeFamily>) {
+        self.families.retain(|existing| existing.type_name() != family.type_name());
+        self.families.push(family);
+    }
+
+    /// The family called `type_name`.
+    pub fn find_family(&self, type_name: &str) -> Option<&Arc<dyn NodeFamily>> {
+        self.families.iter().find(|family| family.type_name() == type_name)
+    }
+
+    /// Every type name, in catalog order, families last.
     pub fn type_names(&self) -> impl Iterator<Item = &str> {
-        self.kinds.iter().map(|kind| kind.declaration().type_name.as_ref())
+        let kinds = self.kinds.iter().map(|kind| kind.declaration().type_name.as_ref());
+        kinds.chain(self.families.iter().map(|family| family.type_name()))
     }
 
     /// Every node type.
     pub fn kinds(&self) -> &[Arc<dyn NodeKind>] {
         &self.kinds
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::borrow::Cow;
+
+    use super::*;
+    use crate::declaration::{
+        Channels, DefaultValue, ParamDeclaration, ParamType, PortDeclaration, PortType,
+    };
+    use crate::pipeline::{LoadOptions, parse};
+
+    /// A family whose members are named by their `variant` key.
+    #[derive(Debug)]
+    struct Variants;
+
+    #[derive(Debug)]
+    struct Variant(NodeDeclaration);
+
+    impl NodeKind for Variant {
+        fn declaration(&self) -> &NodeDeclaration {
+            &self.0
+        }
+        fn run(&self, _context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+            Ok(())
+        }
+    }
+
+    impl NodeFamily for Variants {
+        fn type_name(&self) -> &str {
+            "family"
+        }
+        fn resolve(
+            &self,
+            setting: &dyn Fn(&str) -> Option<String>,
+            _base_dir: &Path,
+        ) -> Result<Arc<dyn NodeKind>, String> {
+            let variant = setting("variant").ok_or("`variant` is not set")?;
+            if variant != "known" {
+                return Err(format!("no variant `{variant}`"));
+            }
+            let param = ParamDeclaration {
+                name: Cow::Borrowed("variant"),
+                param_type: ParamType::Text,
+                default: DefaultValue::Text(Cow::Owned(variant)),
+                range: None,
+                doc: Cow::Borrowed("which one"),
+            };
+            let output = PortDeclaration::required("out", PortType::Image(Channels::Any), "a picture");
+            Ok(Arc::new(Variant(NodeDeclaration {
+                type_name: Cow::Borrowed("family"),
+                label: Cow::Borrowed("Family"),
+                doc: Cow::Borrowed("test"),
+                inputs: Cow::Owned(Vec::new()),
+                outputs: Cow::Owned(vec![output]),
+                params: Cow::Owned(vec![param]),
+            })))
+        }
+    }
+
+    #[test]
+    fn a_family_resolves_each_node_from_its_own_settings() {
+        let mut catalog = Catalog::empty();
+        catalog.add_family(Arc::new(Variants));
+        assert_eq!(catalog.type_names().collect::<Vec<_>>(), ["family"]);
+        let options = LoadOptions { catalog: &catalog, overrides: &[], frames: None };
+        let graph =
+            parse("[nodes.a]\ntype = \"family\"\nvariant = \"known\"\n", "t.toml", Path::new("."), options)
+                .expect("resolves");
+        assert_eq!(graph.nodes[0].declaration().label, "Family");
+
+        let err =
+            parse("[nodes.a]\ntype = \"family\"\nvariant = \"other\"\n", "t.toml", Path::new("."), options)
+                .unwrap_err()
+                .to_string();
+        assert!(err.contains("2:8") && err.contains("node `a`: no variant `other`"), "{err}");
+        let err = parse("[nodes.a]\ntype = \"family\"\n", "t.toml", Path::new("."), options)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`variant` is not set"), "{err}");
     }
 }

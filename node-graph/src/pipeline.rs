@@ -220,7 +220,7 @@ impl<'t> Checker<'t> {
                 "nodes" => match value.get_ref() {
                     DeValue::Table(nodes) => {
                         for (name, table) in sorted(nodes) {
-                            written.push(self.node_table(name, table, options.catalog));
+                            written.push(self.node_table(name, table, options.catalog, base_dir));
                         }
                     }
                     _ => self.error_at(
@@ -286,6 +286,7 @@ impl<'t> Checker<'t> {
         name: &Spanned<std::borrow::Cow<'_, str>>,
         value: &Spanned<DeValue<'_>>,
         catalog: &Catalog,
+        base_dir: &Path,
     ) -> Written {
         let mut written = Written {
             name: name.get_ref().to_string(),
@@ -320,7 +321,26 @@ impl<'t> Checker<'t> {
             self.error_at(ErrorKind::UnknownNodeType, type_value.span(), "`type` must be a string".into());
             return written;
         };
-        let Some(kind) = catalog.find(type_name).cloned() else {
+        let family = catalog.find_family(type_name).map(|family| {
+            let setting = |key: &str| {
+                let found = table.iter().find(|(name, _)| name.get_ref() == key);
+                found.and_then(|(_, value)| value.get_ref().as_str().map(str::to_owned))
+            };
+            family.resolve(&setting, base_dir)
+        });
+        let kind = match family {
+            Some(Ok(kind)) => Some(kind),
+            Some(Err(why)) => {
+                self.error_at(
+                    ErrorKind::UnknownNodeType,
+                    type_value.span(),
+                    format!("node `{}`: {why}", written.name),
+                );
+                return written;
+            }
+            None => catalog.find(type_name).cloned(),
+        };
+        let Some(kind) = kind else {
             self.error_at(
                 ErrorKind::UnknownNodeType,
                 type_value.span(),
