@@ -7,10 +7,17 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::declaration::{NodeDeclaration, PortType};
+use interaxial_core::{Image, Plane};
+use interaxial_io::{
+    ExrFile, ExrWriteOptions, Format, StereoReadOptions, StereoWriteOptions, WriteOptions, read_stereo_frame,
+    write_stereo,
+};
+
+use crate::declaration::NodeDeclaration;
 use crate::error::NodeError;
 use crate::frames::{FramePattern, View};
 use crate::node::{NodeContext, NodeKind, StagedFile};
+use crate::nodes::stages::image;
 use crate::registry;
 use crate::value::{Params, Value};
 
@@ -31,22 +38,42 @@ fn file(context: &NodeContext<'_>, view: Option<View>) -> Result<PathBuf, NodeEr
 #[derive(Debug)]
 pub struct Read;
 
+/// Where a map comes from in an EXR with several channels: the channel named like the port
+/// (`disparity`, `confidence`, `mask`), else `Y`.
+fn exr_map(path: &Path, preferred: &str) -> Result<Plane, NodeError> {
+    let file = ExrFile::read(path)?;
+    let channels = file.channels();
+    let name = match channels {
+        [only] => only.name.clone(),
+        _ => [preferred, "Y"]
+            .iter()
+            .find_map(|name| file.find_by_name(name).map(|info| info.name.clone()))
+            .ok_or_else(|| {
+            let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
+            NodeError::new(format!(
+                "{}: no channel `{preferred}` (or `Y`) to read as a map; channels: {}",
+                path.display(),
+                names.join(", ")
+            ))
+        })?,
+    };
+    Ok(file.map(&name)?)
+}
+
 impl Read {
-    fn read_image(path: &Path) -> Result<Arc<interaxial_core::Image>, NodeError> {
-        match extension(path).as_str() {
-            "png" | "jpg" | "jpeg" | "ppm" | "pgm" | "pnm" => Ok(Arc::new(interaxial_io::read_image(path)?)),
-            other => Err(NodeError::new(format!(
-                "{}: reading `.{other}` files is not supported by this build",
-                path.display()
-            ))),
-        }
+    fn read_image(path: &Path) -> Result<Arc<Image>, NodeError> {
+        Ok(Arc::new(interaxial_io::read_image(path)?))
     }
 
     /// A single-channel file as a map; `disparity_scale` applies the Middlebury convention
     /// (value / scale, 0 = unknown) to 8/16-bit disparity files.
-    fn read_map(path: &Path, disparity_scale: Option<f32>) -> Result<interaxial_core::Plane, NodeError> {
-        match (extension(path).as_str(), disparity_scale) {
-            ("png" | "pgm", Some(scale)) => Ok(interaxial_io::read_middlebury_disparity(path, scale)?),
+    fn read_map(path: &Path, port: &str, disparity_scale: Option<f32>) -> Result<Plane, NodeError> {
+        match (Format::of(path)?, disparity_scale) {
+            (Format::Png | Format::Pnm, Some(scale)) => {
+                Ok(interaxial_io::read_middlebury_disparity(path, scale)?)
+            }
+            (Format::Exr, _) => exr_map(path, port),
+            (Format::Pfm, _) => Ok(interaxial_io::read_map(path, port)?),
             _ => {
                 let image = Self::read_image(path)?;
                 if image.channels() != 1 {
@@ -59,6 +86,31 @@ impl Read {
                 Ok(image.plane(0).clone())
             }
         }
+    }
+
+    /// Both views (and the Nuke disparity, when asked for) of a stereo EXR.
+    fn read_stereo(context: &mut NodeContext<'_>, path: &Path) -> Result<(), NodeError> {
+        let frame = read_stereo_frame(path, &StereoReadOptions::default())?;
+        let wants = |port: &str| context.is_demanded(port);
+        let wants_disparity = wants("disparity_left") || wants("disparity_right");
+        let (left, right) = (wants("left"), wants("right"));
+        if wants_disparity {
+            let disparity = frame.disparity.ok_or_else(|| {
+                NodeError::new(format!(
+                    "{}: no Nuke disparity layers (disparityL.x and disparityR.x)",
+                    path.display()
+                ))
+            })?;
+            context.set_output("disparity_left", Value::Disparity(Arc::new(disparity.d_l)));
+            context.set_output("disparity_right", Value::Disparity(Arc::new(disparity.d_r)));
+        }
+        if left {
+            context.set_output("left", Value::Image(Arc::new(frame.left)));
+        }
+        if right {
+            context.set_output("right", Value::Image(Arc::new(frame.right)));
+        }
+        Ok(())
     }
 }
 
@@ -89,29 +141,27 @@ impl NodeKind for Read {
         let stereo_files = pattern(context.params)?.has_view();
         let scale = context.params.float("disparity_scale")?;
         let demanded: Vec<String> = context.demanded.to_vec();
+        let stereo_ports = ["left", "right", "disparity_left", "disparity_right"];
+        if !stereo_files && demanded.iter().any(|port| stereo_ports.contains(&port.as_str())) {
+            let path = file(context, None)?;
+            Self::read_stereo(context, &path)?;
+        }
         for port in &demanded {
             let value = match (port.as_str(), stereo_files) {
                 ("left", true) => Value::Image(Self::read_image(&file(context, Some(View::Left))?)?),
                 ("right", true) => Value::Image(Self::read_image(&file(context, Some(View::Right))?)?),
+                (port, false) if stereo_ports.contains(&port) => continue,
                 ("image", false) => Value::Image(Self::read_image(&file(context, None)?)?),
                 ("disparity", false) => {
-                    Value::Disparity(Arc::new(Self::read_map(&file(context, None)?, Some(scale))?))
+                    Value::Disparity(Arc::new(Self::read_map(&file(context, None)?, port, Some(scale))?))
                 }
                 ("confidence", false) => {
-                    Value::Confidence(Arc::new(Self::read_map(&file(context, None)?, None)?))
+                    Value::Confidence(Arc::new(Self::read_map(&file(context, None)?, port, None)?))
                 }
-                ("mask", false) => Value::Mask(Arc::new(Self::read_map(&file(context, None)?, None)?)),
+                ("mask", false) => Value::Mask(Arc::new(Self::read_map(&file(context, None)?, port, None)?)),
                 (port, _) => {
-                    let path = file(context, None)?;
                     return Err(NodeError::new(format!(
-                        "{}: has no `{port}` (a {} gives {})",
-                        path.display(),
-                        if stereo_files { "`%V`/`%v` pattern" } else { "mono file" },
-                        if stereo_files {
-                            "`left` and `right`"
-                        } else {
-                            "`image`, `disparity`, `confidence` or `mask`"
-                        }
+                        "a `%V`/`%v` pattern gives `left` and `right`, not `{port}` (read it with its own node)"
                     )));
                 }
             };
@@ -133,13 +183,54 @@ fn staged_name(target: &Path) -> PathBuf {
     target.with_file_name(format!(".{name}.partial-{}.{ext}", std::process::id()))
 }
 
-fn write_value(path: &Path, value: &Value) -> Result<(), NodeError> {
-    let _ = value;
-    Err(NodeError::new(format!(
-        "{}: writing `.{}` files is not supported by this build",
-        path.display(),
-        extension(path)
-    )))
+/// The EXR channel a map is written to, by its type.
+fn map_channel(value: &Value) -> &'static str {
+    match value {
+        Value::Disparity(_) => "disparity",
+        Value::Mask(_) => "mask",
+        _ => "confidence",
+    }
+}
+
+/// Writes `value` to `staged` (a temporary name for `target`, which errors name).
+fn write_value(staged: &Path, target: &Path, value: &Value) -> Result<(), NodeError> {
+    let result = match value {
+        Value::Image(image) => interaxial_io::write_image(staged, image, &WriteOptions::default()),
+        Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => {
+            match Format::from_extension(target) {
+                Some(Format::Png) if !matches!(value, Value::Disparity(_)) => {
+                    let image = Image::from_planes(vec![(**plane).clone()])?;
+                    interaxial_io::write_image(staged, &image, &WriteOptions::default())
+                }
+                Some(Format::Exr | Format::Pfm) => interaxial_io::write_maps(
+                    staged,
+                    &[(map_channel(value), plane)],
+                    &ExrWriteOptions::default(),
+                ),
+                _ => {
+                    return Err(NodeError::new(format!(
+                        "{}: write {} maps to .exr or .pfm",
+                        target.display(),
+                        value.port_type()
+                    )));
+                }
+            }
+        }
+        other => {
+            return Err(NodeError::new(format!("{}: cannot write {}", target.display(), other.port_type())));
+        }
+    };
+    result.map_err(|err| name_target(err.to_string(), staged, target))
+}
+
+fn write_pair(staged: &Path, target: &Path, left: &Image, right: &Image) -> Result<(), NodeError> {
+    write_stereo(staged, left, right, None, &StereoWriteOptions::default())
+        .map_err(|err| name_target(err.to_string(), staged, target))
+}
+
+/// An error about the staged file, naming the file the user asked for instead.
+fn name_target(message: String, staged: &Path, target: &Path) -> NodeError {
+    NodeError::new(message.replace(&staged.display().to_string(), &target.display().to_string()))
 }
 
 impl NodeKind for Write {
@@ -175,7 +266,6 @@ impl NodeKind for Write {
         if pattern.has_view() {
             return Err("`%V`/`%v` in a write path is not supported: write one file per view".into());
         }
-        let _ = PortType::Raster;
         Ok(())
     }
 
@@ -186,8 +276,14 @@ impl NodeKind for Write {
                 .map_err(|err| NodeError::new(format!("{}: {err}", parent.display())))?;
         }
         let staged = staged_name(&target);
-        let value = context.required("image")?.clone();
-        if let Err(err) = write_value(&staged, &value) {
+        let written = match context.input("image") {
+            Some(value) => write_value(&staged, &target, value),
+            None => {
+                let (left, right) = (image(context, "left")?, image(context, "right")?);
+                write_pair(&staged, &target, left, right)
+            }
+        };
+        if let Err(err) = written {
             let _ = std::fs::remove_file(&staged);
             return Err(err);
         }
