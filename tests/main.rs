@@ -9,4 +9,5 @@ mod exr_compositing;
 mod graph;
 mod io_errors;
 mod matcher;
+mod ofx_host;
 mod support;

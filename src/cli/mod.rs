@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod eval;
 mod nodes;
+mod ofx_list;
 mod report;
 mod run;
 mod stage;
@@ -38,6 +39,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
     Report(report::ReportArgs),
+    /// OpenFX plugins: list the installed ones as graph nodes.
+    Ofx(ofx_list::OfxArgs),
 }
 
 /// A mistake on the command line (exit code 2), as opposed to a failure while working.
@@ -62,5 +65,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Stage(args) => stage::main(args),
         Command::Eval(args) => eval::run(args),
         Command::Report(args) => report::run(args),
+        Command::Ofx(args) => ofx_list::main(args),
     }
 }

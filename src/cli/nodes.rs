@@ -22,14 +22,20 @@ pub struct NodesArgs {
 
 pub fn main(args: NodesArgs) -> anyhow::Result<ExitCode> {
     let catalog = Catalog::builtin();
+    // OpenFX plugins on the search path are `ofx` nodes; listed after the built-in types.
+    let plugins = match args.node_type.as_deref() {
+        None | Some(interaxial_ofx_host::node::TYPE_NAME) => super::ofx_list::plugin_kinds(),
+        Some(_) => Vec::new(),
+    };
     let kinds: Vec<_> = match &args.node_type {
+        Some(name) if name == interaxial_ofx_host::node::TYPE_NAME => plugins.iter().collect(),
         Some(name) => vec![catalog.find(name).ok_or_else(|| {
             UsageError(format!(
                 "unknown node type `{name}` (known types: {})",
                 list_names(catalog.type_names())
             ))
         })?],
-        None => catalog.kinds().iter().collect(),
+        None => catalog.kinds().iter().chain(&plugins).collect(),
     };
     let mut out = String::new();
     for kind in kinds {
@@ -44,7 +50,7 @@ pub fn main(args: NodesArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// One node type as plain text.
-fn text(out: &mut String, declaration: &NodeDeclaration) {
+pub(super) fn text(out: &mut String, declaration: &NodeDeclaration) {
     let _ = writeln!(out, "{} — {}", declaration.type_name, declaration.label);
     let _ = writeln!(out, "  {}", declaration.doc);
     let ports = |out: &mut String, title: &str, ports: &[interaxial_graph::PortDeclaration], inputs: bool| {

@@ -10,7 +10,6 @@ use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use interaxial_graph::error::{GraphError, Origin};
-use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::{self, Graph, LoadError, LoadOptions, Override};
 use interaxial_graph::plan::{self, Plan};
 use interaxial_graph::run::{self, FrameReport, Progress, RunOptions, RunOutcome};
@@ -48,7 +47,7 @@ pub struct RunArgs {
 
 pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
     let overrides = parse_overrides(&args.set)?;
-    let catalog = Catalog::builtin();
+    let catalog = super::ofx_list::catalog();
     let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: args.frames.as_deref() };
     let graph = match pipeline::load(&args.graph, options) {
         Ok(graph) => graph,

@@ -17,6 +17,7 @@ mod error;
 mod handles;
 mod host;
 mod instance;
+pub mod node;
 pub mod pixels;
 mod plugin;
 mod props;

@@ -1,0 +1,470 @@
+//! The `ofx` node type of the graph: `type = "ofx"`, `plugin = "<identifier>"` (optionally
+//! `path`, a folder searched before the default search path, and `context`).
+//!
+//! The plugin's clips become image ports named exactly as the clips (`Source`, `Output`,
+//! `Left`…); a view-aware plugin also gets `<clip>_right` inputs and an `Output_right` output, so
+//! it is given both views of a stereo input. Its parameters become node parameters with their
+//! declared defaults and ranges; 2D/3D and colour parameters become one parameter per component
+//! (`offset_x`, `offset_y`; `colour_r` … `colour_a`).
+
+use std::borrow::Cow;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+use interaxial_core::{Image, Plane};
+use interaxial_graph::declaration::{
+    Channels, DefaultValue, NodeDeclaration, ParamDeclaration, ParamType, PortDeclaration, PortType,
+    ValueRange,
+};
+use interaxial_graph::error::NodeError;
+use interaxial_graph::node::{NodeContext, NodeFamily, NodeKind, ParamProblem};
+use interaxial_graph::value::{ParamValue as GraphValue, Params, Value};
+
+use crate::effect::{ParamValue, ValueShape, lock};
+use crate::instance::{Instance, RenderRequest};
+use crate::plugin::{Context, ContextInfo, ParamInfo, Plugin, Scan, scan};
+use crate::props::c_string;
+
+/// The type name pipeline files use.
+pub const TYPE_NAME: &str = "ofx";
+/// Suffix of the right-view ports of view-aware plugins.
+pub const RIGHT_SUFFIX: &str = "_right";
+const OUTPUT: &str = "Output";
+
+/// The `ofx` family: resolves each node to the node type of the plugin it names.
+#[derive(Debug)]
+pub struct OfxFamily {
+    roots: Vec<PathBuf>,
+    scans: Mutex<HashMap<Vec<PathBuf>, Arc<Scan>>>,
+}
+
+impl OfxFamily {
+    /// A family searching `roots` (after a node's own `path`).
+    pub fn new(roots: Vec<PathBuf>) -> Self {
+        Self { roots, scans: Mutex::new(HashMap::new()) }
+    }
+
+    /// A family searching the default path (`OFX_PLUGIN_PATH`, then `/usr/OFX/Plugins`).
+    pub fn with_default_path() -> Self {
+        Self::new(crate::discovery::default_search_roots())
+    }
+
+    /// The scan of `roots`, done once.
+    pub fn scan(&self, roots: &[PathBuf]) -> Arc<Scan> {
+        let mut scans = lock(&self.scans);
+        Arc::clone(scans.entry(roots.to_vec()).or_insert_with(|| Arc::new(scan(roots))))
+    }
+}
+
+impl NodeFamily for OfxFamily {
+    fn type_name(&self) -> &str {
+        TYPE_NAME
+    }
+
+    fn resolve(
+        &self,
+        setting: &dyn Fn(&str) -> Option<String>,
+        base_dir: &Path,
+    ) -> Result<Arc<dyn NodeKind>, String> {
+        let identifier = setting("plugin").ok_or("an `ofx` node needs `plugin = \"<identifier>\"`")?;
+        let mut roots = Vec::new();
+        if let Some(path) = setting("path").filter(|p| !p.is_empty()) {
+            roots.push(base_dir.join(path));
+        }
+        roots.extend(self.roots.iter().cloned());
+        let scan = self.scan(&roots);
+        let plugin = scan.find(&identifier).map_err(|err| {
+            let known: Vec<&str> = scan.plugins.iter().map(|p| p.info.identifier.as_str()).collect();
+            let known = if known.is_empty() { "none".to_owned() } else { known.join(", ") };
+            format!("{err}; plugins found: {known}")
+        })?;
+        let context = match setting("context") {
+            Some(text) => Some(
+                Context::from_short_name(&text)
+                    .ok_or_else(|| format!("`context` must be `general` or `filter`, not `{text}`"))?,
+            ),
+            None => None,
+        };
+        Ok(Arc::new(OfxNode::new(plugin, context)?))
+    }
+}
+
+/// How one OFX parameter is spelled in the graph.
+#[derive(Debug, Clone)]
+struct ParamMapping {
+    ofx_name: String,
+    shape: ValueShape,
+    kind: MappedKind,
+    /// The graph parameter of each component (one for scalars).
+    graph_names: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum MappedKind {
+    Number,
+    Bool,
+    Choice(Vec<String>),
+    Text,
+}
+
+/// The node type of one plugin in one context.
+#[derive(Debug)]
+pub struct OfxNode {
+    plugin: Arc<Plugin>,
+    context: Context,
+    declaration: NodeDeclaration,
+    params: Vec<ParamMapping>,
+    /// Input clips (without the output).
+    clips: Vec<String>,
+    /// Idle instances (frames may render in parallel, one instance each).
+    pool: Mutex<Vec<Instance>>,
+}
+
+impl OfxNode {
+    /// The node type of `plugin` in `context` (default: the plugin's preferred context).
+    pub fn new(plugin: &Arc<Plugin>, context: Option<Context>) -> Result<Self, String> {
+        let info = plugin.info.context(context).ok_or_else(|| {
+            let offered: Vec<&str> = plugin.info.contexts.iter().map(|c| c.context.short_name()).collect();
+            format!("plugin {} offers the contexts {}", plugin.info.identifier, offered.join(", "))
+        })?;
+        let view_aware = plugin.info.view_aware;
+        let clips: Vec<String> =
+            info.clips.iter().filter(|c| c.name != OUTPUT).map(|c| c.name.clone()).collect();
+        let params = map_params(info, &clips);
+        let declaration = declaration(plugin, info, &params, view_aware);
+        Ok(Self {
+            plugin: Arc::clone(plugin),
+            context: info.context,
+            declaration,
+            params,
+            clips,
+            pool: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// The plugin.
+    pub fn plugin(&self) -> &Arc<Plugin> {
+        &self.plugin
+    }
+
+    fn plugin_values(&self, params: &Params) -> Result<Vec<(String, ParamValue)>, NodeError> {
+        self.params
+            .iter()
+            .map(|mapping| Ok((mapping.ofx_name.clone(), plugin_value(mapping, params)?)))
+            .collect()
+    }
+
+    fn instance(&self) -> Result<Instance, NodeError> {
+        if let Some(instance) = lock(&self.pool).pop() {
+            return Ok(instance);
+        }
+        Instance::new(&self.plugin, Some(self.context)).map_err(|err| NodeError::new(err.to_string()))
+    }
+}
+
+fn map_params(info: &ContextInfo, clips: &[String]) -> Vec<ParamMapping> {
+    let reserved =
+        |name: &str| ["plugin", "path", "context"].contains(&name) || clips.iter().any(|c| c == name);
+    info.params
+        .iter()
+        .filter(|p| p.has_value() && !p.secret)
+        .map(|p| {
+            let base = if reserved(&p.name) { format!("param_{}", p.name) } else { p.name.clone() };
+            let kind = if p.param_type == "OfxParamTypeBoolean" {
+                MappedKind::Bool
+            } else if p.param_type == "OfxParamTypeChoice" {
+                MappedKind::Choice(p.choices.clone())
+            } else if p.shape == ValueShape::String {
+                MappedKind::Text
+            } else {
+                MappedKind::Number
+            };
+            let graph_names = match p.shape {
+                ValueShape::Int(n) | ValueShape::Double(n) if n > 1 => {
+                    let labels = if p.param_type.contains("RGB") {
+                        ["r", "g", "b", "a"]
+                    } else {
+                        ["x", "y", "z", "w"]
+                    };
+                    labels[..n.min(4)].iter().map(|l| format!("{base}_{l}")).collect()
+                }
+                _ => vec![base],
+            };
+            ParamMapping { ofx_name: p.name.clone(), shape: p.shape, kind, graph_names }
+        })
+        .collect()
+}
+
+/// A declared bound, unless it is the "unbounded" default (±f64::MAX, i32 extremes).
+fn bound(values: &[f64], index: usize) -> Option<f64> {
+    values.get(index).copied().filter(|v| v.is_finite() && v.abs() < f64::from(i32::MAX))
+}
+
+fn graph_params(info: &ParamInfo, mapping: &ParamMapping) -> Vec<ParamDeclaration> {
+    let doc =
+        if info.hint.is_empty() { info.label.clone() } else { format!("{} — {}", info.label, info.hint) };
+    mapping
+        .graph_names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let (param_type, default, range) = match (&mapping.kind, &info.default) {
+                (MappedKind::Bool, ParamValue::Int(v)) => {
+                    (ParamType::Bool, DefaultValue::Bool(v.first() == Some(&1)), None)
+                }
+                (MappedKind::Choice(options), ParamValue::Int(v)) => {
+                    let index = v.first().and_then(|i| usize::try_from(*i).ok()).unwrap_or(0);
+                    let default = options.get(index).cloned().unwrap_or_default();
+                    // Choice lists are `'static` in declarations; a plugin's node type lives as
+                    // long as the process, so its option words are kept for that long.
+                    let words: Vec<&'static str> =
+                        options.iter().map(|o| &*Box::leak(o.clone().into_boxed_str())).collect();
+                    (ParamType::Choice(Cow::Owned(words)), DefaultValue::Text(Cow::Owned(default)), None)
+                }
+                (MappedKind::Text, ParamValue::String(s)) => {
+                    (ParamType::Text, DefaultValue::Text(Cow::Owned(s.to_string_lossy().into_owned())), None)
+                }
+                (_, value) => {
+                    let default = match value {
+                        ParamValue::Int(v) => v.get(i).map_or(0.0, |x| f64::from(*x)),
+                        ParamValue::Double(v) => v.get(i).copied().unwrap_or(0.0),
+                        _ => 0.0,
+                    };
+                    let param_type = if matches!(mapping.shape, ValueShape::Int(_)) {
+                        ParamType::Int
+                    } else {
+                        ParamType::Float
+                    };
+                    let range = match (bound(&info.min, i), bound(&info.max, i)) {
+                        (Some(min), Some(max)) if min <= max => Some(ValueRange { min, max }),
+                        (Some(min), None) => Some(ValueRange { min, max: f64::MAX }),
+                        (None, Some(max)) => Some(ValueRange { min: -f64::MAX, max }),
+                        _ => None,
+                    };
+                    (param_type, DefaultValue::Number(default), range)
+                }
+            };
+            ParamDeclaration {
+                name: Cow::Owned(name.clone()),
+                param_type,
+                default,
+                range,
+                doc: Cow::Owned(doc.clone()),
+            }
+        })
+        .collect()
+}
+
+fn declaration(
+    plugin: &Plugin,
+    info: &ContextInfo,
+    params: &[ParamMapping],
+    view_aware: bool,
+) -> NodeDeclaration {
+    let raster = PortType::Raster;
+    let image = PortType::Image(Channels::Any);
+    let mut inputs = Vec::new();
+    for clip in info.clips.iter().filter(|c| c.name != OUTPUT) {
+        let components: Vec<&str> =
+            clip.components.iter().map(|c| c.ofx_name().trim_start_matches("OfxImageComponent")).collect();
+        let doc = format!(
+            "clip {} ({})",
+            clip.label,
+            if components.is_empty() { "any".to_owned() } else { components.join(", ") }
+        );
+        inputs.push(PortDeclaration {
+            name: Cow::Owned(clip.name.clone()),
+            port_type: raster,
+            required: !clip.optional,
+            doc: Cow::Owned(doc),
+        });
+        if view_aware {
+            let doc = format!("right view of clip {}: with it the plugin renders both views", clip.label);
+            let name = format!("{}{RIGHT_SUFFIX}", clip.name);
+            inputs.push(PortDeclaration {
+                name: Cow::Owned(name),
+                port_type: raster,
+                required: false,
+                doc: Cow::Owned(doc),
+            });
+        }
+    }
+    let mut outputs =
+        vec![PortDeclaration::required(OUTPUT, image, "the rendered image (left view of a stereo input)")];
+    if view_aware {
+        outputs.push(PortDeclaration::required(
+            "Output_right",
+            image,
+            "the rendered right view (stereo inputs only)",
+        ));
+    }
+    let id = &plugin.info.identifier;
+    let contexts: Vec<&'static str> = plugin.info.contexts.iter().map(|c| c.context.short_name()).collect();
+    let mut declared = vec![
+        ParamDeclaration {
+            name: Cow::Borrowed("plugin"),
+            param_type: ParamType::Text,
+            default: DefaultValue::Text(Cow::Owned(id.clone())),
+            range: None,
+            doc: Cow::Borrowed("OpenFX plugin identifier"),
+        },
+        ParamDeclaration {
+            name: Cow::Borrowed("path"),
+            param_type: ParamType::Path,
+            default: DefaultValue::Text(Cow::Borrowed("")),
+            range: None,
+            doc: Cow::Borrowed("folder searched for the plugin before OFX_PLUGIN_PATH and /usr/OFX/Plugins"),
+        },
+        ParamDeclaration {
+            name: Cow::Borrowed("context"),
+            param_type: ParamType::Choice(Cow::Owned(contexts)),
+            default: DefaultValue::Text(Cow::Borrowed(info.context.short_name())),
+            range: None,
+            doc: Cow::Borrowed("OpenFX context the plugin runs in"),
+        },
+    ];
+    for mapping in params {
+        if let Some(param) = info.params.iter().find(|p| p.name == mapping.ofx_name) {
+            declared.extend(graph_params(param, mapping));
+        }
+    }
+    let label = if plugin.info.label.is_empty() { id.clone() } else { plugin.info.label.clone() };
+    let (major, minor) = plugin.info.version;
+    let mut doc = format!("OpenFX plugin {id} {major}.{minor}, {} context", info.context.short_name());
+    if view_aware {
+        doc.push_str(", view-aware");
+    }
+    if !plugin.info.description.is_empty() {
+        doc.push_str(": ");
+        doc.push_str(plugin.info.description.lines().next().unwrap_or_default());
+    }
+    NodeDeclaration {
+        type_name: Cow::Borrowed(TYPE_NAME),
+        label: Cow::Owned(label),
+        doc: Cow::Owned(doc),
+        inputs: Cow::Owned(inputs),
+        outputs: Cow::Owned(outputs),
+        params: Cow::Owned(declared),
+    }
+}
+
+/// The plugin-side value of one mapped parameter.
+fn plugin_value(mapping: &ParamMapping, params: &Params) -> Result<ParamValue, NodeError> {
+    let first = &mapping.graph_names[0];
+    Ok(match &mapping.kind {
+        MappedKind::Bool => match params.get(first) {
+            Some(GraphValue::Bool(b)) => ParamValue::Int(vec![i32::from(*b)]),
+            other => return Err(NodeError::new(format!("parameter `{first}` is not a boolean: {other:?}"))),
+        },
+        MappedKind::Choice(options) => {
+            let word = params.text(first)?;
+            let index = options.iter().position(|o| o == word).ok_or_else(|| {
+                NodeError::new(format!("parameter `{first}`: `{word}` is not one of {}", options.join(", ")))
+            })?;
+            ParamValue::Int(vec![index as i32])
+        }
+        MappedKind::Text => ParamValue::String(c_string(params.text(first)?)),
+        MappedKind::Number => {
+            let numbers = mapping
+                .graph_names
+                .iter()
+                .map(|name| params.number(name))
+                .collect::<Result<Vec<f64>, _>>()?;
+            match mapping.shape {
+                ValueShape::Int(_) => ParamValue::Int(numbers.iter().map(|v| *v as i32).collect()),
+                _ => ParamValue::Double(numbers),
+            }
+        }
+    })
+}
+
+/// A graph value as an image the plugin can read: disparity maps become two channels (x in R,
+/// y = 0 in G), other maps one channel.
+fn as_image(port: &str, value: &Value) -> Result<Image, NodeError> {
+    let image = match value {
+        Value::Image(image) => Image::clone(image),
+        Value::Disparity(plane) => {
+            let (width, height) = plane.size();
+            Image::from_planes(vec![Plane::clone(plane), Plane::zeros(width, height)])
+                .map_err(|err| NodeError::new(err.to_string()))?
+        }
+        Value::Confidence(plane) | Value::Mask(plane) => {
+            Image::from_planes(vec![Plane::clone(plane)]).map_err(|err| NodeError::new(err.to_string()))?
+        }
+        other => {
+            return Err(NodeError::new(format!(
+                "input `{port}`: a {} cannot be given to a plugin clip",
+                other.port_type()
+            )));
+        }
+    };
+    Ok(image)
+}
+
+impl NodeKind for OfxNode {
+    fn declaration(&self) -> &NodeDeclaration {
+        &self.declaration
+    }
+
+    fn check(&self, connected: &[&str], _params: &Params) -> Result<(), String> {
+        for clip in &self.clips {
+            let right = format!("{clip}{RIGHT_SUFFIX}");
+            if connected.contains(&right.as_str()) && !connected.contains(&clip.as_str()) {
+                return Err(format!("input `{right}` is connected but `{clip}` (its left view) is not"));
+            }
+        }
+        Ok(())
+    }
+
+    fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
+        for mapping in &self.params {
+            plugin_value(mapping, params).map_err(|err| ParamProblem {
+                param: Some(mapping.graph_names[0].clone()),
+                message: err.message,
+            })?;
+        }
+        Ok(())
+    }
+
+    fn describe(&self, _params: &Params, _frame: Option<i64>, _base_dir: &Path) -> Option<String> {
+        Some(format!("OpenFX plugin {} ({})", self.plugin.info.identifier, self.plugin.info.binary.display()))
+    }
+
+    fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+        let values = self.plugin_values(context.params)?;
+        let mut inputs: Vec<(String, Vec<Image>)> = Vec::new();
+        for clip in &self.clips {
+            let Some(left) = context.input(clip) else { continue };
+            let mut views = vec![as_image(clip, left)?];
+            let right_port = format!("{clip}{RIGHT_SUFFIX}");
+            if let Some(right) = context.input(&right_port) {
+                views.push(as_image(&right_port, right)?);
+            }
+            inputs.push((clip.clone(), views));
+        }
+        let instance = self.instance()?;
+        let result = (|| {
+            for (name, value) in values {
+                if instance.param(&name).as_ref() != Some(&value) {
+                    instance.set_param(&name, value).map_err(|err| NodeError::new(err.to_string()))?;
+                }
+            }
+            let borrowed: Vec<(&str, &[Image])> =
+                inputs.iter().map(|(clip, views)| (clip.as_str(), views.as_slice())).collect();
+            let time = context.frame.unwrap_or(0) as f64;
+            instance
+                .render(&RenderRequest { time, inputs: &borrowed })
+                .map_err(|err| NodeError::new(err.to_string()))
+        })();
+        lock(&self.pool).push(instance);
+        let mut views = result?.into_iter();
+        if let Some(left) = views.next() {
+            context.set_output(OUTPUT, Value::Image(Arc::new(left)));
+        }
+        if let Some(right) = views.next() {
+            context.set_output("Output_right", Value::Image(Arc::new(right)));
+        }
+        Ok(())
+    }
+}
