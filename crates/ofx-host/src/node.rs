@@ -2,8 +2,9 @@
 //! `path`, a folder searched before the default search path, and `context`).
 //!
 //! The plugin's clips become image ports named exactly as the clips (`Source`, `Output`,
-//! `Left`…); a view-aware plugin also gets `<clip>_right` inputs and an `Output_right` output, so
-//! it is given both views of a stereo input. Its parameters become node parameters with their
+//! `Left`…). In the Filter context, where one clip carries a whole stereo input, a view-aware
+//! plugin also gets a `Source_right` input and an `Output_right` output, so it is given both
+//! views and renders both. Its parameters become node parameters with their
 //! declared defaults and ranges; 2D/3D and colour parameters become one parameter per component
 //! (`offset_x`, `offset_y`; `colour_r` … `colour_a`).
 
@@ -128,7 +129,7 @@ impl OfxNode {
             let offered: Vec<&str> = plugin.info.contexts.iter().map(|c| c.context.short_name()).collect();
             format!("plugin {} offers the contexts {}", plugin.info.identifier, offered.join(", "))
         })?;
-        let view_aware = plugin.info.view_aware;
+        let view_aware = plugin.info.view_aware && info.context == Context::Filter;
         let clips: Vec<String> =
             info.clips.iter().filter(|c| c.name != OUTPUT).map(|c| c.name.clone()).collect();
         let params = map_params(info, &clips);
@@ -332,7 +333,7 @@ fn declaration(
     let label = if plugin.info.label.is_empty() { id.clone() } else { plugin.info.label.clone() };
     let (major, minor) = plugin.info.version;
     let mut doc = format!("OpenFX plugin {id} {major}.{minor}, {} context", info.context.short_name());
-    if view_aware {
+    if plugin.info.view_aware {
         doc.push_str(", view-aware");
     }
     if !plugin.info.description.is_empty() {
