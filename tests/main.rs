@@ -10,4 +10,5 @@ mod graph;
 mod io_errors;
 mod matcher;
 mod ofx_host;
+mod ofx_plugin;
 mod support;

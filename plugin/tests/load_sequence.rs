@@ -12,26 +12,32 @@ use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::*;
 
-use crate::host::{self, EffectObj, Host, Pixels, Plugin, Prop, PropSet, call};
+use crate::host::{self, EffectObj, Host, Pixels, Plugin, Prop, PropSet, ViewSuite, call};
 
 const NOVEL_VIEW: &str = "org.interaxial.NovelView";
-const WIDTH: usize = 48;
-const HEIGHT: usize = 24;
+pub const WIDTH: usize = 48;
+pub const HEIGHT: usize = 24;
 
 /// A loaded, described Novel View with one instance in `context`.
-struct Session {
+pub struct Session {
     plugin: Plugin,
-    entry: OfxPlugin,
+    pub entry: OfxPlugin,
     _host: Host,
-    descriptor: Box<EffectObj>,
-    described: Box<EffectObj>,
-    instance: Box<EffectObj>,
+    pub descriptor: Box<EffectObj>,
+    pub described: Box<EffectObj>,
+    pub instance: Box<EffectObj>,
+    views: ViewSuite,
 }
 
 impl Session {
-    fn start(context: &CStr, views: bool) -> Self {
+    fn start(context: &CStr, views: ViewSuite) -> Self {
+        Self::start_effect(NOVEL_VIEW, context, views)
+    }
+
+    /// Loads the library and takes `identifier` up to a created instance in `context`.
+    pub fn start_effect(identifier: &str, context: &CStr, views: ViewSuite) -> Self {
         let plugin = Plugin::load();
-        let entry = plugin.find(NOVEL_VIEW);
+        let entry = plugin.find(identifier);
         let host = Host::new(views);
         host::set_host(&entry, &host);
         assert_eq!(call(&entry, kOfxActionLoad, None, None, None), kOfxStatOK);
@@ -45,16 +51,16 @@ impl Session {
         assert_eq!(status, kOfxStatOK);
         let instance = EffectObj::instance_of(&described, context);
         assert_eq!(call(&entry, kOfxActionCreateInstance, Some(&instance), None, None), kOfxStatOK);
-        Self { plugin, entry, _host: host, descriptor, described, instance }
+        Self { plugin, entry, _host: host, descriptor, described, instance, views }
     }
 
-    fn action(&self, action: &CStr, in_args: Option<&PropSet>, out_args: Option<&PropSet>) -> OfxStatus {
+    pub fn action(&self, action: &CStr, in_args: Option<&PropSet>, out_args: Option<&PropSet>) -> OfxStatus {
         call(&self.entry, action, Some(&self.instance), in_args, out_args)
     }
 
     /// Renders `window` at `scale` (and `view`, if any) into a fresh float RGBA output of
     /// `size`; returns the status and the output.
-    fn render(
+    pub fn render(
         &self,
         window: OfxRectI,
         scale: f64,
@@ -71,13 +77,15 @@ impl Session {
         );
         in_args.set(kOfxImageEffectPropRenderScale, Prop::Double(vec![scale, scale]));
         in_args.set_str(kOfxImageEffectPropFieldToRender, kOfxImageFieldNone);
-        if let Some(view) = view {
-            in_args.set_int(kFnOfxImageEffectPropView, view);
+        match (view, self.views) {
+            (Some(view), ViewSuite::Vegas) => in_args.set_int(kOfxImageEffectPropRenderView, view),
+            (Some(view), _) => in_args.set_int(kFnOfxImageEffectPropView, view),
+            (None, _) => {}
         }
         (self.action(kOfxImageEffectActionRender, Some(&in_args), None), output)
     }
 
-    fn finish(self) {
+    pub fn finish(self) {
         assert_eq!(self.action(kOfxActionDestroyInstance, None, None), kOfxStatOK);
         assert_eq!(self.instance.props.pointer("OfxPropInstanceData"), 0, "instance data freed");
         assert_eq!(call(&self.entry, kOfxActionUnload, None, None, None), kOfxStatOK);
@@ -86,12 +94,12 @@ impl Session {
     }
 }
 
-fn rect((width, height): (usize, usize)) -> OfxRectI {
+pub fn rect((width, height): (usize, usize)) -> OfxRectI {
     OfxRectI { x1: 0, y1: 0, x2: width as i32, y2: height as i32 }
 }
 
 /// A core image as host pixels (core row 0 = top = host row height − 1).
-fn to_host(image: &Image, depth: &CStr, negative_stride: bool) -> Arc<Pixels> {
+pub fn to_host(image: &Image, depth: &CStr, negative_stride: bool) -> Arc<Pixels> {
     let (width, height) = image.size();
     let pixels = Pixels::new(rect((width, height)), depth, 4, negative_stride);
     for y in 0..height {
@@ -105,12 +113,12 @@ fn to_host(image: &Image, depth: &CStr, negative_stride: bool) -> Arc<Pixels> {
     Arc::new(pixels)
 }
 
-fn plane_to_host(plane: &Plane, negative_stride: bool) -> Arc<Pixels> {
+pub fn plane_to_host(plane: &Plane, negative_stride: bool) -> Arc<Pixels> {
     to_host(&Image::from_planes(vec![plane.clone()]).unwrap(), kOfxBitDepthFloat, negative_stride)
 }
 
 /// The scene's views with an alpha channel of 1 (RGBA, as the host delivers them).
-fn rgba(image: Image) -> Image {
+pub fn rgba(image: Image) -> Image {
     let (width, height) = image.size();
     let mut planes = image.into_planes();
     planes.truncate(3);
@@ -122,7 +130,12 @@ fn rgba(image: Image) -> Image {
 }
 
 /// The core pipeline with the declared defaults: what the render must equal.
-fn core_novel_view(left: &Image, right: &Image, disparity_left: &Plane, disparity_right: &Plane) -> Image {
+pub fn core_novel_view(
+    left: &Image,
+    right: &Image,
+    disparity_left: &Plane,
+    disparity_right: &Plane,
+) -> Image {
     let maps = backward_maps(disparity_left, disparity_right, &BackwardMapParams::DEFAULT).unwrap();
     let synthesis = synthesize(left, right, &maps).unwrap();
     let artifacts = confidence(&synthesis.image, left, right, &maps, &ConfidenceParams::DEFAULT).unwrap();
@@ -130,11 +143,11 @@ fn core_novel_view(left: &Image, right: &Image, disparity_left: &Plane, disparit
 }
 
 /// Output pixels as a core image (`scale` = 255 for byte outputs read as integers).
-fn from_host(pixels: &Pixels, width: usize, height: usize) -> Image {
+pub fn from_host(pixels: &Pixels, width: usize, height: usize) -> Image {
     Image::from_fn(width, height, 4, |c, x, y| pixels.get(x as i32, (height - 1 - y) as i32, c))
 }
 
-fn scene(width: usize, height: usize) -> SyntheticScene {
+pub fn scene(width: usize, height: usize) -> SyntheticScene {
     SyntheticScene::with_seed(width, height, 7).unwrap()
 }
 
@@ -149,7 +162,7 @@ fn connect_pair(instance: &EffectObj, left: &Image, right: &Image, dl: &Plane, d
 #[test]
 fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextGeneral, false);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     let props = &session.descriptor.props;
     assert_eq!(
         props.strings("OfxImageEffectPropSupportedContexts"),
@@ -196,7 +209,7 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
 #[test]
 fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextGeneral, false);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     let full = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(full.left()), rgba(full.right()));
     let (dl, dr) = (full.disparity_left(), full.disparity_right());
@@ -283,42 +296,80 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
 }
 
 #[test]
-fn byte_inputs_render_to_within_one_level_of_the_core_pipeline() {
+fn parameter_values_set_in_the_host_reach_the_core() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextGeneral, false);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     let full = scene(WIDTH, HEIGHT);
-    let quantize = |image: &Image| {
-        let image = rgba(image.clone());
-        Image::from_fn(WIDTH, HEIGHT, 4, |c, x, y| {
-            (image.plane(c).get(x, y).clamp(0.0, 1.0) * 255.0).round() / 255.0
-        })
-    };
-    let (left, right) = (quantize(&full.left()), quantize(&full.right()));
+    let (left, right) = (rgba(full.left()), rgba(full.right()));
     let (dl, dr) = (full.disparity_left(), full.disparity_right());
-    connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthByte);
-    let output = Arc::new(Pixels::new(rect((WIDTH, HEIGHT)), kOfxBitDepthByte, 4, true));
-    session.instance.connect("Output", vec![(0, output.clone())]);
-    let in_args = PropSet::default();
-    in_args.set(kOfxPropTime, Prop::Double(vec![1.0]));
-    in_args.set(kOfxImageEffectPropRenderWindow, Prop::Int(vec![0, 0, WIDTH as i32, HEIGHT as i32]));
-    in_args.set(kOfxImageEffectPropRenderScale, Prop::Double(vec![1.0, 1.0]));
-    assert_eq!(session.action(kOfxImageEffectActionRender, Some(&in_args), None), kOfxStatOK);
-    let expected = core_novel_view(&left, &right, &dl, &dr);
+    connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthFloat);
+    let paper = interaxial_core::synthesis::SynthesisMode::Paper;
+    let mode_index = interaxial_core::synthesis::SynthesisMode::ALL.iter().position(|m| *m == paper).unwrap();
+    session.instance.set_param("alpha", 0.25);
+    session.instance.set_param("mode", mode_index as f64);
+    session.instance.set_param("iterations", 5.0);
+    session.instance.set_param("max_fraction", 0.2);
+    let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
+    assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
+
+    let maps_params = BackwardMapParams { alpha: 0.25, mode: paper, ..BackwardMapParams::DEFAULT };
+    let maps = backward_maps(&dl, &dr, &maps_params).unwrap();
+    let synthesis = synthesize(&left, &right, &maps).unwrap();
+    let confidence_params = ConfidenceParams { max_fraction: 0.2, ..ConfidenceParams::DEFAULT };
+    let artifacts = confidence(&synthesis.image, &left, &right, &maps, &confidence_params).unwrap();
+    let diffusion_params = DiffusionParams { iterations: 5, ..DiffusionParams::DEFAULT };
+    let expected = diffuse(&synthesis.image, &artifacts, &diffusion_params).unwrap().image;
     let rendered = from_host(&output, WIDTH, HEIGHT);
-    let mut worst = 0.0f32;
-    for c in 0..4 {
-        for (got, want) in rendered.plane(c).data().iter().zip(expected.plane(c).data()) {
-            worst = worst.max((got / 255.0 - want.clamp(0.0, 1.0)).abs());
-        }
-    }
-    assert!(worst <= 1.0 / 255.0, "largest byte error {worst}");
+    assert_eq!(rendered, expected);
+    assert_ne!(rendered, core_novel_view(&left, &right, &dl, &dr), "the settings changed the result");
     session.finish();
 }
 
 #[test]
-fn filter_context_reads_both_views_of_source_through_the_plane_suite() {
+fn byte_and_short_inputs_render_to_within_one_level_of_the_core_pipeline() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextFilter, true);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
+    let full = scene(WIDTH, HEIGHT);
+    let (dl, dr) = (full.disparity_left(), full.disparity_right());
+    for (depth, levels) in [(kOfxBitDepthByte, 255.0f32), (kOfxBitDepthShort, 65535.0)] {
+        let quantize = |image: &Image| {
+            let image = rgba(image.clone());
+            Image::from_fn(WIDTH, HEIGHT, 4, |c, x, y| {
+                (image.plane(c).get(x, y).clamp(0.0, 1.0) * levels).round() / levels
+            })
+        };
+        let (left, right) = (quantize(&full.left()), quantize(&full.right()));
+        connect_pair(&session.instance, &left, &right, &dl, &dr, depth);
+        let output = Arc::new(Pixels::new(rect((WIDTH, HEIGHT)), depth, 4, true));
+        session.instance.connect("Output", vec![(0, output.clone())]);
+        let in_args = PropSet::default();
+        in_args.set(kOfxPropTime, Prop::Double(vec![1.0]));
+        in_args.set(kOfxImageEffectPropRenderWindow, Prop::Int(vec![0, 0, WIDTH as i32, HEIGHT as i32]));
+        in_args.set(kOfxImageEffectPropRenderScale, Prop::Double(vec![1.0, 1.0]));
+        assert_eq!(session.action(kOfxImageEffectActionRender, Some(&in_args), None), kOfxStatOK);
+        let expected = core_novel_view(&left, &right, &dl, &dr);
+        let rendered = from_host(&output, WIDTH, HEIGHT);
+        let mut worst = 0.0f32;
+        for c in 0..4 {
+            for (got, want) in rendered.plane(c).data().iter().zip(expected.plane(c).data()) {
+                worst = worst.max((got / levels - want.clamp(0.0, 1.0)).abs());
+            }
+        }
+        assert!(worst <= 1.0 / levels, "{depth:?}: largest error {worst}");
+    }
+    session.finish();
+}
+
+#[test]
+fn filter_context_reads_both_views_of_source_through_the_nuke_or_vegas_suite() {
+    let _lock = host::lock();
+    for suite in [ViewSuite::Nuke, ViewSuite::Vegas] {
+        filter_context_renders_both_views(suite);
+    }
+}
+
+fn filter_context_renders_both_views(suite: ViewSuite) {
+    let session = Session::start(kOfxImageEffectContextFilter, suite);
     let clips: Vec<String> =
         session.described.clips.lock().unwrap().iter().map(|clip| clip.name.clone()).collect();
     assert_eq!(clips, ["Source", "Output"]);
@@ -344,7 +395,7 @@ fn filter_context_reads_both_views_of_source_through_the_plane_suite() {
     // View 0 stays the original left view; view 1 is the new view, from the matcher's disparities.
     let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), Some(0));
     assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
-    assert_eq!(from_host(&output, WIDTH, HEIGHT), left);
+    assert_eq!(from_host(&output, WIDTH, HEIGHT), left, "{suite:?}");
     let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), Some(1));
     assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
     let params = interaxial_core::matcher::MatchParams {
@@ -352,14 +403,18 @@ fn filter_context_reads_both_views_of_source_through_the_plane_suite() {
         ..interaxial_core::matcher::MatchParams::DEFAULT
     };
     let pair = interaxial_core::matcher::block_match(&left, &right, &params).unwrap();
-    assert_eq!(from_host(&output, WIDTH, HEIGHT), core_novel_view(&left, &right, &pair.left, &pair.right));
+    assert_eq!(
+        from_host(&output, WIDTH, HEIGHT),
+        core_novel_view(&left, &right, &pair.left, &pair.right),
+        "{suite:?}"
+    );
     session.finish();
 }
 
 #[test]
 fn bad_host_use_gets_status_codes_and_messages_not_crashes() {
     let _lock = host::lock();
-    let session = Session::start(kOfxImageEffectContextGeneral, false);
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     host::MESSAGES.lock().unwrap().clear();
     let render_args = |window: [i32; 4]| {
         let args = PropSet::default();
@@ -462,7 +517,7 @@ fn every_effect_loads_describes_and_describes_in_its_contexts() {
     ] {
         assert!(ids.iter().any(|known| known == id), "{id} missing from {ids:?}");
     }
-    let host = Host::new(false);
+    let host = Host::new(ViewSuite::None);
     for entry in &plugin.plugins {
         // SAFETY: NUL-terminated strings owned by the library.
         assert_eq!(unsafe { CStr::from_ptr(entry.pluginApi) }, kOfxImageEffectPluginApi);

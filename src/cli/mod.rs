@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 mod demo;
 mod eval;
 mod nodes;
+mod ofx;
 mod ofx_list;
 mod report;
 mod run;
@@ -39,8 +40,9 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
     Report(report::ReportArgs),
-    /// OpenFX plugins: list the installed ones as graph nodes.
-    Ofx(ofx_list::OfxArgs),
+    /// OpenFX: build the plugin bundle, list installed plugins as graph nodes.
+    #[command(subcommand)]
+    Ofx(ofx::OfxCommand),
 }
 
 /// A mistake on the command line (exit code 2), as opposed to a failure while working.
@@ -65,6 +67,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Stage(args) => stage::main(args),
         Command::Eval(args) => eval::run(args),
         Command::Report(args) => report::run(args),
-        Command::Ofx(args) => ofx_list::main(args),
+        Command::Ofx(command) => ofx::run(command),
     }
 }

@@ -7,23 +7,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 
-use clap::{Args, Subcommand};
+use clap::Args;
 use interaxial_graph::node::{Catalog, NodeKind};
 use interaxial_ofx_host::discovery::default_search_roots;
 use interaxial_ofx_host::node::{OfxFamily, OfxNode};
-
-/// Arguments of `interaxial ofx`.
-#[derive(Debug, Args)]
-pub struct OfxArgs {
-    #[command(subcommand)]
-    command: OfxCommand,
-}
-
-#[derive(Debug, Subcommand)]
-enum OfxCommand {
-    /// List the OpenFX plugins found (OFX_PLUGIN_PATH, then /usr/OFX/Plugins) as graph nodes.
-    List(ListArgs),
-}
 
 /// Arguments of `interaxial ofx list`.
 #[derive(Debug, Args)]
@@ -37,13 +24,8 @@ pub struct ListArgs {
     verbose: bool,
 }
 
-pub fn main(args: OfxArgs) -> anyhow::Result<ExitCode> {
-    match args.command {
-        OfxCommand::List(args) => list(args),
-    }
-}
-
-fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
+/// Runs `interaxial ofx list`.
+pub fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
     let mut roots = args.paths;
     roots.extend(default_search_roots());
     let scan = interaxial_ofx_host::scan(&roots);
