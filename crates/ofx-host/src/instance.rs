@@ -384,9 +384,13 @@ impl Instance {
         define(kOfxImageEffectPropFrameRange, PropValues::Double(vec![time, time]));
         define(kOfxImageEffectPropFrameStep, PropValues::Double(vec![1.0]));
         define(kOfxPropIsInteractive, PropValues::Int(vec![0]));
-        define(kFnOfxImageEffectPropView, PropValues::Int(vec![view as i32]));
-        define(kOfxImageEffectPropViewsToRender, PropValues::Int(vec![view_count as i32]));
-        define(kOfxImageEffectPropRenderView, PropValues::Int(vec![view as i32]));
+        // The view properties (Nuke, Vegas) only when rendering a stereo input: a mono render
+        // is a render in a host without views, which view-aware plugins must also handle.
+        if view_count > 1 {
+            define(kFnOfxImageEffectPropView, PropValues::Int(vec![view as i32]));
+            define(kOfxImageEffectPropViewsToRender, PropValues::Int(vec![view_count as i32]));
+            define(kOfxImageEffectPropRenderView, PropValues::Int(vec![view as i32]));
+        }
         args
     }
 
