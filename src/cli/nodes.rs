@@ -22,8 +22,10 @@ pub struct NodesArgs {
 
 pub fn main(args: NodesArgs) -> anyhow::Result<ExitCode> {
     let catalog = Catalog::builtin();
-    // OpenFX plugins on the search path are `ofx` nodes; listed after the built-in types.
+    // OpenFX plugins on the search path are `ofx` nodes, listed after the built-in types (not in
+    // the Markdown reference, which documents this build, not this machine).
     let plugins = match args.node_type.as_deref() {
+        None if args.markdown => Vec::new(),
         None | Some(interaxial_ofx_host::node::TYPE_NAME) => super::ofx_list::plugin_kinds(),
         Some(_) => Vec::new(),
     };
