@@ -110,6 +110,8 @@ fn every_effect_renders_through_the_host_adapter() {
     let packed =
         render(&scan, "org.interaxial.NovelViewPacked", Context::Filter, &[("Source", &[packed_frame])]);
     assert_eq!(packed[0].size(), (80, 24));
+    // The plugin works in RGBA (its clip preferences); the graph's RGB comes back as RGB.
+    assert_eq!(novel[0].channels(), 3);
     for (name, image) in [("synthesize", &synthesized[0]), ("diffuse", &cleaned[0]), ("NovelView", &novel[0])]
     {
         assert_eq!(image.size(), (40, 24), "{name}");

@@ -167,12 +167,17 @@ impl Instance {
             self.clip_error(output_name, "no input is connected; generators are not supported")
         })?;
         let view_count = inputs.iter().map(|(_, views)| views.len()).max().unwrap_or(1);
-        let formats = self.negotiate(&inputs)?;
+        let (formats, graph_components) = self.negotiate(&inputs)?;
         self.set_project(width, height, view_count);
         self.install_feeds(request.time, &inputs, &formats, width, height)?;
         let output_format = formats[output_name];
+        // Clip preferences change the format the plugin works in, not the graph's: an output
+        // the plugin remapped (RGB to RGBA, say) comes back in the components proposed for it.
         (0..view_count)
-            .map(|view| self.render_view(request.time, view, view_count, width, height, output_format))
+            .map(|view| {
+                let image = self.render_view(request.time, view, view_count, width, height, output_format)?;
+                Ok(crate::pixels::conform(image, graph_components))
+            })
             .collect()
     }
 
@@ -223,8 +228,9 @@ impl Instance {
         Ok(inputs)
     }
 
-    /// The format of every connected clip (and the output), after the plugin's clip preferences.
-    fn negotiate(&self, inputs: &[(String, &[Image])]) -> Result<HashMap<String, PixelFormat>> {
+    /// The format of every connected clip (and the output), after the plugin's clip preferences,
+    /// and the output components the host proposed (the graph's layout).
+    fn negotiate(&self, inputs: &[(String, &[Image])]) -> Result<(HashMap<String, PixelFormat>, Components)> {
         let plugin_depths = &self.plugin.info.depths;
         let depth = *plugin_depths.last().ok_or_else(|| HostError::Plugin {
             plugin: self.id().to_owned(),
@@ -278,6 +284,7 @@ impl Instance {
         }
         self.action(kOfxImageEffectActionGetClipPreferences, None, Some(&out_args), true)?;
 
+        let graph_components = proposed[output_name].components;
         let mut chosen = HashMap::new();
         for (clip, unmapped) in proposed {
             let components_key = format!("{}{clip}", name(kOfxImageClipPropComponents));
@@ -302,7 +309,7 @@ impl Instance {
             self.effect.with_clip(&clip, |c| c.set_format(format, unmapped));
             chosen.insert(clip, format);
         }
-        Ok(chosen)
+        Ok((chosen, graph_components))
     }
 
     fn set_project(&self, width: usize, height: usize, view_count: usize) {

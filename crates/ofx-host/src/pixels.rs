@@ -180,6 +180,29 @@ pub fn interleave(image: &Image, format: PixelFormat) -> Vec<u8> {
     buffer
 }
 
+/// `image` with the channel layout of `components`, by the same rules as [`interleave`] (grey
+/// replicated, missing colour 0, missing alpha 1, alpha dropped); to Alpha, a colour image gives
+/// its first channel, the one a grey image was replicated from.
+pub fn conform(image: Image, components: Components) -> Image {
+    let channels = image.channels();
+    if channels == components.count() {
+        return image;
+    }
+    let (width, height) = image.size();
+    let sources = match components {
+        Components::Alpha => vec![Ok(0)],
+        _ => source_channels(channels, components),
+    };
+    let planes = sources
+        .into_iter()
+        .map(|source| match source {
+            Ok(channel) => image.plane(channel).clone(),
+            Err(constant) => Plane::filled(width, height, constant),
+        })
+        .collect();
+    Image::from_planes(planes).unwrap_or(image)
+}
+
 /// A buffer handed back by a plugin: where row 0 (the bottom row) starts and the row stride.
 #[derive(Debug, Clone, Copy)]
 pub struct BufferLayout {
@@ -308,6 +331,18 @@ mod tests {
         let back = deinterleave(&interleave(&disparity, rgba), layout(1, 1, rgba)).unwrap();
         let samples: Vec<f32> = back.planes().iter().map(|p| p.get(0, 0)).collect();
         assert_eq!(samples, vec![3.0, -1.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn conform_keeps_colour_and_adds_or_drops_alpha() {
+        let rgba = ramp(4);
+        let rgb = conform(rgba.clone(), Components::Rgb);
+        assert_eq!(rgb.planes(), &rgba.planes()[..3]);
+        let back = conform(rgb, Components::Rgba);
+        assert_eq!(&back.planes()[..3], &rgba.planes()[..3]);
+        assert!(back.plane(3).data().iter().all(|a| *a == 1.0));
+        let grey = conform(rgba.clone(), Components::Alpha);
+        assert_eq!(grey.planes(), &rgba.planes()[..1]);
     }
 
     #[test]
