@@ -9,6 +9,8 @@ mod exr_compositing;
 mod graph;
 mod io_errors;
 mod matcher;
+mod numerics;
 mod ofx_host;
 mod ofx_plugin;
+mod quality;
 mod support;
