@@ -127,7 +127,10 @@ fn describe(spec: &EffectSpec, effect: Effect) -> Result<()> {
         &[kOfxBitDepthByte, kOfxBitDepthShort, kOfxBitDepthFloat],
     )?;
     props.set_int(kOfxImageEffectPropSupportsMultiResolution, 0, 1)?;
-    props.set_int(kOfxImageEffectPropSupportsTiles, 0, 1)?;
+    // Tiles only help effects that read the rows they write; a whole-frame effect would
+    // recompute the frame for every tile, so it asks the host for whole frames.
+    let tiles = i32::from(effect_vertical_reach(spec).is_some());
+    props.set_int(kOfxImageEffectPropSupportsTiles, 0, tiles)?;
     props.set_int(kOfxImageEffectPropTemporalClipAccess, 0, 0)?;
     props.set_int(kOfxImageEffectPluginPropSingleInstance, 0, 0)?;
     props.set_int(kOfxImageEffectPluginPropHostFrameThreading, 0, 0)?;
@@ -149,19 +152,20 @@ fn describe_in_context(spec: &EffectSpec, effect: Effect, context: &str) -> Resu
             format!("{} does not support context {context}", spec.label.to_string_lossy()),
         ));
     }
+    let tiles = i32::from(effect_vertical_reach(spec).is_some());
     if general {
         for clip in &spec.clips {
-            define_input_clip(&effect, &clip.name, clip.optional, &clip.doc)?;
+            define_input_clip(&effect, &clip.name, clip.optional, tiles, &clip.doc)?;
         }
     } else {
-        define_input_clip(&effect, kOfxImageEffectSimpleSourceClipName, false, "the stereo frame")?;
+        define_input_clip(&effect, kOfxImageEffectSimpleSourceClipName, false, tiles, "the stereo frame")?;
     }
     let output = effect.define_clip(kOfxImageEffectOutputClipName)?;
     output.set_strings(
         kOfxImageEffectPropSupportedComponents,
         &[kOfxImageComponentRGBA, kOfxImageComponentRGB, kOfxImageComponentAlpha],
     )?;
-    let _ = output.set_int(kOfxImageEffectPropSupportsTiles, 0, 1);
+    let _ = output.set_int(kOfxImageEffectPropSupportsTiles, 0, tiles);
     let params = effect.param_set()?;
     for param in &spec.params {
         define_param(&params, param)?;
@@ -169,23 +173,31 @@ fn describe_in_context(spec: &EffectSpec, effect: Effect, context: &str) -> Resu
     Ok(())
 }
 
-fn define_input_clip(effect: &Effect, name: &CStr, optional: bool, doc: &str) -> Result<()> {
+fn define_input_clip(effect: &Effect, name: &CStr, optional: bool, tiles: i32, doc: &str) -> Result<()> {
     let clip = effect.define_clip(name)?;
     clip.set_strings(
         kOfxImageEffectPropSupportedComponents,
         &[kOfxImageComponentRGBA, kOfxImageComponentRGB, kOfxImageComponentAlpha],
     )?;
     clip.set_int(kOfxImageClipPropOptional, 0, i32::from(optional))?;
-    let _ = clip.set_int(kOfxImageEffectPropSupportsTiles, 0, 1);
+    let _ = clip.set_int(kOfxImageEffectPropSupportsTiles, 0, tiles);
     let _ = clip.set_int(kOfxImageClipPropIsMask, 0, 0);
     let _ = clip.set_string(kOfxPropLabel, 0, name);
+    // The port's doc line, where a host shows a clip's long label (tooltips).
+    let _ = clip.set_string(kOfxPropLongLabel, 0, &cstring(doc));
     let _ = clip.set_string(kOfxImageClipPropFieldExtraction, 0, kOfxImageFieldExtractDoubled);
-    let _ = doc;
     Ok(())
 }
 
 fn cstring(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).unwrap_or_default()
+}
+
+/// A number as the shortest decimal of its `f32` when it is one (the core's parameters are
+/// `f32`: `0.05f32` is declared as 0.05000000074505806 and shown as 0.05).
+fn tidy(value: f64) -> f64 {
+    let single = value as f32;
+    if f64::from(single) == value { single.to_string().parse().unwrap_or(value) } else { value }
 }
 
 /// Defines one parameter from its declaration: type, label, hint, default, range.
@@ -207,7 +219,7 @@ fn define_param(params: &host::ParamSet, param: &ParamDeclaration) -> Result<()>
     let _ = props.set_int(kOfxParamPropAnimates, 0, 1);
     match (&param.param_type, &param.default) {
         (ParamType::Float, DefaultValue::Number(default)) => {
-            props.set_double(kOfxParamPropDefault, 0, *default)?;
+            props.set_double(kOfxParamPropDefault, 0, tidy(*default))?;
             if let Some(range) = param.range {
                 for (name, value) in [
                     (kOfxParamPropMin, range.min),
@@ -215,7 +227,7 @@ fn define_param(params: &host::ParamSet, param: &ParamDeclaration) -> Result<()>
                     (kOfxParamPropDisplayMin, range.min),
                     (kOfxParamPropDisplayMax, range.max),
                 ] {
-                    let _ = props.set_double(name, 0, value);
+                    let _ = props.set_double(name, 0, tidy(value));
                 }
             }
             let _ = props.set_string(kOfxParamPropDoubleType, 0, kOfxParamDoubleTypePlain);
@@ -309,6 +321,14 @@ fn instance(effect: &Effect) -> Result<&'static Instance> {
     Ok(unsafe { &*data.cast::<Instance>() })
 }
 
+/// Rows above and below the render window an effect reads, or `None` for the whole frame.
+fn effect_vertical_reach(spec: &EffectSpec) -> Option<usize> {
+    match spec.kind {
+        Kind::Stage(node) => compute::vertical_reach(&node.type_name),
+        Kind::NovelView | Kind::PackedStereo => None,
+    }
+}
+
 /// One action on one instance.
 struct Call<'a> {
     spec: &'a EffectSpec,
@@ -376,25 +396,42 @@ impl Call<'_> {
         self.settings(time).ok()?.number("alpha").ok()
     }
 
+    /// Whether both views come from one clip (`Source`, or `Left` with `Right` unconnected),
+    /// as views 0 and 1 of a view-aware host; then output view 0 is the original left view.
+    fn pair_from_one_clip(&self) -> bool {
+        match self.context {
+            Context::Filter => true,
+            Context::General => !self.effect.clip(c"Right").is_ok_and(|clip| clip.connected()),
+        }
+    }
+
+    /// The view being rendered (Nuke extension, or the Vegas render view).
+    fn view(in_args: &Props) -> Option<i32> {
+        in_args
+            .int(kFnOfxImageEffectPropView, 0)
+            .or_else(|_| in_args.int(kOfxImageEffectPropRenderView, 0))
+            .ok()
+    }
+
     fn is_identity(&self, in_args: Props, out_args: Props) -> Result<OfxStatus> {
         let time = in_args.double(kOfxPropTime, 0)?;
-        let view = in_args.int(kFnOfxImageEffectPropView, 0).ok();
+        let view = Self::view(&in_args);
         let Some(alpha) = self.alpha(time) else { return Ok(kOfxStatReplyDefault) };
-        let packed = self.spec.kind == Kind::PackedStereo;
-        let clip = match self.context {
-            // The left view stays the original.
-            Context::Filter if !packed && (alpha == 0.0 || alpha == 1.0 || view == Some(0)) => {
-                self.main_clip()
-            }
-            Context::Filter if packed && alpha == 1.0 => self.main_clip(),
-            Context::General if alpha == 0.0 || view == Some(0) => c"Left".to_owned(),
-            Context::General if alpha == 1.0 => {
-                let right_connected =
-                    self.effect.clip(c"Right").map(|clip| clip.connected()).unwrap_or(false);
-                if right_connected { c"Right".to_owned() } else { c"Left".to_owned() }
-            }
-            _ => return Ok(kOfxStatReplyDefault),
+        let clip = if self.spec.kind == Kind::PackedStereo {
+            // The packed frame is the output only when the new view is the right view.
+            (alpha == 1.0).then(|| self.main_clip())
+        } else if self.pair_from_one_clip() {
+            // View 0 stays the original; at alpha 1 each view is the input's own view. (At
+            // alpha 0, view 1 must show view 0, which an identity cannot say.)
+            (view == Some(0) || alpha == 1.0).then(|| self.main_clip())
+        } else if alpha == 0.0 {
+            Some(c"Left".to_owned())
+        } else if alpha == 1.0 {
+            Some(c"Right".to_owned())
+        } else {
+            None
         };
+        let Some(clip) = clip else { return Ok(kOfxStatReplyDefault) };
         out_args.set_string(kOfxPropName, 0, &clip)?;
         out_args.set_double(kOfxPropTime, 0, time)?;
         Ok(kOfxStatOK)
@@ -413,10 +450,7 @@ impl Call<'_> {
 
     /// Rows above and below the window the render reads, or `None` for the whole frame.
     fn vertical_reach(&self) -> Option<usize> {
-        match self.spec.kind {
-            Kind::Stage(node) => compute::vertical_reach(&node.type_name),
-            Kind::NovelView | Kind::PackedStereo => None,
-        }
+        effect_vertical_reach(self.spec)
     }
 
     fn regions_of_interest(&self, in_args: Props, out_args: Props) -> Result<()> {
@@ -508,10 +542,7 @@ impl Call<'_> {
             return Err(Failure::new(kOfxStatErrValue, format!("empty render window {x1},{y1}–{x2},{y2}")));
         }
         let scale = in_args.doubles::<2>(kOfxImageEffectPropRenderScale).unwrap_or([1.0, 1.0]);
-        let view = in_args
-            .int(kFnOfxImageEffectPropView, 0)
-            .or_else(|_| in_args.int(kOfxImageEffectPropRenderView, 0))
-            .ok();
+        let view = Self::view(&in_args);
         let settings = self.settings(time)?;
         let output_clip = self.effect.clip(kOfxImageEffectOutputClipName)?;
         let (region, value) = match self.spec.kind {
@@ -541,7 +572,7 @@ impl Call<'_> {
         let (left, right) = self.stereo_pair(time)?;
         let region = left.bounds;
         let left_image = pixels::read_image(&left, region);
-        if view == Some(0) {
+        if view == Some(0) && self.pair_from_one_clip() {
             return Ok((region, Value::Image(Arc::new(left_image))));
         }
         let right_image = pixels::read_image(&right, region);
@@ -700,5 +731,16 @@ fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -
         PortType::Scalar => Value::Scalar(f64::from(
             pixels::read_plane(image, region, 1.0).data().first().copied().unwrap_or(0.0),
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn tidy_shows_f32_values_as_their_shortest_decimal() {
+        assert_eq!(super::tidy(f64::from(0.05f32)), 0.05);
+        assert_eq!(super::tidy(f64::from(0.3f32)), 0.3);
+        assert_eq!(super::tidy(0.1), 0.1, "an f64 that is not an f32 stays");
+        assert_eq!(0.05f64 as f32, 0.05f32, "the core still gets the same f32");
     }
 }
