@@ -10,6 +10,7 @@ mod graph;
 mod io_errors;
 mod matcher;
 mod numerics;
+mod ofx_host;
 mod ofx_plugin;
 mod quality;
 mod support;

@@ -9,6 +9,7 @@ mod demo;
 mod eval;
 mod nodes;
 mod ofx;
+mod ofx_list;
 mod report;
 mod run;
 mod stage;
@@ -37,11 +38,11 @@ enum Command {
     Stage(stage::StageArgs),
     /// Measure the pipeline against real captured views (PSNR/SSIM tables).
     Eval(eval::EvalArgs),
-    /// OpenFX plugin packaging.
-    #[command(subcommand)]
-    Ofx(ofx::OfxCommand),
     /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
     Report(report::ReportArgs),
+    /// OpenFX: build the plugin bundle, list installed plugins as graph nodes.
+    #[command(subcommand)]
+    Ofx(ofx::OfxCommand),
 }
 
 /// A mistake on the command line (exit code 2), as opposed to a failure while working.
@@ -65,7 +66,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Nodes(args) => nodes::main(args),
         Command::Stage(args) => stage::main(args),
         Command::Eval(args) => eval::run(args),
-        Command::Ofx(command) => ofx::run(command),
         Command::Report(args) => report::run(args),
+        Command::Ofx(command) => ofx::run(command),
     }
 }

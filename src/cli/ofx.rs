@@ -24,6 +24,8 @@ const BUNDLE_NAME: &str = "Interaxial";
 pub enum OfxCommand {
     /// Build (or take) the plugin library and lay out `Interaxial.ofx.bundle` in a folder.
     Bundle(BundleArgs),
+    /// List the OpenFX plugins found (OFX_PLUGIN_PATH, then /usr/OFX/Plugins) as graph nodes.
+    List(super::ofx_list::ListArgs),
 }
 
 /// Arguments of `interaxial ofx bundle`.
@@ -40,6 +42,7 @@ pub struct BundleArgs {
 /// Runs `interaxial ofx …`.
 pub fn run(command: OfxCommand) -> anyhow::Result<ExitCode> {
     match command {
+        OfxCommand::List(args) => super::ofx_list::list(args),
         OfxCommand::Bundle(args) => {
             let library = match args.library {
                 Some(path) => path,
