@@ -1,4 +1,4 @@
-//! Frame ranges (`1-100`, `1-100x2`, `-10--1`, `1,5,10-20`) and file patterns with the
+//! Frame ranges (`1-100`, `1-100x2` or `1-100:2`, `-10--1`, `1,5,10-20`) and file patterns with the
 //! compositing conventions: `####` (one `#` per digit), `%04d` / `%d` for the frame number,
 //! `%V` for the view name (`left`, `right`) and `%v` for its initial (`l`, `r`).
 //!
@@ -15,7 +15,8 @@ pub struct FrameRange {
 }
 
 impl FrameRange {
-    /// Parses `1-100`, `1-100x2`, `-10--1`, `1001` and comma lists of those.
+    /// Parses `1-100`, `1-100x2` (or `1-100:2`, the Open Job Description spelling), `-10--1`,
+    /// `1001` and comma lists of those.
     pub fn parse(text: &str) -> Result<Self, String> {
         let mut frames = Vec::new();
         for item in text.split(',').map(str::trim) {
@@ -38,6 +39,30 @@ impl FrameRange {
     pub fn frames(&self) -> &[i64] {
         &self.frames
     }
+
+    /// The frames of this range that `keep` accepts, in the same order (possibly none).
+    pub fn filtered(&self, keep: impl Fn(i64) -> bool) -> Self {
+        let frames: Vec<i64> = self.frames.iter().copied().filter(|&frame| keep(frame)).collect();
+        let text = compact(&frames);
+        Self { frames, text }
+    }
+}
+
+/// `frames` as a short range text: runs of consecutive frames become `a-b` (`1-4,7,9-10`).
+pub fn compact(frames: &[i64]) -> String {
+    let mut items = Vec::new();
+    let mut index = 0;
+    while index < frames.len() {
+        let first = frames[index];
+        let mut last = first;
+        while index + 1 < frames.len() && frames[index + 1] == last + 1 {
+            index += 1;
+            last = frames[index];
+        }
+        items.push(if first == last { first.to_string() } else { format!("{first}-{last}") });
+        index += 1;
+    }
+    items.join(",")
 }
 
 impl fmt::Display for FrameRange {
@@ -51,7 +76,7 @@ impl fmt::Display for FrameRange {
 const MAX_FRAMES: i64 = 1_000_000;
 
 fn parse_item(item: &str) -> Result<Vec<i64>, String> {
-    let (span, step) = match item.split_once(['x', 'X']) {
+    let (span, step) = match item.split_once(['x', 'X', ':']) {
         Some((span, step)) => {
             let step: i64 =
                 step.trim().parse().map_err(|_| format!("step `{step}` is not a whole number"))?;
@@ -213,6 +238,18 @@ mod tests {
         assert_eq!(FrameRange::parse("-2-1").unwrap().frames(), &[-2, -1, 0, 1]);
         assert_eq!(FrameRange::parse("7, 1-2,2").unwrap().frames(), &[7, 1, 2]);
         assert_eq!(FrameRange::parse("1001").unwrap().frames(), &[1001]);
+        assert_eq!(FrameRange::parse("1-10:3").unwrap().frames(), &[1, 4, 7, 10]);
+    }
+
+    #[test]
+    fn filtered_ranges_keep_order_and_read_back() {
+        let range = FrameRange::parse("1-6,9,-2--1").unwrap();
+        let odd = range.filtered(|frame| frame % 2 != 0);
+        assert_eq!(odd.frames(), &[1, 3, 5, 9, -1]);
+        let tail = range.filtered(|frame| !(0..4).contains(&frame));
+        assert_eq!(tail.to_string(), "4-6,9,-2--1");
+        assert_eq!(FrameRange::parse(&tail.to_string()).unwrap(), tail);
+        assert!(range.filtered(|_| false).frames().is_empty());
     }
 
     #[test]

@@ -4,7 +4,8 @@
 //! with defaults, ranges and docs) and [`registry`] the explicit list of built-in node types;
 //! both are usable from a `cdylib` (no global constructors, no I/O). With the default
 //! `runner` feature the crate also reads pipeline files ([`pipeline`]), plans which nodes a
-//! frame needs ([`plan`]) and runs frame sequences ([`run`]).
+//! frame needs ([`plan`]) and runs frame sequences ([`run`]), one render-farm chunk at a time
+//! if need be ([`farm`]).
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -15,6 +16,8 @@ pub mod registry;
 pub mod builder;
 #[cfg(feature = "runner")]
 pub mod error;
+#[cfg(feature = "runner")]
+pub mod farm;
 #[cfg(feature = "runner")]
 pub mod frames;
 #[cfg(feature = "runner")]

@@ -231,6 +231,13 @@ pub trait NodeKind: Send + Sync + fmt::Debug {
         None
     }
 
+    /// The files the node writes on `frame` (resolved against `base_dir`), so a re-run can
+    /// tell a finished frame (`--skip-existing`) and clear what a killed run left staged.
+    fn output_files(&self, params: &Params, frame: Option<i64>, base_dir: &Path) -> Vec<PathBuf> {
+        let _ = (params, frame, base_dir);
+        Vec::new()
+    }
+
     /// Runs on one frame: reads inputs from `context`, sets its demanded outputs.
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError>;
 }

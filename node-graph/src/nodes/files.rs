@@ -183,6 +183,30 @@ fn staged_name(target: &Path) -> PathBuf {
     target.with_file_name(format!(".{name}.partial-{}.{ext}", std::process::id()))
 }
 
+/// Files a killed run left staged for `target` (see [`staged_name`]), from any process.
+pub fn staged_leftovers(target: &Path) -> Vec<PathBuf> {
+    let (Some(name), Some(folder)) = (target.file_name().and_then(|name| name.to_str()), target.parent())
+    else {
+        return Vec::new();
+    };
+    let folder = if folder.as_os_str().is_empty() { Path::new(".") } else { folder };
+    let prefix = format!(".{name}.partial-");
+    let suffix = format!(".{}", extension(target));
+    let Ok(entries) = std::fs::read_dir(folder) else { return Vec::new() };
+    entries
+        .filter_map(|entry| entry.ok())
+        .filter(|entry| {
+            let file_name = entry.file_name();
+            let Some(file_name) = file_name.to_str() else { return false };
+            file_name
+                .strip_prefix(&prefix)
+                .and_then(|rest| rest.strip_suffix(&suffix))
+                .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+        })
+        .map(|entry| folder.join(entry.file_name()))
+        .collect()
+}
+
 /// The EXR channel a map is written to, by its type.
 fn map_channel(value: &Value) -> &'static str {
     match value {
@@ -249,6 +273,10 @@ impl NodeKind for Write {
     fn describe(&self, params: &Params, frame: Option<i64>, base_dir: &Path) -> Option<String> {
         let pattern = pattern(params).ok()?;
         Some(format!("writes {}", base_dir.join(pattern.render(frame, None)).display()))
+    }
+
+    fn output_files(&self, params: &Params, frame: Option<i64>, base_dir: &Path) -> Vec<PathBuf> {
+        pattern(params).map(|pattern| vec![base_dir.join(pattern.render(frame, None))]).unwrap_or_default()
     }
 
     fn check(&self, connected: &[&str], params: &Params) -> Result<(), String> {
