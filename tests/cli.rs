@@ -1,4 +1,4 @@
-//! The `interaxial` command: exit codes (0 success, 2 usage, 1 failure), messages naming the
+//! The `interaxial` command: exit codes (0 success, 2 usage or pipeline error, 1 failure), messages naming the
 //! file at fault, and the subcommands that share the pipeline runner.
 
 use std::path::{Path, PathBuf};
@@ -70,18 +70,18 @@ fn nodes_documents_every_declared_type() {
 }
 
 #[test]
-fn a_bad_pipeline_exits_1_with_file_line_and_column() {
+fn a_bad_pipeline_exits_2_with_file_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("bad.toml"), "[nodes.a]\ntype = \"scene\"\nwidth = -5\n").unwrap();
     let output = interaxial(&["run", "bad.toml"], dir.path());
-    assert_eq!(output.status.code(), Some(1));
+    assert_eq!(output.status.code(), Some(2));
     assert!(
         stderr(&output).contains("bad.toml:3:9: node `a`: parameter `width` = -5 is out of range"),
         "{}",
         stderr(&output)
     );
     let missing = interaxial(&["run", "missing.toml"], dir.path());
-    assert_eq!(missing.status.code(), Some(1));
+    assert_eq!(missing.status.code(), Some(2));
     assert!(stderr(&missing).contains("missing.toml"), "{}", stderr(&missing));
 }
 

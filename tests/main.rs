@@ -6,6 +6,7 @@
 mod cli;
 mod core_stages;
 mod exr_compositing;
+mod farm;
 mod graph;
 mod io_errors;
 mod matcher;

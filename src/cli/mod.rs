@@ -10,6 +10,7 @@ mod eval;
 mod nodes;
 mod report;
 mod run;
+mod run_farm;
 mod stage;
 mod synth;
 

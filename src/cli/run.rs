@@ -11,11 +11,12 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use interaxial_graph::error::{GraphError, Origin};
 use interaxial_graph::node::Catalog;
-use interaxial_graph::pipeline::{self, Graph, LoadError, LoadOptions, Override};
+use interaxial_graph::pipeline::{self, Graph, LoadOptions, Override};
 use interaxial_graph::plan::{self, Plan};
 use interaxial_graph::run::{self, FrameReport, Progress, RunOptions, RunOutcome};
 
 use super::UsageError;
+use super::run_farm::{self, FarmArgs, TaskReport, report_json};
 
 /// Arguments of `interaxial run`.
 #[derive(Debug, Args)]
@@ -38,30 +39,33 @@ pub struct RunArgs {
     /// Write the run report (per-node timings, compare results, failures) as JSON.
     #[arg(long, value_name = "REPORT.json")]
     report: Option<PathBuf>,
-    /// Worker threads (0 = one per core); replaces the file's `threads`.
+    /// Worker threads; replaces the file's `threads`. 0 = automatic: RAYON_NUM_THREADS, else
+    /// CUE_THREADS (a farm's booking), else one per core.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
     /// Record a failing frame in the report and go on with the others.
     #[arg(long)]
     keep_going: bool,
+    #[command(flatten)]
+    farm: FarmArgs,
 }
 
 pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
     let overrides = parse_overrides(&args.set)?;
     let catalog = Catalog::builtin();
     let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: args.frames.as_deref() };
-    let graph = match pipeline::load(&args.graph, options) {
-        Ok(graph) => graph,
-        Err(LoadError::Graph(err)) => return Err(graph_error(err)),
-        Err(err) => return Err(err.into()),
-    };
+    // A pipeline that cannot be read or checked is a usage error (2), like a bad option: a farm
+    // retries a task that exits 1 (a failed frame), never one that exits 2.
+    let mut graph = pipeline::load(&args.graph, options).map_err(|err| UsageError(err.to_string()))?;
+    let task = run_farm::prepare(&mut graph, &args.farm, args.threads, &args.outputs)?;
     let job = Job {
         requested: args.outputs,
         with_sinks: false,
         explain: args.explain,
         report: args.report,
-        run: RunOptions { threads: args.threads, keep_going: args.keep_going },
+        run: RunOptions { threads: Some(task.threads), keep_going: args.keep_going },
         quiet: false,
+        task: Some(task.report),
     };
     let Some(outcome) = execute(&graph, &job)? else { return Ok(ExitCode::SUCCESS) };
     finish(&outcome)
@@ -96,6 +100,8 @@ pub struct Job {
     pub run: RunOptions,
     /// No progress output.
     pub quiet: bool,
+    /// A farm task's chunk and skipped frames, for the report.
+    pub task: Option<TaskReport>,
 }
 
 /// Plans and runs (or explains) `graph`. `None` when it only explained.
@@ -110,7 +116,7 @@ pub fn execute(graph: &Graph, job: &Job) -> anyhow::Result<Option<RunOutcome>> {
     let outcome = run::run(graph, &plan, &job.run, &progress)?;
     progress.finish();
     if let Some(path) = &job.report {
-        let json = serde_json::to_string_pretty(&outcome.report).context("encoding the run report")?;
+        let json = report_json(&outcome.report, job.task.as_ref()).context("encoding the run report")?;
         write_atomically(path, json.as_bytes())?;
     }
     Ok(Some(outcome))
@@ -140,8 +146,12 @@ pub fn finish(outcome: &RunOutcome) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it into place.
+/// Writes `bytes` to a temporary file beside `path` (creating its folder), then renames it
+/// into place.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    if let Some(folder) = path.parent().filter(|folder| !folder.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder).map_err(|err| anyhow::anyhow!("{}: {err}", folder.display()))?;
+    }
     let name = path.file_name().and_then(|name| name.to_str()).unwrap_or("report");
     let staged = path.with_file_name(format!(".{name}.partial-{}", std::process::id()));
     let result = std::fs::write(&staged, bytes).and_then(|()| std::fs::rename(&staged, path));
