@@ -1,5 +1,6 @@
-//! The subcommands, one module each. Exit codes: 0 success, 2 usage error, 1 any other
-//! failure (a bad pipeline file, an unreadable input, a failed frame).
+//! The subcommands, one module each. Exit codes: 0 success, 2 usage error (a bad option, or a
+//! pipeline file that cannot be read or checked), 1 any other failure (an unreadable input, a
+//! failed frame).
 
 use std::process::ExitCode;
 
