@@ -5,7 +5,8 @@
 //! both are usable from a `cdylib` (no global constructors, no I/O). With the default
 //! `runner` feature the crate also reads pipeline files ([`pipeline`]), plans which nodes a
 //! frame needs ([`plan`]) and runs frame sequences ([`run`]), one render-farm chunk at a time
-//! if need be ([`farm`]).
+//! if need be ([`farm`]). Node types discovered at run time (OpenFX plug-ins) join the built-in
+//! ones in a [`node::Catalog`], with owned declarations.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 

@@ -262,6 +262,10 @@ impl NodeKind for Write {
         &registry::WRITE
     }
 
+    fn writes_files(&self) -> bool {
+        true
+    }
+
     fn is_sink(&self) -> bool {
         true
     }
