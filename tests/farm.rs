@@ -234,6 +234,9 @@ fn a_task_killed_mid_frame_leaves_no_partial_file_and_its_rerun_finishes_the_chu
     // A kill while a file was being staged leaves a hidden temporary beside its target.
     let stale = out.join(".right.0003.exr.partial-4000000.exr");
     std::fs::write(&stale, b"half a file").unwrap();
+    let explain = run(dir.path(), &["run", "shot.toml", "--chunk", "1-3", "--explain"]);
+    assert_eq!(explain.status.code(), Some(0), "{}", stderr(&explain));
+    assert!(stale.exists(), "--explain only explains: it removes nothing");
 
     let rerun = run(dir.path(), &args);
     assert_eq!(rerun.status.code(), Some(0), "{}", stderr(&rerun));

@@ -57,7 +57,7 @@ pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
     // A pipeline that cannot be read or checked is a usage error (2), like a bad option: a farm
     // retries a task that exits 1 (a failed frame), never one that exits 2.
     let mut graph = pipeline::load(&args.graph, options).map_err(|err| UsageError(err.to_string()))?;
-    let task = run_farm::prepare(&mut graph, &args.farm, args.threads, &args.outputs)?;
+    let task = run_farm::prepare(&mut graph, &args.farm, args.threads, &args.outputs, args.explain)?;
     let job = Job {
         requested: args.outputs,
         with_sinks: false,

@@ -50,13 +50,14 @@ pub struct Task {
 }
 
 /// Narrows `graph.frames` to the task's frames (the chunk, less the finished frames), clears
-/// what killed runs left staged for them, and picks the thread count. `requested` are the
-/// `--output` ports (the plan decides which files a frame writes).
+/// what killed runs left staged for them (unless it only `explains`), and picks the thread
+/// count. `requested` are the `--output` ports (the plan decides which files a frame writes).
 pub fn prepare(
     graph: &mut Graph,
     args: &FarmArgs,
     threads: Option<usize>,
     requested: &[String],
+    explain: bool,
 ) -> anyhow::Result<Task> {
     let (threads, threads_from) =
         farm::resolve_threads(threads, graph.threads, |name| std::env::var(name).ok()).map_err(UsageError)?;
@@ -71,7 +72,7 @@ pub fn prepare(
         Some(range) => range.frames().iter().copied().map(Some).collect(),
         None => vec![None],
     };
-    let leftovers = farm::remove_leftovers(graph, &plan, &frames);
+    let leftovers = if explain { Vec::new() } else { farm::remove_leftovers(graph, &plan, &frames) };
     let skipped: Vec<Option<i64>> = if args.skip_existing {
         if farm::frame_outputs(graph, &plan, frames[0]).is_empty() {
             eprintln!("--skip-existing: this run writes no file, so every frame runs");
