@@ -1,5 +1,6 @@
-//! The subcommands, one module each. Exit codes: 0 success, 2 usage error, 1 any other
-//! failure (a bad pipeline file, an unreadable input, a failed frame).
+//! The subcommands, one module each. Exit codes: 0 success, 2 usage error (a bad option, or a
+//! pipeline file that cannot be read or checked), 1 any other failure (an unreadable input, a
+//! failed frame).
 
 use std::process::ExitCode;
 
@@ -12,6 +13,7 @@ mod ofx;
 mod ofx_list;
 mod report;
 mod run;
+mod run_farm;
 mod stage;
 mod synth;
 
