@@ -278,3 +278,94 @@ fn report_rejects_a_bad_size_as_a_usage_error() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("WIDTHxHEIGHT"));
     assert!(!dir.path().join("r").exists(), "nothing written on a usage error");
 }
+
+/// A 64×48 synthetic frame as files in `dir`: PNG views, PFM disparities, the PNG view at 0.5.
+fn frame_files(dir: &std::path::Path) -> [std::path::PathBuf; 5] {
+    let scene = SyntheticScene::new(64, 48).unwrap();
+    let files = ["l.png", "r.png", "dl.pfm", "dr.pfm", "gt.png"].map(|name| dir.join(name));
+    let options = interaxial_io::WriteOptions::default();
+    interaxial_io::write_image(&files[0], &scene.left(), &options).unwrap();
+    interaxial_io::write_image(&files[1], &scene.right(), &options).unwrap();
+    let map = |plane: Plane| Image::from_planes(vec![plane]).unwrap();
+    interaxial_io::write_pfm(&files[2], &map(scene.disparity_left())).unwrap();
+    interaxial_io::write_pfm(&files[3], &map(scene.disparity_right())).unwrap();
+    interaxial_io::write_image(&files[4], &scene.view(0.5).unwrap(), &options).unwrap();
+    files
+}
+
+fn report_on(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_interaxial"))
+        .args(["report", "--repeats", "1", "--out", "report"])
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// `report.csv` of `dir` as rows of fields, header checked.
+fn report_rows(dir: &std::path::Path) -> Vec<Vec<String>> {
+    let csv = std::fs::read_to_string(dir.join("report/report.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("scheme,knob,time_ms,max_abs_err,rms_err,psnr,ssim"));
+    lines.map(|line| line.split(',').map(str::to_owned).collect()).collect()
+}
+
+#[test]
+fn report_runs_on_a_given_frame_scored_against_its_ground_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    frame_files(dir.path());
+    let frame = ["--left", "l.png", "--right", "r.png", "--disp-left", "dl.pfm", "--disp-right", "dr.pfm"];
+    let output = report_on(dir.path(), &[&frame[..], &["--gt", "gt.png"]].concat());
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("frame l.png"));
+    let rows = report_rows(dir.path());
+    for scheme in ["paper", "stable", "exact"] {
+        let sweep: Vec<&Vec<String>> = rows.iter().filter(|row| row[0] == scheme).collect();
+        assert!(sweep.len() >= 5, "{scheme} sweep {rows:?}");
+        assert!(sweep.iter().all(|row| row[3].parse::<f64>().is_ok()), "{scheme} errors {rows:?}");
+    }
+    let pipeline: Vec<&Vec<String>> = rows.iter().filter(|row| row[0].starts_with("pipeline:")).collect();
+    for scheme in ["none", "paper", "stable", "exact"] {
+        assert!(pipeline.iter().any(|row| row[0] == format!("pipeline:{scheme}")), "{rows:?}");
+    }
+    assert_eq!(pipeline.len(), 7, "{rows:?}");
+    assert!(!rows.iter().any(|row| row[0].starts_with("matched:")), "no matcher rows with given maps");
+    for row in &pipeline {
+        let psnr: f64 = row[5].parse().unwrap_or_else(|_| panic!("PSNR of {row:?}"));
+        let ssim: f64 = row[6].parse().unwrap_or_else(|_| panic!("SSIM of {row:?}"));
+        assert!(psnr > 20.0 && (0.5..=1.0).contains(&ssim), "{row:?}");
+    }
+
+    // Matched disparities and no ground truth: `matched:` rows with empty metrics.
+    let output =
+        report_on(dir.path(), &["--left", "l.png", "--right", "r.png", "--match", "--max-disp", "16"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let rows = report_rows(dir.path());
+    let matched: Vec<&Vec<String>> = rows.iter().filter(|row| row[0].starts_with("matched:")).collect();
+    assert_eq!(matched.len(), 7, "{rows:?}");
+    assert!(matched.iter().all(|row| row[5].is_empty() && row[6].is_empty()), "{rows:?}");
+}
+
+#[test]
+fn report_names_the_bad_input_of_a_given_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    frame_files(dir.path());
+    let small = SyntheticScene::new(32, 24).unwrap();
+    let options = interaxial_io::WriteOptions::default();
+    interaxial_io::write_image(&dir.path().join("small.png"), &small.left(), &options).unwrap();
+    let given = ["--left", "l.png", "--disp-left", "dl.pfm", "--disp-right", "dr.pfm"];
+    for (args, named) in [
+        (vec!["--right", "missing.png"], "missing.png"),
+        (vec!["--right", "small.png"], "small.png"),
+        (vec!["--right", "r.png", "--gt", "small.png"], "small.png"),
+    ] {
+        let output = report_on(dir.path(), &[&given[..], &args].concat());
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains(named), "{args:?}: {stderr}");
+        assert!(!dir.path().join("report").exists(), "{args:?}: nothing written");
+    }
+    let output =
+        report_on(dir.path(), &["--size", "64x48", "--left", "l.png", "--right", "r.png", "--match"]);
+    assert_eq!(output.status.code(), Some(2), "{}", String::from_utf8_lossy(&output.stderr));
+}

@@ -4,6 +4,9 @@
 //! diffusion settings with the scene's exact disparities (`pipeline:*`) and the block
 //! matcher's (`matched:*`), scored by PSNR/SSIM against the exact view; the growth of the
 //! stiff checkerboard per scheme. Writes `report.csv`, `stiff.csv` and `error_vs_time.svg`.
+//!
+//! With `--left/--right` (and `--disp-left/--disp-right` or `--match`, as for `synth`) the
+//! sweep and the pipeline rows run on that frame instead, scored against `--gt` when given.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -21,13 +24,33 @@ use interaxial_core::metrics::{psnr, ssim};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
+use interaxial_graph::builder::PipelineText;
+use interaxial_graph::node::Catalog;
+use interaxial_graph::pipeline::{self, LoadOptions};
+use interaxial_graph::value::Value;
+
+use super::UsageError;
+use super::run::{Job, execute, graph_error};
+use super::synth::FrameArgs;
 
 /// Arguments of `interaxial report`.
 #[derive(Debug, clap::Args)]
+#[command(override_usage = "interaxial report [--size WxH] [--out DIR] [--repeats N]\n       \
+    interaxial report --left L --right R (--disp-left DL --disp-right DR [--disp-scale S] | \
+    --match [--max-disp N]) [--alpha A] [--gt GT] [--out DIR] [--repeats N]")]
 pub struct ReportArgs {
-    /// Frame size of the synthetic scene, WIDTHxHEIGHT.
-    #[arg(long, default_value = "1920x1080", value_parser = parse_size)]
+    /// Frame size of the synthetic scene, WIDTHxHEIGHT (not with --left: a given frame has its own).
+    #[arg(long, default_value = "1920x1080", value_parser = parse_size, conflicts_with = "left")]
     size: (usize, usize),
+    /// Run on this stereo frame instead of the synthetic scene.
+    #[command(flatten)]
+    frame: Option<FrameArgs<false>>,
+    /// Position of the synthesized view: 0 = left camera, 1 = right camera.
+    #[arg(long, value_name = "A", default_value_t = 0.5, allow_hyphen_values = true)]
+    alpha: f64,
+    /// Ground-truth view at --alpha of the given frame: the pipeline rows get PSNR and SSIM.
+    #[arg(long, value_name = "GT", requires = "left")]
+    gt: Option<PathBuf>,
     /// Folder for report.csv, stiff.csv and error_vs_time.svg.
     #[arg(long, default_value = "interaxial-report")]
     out: PathBuf,
@@ -70,12 +93,20 @@ struct Row {
 
 /// Runs the report.
 pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
-    let (width, height) = args.size;
-    let stereo = stereo_scene(width, height)?;
+    BackwardMapParams::ALPHA.check(args.alpha).map_err(|err| UsageError(format!("--alpha: {err}")))?;
+    let alpha = args.alpha as f32;
+    let (stereo, name) = match &args.frame {
+        None => {
+            let (width, height) = args.size;
+            (stereo_scene(width, height, alpha)?, format!("synthetic scene {width}x{height}"))
+        }
+        Some(frame) => (read_frame(frame, args.gt.as_deref(), alpha)?, frame_name(frame)),
+    };
+    let (width, height) = stereo.left.size();
     // The paper's detection fills its 5% quota on any scene: the most work for the diffusion.
     let paper_detection = ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };
     let (image, conductance) = synthesize_with(&stereo, &paper_detection)?;
-    let source = format!("synthetic scene {width}x{height}, alpha {ALPHA}, paper detection");
+    let source = format!("{name}, alpha {alpha}, paper detection");
     let set = ActiveSet::new(&conductance).context("conductance map")?;
     let nonzero = conductance.data().iter().filter(|&&c| c > 0.0).count();
     println!(
@@ -89,8 +120,16 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     );
     let input = Input { image, conductance, set };
     let mut rows = diffusion_rows(&input, args.repeats);
-    rows.extend(pipeline_rows("pipeline", &stereo, args.repeats)?);
-    rows.extend(pipeline_rows("matched", &stereo.matched()?, args.repeats)?);
+    match &args.frame {
+        None => {
+            rows.extend(pipeline_rows("pipeline", &stereo, args.repeats)?);
+            rows.extend(pipeline_rows("matched", &stereo.matched()?, args.repeats)?);
+        }
+        Some(frame) => {
+            let prefix = if frame.match_disparities { "matched" } else { "pipeline" };
+            rows.extend(pipeline_rows(prefix, &stereo, args.repeats)?);
+        }
+    }
     let stiff = stiff_rows()?;
 
     print_table(&rows);
@@ -104,13 +143,15 @@ pub fn run(args: ReportArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The synthetic scene's stereo pair, its exact disparities and the exact view at alpha.
+/// A stereo pair, its disparities, the position of the new view and, when known, the exact
+/// view there.
 struct Stereo {
     left: Image,
     right: Image,
     disparity_left: Plane,
     disparity_right: Plane,
-    truth: Image,
+    alpha: f32,
+    truth: Option<Image>,
     disparity_max: f32,
 }
 
@@ -125,25 +166,105 @@ impl Stereo {
             right: self.right.clone(),
             disparity_left: pair.left,
             disparity_right: pair.right,
+            alpha: self.alpha,
             truth: self.truth.clone(),
             disparity_max: self.disparity_max,
         })
     }
 }
 
-/// The position of the synthesized view.
-const ALPHA: f32 = 0.5;
-
-fn stereo_scene(width: usize, height: usize) -> anyhow::Result<Stereo> {
+fn stereo_scene(width: usize, height: usize, alpha: f32) -> anyhow::Result<Stereo> {
     let scene = SyntheticScene::new(width, height).context("synthetic scene")?;
     Ok(Stereo {
         left: scene.left(),
         right: scene.right(),
         disparity_left: scene.disparity_left(),
         disparity_right: scene.disparity_right(),
-        truth: scene.view(ALPHA)?,
+        alpha,
+        truth: Some(scene.view(alpha)?),
         disparity_max: scene.disparity_max(),
     })
+}
+
+/// How the plot names a given frame: its left view's file name.
+fn frame_name(frame: &FrameArgs<false>) -> String {
+    let name = frame.left.file_name().unwrap_or(frame.left.as_os_str());
+    format!("frame {}", name.to_string_lossy())
+}
+
+/// Reads a given frame (and `gt`) through the same `read`/`match` nodes as `synth`, then
+/// checks that everything shares the left view's pixel grid, naming the file that does not.
+fn read_frame(frame: &FrameArgs<false>, gt: Option<&Path>, alpha: f32) -> anyhow::Result<Stereo> {
+    let mut text = PipelineText::new();
+    let ports = frame.add_inputs(&mut text);
+    let mut requested = vec![ports.left, ports.right, ports.disparity_left, ports.disparity_right];
+    if let Some(gt) = gt {
+        text.node("read_gt", "read").text("path", &gt.display().to_string());
+        requested.push("read_gt.image");
+    }
+    let catalog = Catalog::builtin();
+    let options = LoadOptions { catalog: &catalog, overrides: &[], frames: None };
+    let cwd = std::env::current_dir()?;
+    let graph = pipeline::parse(text.as_str(), "interaxial report", &cwd, options).map_err(graph_error)?;
+    let job = Job {
+        requested: requested.iter().map(|&port| port.to_owned()).collect(),
+        quiet: true,
+        ..Job::default()
+    };
+    let Some(outcome) = execute(&graph, &job)? else { anyhow::bail!("reading the frame did not run") };
+    if let Some(failure) = &outcome.first_error {
+        anyhow::bail!("{failure}");
+    }
+    let output =
+        |port: &str| outcome.outputs.get(port).with_context(|| format!("reading the frame gave no `{port}`"));
+    let image = |port: &str| match output(port)? {
+        Value::Image(image) => Ok(Image::clone(image)),
+        _ => anyhow::bail!("`{port}` is not an image"),
+    };
+    let map = |port: &str| match output(port)? {
+        Value::Disparity(map) => Ok(Plane::clone(map)),
+        _ => anyhow::bail!("`{port}` is not a disparity map"),
+    };
+    let stereo = Stereo {
+        left: image(ports.left)?,
+        right: image(ports.right)?,
+        disparity_left: map(ports.disparity_left)?,
+        disparity_right: map(ports.disparity_right)?,
+        alpha,
+        truth: gt.map(|_| image("read_gt.image")).transpose()?,
+        disparity_max: 0.0,
+    };
+    check_frame(frame, gt, &stereo)?;
+    Ok(stereo)
+}
+
+/// Every input on the left view's grid, the views and `gt` with its channel count.
+fn check_frame(frame: &FrameArgs<false>, gt: Option<&Path>, stereo: &Stereo) -> anyhow::Result<()> {
+    use interaxial_io::check_size;
+    let grid = stereo.left.size();
+    let channels = stereo.left.channels();
+    let same_channels = |path: &Path, what: &str, image: &Image| {
+        if image.channels() == channels {
+            return Ok(());
+        }
+        Err(anyhow::anyhow!(
+            "{}: the {what} has {} channels, the left view {} has {channels}",
+            path.display(),
+            image.channels(),
+            frame.left.display()
+        ))
+    };
+    check_size(&frame.right, "right view", stereo.right.size(), grid)?;
+    same_channels(&frame.right, "right view", &stereo.right)?;
+    if let (Some(left), Some(right)) = (&frame.disp_left, &frame.disp_right) {
+        check_size(left, "left disparity", stereo.disparity_left.size(), grid)?;
+        check_size(right, "right disparity", stereo.disparity_right.size(), grid)?;
+    }
+    if let (Some(path), Some(truth)) = (gt, &stereo.truth) {
+        check_size(path, "ground-truth view", truth.size(), grid)?;
+        same_channels(path, "ground-truth view", truth)?;
+    }
+    Ok(())
 }
 
 /// Stages 1–3 with the default detection: the synthesized view and its artifact map.
@@ -153,7 +274,7 @@ fn synthesize_with_artifacts(stereo: &Stereo) -> anyhow::Result<(Image, Plane)> 
 
 /// Stages 1–3 with `params`.
 fn synthesize_with(stereo: &Stereo, detection: &ConfidenceParams) -> anyhow::Result<(Image, Plane)> {
-    let params = BackwardMapParams { alpha: ALPHA, ..BackwardMapParams::DEFAULT };
+    let params = BackwardMapParams { alpha: stereo.alpha, ..BackwardMapParams::DEFAULT };
     let maps = backward_maps(&stereo.disparity_left, &stereo.disparity_right, &params)?;
     let view = synthesize(&stereo.left, &stereo.right, &maps)?;
     let map = confidence(&view.image, &stereo.left, &stereo.right, &maps, detection)?;
@@ -265,7 +386,7 @@ fn median(times: &mut [f64]) -> f64 {
     times[times.len() / 2]
 }
 
-/// The whole pipeline (stages 1–4) at a few settings, scored against the scene's exact view;
+/// The whole pipeline (stages 1–4) at a few settings, scored against the exact view if known;
 /// rows are named `{prefix}:{scheme}` (`none` = no diffusion).
 fn pipeline_rows(prefix: &str, stereo: &Stereo, repeats: u32) -> anyhow::Result<Vec<Row>> {
     let defaults = DiffusionParams::DEFAULT;
@@ -304,8 +425,8 @@ fn pipeline_rows(prefix: &str, stereo: &Stereo, repeats: u32) -> anyhow::Result<
             time_ms: median(&mut times),
             max_abs_err: None,
             rms_err: None,
-            psnr: Some(psnr(&stereo.truth, &image, 1.0)?),
-            ssim: Some(ssim(&stereo.truth, &image, 1.0)?),
+            psnr: stereo.truth.as_ref().map(|truth| psnr(truth, &image, 1.0)).transpose()?,
+            ssim: stereo.truth.as_ref().map(|truth| ssim(truth, &image, 1.0)).transpose()?,
             default: params.is_some_and(|p| p == defaults),
         });
     }

@@ -15,30 +15,84 @@ use serde::Serialize;
 
 use super::run::{Job, execute, finish, graph_error, parse_overrides, write_atomically};
 
+/// The stereo pair and where its disparities come from: `--left/--right` and either
+/// `--disp-left/--disp-right [--disp-scale]` or `--match [--max-disp]`. Shared by `synth`
+/// (`VIEWS_REQUIRED`) and `report` (flattened as an `Option`: a frame only when one is given;
+/// clap would otherwise demand its views even then).
+#[derive(Debug, Args)]
+#[group(requires_all = ["left", "right"])]
+#[command(group(clap::ArgGroup::new("disparities").args(["disp_left", "match_disparities"])))]
+pub struct FrameArgs<const VIEWS_REQUIRED: bool> {
+    /// Left view (EXR, PNG, JPEG, PNM or PFM).
+    #[arg(long, value_name = "L", required = VIEWS_REQUIRED, requires = "disparities")]
+    pub left: PathBuf,
+    /// Right view.
+    #[arg(long, value_name = "R", required = VIEWS_REQUIRED)]
+    pub right: PathBuf,
+    /// Left disparity map d_l (pixels; PNG values are divided by --disp-scale, 0 = unknown).
+    #[arg(long, value_name = "DL", requires = "disp_right")]
+    pub disp_left: Option<PathBuf>,
+    /// Right disparity map d_r.
+    #[arg(long, value_name = "DR", requires = "disp_left")]
+    pub disp_right: Option<PathBuf>,
+    /// Divisor of 8/16-bit disparity PNGs (Middlebury: 1 for full size, 4 for quarter size…).
+    #[arg(long, value_name = "S", requires = "disp_left")]
+    pub disp_scale: Option<f64>,
+    /// Compute the disparities with the block matcher instead of reading them.
+    #[arg(long = "match", conflicts_with_all = ["disp_left", "disp_right"])]
+    pub match_disparities: bool,
+    /// Largest disparity the matcher searches, pixels.
+    #[arg(long, value_name = "N", requires = "match_disparities")]
+    pub max_disp: Option<usize>,
+}
+
+/// The pipeline outputs (`node.port`) of the inputs [`FrameArgs::add_inputs`] declares.
+#[derive(Debug, Clone, Copy)]
+pub struct FramePorts {
+    /// The left view.
+    pub left: &'static str,
+    /// The right view.
+    pub right: &'static str,
+    /// d_l, read or matched.
+    pub disparity_left: &'static str,
+    /// d_r, read or matched.
+    pub disparity_right: &'static str,
+}
+
+impl<const VIEWS_REQUIRED: bool> FrameArgs<VIEWS_REQUIRED> {
+    /// Adds the nodes that read both views and read (or match) both disparity maps.
+    pub fn add_inputs(&self, text: &mut PipelineText) -> FramePorts {
+        text.node("read_left", "read").text("path", &path_text(&self.left));
+        text.node("read_right", "read").text("path", &path_text(&self.right));
+        let (disparity_left, disparity_right) = match (&self.disp_left, &self.disp_right) {
+            (Some(left), Some(right)) => {
+                for (name, path) in [("read_disparity_left", left), ("read_disparity_right", right)] {
+                    text.node(name, "read").text("path", &path_text(path));
+                    if let Some(scale) = self.disp_scale {
+                        text.number("disparity_scale", scale);
+                    }
+                }
+                ("read_disparity_left.disparity", "read_disparity_right.disparity")
+            }
+            _ => {
+                text.node("match", "match")
+                    .input("left", "read_left.image")
+                    .input("right", "read_right.image");
+                if let Some(max) = self.max_disp {
+                    text.integer("max_disparity", max as i64);
+                }
+                ("match.disparity_left", "match.disparity_right")
+            }
+        };
+        FramePorts { left: "read_left.image", right: "read_right.image", disparity_left, disparity_right }
+    }
+}
+
 /// Arguments of `interaxial synth`.
 #[derive(Debug, Args)]
 pub struct SynthArgs {
-    /// Left view (EXR, PNG, JPEG, PNM or PFM).
-    #[arg(long, value_name = "L")]
-    left: PathBuf,
-    /// Right view.
-    #[arg(long, value_name = "R")]
-    right: PathBuf,
-    /// Left disparity map d_l (pixels; PNG values are divided by --disp-scale, 0 = unknown).
-    #[arg(long, value_name = "DL", requires = "disp_right", required_unless_present = "match_disparities")]
-    disp_left: Option<PathBuf>,
-    /// Right disparity map d_r.
-    #[arg(long, value_name = "DR", requires = "disp_left")]
-    disp_right: Option<PathBuf>,
-    /// Divisor of 8/16-bit disparity PNGs (Middlebury: 1 for full size, 4 for quarter size…).
-    #[arg(long, value_name = "S", requires = "disp_left")]
-    disp_scale: Option<f64>,
-    /// Compute the disparities with the block matcher instead of reading them.
-    #[arg(long = "match", conflicts_with_all = ["disp_left", "disp_right"])]
-    match_disparities: bool,
-    /// Largest disparity the matcher searches, pixels.
-    #[arg(long, value_name = "N", requires = "match_disparities")]
-    max_disp: Option<usize>,
+    #[command(flatten)]
+    frame: FrameArgs<true>,
     /// Position of the new view: 0 = left camera, 1 = right camera.
     #[arg(long, value_name = "A", allow_hyphen_values = true)]
     alpha: f64,
@@ -96,38 +150,19 @@ fn path_text(path: &std::path::Path) -> String {
 /// The built-in pipeline of `synth`.
 fn pipeline_text(args: &SynthArgs) -> PipelineText {
     let mut text = PipelineText::new();
-    text.node("read_left", "read").text("path", &path_text(&args.left));
-    text.node("read_right", "read").text("path", &path_text(&args.right));
-    let (disparity_left, disparity_right) = match (&args.disp_left, &args.disp_right) {
-        (Some(left), Some(right)) => {
-            for (name, path) in [("read_disparity_left", left), ("read_disparity_right", right)] {
-                text.node(name, "read").text("path", &path_text(path));
-                if let Some(scale) = args.disp_scale {
-                    text.number("disparity_scale", scale);
-                }
-            }
-            ("read_disparity_left.disparity", "read_disparity_right.disparity")
-        }
-        _ => {
-            text.node("match", "match").input("left", "read_left.image").input("right", "read_right.image");
-            if let Some(max) = args.max_disp {
-                text.integer("max_disparity", max as i64);
-            }
-            ("match.disparity_left", "match.disparity_right")
-        }
-    };
+    let ports = args.frame.add_inputs(&mut text);
     text.node("backward_maps", "backward_maps")
-        .input("disparity_left", disparity_left)
-        .input("disparity_right", disparity_right)
+        .input("disparity_left", ports.disparity_left)
+        .input("disparity_right", ports.disparity_right)
         .number("alpha", args.alpha);
     text.node("synthesize", "synthesize")
-        .input("left", "read_left.image")
-        .input("right", "read_right.image")
+        .input("left", ports.left)
+        .input("right", ports.right)
         .input("maps", "backward_maps.maps");
     text.node("confidence", "confidence")
         .input("image", "synthesize.image")
-        .input("left", "read_left.image")
-        .input("right", "read_right.image")
+        .input("left", ports.left)
+        .input("right", ports.right)
         .input("maps", "backward_maps.maps");
     text.node("diffuse", "diffuse")
         .input("image", "synthesize.image")
