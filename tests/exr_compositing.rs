@@ -295,7 +295,7 @@ fn stereo_files_written_in_both_layouts_read_back_the_same() {
 
 /// Runs a Python script with the official OpenEXR bindings; a missing module is a failure
 /// with the command that installs it (CI installs it in `.ci/run`).
-fn python_openexr(script: &str, file: &Path) -> String {
+pub(crate) fn python_openexr(script: &str, file: &Path) -> String {
     let output = Command::new("python3")
         .arg("-c")
         .arg(script)
@@ -313,7 +313,7 @@ fn python_openexr(script: &str, file: &Path) -> String {
 
 /// Prints, for each part: its view (or `-`), the `multiView` list, then per channel its name,
 /// dtype and the sum and first value of its pixels.
-const DESCRIBE_WITH_OPENEXR: &str = r#"
+pub(crate) const DESCRIBE_WITH_OPENEXR: &str = r#"
 import sys, OpenEXR
 f = OpenEXR.File(sys.argv[1], separate_channels=True)
 for part in f.parts:

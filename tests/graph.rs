@@ -608,6 +608,33 @@ fn given_disparities_on_the_beachball_stereo_exr() {
 }
 
 #[test]
+fn example_stereo_exr_sequence_writes_the_new_view_into_each_plate() {
+    // The Beachball frames are a Nuke stereo EXR sequence; one frame keeps the test short.
+    let beachball = crate::support::shared_data().join("openexr/Beachball");
+    let plates = beachball.display().to_string().replace('\\', "/");
+    let text = example("stereo_exr_sequence.toml")
+        .replace("plates/shot010.####.exr", &format!("{plates}/singlepart.####.exr"))
+        .replace("plates/shot010.%04d.exr", &format!("{plates}/singlepart.%04d.exr"));
+    let dir = tempfile::tempdir().unwrap();
+    let graph = load_in(dir.path(), &text, Some("1"));
+    assert!(graph.nodes.iter().all(|node| node.declaration().type_name != "match"));
+    let outcome = run_in(&graph, false);
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    assert_eq!(files_in(&dir.path().join("out")), ["shot010_new.0001.exr"]);
+    let written = interaxial_io::ExrFile::read(&dir.path().join("out/shot010_new.0001.exr")).unwrap();
+    let plate = interaxial_io::ExrFile::read(&beachball.join("singlepart.0001.exr")).unwrap();
+    let names =
+        |file: &interaxial_io::ExrFile| file.channels().iter().map(|c| c.name.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&written), names(&plate), "every channel of the plate is in the output");
+    for name in ["left.R", "Z", "disparityL.x", "forward.right.u"] {
+        let (a, b) = (written.find_by_name(name).unwrap(), plate.find_by_name(name).unwrap());
+        assert_eq!(written.sample_bits(a), plate.sample_bits(b), "{name} is kept bit for bit");
+    }
+    let red = |file: &interaxial_io::ExrFile| file.sample_bits(file.find(Some("right"), "R").unwrap());
+    assert_ne!(red(&written), red(&plate), "the right view is the new one");
+}
+
+#[test]
 fn several_frames_into_one_file_is_refused_before_running() {
     let text = "frames = \"1-3\"\n[nodes.s]\ntype = \"scene\"\nwidth = 8\nheight = 8\n\
                 [nodes.out]\ntype = \"write\"\nimage = \"s.left\"\npath = \"still.exr\"\n";

@@ -5,6 +5,7 @@
 
 mod cli;
 mod core_stages;
+mod exr_cli;
 mod exr_compositing;
 mod graph;
 mod io_errors;

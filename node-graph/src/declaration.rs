@@ -231,6 +231,28 @@ impl ParamDeclaration {
         }
     }
 
+    /// A path parameter that may be left unset (empty by default: not used).
+    pub const fn optional_path(name: &'static str, doc: &'static str) -> Self {
+        Self {
+            name: Cow::Borrowed(name),
+            param_type: ParamType::Path,
+            default: DefaultValue::Text(Cow::Borrowed("")),
+            range: None,
+            doc: Cow::Borrowed(doc),
+        }
+    }
+
+    /// A free-text parameter, defaulting to `default`.
+    pub const fn text(name: &'static str, default: &'static str, doc: &'static str) -> Self {
+        Self {
+            name: Cow::Borrowed(name),
+            param_type: ParamType::Text,
+            default: DefaultValue::Text(Cow::Borrowed(default)),
+            range: None,
+            doc: Cow::Borrowed(doc),
+        }
+    }
+
     /// A choice among `choices`, defaulting to `default`.
     pub const fn choice(
         name: &'static str,

@@ -138,18 +138,41 @@ pub static WRITE: NodeDeclaration = node!(
     "write",
     "Write",
     "Writes `image` (a view or any map) to an EXR, PNG or PFM file chosen by extension, or \
-     `left` + `right` to a stereo EXR. The file appears only once it is complete.",
+     `left` + `right` to a stereo EXR. With `template`, writes a copy of that stereo EXR whose \
+     right view is `image` (or which gains `image` as view `add_view`), keeping every other \
+     channel, part and attribute bit for bit. The file appears only once it is complete.",
     &[
-        PortDeclaration::optional("image", PortType::Raster, "the view or map to write"),
+        PortDeclaration::optional(
+            "image",
+            PortType::Raster,
+            "the view or map to write (with `template`: the new view)",
+        ),
         PortDeclaration::optional("left", IMAGE, "left view of a stereo EXR"),
         PortDeclaration::optional("right", IMAGE, "right view of a stereo EXR"),
     ],
     &[],
-    &[ParamDeclaration::path(
-        "path",
-        "output file or frame pattern (`####`, `%04d`), relative to the pipeline file",
-    )],
+    &[
+        ParamDeclaration::path(
+            "path",
+            "output file or frame pattern (`####`, `%04d`), relative to the pipeline file",
+        ),
+        ParamDeclaration::optional_path(
+            WRITE_TEMPLATE,
+            "stereo EXR (or frame pattern) copied into the output with its right view replaced by \
+             `image`; every untouched channel is kept (empty: no template)",
+        ),
+        ParamDeclaration::text(
+            WRITE_ADD_VIEW,
+            "",
+            "with `template`: add `image` as a view of this name and keep the right view (empty: replace the right view)",
+        ),
+    ],
 );
+
+/// `write.template`: the stereo EXR the new view is written into.
+pub const WRITE_TEMPLATE: &str = "template";
+/// `write.add_view`: the name of an added view, instead of replacing the right one.
+pub const WRITE_ADD_VIEW: &str = "add_view";
 
 /// `match`: the paper's block matcher.
 pub static MATCH: NodeDeclaration = node!(

@@ -1,5 +1,7 @@
 //! `interaxial synth`: one stereo pair to its new right view, as a built-in pipeline
-//! (read → [match] → backward_maps → synthesize → confidence → diffuse → write).
+//! (read → [match] → backward_maps → synthesize → confidence → diffuse → write). With
+//! `--input`, one stereo EXR is the whole input (views and Nuke disparity layers) and the
+//! output is a copy of it with the new right view.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -18,14 +20,24 @@ use super::run::{Job, execute, finish, graph_error, parse_overrides, write_atomi
 /// Arguments of `interaxial synth`.
 #[derive(Debug, Args)]
 pub struct SynthArgs {
+    /// A stereo EXR (views `left` and `right`, Nuke `disparityL`/`disparityR` layers unless
+    /// `--match`): the only input needed. `--out` becomes a copy of it with the new right view
+    /// and every other channel kept bit for bit.
+    #[arg(long, value_name = "SHOT.exr", conflicts_with_all = ["left", "right", "disp_left", "disp_right"])]
+    input: Option<PathBuf>,
     /// Left view (EXR, PNG, JPEG, PNM or PFM).
-    #[arg(long, value_name = "L")]
-    left: PathBuf,
+    #[arg(long, value_name = "L", required_unless_present = "input")]
+    left: Option<PathBuf>,
     /// Right view.
-    #[arg(long, value_name = "R")]
-    right: PathBuf,
+    #[arg(long, value_name = "R", required_unless_present = "input")]
+    right: Option<PathBuf>,
     /// Left disparity map d_l (pixels; PNG values are divided by --disp-scale, 0 = unknown).
-    #[arg(long, value_name = "DL", requires = "disp_right", required_unless_present = "match_disparities")]
+    #[arg(
+        long,
+        value_name = "DL",
+        requires = "disp_right",
+        required_unless_present_any = ["match_disparities", "input"]
+    )]
     disp_left: Option<PathBuf>,
     /// Right disparity map d_r.
     #[arg(long, value_name = "DR", requires = "disp_left")]
@@ -96,9 +108,22 @@ fn path_text(path: &std::path::Path) -> String {
 /// The built-in pipeline of `synth`.
 fn pipeline_text(args: &SynthArgs) -> PipelineText {
     let mut text = PipelineText::new();
-    text.node("read_left", "read").text("path", &path_text(&args.left));
-    text.node("read_right", "read").text("path", &path_text(&args.right));
+    let (left, right) = match (&args.input, &args.left, &args.right) {
+        (Some(input), _, _) => {
+            text.node("read_input", "read").text("path", &path_text(input));
+            ("read_input.left", "read_input.right")
+        }
+        (None, left, right) => {
+            let path = |path: &Option<PathBuf>| path.as_deref().map(path_text).unwrap_or_default();
+            text.node("read_left", "read").text("path", &path(left));
+            text.node("read_right", "read").text("path", &path(right));
+            ("read_left.image", "read_right.image")
+        }
+    };
     let (disparity_left, disparity_right) = match (&args.disp_left, &args.disp_right) {
+        _ if args.input.is_some() && !args.match_disparities => {
+            ("read_input.disparity_left", "read_input.disparity_right")
+        }
         (Some(left), Some(right)) => {
             for (name, path) in [("read_disparity_left", left), ("read_disparity_right", right)] {
                 text.node(name, "read").text("path", &path_text(path));
@@ -109,7 +134,7 @@ fn pipeline_text(args: &SynthArgs) -> PipelineText {
             ("read_disparity_left.disparity", "read_disparity_right.disparity")
         }
         _ => {
-            text.node("match", "match").input("left", "read_left.image").input("right", "read_right.image");
+            text.node("match", "match").input("left", left).input("right", right);
             if let Some(max) = args.max_disp {
                 text.integer("max_disparity", max as i64);
             }
@@ -121,18 +146,21 @@ fn pipeline_text(args: &SynthArgs) -> PipelineText {
         .input("disparity_right", disparity_right)
         .number("alpha", args.alpha);
     text.node("synthesize", "synthesize")
-        .input("left", "read_left.image")
-        .input("right", "read_right.image")
+        .input("left", left)
+        .input("right", right)
         .input("maps", "backward_maps.maps");
     text.node("confidence", "confidence")
         .input("image", "synthesize.image")
-        .input("left", "read_left.image")
-        .input("right", "read_right.image")
+        .input("left", left)
+        .input("right", right)
         .input("maps", "backward_maps.maps");
     text.node("diffuse", "diffuse")
         .input("image", "synthesize.image")
         .input("confidence", "confidence.confidence");
     text.node("write_out", "write").input("image", "diffuse.image").text("path", &path_text(&args.out));
+    if let Some(input) = &args.input {
+        text.text(interaxial_graph::registry::WRITE_TEMPLATE, &path_text(input));
+    }
     if let Some(raw) = &args.raw {
         text.node("write_raw", "write").input("image", "synthesize.image").text("path", &path_text(raw));
     }

@@ -1,5 +1,9 @@
 //! `read` and `write`: files and frame sequences through `interaxial-io`.
 //!
+//! With a `template`, `write` copies a stereo EXR (a Nuke plate) with its right view replaced
+//! by the new view, or with the new view added, so every channel the pipeline did not touch
+//! (the left view, Z, disparity, motion, masks) reaches the output bit for bit.
+//!
 //! A `write` node never writes its final file directly: it writes a complete temporary file
 //! beside it, and the runner renames it into place only when every node of the frame
 //! succeeded, so a failing frame leaves no output behind.
@@ -18,11 +22,19 @@ use crate::error::NodeError;
 use crate::frames::{FramePattern, View};
 use crate::node::{NodeContext, NodeKind, StagedFile};
 use crate::nodes::stages::image;
-use crate::registry;
+use crate::registry::{self, WRITE_ADD_VIEW, WRITE_TEMPLATE};
 use crate::value::{Params, Value};
 
 fn pattern(params: &Params) -> Result<FramePattern, NodeError> {
     FramePattern::parse(params.text("path")?).map_err(NodeError::new)
+}
+
+/// The `template` pattern of a `write` node, when set.
+fn template(params: &Params) -> Result<Option<FramePattern>, NodeError> {
+    match params.text(WRITE_TEMPLATE)? {
+        "" => Ok(None),
+        text => FramePattern::parse(text).map(Some).map_err(NodeError::new),
+    }
 }
 
 fn extension(path: &Path) -> String {
@@ -95,12 +107,9 @@ impl Read {
         let wants_disparity = wants("disparity_left") || wants("disparity_right");
         let (left, right) = (wants("left"), wants("right"));
         if wants_disparity {
-            let disparity = frame.disparity.ok_or_else(|| {
-                NodeError::new(format!(
-                    "{}: no Nuke disparity layers (disparityL.x and disparityR.x)",
-                    path.display()
-                ))
-            })?;
+            let Some(disparity) = frame.disparity else {
+                return Err(no_disparity(path, &frame.file));
+            };
             context.set_output("disparity_left", Value::Disparity(Arc::new(disparity.d_l)));
             context.set_output("disparity_right", Value::Disparity(Arc::new(disparity.d_r)));
         }
@@ -112,6 +121,18 @@ impl Read {
         }
         Ok(())
     }
+}
+
+/// The error of a stereo EXR read for its disparity that has none: names the channels it
+/// lacks and the ones it has.
+fn no_disparity(path: &Path, file: &ExrFile) -> NodeError {
+    let channels: Vec<&str> = file.channels().iter().map(|c| c.name.as_str()).collect();
+    NodeError::new(format!(
+        "{}: no Nuke disparity layers: channels `disparityL.x` and `disparityR.x` are needed, \
+         the file has {}; compute the disparities instead (a `match` node, `interaxial synth --match`)",
+        path.display(),
+        channels.join(", ")
+    ))
 }
 
 impl NodeKind for Read {
@@ -223,6 +244,55 @@ fn write_value(staged: &Path, target: &Path, value: &Value) -> Result<(), NodeEr
     result.map_err(|err| name_target(err.to_string(), staged, target))
 }
 
+/// Writes a copy of the stereo EXR `template` to `staged` with `view` as its right view, or
+/// added as the view `add_view` when that is not empty.
+fn write_into_template(
+    staged: &Path,
+    target: &Path,
+    template: &Path,
+    view: &Image,
+    add_view: &str,
+) -> Result<(), NodeError> {
+    let frame = read_stereo_frame(template, &StereoReadOptions::default())?;
+    let options = ExrWriteOptions::default();
+    let written = if add_view.is_empty() {
+        frame.write_with_new_view(staged, view, &options)
+    } else {
+        frame.write_with_added_view(staged, add_view, view, &options)
+    };
+    written.map_err(|err| name_target(err.to_string(), staged, target))
+}
+
+/// The checks of a `write` node with a `template`: only `image` connected, an EXR path.
+fn check_template(connected: &[&str], params: &Params) -> Result<(), String> {
+    let template = template(params).map_err(|err| err.message)?;
+    let add_view = params.text(WRITE_ADD_VIEW).map_err(|err| err.message)?;
+    let Some(template) = template else {
+        if add_view.is_empty() {
+            return Ok(());
+        }
+        return Err(format!(
+            "`{WRITE_ADD_VIEW}` needs `{WRITE_TEMPLATE}`: the stereo EXR to add the view to"
+        ));
+    };
+    if template.has_view() {
+        return Err(format!("`{WRITE_TEMPLATE}` names one stereo EXR per frame: `%V`/`%v` is not supported"));
+    }
+    if add_view.contains('.') {
+        return Err(format!("`{WRITE_ADD_VIEW}` = {add_view:?}: a view name has no dot"));
+    }
+    if !connected.contains(&"image") || connected.iter().any(|port| ["left", "right"].contains(port)) {
+        return Err(format!(
+            "with `{WRITE_TEMPLATE}`, connect only `image` (the new view): the template gives every other channel"
+        ));
+    }
+    let path = params.text("path").map_err(|err| err.message)?;
+    if extension(Path::new(path)) != "exr" {
+        return Err(format!("with `{WRITE_TEMPLATE}`, `path` must be an .exr file, not {path:?}"));
+    }
+    Ok(())
+}
+
 fn write_pair(staged: &Path, target: &Path, left: &Image, right: &Image) -> Result<(), NodeError> {
     write_stereo(staged, left, right, None, &StereoWriteOptions::default())
         .map_err(|err| name_target(err.to_string(), staged, target))
@@ -247,15 +317,21 @@ impl NodeKind for Write {
     }
 
     fn uses_frames(&self, params: &Params) -> bool {
-        pattern(params).is_ok_and(|pattern| pattern.has_frame())
+        let template_frames = template(params).is_ok_and(|t| t.is_some_and(|t| t.has_frame()));
+        pattern(params).is_ok_and(|pattern| pattern.has_frame()) || template_frames
     }
 
     fn describe(&self, params: &Params, frame: Option<i64>, base_dir: &Path) -> Option<String> {
-        let pattern = pattern(params).ok()?;
-        Some(format!("writes {}", base_dir.join(pattern.render(frame, None)).display()))
+        let render = |pattern: FramePattern| base_dir.join(pattern.render(frame, None)).display().to_string();
+        let written = format!("writes {}", render(pattern(params).ok()?));
+        Some(match template(params).ok()? {
+            Some(template) => format!("{written} (a copy of {})", render(template)),
+            None => written,
+        })
     }
 
     fn check(&self, connected: &[&str], params: &Params) -> Result<(), String> {
+        check_template(connected, params)?;
         let has = |port| connected.contains(&port);
         match (has("image"), has("left"), has("right")) {
             (true, false, false) | (false, true, true) => {}
@@ -280,9 +356,15 @@ impl NodeKind for Write {
                 .map_err(|err| NodeError::new(format!("{}: {err}", parent.display())))?;
         }
         let staged = staged_name(&target);
-        let written = match context.input("image") {
-            Some(value) => write_value(&staged, &target, value),
-            None => {
+        let template = template(context.params)?;
+        let written = match (template, context.input("image")) {
+            (Some(template), Some(_)) => {
+                let template = context.resolve(&template.render(context.frame, None));
+                let add_view = context.params.text(WRITE_ADD_VIEW)?;
+                write_into_template(&staged, &target, &template, image(context, "image")?, add_view)
+            }
+            (None, Some(value)) => write_value(&staged, &target, value),
+            (_, None) => {
                 let (left, right) = (image(context, "left")?, image(context, "right")?);
                 write_pair(&staged, &target, left, right)
             }
