@@ -4,8 +4,9 @@
 //! with defaults, ranges and docs) and [`registry`] the explicit list of built-in node types;
 //! both are usable from a `cdylib` (no global constructors, no I/O). With the default
 //! `runner` feature the crate also reads pipeline files ([`pipeline`]), plans which nodes a
-//! frame needs ([`plan`]) and runs frame sequences ([`run`]). Node types discovered at run time
-//! (OpenFX plug-ins) join the built-in ones in a [`node::Catalog`], with owned declarations.
+//! frame needs ([`plan`]) and runs frame sequences ([`run`]), one render-farm chunk at a time
+//! if need be ([`farm`]). Node types discovered at run time (OpenFX plug-ins) join the built-in
+//! ones in a [`node::Catalog`], with owned declarations.
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
@@ -16,6 +17,8 @@ pub mod registry;
 pub mod builder;
 #[cfg(feature = "runner")]
 pub mod error;
+#[cfg(feature = "runner")]
+pub mod farm;
 #[cfg(feature = "runner")]
 pub mod frames;
 #[cfg(feature = "runner")]

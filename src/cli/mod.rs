@@ -1,5 +1,6 @@
-//! The subcommands, one module each. Exit codes: 0 success, 2 usage error, 1 any other
-//! failure (a bad pipeline file, an unreadable input, a failed frame).
+//! The subcommands, one module each. Exit codes: 0 success, 2 usage error (a bad option, or a
+//! pipeline file that cannot be read or checked), 1 any other failure (an unreadable input, a
+//! failed frame).
 
 use std::process::ExitCode;
 
@@ -9,8 +10,10 @@ mod demo;
 mod eval;
 mod nodes;
 mod ofx;
+mod ofx_list;
 mod report;
 mod run;
+mod run_farm;
 mod stage;
 mod synth;
 
@@ -37,11 +40,11 @@ enum Command {
     Stage(stage::StageArgs),
     /// Measure the pipeline against real captured views (PSNR/SSIM tables).
     Eval(eval::EvalArgs),
-    /// OpenFX plugin packaging.
-    #[command(subcommand)]
-    Ofx(ofx::OfxCommand),
     /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
     Report(report::ReportArgs),
+    /// OpenFX: build the plugin bundle, list installed plugins as graph nodes.
+    #[command(subcommand)]
+    Ofx(ofx::OfxCommand),
 }
 
 /// A mistake on the command line (exit code 2), as opposed to a failure while working.
@@ -65,7 +68,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Nodes(args) => nodes::main(args),
         Command::Stage(args) => stage::main(args),
         Command::Eval(args) => eval::run(args),
-        Command::Ofx(command) => ofx::run(command),
         Command::Report(args) => report::run(args),
+        Command::Ofx(command) => ofx::run(command),
     }
 }
