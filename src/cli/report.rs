@@ -36,11 +36,12 @@ use super::synth::FrameArgs;
 /// Arguments of `interaxial report`.
 #[derive(Debug, clap::Args)]
 #[command(override_usage = "interaxial report [--size WxH] [--out DIR] [--repeats N]\n       \
-    interaxial report --left L --right R (--disp-left DL --disp-right DR [--disp-scale S] | \
-    --match [--max-disp N]) [--alpha A] [--gt GT] [--out DIR] [--repeats N]")]
+    interaxial report (--input SHOT.exr | --left L --right R) \
+    [--disp-left DL --disp-right DR [--disp-scale S] | --match [--max-disp N]] \
+    [--alpha A] [--gt GT] [--out DIR] [--repeats N]")]
 pub struct ReportArgs {
-    /// Frame size of the synthetic scene, WIDTHxHEIGHT (not with --left: a given frame has its own).
-    #[arg(long, default_value = "1920x1080", value_parser = parse_size, conflicts_with = "left")]
+    /// Frame size of the synthetic scene, WIDTHxHEIGHT (not with a given frame: it has its own).
+    #[arg(long, default_value = "1920x1080", value_parser = parse_size, conflicts_with = "views")]
     size: (usize, usize),
     /// Run on this stereo frame instead of the synthetic scene.
     #[command(flatten)]
@@ -49,7 +50,7 @@ pub struct ReportArgs {
     #[arg(long, value_name = "A", default_value_t = 0.5, allow_hyphen_values = true)]
     alpha: f64,
     /// Ground-truth view at --alpha of the given frame: the pipeline rows get PSNR and SSIM.
-    #[arg(long, value_name = "GT", requires = "left")]
+    #[arg(long, value_name = "GT", requires = "views")]
     gt: Option<PathBuf>,
     /// Folder for report.csv, stiff.csv and error_vs_time.svg.
     #[arg(long, default_value = "interaxial-report")]
@@ -188,7 +189,8 @@ fn stereo_scene(width: usize, height: usize, alpha: f32) -> anyhow::Result<Stere
 
 /// How the plot names a given frame: its left view's file name.
 fn frame_name(frame: &FrameArgs<false>) -> String {
-    let name = frame.left.file_name().unwrap_or(frame.left.as_os_str());
+    let (left, _) = frame.view_files();
+    let name = left.file_name().unwrap_or(left.as_os_str());
     format!("frame {}", name.to_string_lossy())
 }
 
@@ -241,6 +243,7 @@ fn read_frame(frame: &FrameArgs<false>, gt: Option<&Path>, alpha: f32) -> anyhow
 /// Every input on the left view's grid, the views and `gt` with its channel count.
 fn check_frame(frame: &FrameArgs<false>, gt: Option<&Path>, stereo: &Stereo) -> anyhow::Result<()> {
     use interaxial_io::check_size;
+    let (left_file, right_file) = frame.view_files();
     let grid = stereo.left.size();
     let channels = stereo.left.channels();
     let same_channels = |path: &Path, what: &str, image: &Image| {
@@ -251,11 +254,11 @@ fn check_frame(frame: &FrameArgs<false>, gt: Option<&Path>, stereo: &Stereo) -> 
             "{}: the {what} has {} channels, the left view {} has {channels}",
             path.display(),
             image.channels(),
-            frame.left.display()
+            left_file.display()
         ))
     };
-    check_size(&frame.right, "right view", stereo.right.size(), grid)?;
-    same_channels(&frame.right, "right view", &stereo.right)?;
+    check_size(right_file, "right view", stereo.right.size(), grid)?;
+    same_channels(right_file, "right view", &stereo.right)?;
     if let (Some(left), Some(right)) = (&frame.disp_left, &frame.disp_right) {
         check_size(left, "left disparity", stereo.disparity_left.size(), grid)?;
         check_size(right, "right disparity", stereo.disparity_right.size(), grid)?;

@@ -1,8 +1,10 @@
 //! `interaxial synth`: one stereo pair to its new right view, as a built-in pipeline
-//! (read → [match] → backward_maps → synthesize → confidence → diffuse → write).
+//! (read → [match] → backward_maps → synthesize → confidence → diffuse → write). With
+//! `--input`, one stereo EXR is the whole input (views and Nuke disparity layers) and the
+//! output is a copy of it with the new right view.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
@@ -15,20 +17,32 @@ use serde::Serialize;
 
 use super::run::{Job, execute, finish, graph_error, parse_overrides, write_atomically};
 
-/// The stereo pair and where its disparities come from: `--left/--right` and either
-/// `--disp-left/--disp-right [--disp-scale]` or `--match [--max-disp]`. Shared by `synth`
-/// (`VIEWS_REQUIRED`) and `report` (flattened as an `Option`: a frame only when one is given;
-/// clap would otherwise demand its views even then).
+/// The stereo frame and where its disparities come from: `--input SHOT.exr` (views and Nuke
+/// disparity layers) or `--left/--right`, and either `--disp-left/--disp-right
+/// [--disp-scale]` or `--match [--max-disp]`. Shared by `synth` (`REQUIRED`) and `report`
+/// (flattened as an `Option`, a frame only when one is given: clap would otherwise demand the
+/// required arguments of an optional flattened struct, clap issue 5092).
 #[derive(Debug, Args)]
-#[group(requires_all = ["left", "right"])]
-#[command(group(clap::ArgGroup::new("disparities").args(["disp_left", "match_disparities"])))]
-pub struct FrameArgs<const VIEWS_REQUIRED: bool> {
+#[group(requires_all = ["views", "disparities"])]
+#[command(group(clap::ArgGroup::new("views").args(["input", "left"]).required(REQUIRED)))]
+#[command(group(
+    clap::ArgGroup::new("disparities")
+        .args(["input", "disp_left", "match_disparities"])
+        .multiple(true)
+        .required(REQUIRED)
+))]
+pub struct FrameArgs<const REQUIRED: bool> {
+    /// A stereo EXR (views `left` and `right`, Nuke `disparityL`/`disparityR` layers unless
+    /// `--match`): the only input needed. `--out` becomes a copy of it with the new right view
+    /// and every other channel kept bit for bit.
+    #[arg(long, value_name = "SHOT.exr", conflicts_with_all = ["left", "right", "disp_left", "disp_right"])]
+    pub input: Option<PathBuf>,
     /// Left view (EXR, PNG, JPEG, PNM or PFM).
-    #[arg(long, value_name = "L", required = VIEWS_REQUIRED, requires = "disparities")]
-    pub left: PathBuf,
+    #[arg(long, value_name = "L", requires = "right")]
+    pub left: Option<PathBuf>,
     /// Right view.
-    #[arg(long, value_name = "R", required = VIEWS_REQUIRED)]
-    pub right: PathBuf,
+    #[arg(long, value_name = "R", requires = "left")]
+    pub right: Option<PathBuf>,
     /// Left disparity map d_l (pixels; PNG values are divided by --disp-scale, 0 = unknown).
     #[arg(long, value_name = "DL", requires = "disp_right")]
     pub disp_left: Option<PathBuf>,
@@ -59,12 +73,32 @@ pub struct FramePorts {
     pub disparity_right: &'static str,
 }
 
-impl<const VIEWS_REQUIRED: bool> FrameArgs<VIEWS_REQUIRED> {
+impl<const REQUIRED: bool> FrameArgs<REQUIRED> {
+    /// The files of the left and the right view (both `--input` for a stereo EXR).
+    pub fn view_files<'a>(&'a self) -> (&'a Path, &'a Path) {
+        let input = self.input.as_deref();
+        let file = |view: Option<&'a Path>| input.or(view).unwrap_or(Path::new(""));
+        (file(self.left.as_deref()), file(self.right.as_deref()))
+    }
+
     /// Adds the nodes that read both views and read (or match) both disparity maps.
     pub fn add_inputs(&self, text: &mut PipelineText) -> FramePorts {
-        text.node("read_left", "read").text("path", &path_text(&self.left));
-        text.node("read_right", "read").text("path", &path_text(&self.right));
+        let (left, right) = match &self.input {
+            Some(input) => {
+                text.node("read_input", "read").text("path", &path_text(input));
+                ("read_input.left", "read_input.right")
+            }
+            None => {
+                let (left, right) = self.view_files();
+                text.node("read_left", "read").text("path", &path_text(left));
+                text.node("read_right", "read").text("path", &path_text(right));
+                ("read_left.image", "read_right.image")
+            }
+        };
         let (disparity_left, disparity_right) = match (&self.disp_left, &self.disp_right) {
+            _ if self.input.is_some() && !self.match_disparities => {
+                ("read_input.disparity_left", "read_input.disparity_right")
+            }
             (Some(left), Some(right)) => {
                 for (name, path) in [("read_disparity_left", left), ("read_disparity_right", right)] {
                     text.node(name, "read").text("path", &path_text(path));
@@ -75,16 +109,14 @@ impl<const VIEWS_REQUIRED: bool> FrameArgs<VIEWS_REQUIRED> {
                 ("read_disparity_left.disparity", "read_disparity_right.disparity")
             }
             _ => {
-                text.node("match", "match")
-                    .input("left", "read_left.image")
-                    .input("right", "read_right.image");
+                text.node("match", "match").input("left", left).input("right", right);
                 if let Some(max) = self.max_disp {
                     text.integer("max_disparity", max as i64);
                 }
                 ("match.disparity_left", "match.disparity_right")
             }
         };
-        FramePorts { left: "read_left.image", right: "read_right.image", disparity_left, disparity_right }
+        FramePorts { left, right, disparity_left, disparity_right }
     }
 }
 
@@ -150,24 +182,27 @@ fn path_text(path: &std::path::Path) -> String {
 /// The built-in pipeline of `synth`.
 fn pipeline_text(args: &SynthArgs) -> PipelineText {
     let mut text = PipelineText::new();
-    let ports = args.frame.add_inputs(&mut text);
+    let FramePorts { left, right, disparity_left, disparity_right } = args.frame.add_inputs(&mut text);
     text.node("backward_maps", "backward_maps")
-        .input("disparity_left", ports.disparity_left)
-        .input("disparity_right", ports.disparity_right)
+        .input("disparity_left", disparity_left)
+        .input("disparity_right", disparity_right)
         .number("alpha", args.alpha);
     text.node("synthesize", "synthesize")
-        .input("left", ports.left)
-        .input("right", ports.right)
+        .input("left", left)
+        .input("right", right)
         .input("maps", "backward_maps.maps");
     text.node("confidence", "confidence")
         .input("image", "synthesize.image")
-        .input("left", ports.left)
-        .input("right", ports.right)
+        .input("left", left)
+        .input("right", right)
         .input("maps", "backward_maps.maps");
     text.node("diffuse", "diffuse")
         .input("image", "synthesize.image")
         .input("confidence", "confidence.confidence");
     text.node("write_out", "write").input("image", "diffuse.image").text("path", &path_text(&args.out));
+    if let Some(input) = &args.frame.input {
+        text.text(interaxial_graph::registry::WRITE_TEMPLATE, &path_text(input));
+    }
     if let Some(raw) = &args.raw {
         text.node("write_raw", "write").input("image", "synthesize.image").text("path", &path_text(raw));
     }
