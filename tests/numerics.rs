@@ -344,6 +344,25 @@ fn report_runs_on_a_given_frame_scored_against_its_ground_truth() {
     let matched: Vec<&Vec<String>> = rows.iter().filter(|row| row[0].starts_with("matched:")).collect();
     assert_eq!(matched.len(), 7, "{rows:?}");
     assert!(matched.iter().all(|row| row[5].is_empty() && row[6].is_empty()), "{rows:?}");
+
+    // One stereo EXR with its Nuke disparity layers, as `synth --input` takes it.
+    let scene = SyntheticScene::new(64, 48).unwrap();
+    let zero = Plane::filled(64, 48, 0.0);
+    let disparity = interaxial_io::NukeDisparity {
+        d_l: scene.disparity_left(),
+        d_r: scene.disparity_right(),
+        dy_l: zero.clone(),
+        dy_r: zero,
+    };
+    let shot = dir.path().join("shot.exr");
+    let options = interaxial_io::StereoWriteOptions::default();
+    interaxial_io::write_stereo(&shot, &scene.left(), &scene.right(), Some(&disparity), &options).unwrap();
+    let output = report_on(dir.path(), &["--input", "shot.exr", "--gt", "gt.png"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let rows = report_rows(dir.path());
+    let pipeline: Vec<&Vec<String>> = rows.iter().filter(|row| row[0].starts_with("pipeline:")).collect();
+    assert_eq!(pipeline.len(), 7, "{rows:?}");
+    assert!(pipeline.iter().all(|row| row[5].parse::<f64>().is_ok_and(|psnr| psnr > 20.0)), "{rows:?}");
 }
 
 #[test]

@@ -5,8 +5,9 @@
 //! matcher's (`matched:*`), scored by PSNR/SSIM against the exact view; the growth of the
 //! stiff checkerboard per scheme. Writes `report.csv`, `stiff.csv` and `error_vs_time.svg`.
 //!
-//! With `--left/--right` (and `--disp-left/--disp-right` or `--match`, as for `synth`) the
-//! sweep and the pipeline rows run on that frame instead, scored against `--gt` when given.
+//! With `--input SHOT.exr` or `--left/--right` (and `--disp-left/--disp-right` or `--match`,
+//! as for `synth`) the sweep and the pipeline rows run on that frame instead, scored against
+//! `--gt` when given.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
