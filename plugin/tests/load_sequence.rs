@@ -152,6 +152,16 @@ pub fn scene(width: usize, height: usize) -> SyntheticScene {
 }
 
 /// Connects Left, Right and both disparity clips (disparities given at full resolution).
+/// Connects the synthetic scene's RGBA pair and exact disparities as float clips; returns them
+/// for the expected results.
+fn connect_float_scene(instance: &EffectObj) -> (Image, Image, Plane, Plane) {
+    let full = scene(WIDTH, HEIGHT);
+    let (left, right) = (rgba(full.left()), rgba(full.right()));
+    let (dl, dr) = (full.disparity_left(), full.disparity_right());
+    connect_pair(instance, &left, &right, &dl, &dr, kOfxBitDepthFloat);
+    (left, right, dl, dr)
+}
+
 fn connect_pair(instance: &EffectObj, left: &Image, right: &Image, dl: &Plane, dr: &Plane, depth: &CStr) {
     instance.connect("Left", vec![(0, to_host(left, depth, false))]);
     instance.connect("Right", vec![(0, to_host(right, depth, true))]);
@@ -215,10 +225,7 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
 fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale() {
     let _lock = host::lock();
     let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
-    let full = scene(WIDTH, HEIGHT);
-    let (left, right) = (rgba(full.left()), rgba(full.right()));
-    let (dl, dr) = (full.disparity_left(), full.disparity_right());
-    connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthFloat);
+    let (left, right, dl, dr) = connect_float_scene(&session.instance);
 
     // Clip preferences: float RGBA everywhere.
     let prefs = PropSet::default();
@@ -304,10 +311,7 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
 fn parameter_values_set_in_the_host_reach_the_core() {
     let _lock = host::lock();
     let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
-    let full = scene(WIDTH, HEIGHT);
-    let (left, right) = (rgba(full.left()), rgba(full.right()));
-    let (dl, dr) = (full.disparity_left(), full.disparity_right());
-    connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthFloat);
+    let (left, right, dl, dr) = connect_float_scene(&session.instance);
     let paper = interaxial_core::synthesis::SynthesisMode::Paper;
     let mode_index = interaxial_core::synthesis::SynthesisMode::ALL.iter().position(|m| *m == paper).unwrap();
     session.instance.set_param("alpha", 0.25);
@@ -336,10 +340,7 @@ fn a_view_aware_host_with_separate_left_and_right_clips_gets_the_new_view_in_eve
     // clips that view is still the new view, not a pass-through of Left.
     let _lock = host::lock();
     let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::Nuke);
-    let full = scene(WIDTH, HEIGHT);
-    let (left, right) = (rgba(full.left()), rgba(full.right()));
-    let (dl, dr) = (full.disparity_left(), full.disparity_right());
-    connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthFloat);
+    let (left, right, dl, dr) = connect_float_scene(&session.instance);
     let identity_in = PropSet::default();
     identity_in.set(kOfxPropTime, Prop::Double(vec![1.0]));
     identity_in.set_int(kFnOfxImageEffectPropView, 0);

@@ -480,19 +480,41 @@ fn optional(value: Option<f64>, precision: usize) -> String {
     value.map(|v| format!("{v:.precision$e}")).unwrap_or_default()
 }
 
+/// Digits of the optional measures when printed: more in the CSV than on the terminal.
+#[derive(Debug, Clone, Copy)]
+struct Precision {
+    error: usize,
+    psnr: usize,
+    ssim: usize,
+}
+
+impl Precision {
+    const CSV: Self = Self { error: 4, psnr: 3, ssim: 5 };
+    const TABLE: Self = Self { error: 2, psnr: 2, ssim: 4 };
+}
+
+impl Row {
+    /// `max_abs_err`, `rms_err`, `psnr`, `ssim` as text (empty when not measured).
+    fn measures(&self, precision: Precision) -> [String; 4] {
+        let fixed =
+            |value: Option<f64>, digits: usize| value.map(|v| format!("{v:.digits$}")).unwrap_or_default();
+        [
+            optional(self.max_abs_err, precision.error),
+            optional(self.rms_err, precision.error),
+            fixed(self.psnr, precision.psnr),
+            fixed(self.ssim, precision.ssim),
+        ]
+    }
+}
+
 fn csv(rows: &[Row]) -> String {
     let mut text = String::from("scheme,knob,time_ms,max_abs_err,rms_err,psnr,ssim\n");
     for row in rows {
+        let [max_abs_err, rms_err, psnr, ssim] = row.measures(Precision::CSV);
         let _ = writeln!(
             text,
-            "{},{},{:.4},{},{},{},{}",
-            row.scheme,
-            row.knob,
-            row.time_ms,
-            optional(row.max_abs_err, 4),
-            optional(row.rms_err, 4),
-            row.psnr.map(|v| format!("{v:.3}")).unwrap_or_default(),
-            row.ssim.map(|v| format!("{v:.5}")).unwrap_or_default(),
+            "{},{},{:.4},{max_abs_err},{rms_err},{psnr},{ssim}",
+            row.scheme, row.knob, row.time_ms
         );
     }
     text
@@ -517,15 +539,10 @@ fn print_table(rows: &[Row]) {
     );
     for row in rows {
         let marker = if row.default { " (default)" } else { "" };
+        let [max_abs_err, rms_err, psnr, ssim] = row.measures(Precision::TABLE);
         println!(
-            "{:<16} {:>6} {:>10.3} {:>12} {:>12} {:>8} {:>8}{marker}",
-            row.scheme,
-            row.knob,
-            row.time_ms,
-            optional(row.max_abs_err, 2),
-            optional(row.rms_err, 2),
-            row.psnr.map(|v| format!("{v:.2}")).unwrap_or_default(),
-            row.ssim.map(|v| format!("{v:.4}")).unwrap_or_default(),
+            "{:<16} {:>6} {:>10.3} {max_abs_err:>12} {rms_err:>12} {psnr:>8} {ssim:>8}{marker}",
+            row.scheme, row.knob, row.time_ms
         );
     }
 }
