@@ -85,8 +85,8 @@ pub struct Enhancements {
     /// Fill holes from the background side: interpolate across a hole only when both sides
     /// lie at similar depth ([`SIMILAR_DEPTH_PX`]), otherwise extend the farther side.
     pub background_fill: bool,
-    /// A 3×3 box smoothing restricted to the 1-px line on the foreground side of the new
-    /// view's depth edges (jumps above [`EDGE_JUMP_PX`]).
+    /// A light 3×3 smoothing ([`EDGE_CENTRE_WEIGHT`]) restricted to the 2-px line along the
+    /// new view's depth edges (jumps above [`EDGE_JUMP_PX`]), one pixel on each side.
     pub edge_smoothing: bool,
 }
 
@@ -138,8 +138,13 @@ impl Enhancements {
 pub const DISAGREEMENT_PX: f32 = 24.0;
 /// Disparity difference (pixels) under which the two sides of a hole count as one surface.
 pub const SIMILAR_DEPTH_PX: f32 = 2.0;
-/// Disparity jump (pixels) between 4-neighbours that makes a depth edge.
-pub const EDGE_JUMP_PX: f32 = 2.0;
+/// Disparity jump (pixels) between 4-neighbours that makes a depth edge. Smaller jumps are
+/// slanted surfaces, whose texture smoothing would only blur (2 px measured 0.2 dB worse).
+pub const EDGE_JUMP_PX: f32 = 4.0;
+/// Weight of the pixel itself in [`Enhancements::edge_smoothing`]'s 3×3 kernel, its 8
+/// neighbours weighing 1 each: half the pixel, half its neighbourhood (a plain 3×3 mean,
+/// weight 1, measured 0.1–0.2 dB worse).
+pub const EDGE_CENTRE_WEIGHT: f32 = 8.0;
 
 /// Where each pixel of the synthesized view came from (stored as `f32` codes in a [`Plane`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -520,8 +525,9 @@ fn interpolate_hole(row: &mut [f32], start: usize, end: usize) {
     }
 }
 
-/// Replaces each pixel on the foreground side of a depth edge (a 4-neighbour farther by more
-/// than [`EDGE_JUMP_PX`]) by the 3×3 mean of the unsmoothed image (borders replicated).
+/// Replaces each pixel on either side of a depth edge (a 4-neighbour whose disparity differs
+/// by more than [`EDGE_JUMP_PX`]) by the 3×3 weighted mean ([`EDGE_CENTRE_WEIGHT`]) of the
+/// unsmoothed image (borders replicated).
 fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
     let (width, height) = disparity.size();
     let is_edge = |x: usize, y: usize| {
@@ -529,7 +535,7 @@ fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
         let neighbours = [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)];
         neighbours
             .iter()
-            .any(|&(nx, ny)| nx < width && ny < height && d - disparity.get(nx, ny) > EDGE_JUMP_PX)
+            .any(|&(nx, ny)| nx < width && ny < height && (d - disparity.get(nx, ny)).abs() > EDGE_JUMP_PX)
     };
     for plane in image.planes_mut() {
         let source = plane.clone();
@@ -543,10 +549,11 @@ fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
                     let yy = (y as isize + dy).clamp(0, height as isize - 1) as usize;
                     let source_row = source.row(yy);
                     for dx in [-1isize, 0, 1] {
-                        sum += source_row[(x as isize + dx).clamp(0, width as isize - 1) as usize];
+                        let weight = if dx == 0 && dy == 0 { EDGE_CENTRE_WEIGHT } else { 1.0 };
+                        sum += weight * source_row[(x as isize + dx).clamp(0, width as isize - 1) as usize];
                     }
                 }
-                *value = sum / 9.0;
+                *value = sum / (EDGE_CENTRE_WEIGHT + 8.0);
             }
         });
     }
