@@ -7,6 +7,7 @@ use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
 use interaxial_graph::error::{ErrorKind, GraphError, Origin};
@@ -302,6 +303,7 @@ fn a_graph_run_equals_the_core_functions_bit_for_bit() {
     let (left, right) = (scene.left(), scene.right());
     let pair =
         block_match(&left, &right, &MatchParams { max_disparity: 12, ..MatchParams::DEFAULT }).unwrap();
+    let pair = refine_pair(&left, &right, pair, Refinement::DEFAULT).unwrap();
     let maps = backward_maps(&pair.left, &pair.right, &BackwardMapParams::DEFAULT).unwrap();
     let view = synthesize(&left, &right, &maps).unwrap();
     let paper = ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };

@@ -10,6 +10,7 @@ use interaxial_core::backward_map::BackwardMapParams;
 use interaxial_core::confidence::{ConfidenceParams, Detection};
 use interaxial_core::diffusion::{DiffusionParams, Scheme};
 use interaxial_core::matcher::MatchParams;
+use interaxial_core::refine::Refinement;
 use interaxial_core::scene::{self, SyntheticScene};
 use interaxial_core::synthesis::SynthesisMode;
 
@@ -53,6 +54,8 @@ macro_rules! choice_names {
 pub const SYNTHESIS_MODES: &[&str] = choice_names!(SynthesisMode);
 /// The words of `confidence.detection`.
 pub const DETECTIONS: &[&str] = choice_names!(Detection);
+/// The words of `match.refine`.
+pub const REFINEMENTS: &[&str] = choice_names!(Refinement);
 /// The words of `diffuse.scheme`.
 pub const SCHEMES: &[&str] = choice_names!(Scheme);
 
@@ -174,12 +177,13 @@ pub const WRITE_TEMPLATE: &str = "template";
 /// `write.add_view`: the name of an added view, instead of replacing the right one.
 pub const WRITE_ADD_VIEW: &str = "add_view";
 
-/// `match`: the paper's block matcher.
+/// `match`: the paper's block matcher, and its post-processing.
 pub static MATCH: NodeDeclaration = node!(
     "match",
     "Block matcher",
     "Computes both disparity maps of a rectified pair: SAD window, winner-takes-all, left-right \
-     cross-check, holes filled with the farthest neighbouring depth, 3×3 median.",
+     cross-check, holes filled with the farthest neighbouring depth, 3×3 median (the paper's \
+     matcher); then, unless `refine = \"none\"`, disparity edges moved onto image edges.",
     &[
         PortDeclaration::required("left", IMAGE, "left view"),
         PortDeclaration::required("right", IMAGE, "right view"),
@@ -204,8 +208,18 @@ pub static MATCH: NodeDeclaration = node!(
             MatchParams::DEFAULT.cross_check_tolerance as f64,
             "left-right consistency tolerance, pixels",
         ),
+        ParamDeclaration::choice(
+            MATCH_REFINE,
+            REFINEMENTS,
+            Refinement::DEFAULT.name(),
+            "`weighted_median`: disparity edges moved onto image edges (colour-weighted median at \
+             depth edges, then a second cross-check); `none`: the paper's matcher output as it is",
+        ),
     ],
 );
+
+/// `match.refine`: the post-processing of the matched disparities.
+pub const MATCH_REFINE: &str = "refine";
 
 /// `backward_maps`: stage 1.
 pub static BACKWARD_MAPS: NodeDeclaration = node!(

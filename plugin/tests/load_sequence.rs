@@ -448,6 +448,13 @@ fn filter_context_renders_both_views(suite: ViewSuite) {
         ..interaxial_core::matcher::MatchParams::DEFAULT
     };
     let pair = interaxial_core::matcher::block_match(&left, &right, &params).unwrap();
+    let pair = interaxial_core::refine::refine_pair(
+        &left,
+        &right,
+        pair,
+        interaxial_core::refine::Refinement::DEFAULT,
+    )
+    .unwrap();
     assert_eq!(
         from_host(&output, WIDTH, HEIGHT),
         core_novel_view(&left, &right, &pair.left, &pair.right),

@@ -4,6 +4,7 @@ use std::sync::Arc;
 
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
 use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::*;
@@ -117,6 +118,7 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
     let (left, right) = (rgba(scene.left()), rgba(scene.right()));
     let max_disparity = scene.disparity_max().ceil() as usize + 2;
     let pair = block_match(&left, &right, &MatchParams { max_disparity, ..MatchParams::DEFAULT }).unwrap();
+    let pair = refine_pair(&left, &right, pair, Refinement::DEFAULT).unwrap();
     let new_view = core_novel_view(&left, &right, &pair.left, &pair.right);
 
     let session = Session::start_effect(

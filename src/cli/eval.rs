@@ -18,6 +18,7 @@ use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::metrics::{psnr, ssim};
+use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::{Enhancements, SynthesisMode, synthesize_with};
 use interaxial_core::{Image, Plane};
 use interaxial_io::{read_image, read_middlebury_disparity};
@@ -179,6 +180,12 @@ fn load(scene: &Scene, args: &EvalArgs) -> anyhow::Result<Inputs> {
             let params = MatchParams { max_disparity, ..MatchParams::DEFAULT };
             let pair = block_match(&left, &right, &params)
                 .with_context(|| format!("block matching scene {}", scene.name))?;
+            // The `match` node's refinement in enhanced mode; the paper's matcher as it is in paper mode.
+            let refinement = match args.mode {
+                SynthesisMode::Paper => Refinement::None,
+                SynthesisMode::Enhanced => Refinement::DEFAULT,
+            };
+            let pair = refine_pair(&left, &right, pair, refinement)?;
             (pair.left, pair.right)
         }
     };

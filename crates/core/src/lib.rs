@@ -10,8 +10,9 @@
 //! 3. [`confidence`]: find where the new view disagrees with the originals;
 //! 4. [`diffusion`]: smooth only those artifacts away.
 //!
-//! [`matcher`] is the paper's block matcher, [`scene`] a procedural stereo scene with exact
-//! ground truth, [`metrics`] PSNR and SSIM. This crate does no I/O and has no `unsafe`.
+//! [`matcher`] is the paper's block matcher, [`refine`] its post-processing, [`scene`] a
+//! procedural stereo scene with exact ground truth, [`metrics`] PSNR and SSIM. This crate
+//! does no I/O and has no `unsafe`.
 //!
 //! Conventions: images are rectified; `d_l(x_l)` maps left pixel `x_l` to `x_l − d_l` in the
 //! right image, `d_r(x_r)` maps right pixel `x_r` to `x_r + d_r` in the left image; bigger
@@ -27,6 +28,7 @@ pub mod image;
 pub mod matcher;
 pub mod metrics;
 pub mod param;
+pub mod refine;
 pub mod scene;
 pub mod synthesis;
 

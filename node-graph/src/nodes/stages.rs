@@ -7,6 +7,7 @@ use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_ma
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::{SynthesisMode, Visibility, synthesize};
 use interaxial_core::{Image, Plane};
 
@@ -61,6 +62,11 @@ impl Match {
         core.validate()?;
         Ok(core)
     }
+
+    /// The node's post-processing of the matched disparities.
+    pub fn refinement(params: &Params) -> Result<Refinement, ParamProblem> {
+        Ok(Refinement::from_name(params.text(registry::MATCH_REFINE)?)?)
+    }
 }
 
 impl NodeKind for Match {
@@ -69,12 +75,15 @@ impl NodeKind for Match {
     }
 
     fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
-        Self::core_params(params).map(|_| ())
+        Self::core_params(params)?;
+        Self::refinement(params).map(|_| ())
     }
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
         let params = Self::core_params(context.params).map_err(|p| NodeError::new(p.message))?;
-        let pair = block_match(image(context, "left")?, image(context, "right")?, &params)?;
+        let refinement = Self::refinement(context.params).map_err(|p| NodeError::new(p.message))?;
+        let (left, right) = (image(context, "left")?, image(context, "right")?);
+        let pair = refine_pair(left, right, block_match(left, right, &params)?, refinement)?;
         context.set_output("disparity_left", Value::Disparity(Arc::new(pair.left)));
         context.set_output("disparity_right", Value::Disparity(Arc::new(pair.right)));
         Ok(())
