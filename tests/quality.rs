@@ -22,11 +22,15 @@ struct Row {
 }
 
 fn eval(out: &Path, scenes: &str, extra: &[&str]) -> Vec<Row> {
+    eval_at(out, scenes, "0.5", extra)
+}
+
+fn eval_at(out: &Path, scenes: &str, alpha: &str, extra: &[&str]) -> Vec<Row> {
     let data = shared_data().join("middlebury");
     let output = Command::new(env!("CARGO_BIN_EXE_interaxial"))
         .args(["eval", "--data"])
         .arg(&data)
-        .args(["--alpha", "0.5", "--scenes", scenes, "--out"])
+        .args(["--alpha", alpha, "--scenes", scenes, "--out"])
         .arg(out)
         .args(extra)
         // The consistent detection unless the test picks one.
@@ -78,11 +82,11 @@ fn check_floors_and_removal(rows: &[Row], floors: &[(&str, f64)], label: &str) {
 #[test]
 fn enhanced_and_paper_modes_meet_their_floors_and_removal_never_hurts() {
     let dir = tempfile::tempdir().unwrap();
-    // Measured: enhanced 31.39, 43.00, 32.05 dB; paper 29.74, 41.46, 31.57 dB.
+    // Measured: enhanced 31.63, 42.93, 32.13 dB; paper 29.74, 41.46, 31.57 dB.
     let enhanced = eval(&dir.path().join("enhanced"), SCENES, &["--mode", "enhanced"]);
     check_floors_and_removal(
         &enhanced,
-        &[("Teddy", 31.2), ("Cloth1", 42.8), ("Flowerpots", 31.85)],
+        &[("Teddy", 31.45), ("Cloth1", 42.75), ("Flowerpots", 31.95)],
         "enhanced",
     );
     let paper = eval(&dir.path().join("paper"), SCENES, &["--mode", "paper"]);
@@ -101,7 +105,7 @@ fn enhanced_and_paper_modes_meet_their_floors_and_removal_never_hurts() {
 
 #[test]
 fn the_paper_detection_blurs_fine_texture() {
-    // Cloth1 is fine texture: the paper's top-5% rule smooths it (measured 43.00 -> 41.92 dB).
+    // Cloth1 is fine texture: the paper's top-5% rule smooths it (measured 42.93 -> 40.95 dB).
     let dir = tempfile::tempdir().unwrap();
     let paper = eval(dir.path(), "Cloth1", &["--detection", "paper"]);
     let cloth = paper.iter().find(|row| row.scene == "Cloth1").unwrap();
@@ -140,4 +144,44 @@ fn eval_errors_name_the_problem_and_write_nothing() {
     assert_eq!(output.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&output.stderr).contains("`alpha`"));
     assert!(!out.exists(), "no output on error");
+}
+
+#[test]
+fn enhanced_mode_beats_the_best_peer_off_centre_too() {
+    // Teddy at alpha 0.75 (Fukushima: 32.37 dB; measured enhanced 32.57, paper 30.37).
+    let dir = tempfile::tempdir().unwrap();
+    let enhanced = eval_at(dir.path(), "Teddy", "0.75", &["--mode", "enhanced"]);
+    check_floors_and_removal(&enhanced, &[("Teddy", 32.4)], "enhanced at 0.75");
+}
+
+#[test]
+fn with_the_block_matcher_enhanced_mode_and_its_refinement_gain_over_paper_mode() {
+    // Measured at alpha 0.5: enhanced (refined matcher) Teddy 30.13, Flowerpots 33.40 dB;
+    // enhanced with `--refine none` 30.01, 32.87; paper 29.86, 32.23.
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = "Teddy,Flowerpots";
+    let matched = ["--disparity", "match"];
+    let enhanced =
+        eval(&dir.path().join("enhanced"), scenes, &[&matched[..], &["--mode", "enhanced"]].concat());
+    check_floors_and_removal(&enhanced, &[("Teddy", 29.95), ("Flowerpots", 33.2)], "enhanced, matched");
+    let paper = eval(&dir.path().join("paper"), scenes, &[&matched[..], &["--mode", "paper"]].concat());
+    check_floors_and_removal(&paper, &[("Teddy", 29.7), ("Flowerpots", 32.05)], "paper, matched");
+    let unrefined = eval(
+        &dir.path().join("unrefined"),
+        scenes,
+        &[&matched[..], &["--mode", "enhanced", "--refine", "none"]].concat(),
+    );
+    let mean = |rows: &[Row]| rows.iter().map(|row| row.psnr_before).sum::<f64>() / rows.len() as f64;
+    assert!(
+        mean(&enhanced) >= mean(&paper) + 0.5,
+        "enhanced {:.3} vs paper {:.3}",
+        mean(&enhanced),
+        mean(&paper)
+    );
+    assert!(
+        mean(&enhanced) >= mean(&unrefined) + 0.2,
+        "refined {:.3} vs unrefined {:.3}",
+        mean(&enhanced),
+        mean(&unrefined)
+    );
 }

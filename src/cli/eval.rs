@@ -60,6 +60,10 @@ pub struct EvalArgs {
     /// Only these scenes (comma-separated names from `scenes.tsv`); default: all.
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
+    /// Post-processing of the block matcher's disparities (`none`, `weighted_median`);
+    /// default: the `match` node's (`weighted_median`) in enhanced mode, `none` in paper mode.
+    #[arg(long, value_parser = parse_refinement)]
+    refine: Option<Refinement>,
     /// Largest disparity the block matcher searches; default: the scene's ground-truth
     /// maximum rounded up to a multiple of 16 (the range Middlebury publishes with a scene).
     #[arg(long)]
@@ -71,6 +75,10 @@ pub struct EvalArgs {
 
 fn parse_mode(text: &str) -> Result<SynthesisMode, String> {
     SynthesisMode::from_name(text).map_err(|err| err.to_string())
+}
+
+fn parse_refinement(text: &str) -> Result<Refinement, String> {
+    Refinement::from_name(text).map_err(|err| err.to_string())
 }
 
 fn parse_detection(text: &str) -> Result<Detection, String> {
@@ -181,10 +189,10 @@ fn load(scene: &Scene, args: &EvalArgs) -> anyhow::Result<Inputs> {
             let pair = block_match(&left, &right, &params)
                 .with_context(|| format!("block matching scene {}", scene.name))?;
             // The `match` node's refinement in enhanced mode; the paper's matcher as it is in paper mode.
-            let refinement = match args.mode {
+            let refinement = args.refine.unwrap_or(match args.mode {
                 SynthesisMode::Paper => Refinement::None,
                 SynthesisMode::Enhanced => Refinement::DEFAULT,
-            };
+            });
             let pair = refine_pair(&left, &right, pair, refinement)?;
             (pair.left, pair.right)
         }
