@@ -21,9 +21,12 @@
 use rayon::prelude::*;
 
 use crate::error::{CoreError, Result};
-use crate::image::Plane;
+use crate::image::{Plane, rows_per_band};
 use crate::param::ParamRange;
 use crate::synthesis::{DISAGREEMENT_PX, Enhancements, SynthesisMode};
+
+#[cfg(test)]
+pub(crate) mod reference;
 
 /// Parameters of [`backward_maps`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -136,126 +139,263 @@ pub fn backward_maps_with(
     } else {
         (disparity_left, disparity_right)
     };
-    let mut left =
-        (alpha < 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
-    let mut right =
-        (alpha > 0.0).then(|| invert(disparity_right, 1.0 - alpha, params.expansion_threshold, Side::Right));
-    if let (true, Some(left), Some(right)) = (enhancements.keep_nearer, left.as_mut(), right.as_mut()) {
-        keep_nearer(left, right, alpha);
-    }
+    let threshold = params.expansion_threshold;
+    let (left, right) = if alpha == 0.0 {
+        (Some(identity_map(width, height)), None)
+    } else if alpha == 1.0 {
+        (None, Some(identity_map(width, height)))
+    } else {
+        let sweeps = [
+            Sweep { disparity: disparity_left, sign: -alpha, threshold, side: Side::Left },
+            Sweep { disparity: disparity_right, sign: 1.0 - alpha, threshold, side: Side::Right },
+        ];
+        let (left, right) = invert_both(sweeps, enhancements.keep_nearer.then_some(alpha));
+        (Some(left), Some(right))
+    };
     Ok(BackwardMaps { left, right, alpha, mode: params.mode })
+}
+
+/// The map of a view at its own camera: every pixel is its own source, whatever the
+/// disparities hold.
+fn identity_map(width: usize, height: usize) -> Plane {
+    let mut map = Plane::zeros(width, height);
+    map.data_mut().par_chunks_mut(width * rows_per_band(height)).for_each(|band| {
+        for row in band.chunks_exact_mut(width) {
+            for (x, value) in row.iter_mut().enumerate() {
+                *value = x as f32;
+            }
+        }
+    });
+    map
+}
+
+/// One forward map to invert: `φ(x) = x + sign·d(x)`, swept in the order of `side`.
+#[derive(Clone, Copy)]
+struct Sweep<'a> {
+    disparity: &'a Plane,
+    sign: f32,
+    threshold: f32,
+    side: Side,
+}
+
+/// Inverts both forward maps in bands of rows, then (when `keep_nearer` holds the alpha)
+/// forgets the farther source where the two maps disagree, while the band is in cache.
+fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<f32>) -> (Plane, Plane) {
+    let [left_sweep, right_sweep] = sweeps;
+    let (width, height) = left_sweep.disparity.size();
+    let mut left = Plane::zeros(width, height);
+    let mut right = Plane::zeros(width, height);
+    let band = width * rows_per_band(height);
+    left.data_mut()
+        .par_chunks_mut(band)
+        .zip(right.data_mut().par_chunks_mut(band))
+        .enumerate()
+        .for_each_init(InvertScratch::default, |scratch, (index, (left_band, right_band))| {
+            let first_row = index * band / width;
+            let rows = left_band.chunks_exact_mut(width).zip(right_band.chunks_exact_mut(width));
+            for (y, (left_row, right_row)) in (first_row..).zip(rows) {
+                invert_row(left_sweep.disparity.row(y), &left_sweep, scratch, left_row);
+                invert_row(right_sweep.disparity.row(y), &right_sweep, scratch, right_row);
+                if let Some(alpha) = keep_nearer {
+                    keep_nearer_row(left_row, right_row, alpha);
+                }
+            }
+        });
+    (left, right)
 }
 
 /// Where both maps see a pixel but the disparities they imply (`(s_l − x)/α` and
 /// `(x − s_r)/(1−α)`) differ by more than [`DISAGREEMENT_PX`], forgets the farther source.
-fn keep_nearer(left: &mut Plane, right: &mut Plane, alpha: f32) {
-    let width = left.width();
-    left.data_mut().par_chunks_mut(width).zip(right.data_mut().par_chunks_mut(width)).for_each(
-        |(left_row, right_row)| {
-            for (x, (l, r)) in left_row.iter_mut().zip(right_row.iter_mut()).enumerate() {
-                if !(l.is_finite() && r.is_finite()) {
-                    continue;
-                }
-                let from_left = (*l - x as f32) / alpha;
-                let from_right = (x as f32 - *r) / (1.0 - alpha);
-                if (from_left - from_right).abs() > DISAGREEMENT_PX {
-                    if from_left > from_right {
-                        *r = f32::NAN;
-                    } else {
-                        *l = f32::NAN;
-                    }
-                }
-            }
-        },
-    );
-}
-
-/// Inverts one forward map over all rows; `scale` is `α` (left) or `1 − α` (right).
-fn invert(disparity: &Plane, scale: f32, threshold: f32, side: Side) -> Plane {
-    let (width, height) = disparity.size();
-    let mut map = Plane::filled(width, height, f32::NAN);
-    if scale == 0.0 {
-        // The view sits at this camera: the identity, whatever the disparities.
-        map.data_mut().par_chunks_mut(width).for_each(|row| {
-            for (x, value) in row.iter_mut().enumerate() {
-                *value = x as f32;
-            }
-        });
-        return map;
+/// Branch-free, so the loop vectorises.
+fn keep_nearer_row(left: &mut [f32], right: &mut [f32], alpha: f32) {
+    let right_scale = 1.0 - alpha;
+    for (x, (l, r)) in left.iter_mut().zip(right.iter_mut()).enumerate() {
+        let (source_left, source_right) = (*l, *r);
+        let x = x as u32 as f32;
+        let from_left = (source_left - x) / alpha;
+        let from_right = (x - source_right) / right_scale;
+        let disagree = source_left.is_finite()
+            && source_right.is_finite()
+            && (from_left - from_right).abs() > DISAGREEMENT_PX;
+        let left_is_nearer = from_left > from_right;
+        *r = if disagree && left_is_nearer { f32::NAN } else { source_right };
+        *l = if disagree && !left_is_nearer { f32::NAN } else { source_left };
     }
-    let sign = match side {
-        Side::Left => -scale,
-        Side::Right => scale,
-    };
-    map.data_mut()
-        .par_chunks_mut(width)
-        .zip(disparity.data().par_chunks(width))
-        .for_each(|(out, row)| invert_row(row, sign, threshold, side, out));
-    map
 }
 
-/// Inverts `φ(x) = x + sign·d(x)` on one row into `out` (pre-filled with NaN).
-fn invert_row(disparity: &[f32], sign: f32, threshold: f32, side: Side, out: &mut [f32]) {
+/// Scratch rows of one worker inverting forward maps.
+#[derive(Default)]
+struct InvertScratch {
+    phi: Vec<f32>,
+    /// `0, 1, 2, …` as `f32`, one per pixel of the row.
+    positions: Vec<f32>,
+    /// Per segment, where its first and second integer go (`trash` when it has none).
+    first_index: Vec<u32>,
+    second_index: Vec<u32>,
+    first_value: Vec<f32>,
+    second_value: Vec<f32>,
+    /// The output row plus one trash sample at its end.
+    row: Vec<f32>,
+}
+
+/// Inverts `φ(x) = x + sign·d(x)` of one row into `out`.
+fn invert_row(disparity: &[f32], sweep: &Sweep, scratch: &mut InvertScratch, out: &mut [f32]) {
     let width = disparity.len();
-    let phi = |x: usize| x as f32 + sign * disparity[x];
-    let mut write_segment = |x: usize| {
-        let (start, end) = (phi(x), phi(x + 1));
-        let length = end - start;
-        // NaN/Inf fail both comparisons (or give a non-finite length): the segment is rejected.
-        if !(length > 0.0 && length < threshold && start.is_finite()) {
-            return;
-        }
-        let Some((first, last)) = integer_span(start, end, width) else {
-            return;
-        };
-        let inverse = 1.0 / length;
-        for (x_alpha, value) in out[first..=last].iter_mut().enumerate() {
-            *value = x as f32 + ((first + x_alpha) as f32 - start) * inverse;
-        }
-    };
     if width < 2 {
+        out.fill(f32::NAN);
         return;
     }
-    match side {
-        Side::Left => (0..width - 1).for_each(&mut write_segment),
-        Side::Right => (0..width - 1).rev().for_each(&mut write_segment),
+    if sweep.threshold <= 2.0 && width <= SMALL_LIMIT as usize {
+        invert_row_short_segments(disparity, sweep, scratch, out);
+        return;
+    }
+    out.fill(f32::NAN);
+    let phi = &mut scratch.phi;
+    phi.clear();
+    phi.extend(disparity.iter().enumerate().map(|(x, &d)| x as u32 as f32 + sweep.sign * d));
+    let last = (width - 1) as f32;
+    let segments = phi.windows(2).enumerate();
+    match sweep.side {
+        Side::Left => {
+            segments.for_each(|(x, ends)| write_segment(x, ends[0], ends[1], sweep.threshold, last, out))
+        }
+        Side::Right => {
+            segments
+                .rev()
+                .for_each(|(x, ends)| write_segment(x, ends[0], ends[1], sweep.threshold, last, out));
+        }
     }
 }
 
-/// The integers of `[start, end]` that are pixel indices of a row of `width`, if any.
-/// Clamps in floating point before casting (a cast of a non-negative float truncates, which
-/// is its floor), so huge or negative ends are safe; no `ceil`/`floor` library calls.
-#[inline]
-fn integer_span(start: f32, end: f32, width: usize) -> Option<(usize, usize)> {
-    let last = (width - 1) as f32;
-    if !(end >= 0.0 && start <= last) {
-        return None;
+/// [`invert_row`] when segments are shorter than 2 px, so each covers at most two integers:
+/// first every segment's (at most) two targets and values, in a loop without branches that
+/// vectorises; then the writes in sweep order, also without branches (a missing target
+/// writes to a trash sample). The values are [`write_segment`]'s, bit for bit.
+fn invert_row_short_segments(disparity: &[f32], sweep: &Sweep, scratch: &mut InvertScratch, out: &mut [f32]) {
+    let width = disparity.len();
+    let segments = width - 1;
+    let trash = width as u32;
+    let InvertScratch { positions, first_index, second_index, first_value, second_value, row, .. } = scratch;
+    for buffer in [&mut *first_index, &mut *second_index] {
+        buffer.resize(segments, 0);
     }
-    let first = if start <= 0.0 {
-        0
-    } else {
-        let truncated = start as usize;
-        truncated + usize::from((truncated as f32) < start)
+    for buffer in [&mut *first_value, &mut *second_value] {
+        buffer.resize(segments, 0.0);
+    }
+    let (sign, threshold, last) = (sweep.sign, sweep.threshold, (width - 1) as f32);
+    if positions.len() != width {
+        positions.clear();
+        positions.extend((0..width).map(|x| x as u32 as f32));
+    }
+    let ends = disparity.iter().zip(&disparity[1..]).zip(positions.iter().zip(&positions[1..]));
+    let targets = first_index.iter_mut().zip(second_index.iter_mut());
+    let values = first_value.iter_mut().zip(second_value.iter_mut());
+    for (
+        (((&d_start, &d_end), (&source, &next)), (first_target, second_target)),
+        (first_sample, second_sample),
+    ) in ends.zip(targets).zip(values)
+    {
+        let start = source + sign * d_start;
+        let end = next + sign * d_end;
+        let length = end - start;
+        let valid =
+            (length > 0.0) & (length < threshold) & start.is_finite() & (end >= 0.0) & (start <= last);
+        // Clamped into [0, last] whatever the ends hold (NaN clamps to 0); for valid segments
+        // `first` and `to` are `write_segment`'s first and last integers (ceil and floor).
+        let from = start.max(0.0).min(last);
+        let nearest = round_small(from);
+        let first = if nearest < from { nearest + 1.0 } else { nearest };
+        let until = end.max(0.0).min(last);
+        let nearest = round_small(until);
+        let to = if nearest > until { nearest - 1.0 } else { nearest };
+        let inverse = 1.0 / length;
+        *first_sample = source + (first - start) * inverse;
+        *second_sample = source + ((first + 1.0) - start) * inverse;
+        *first_target = if valid & (first <= to) { small_index(first) } else { trash };
+        *second_target = if valid & (first < to) { small_index(first + 1.0) } else { trash };
+    }
+    row.clear();
+    row.resize(width + 1, f32::NAN);
+    let writes = first_index.iter().zip(&*second_index).zip(first_value.iter().zip(&*second_value));
+    let mut write = |((&first, &second), (&first_sample, &second_sample)): ((&u32, &u32), (&f32, &f32))| {
+        row[first as usize] = first_sample;
+        row[second as usize] = second_sample;
     };
-    let last = end.min(last) as usize;
-    (first <= last).then_some((first, last))
+    match sweep.side {
+        Side::Left => writes.for_each(&mut write),
+        Side::Right => writes.rev().for_each(&mut write),
+    }
+    out.copy_from_slice(&row[..width]);
+}
+
+/// Largest row width (and sample value) [`round_small`] and [`small_index`] handle exactly.
+const SMALL_LIMIT: f32 = 4_194_304.0; // 2^22
+/// Adding then subtracting 2^23 rounds a float in `[0, 2^22]` to the nearest integer (ties to
+/// even) exactly: at 2^23 the float spacing is 1.
+const ROUNDING: f32 = 8_388_608.0; // 2^23
+
+/// `value` (in `[0, 2^22]`) rounded to the nearest integer. Unlike `as` casts, which saturate
+/// and so keep the loop from vectorising, this is two additions.
+#[inline(always)]
+fn round_small(value: f32) -> f32 {
+    (value + ROUNDING) - ROUNDING
+}
+
+/// The integer-valued float `value` (in `[0, 2^22]`) as an index: after adding 2^23 its
+/// mantissa bits hold it.
+#[inline(always)]
+fn small_index(value: f32) -> u32 {
+    (value + ROUNDING).to_bits() - ROUNDING.to_bits()
+}
+
+/// Writes the segment from source `x` (landing at `start`) to `x + 1` (at `end`) into `out`:
+/// every integer of `[start, end]` that is a pixel of the row (`last` = its last index) gets
+/// `x + (x_α − start) / (end − start)`. Rejected unless `0 < end − start < threshold` with
+/// finite ends (NaN and Inf fail the comparisons or give a non-finite length).
+#[inline(always)]
+fn write_segment(x: usize, start: f32, end: f32, threshold: f32, last: f32, out: &mut [f32]) {
+    let length = end - start;
+    if !(length > 0.0 && length < threshold && start.is_finite() && end >= 0.0 && start <= last) {
+        return;
+    }
+    // Both ends are finite and the span meets [0, last]: clamping in floating point first,
+    // the casts truncate non-negative values (their floor); no `ceil`/`floor` calls.
+    let from = start.max(0.0);
+    let truncated = from as u32;
+    let first = (truncated + u32::from((truncated as f32) < from)) as usize;
+    let to = end.min(last) as u32 as usize;
+    if first > to {
+        return;
+    }
+    let inverse = 1.0 / length;
+    let source = x as u32 as f32;
+    for (x_alpha, value) in (first..).zip(&mut out[first..=to]) {
+        *value = source + (x_alpha as u32 as f32 - start) * inverse;
+    }
 }
 
 /// Fills unknown (non-finite) disparities along each scanline with the block matcher's rule:
 /// the smaller (= farther) of the nearest known values to the left and right; at the row
 /// ends, the nearest known value. A row with no known value at all stays unknown (NaN).
 pub fn fill_unknown_disparity(disparity: &Plane) -> Plane {
-    let (width, _) = disparity.size();
-    let mut filled = disparity.clone();
+    let (width, height) = disparity.size();
+    let mut filled = Plane::zeros(width, height);
     if width == 0 {
         return filled;
     }
-    filled.data_mut().par_chunks_mut(width).for_each(fill_row_farther);
+    let band = width * rows_per_band(height);
+    filled.data_mut().par_chunks_mut(band).zip(disparity.data().par_chunks(band)).for_each(|(out, rows)| {
+        out.copy_from_slice(rows);
+        out.chunks_exact_mut(width).for_each(fill_row_farther);
+    });
     filled
 }
 
 /// [`fill_unknown_disparity`] on one row, in place.
-fn fill_row_farther(row: &mut [f32]) {
+pub(crate) fn fill_row_farther(row: &mut [f32]) {
+    if row.iter().all(|value| value.is_finite()) {
+        return;
+    }
     let mut previous: Option<f32> = None;
     let mut x = 0;
     while x < row.len() {
@@ -264,7 +404,7 @@ fn fill_row_farther(row: &mut [f32]) {
             x += 1;
             continue;
         }
-        let run_end = (x..row.len()).find(|&i| row[i].is_finite()).unwrap_or(row.len());
+        let run_end = row[x..].iter().position(|value| value.is_finite()).map_or(row.len(), |run| x + run);
         let next = row.get(run_end).copied();
         let value = match (previous, next) {
             (Some(a), Some(b)) => a.min(b),

@@ -113,6 +113,14 @@ impl Plane {
     }
 }
 
+/// Rows per parallel task of the stages that work in bands of rows: enough bands to keep
+/// every thread busy to the end, few enough that per-band set-up (scratch rows, the halo
+/// rows of 3×3 filters) stays small.
+pub(crate) fn rows_per_band(height: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    (height / (threads * 8)).clamp(1, 32)
+}
+
 /// A stack of [`Plane`]s of one size: the colour channels of a view.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Image {
@@ -124,7 +132,9 @@ pub struct Image {
 impl Image {
     /// An image of `channels` planes filled with zeros.
     pub fn zeros(width: usize, height: usize, channels: usize) -> Self {
-        Self { width, height, planes: vec![Plane::zeros(width, height); channels] }
+        // One zeroed allocation per plane (not clones of a first one): the pages are touched
+        // only when written, by whichever thread writes them.
+        Self { width, height, planes: (0..channels).map(|_| Plane::zeros(width, height)).collect() }
     }
 
     /// Stacks planes; all must have one size and there must be at least one.

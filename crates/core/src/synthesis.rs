@@ -15,7 +15,10 @@ use rayon::prelude::*;
 
 use crate::backward_map::BackwardMaps;
 use crate::error::{CoreError, Result};
-use crate::image::{Image, Plane};
+use crate::image::{Image, Plane, rows_per_band};
+
+#[cfg(test)]
+mod reference;
 
 /// Which synthesis method runs: the published one, or the measured improvements on it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -210,32 +213,18 @@ pub fn synthesize_with(
     let (width, height) = left.size();
     let mut image = Image::zeros(width, height, left.channels());
     let mut mask = Plane::zeros(width, height);
-    let mut disparity = Plane::zeros(width, height);
-    let rows = split_rows(&mut image, &mut mask, &mut disparity);
+    // The new view's disparity outlives its row only for edge smoothing.
+    let mut disparity = enhancements.edge_smoothing.then(|| Plane::zeros(width, height));
+    let bands = split_bands(&mut image, &mut mask, disparity.as_mut());
     if enhancements.cubic_sampling {
-        synthesize_rows::<4>(&views, rows, enhancements);
+        synthesize_bands::<4>(&views, bands, enhancements);
     } else {
-        synthesize_rows::<2>(&views, rows, enhancements);
+        synthesize_bands::<2>(&views, bands, enhancements);
     }
-    if enhancements.edge_smoothing {
-        smooth_depth_edges(&mut image, &disparity);
+    if let Some(disparity) = &disparity {
+        smooth_depth_edges(&mut image, disparity);
     }
     Ok(Synthesis { image, mask })
-}
-
-/// The disparity of new-view pixel `x` implied by its backward-map sources: from the left
-/// view `x = s − α·d`, from the right one `x = s + (1−α)·d`. The nearer of the two when
-/// both see it; NaN when neither does (or at a camera, where it is not defined).
-#[inline]
-fn implied_disparity(x: usize, alpha: f32, left: Option<f32>, right: Option<f32>) -> f32 {
-    let x = x as f32;
-    let from_left = left.filter(|_| alpha > 0.0).map(|s| (s - x) / alpha);
-    let from_right = right.filter(|_| alpha < 1.0).map(|s| (x - s) / (1.0 - alpha));
-    match (from_left, from_right) {
-        (Some(a), Some(b)) => a.max(b),
-        (Some(a), None) | (None, Some(a)) => a,
-        (None, None) => f32::NAN,
-    }
 }
 
 /// The two originals and the maps that see into them, checked against each other.
@@ -281,26 +270,42 @@ impl<'a> Views<'a> {
     }
 }
 
-/// One output row: its index, its mask row, its disparity row and one row per channel.
-type OutputRow<'a> = (usize, &'a mut [f32], &'a mut [f32], Vec<&'a mut [f32]>);
+/// A band of output rows: its first row, its mask, its disparity (when kept) and its rows of
+/// every channel, all row-major over the band.
+struct Band<'a> {
+    first_row: usize,
+    mask: &'a mut [f32],
+    disparity: Option<&'a mut [f32]>,
+    channels: Vec<&'a mut [f32]>,
+}
 
-/// Splits an image, its mask and its disparity into rows that can be written in parallel.
-fn split_rows<'a>(image: &'a mut Image, mask: &'a mut Plane, disparity: &'a mut Plane) -> Vec<OutputRow<'a>> {
-    let width = image.width();
-    let channels = image.channels();
-    let mut rows: Vec<OutputRow<'a>> = mask
+/// Splits an image, its mask and its disparity into bands of rows written in parallel.
+fn split_bands<'a>(
+    image: &'a mut Image,
+    mask: &'a mut Plane,
+    disparity: Option<&'a mut Plane>,
+) -> Vec<Band<'a>> {
+    let (width, height, channels) = (image.width(), image.height(), image.channels());
+    let rows = rows_per_band(height);
+    let band = width * rows;
+    let mut disparity_bands = disparity.map(|plane| plane.data_mut().chunks_mut(band));
+    let mut bands: Vec<Band<'a>> = mask
         .data_mut()
-        .chunks_mut(width)
-        .zip(disparity.data_mut().chunks_mut(width))
+        .chunks_mut(band)
         .enumerate()
-        .map(|(y, (mask_row, disparity_row))| (y, mask_row, disparity_row, Vec::with_capacity(channels)))
+        .map(|(index, mask)| Band {
+            first_row: index * rows,
+            mask,
+            disparity: disparity_bands.as_mut().and_then(Iterator::next),
+            channels: Vec::with_capacity(channels),
+        })
         .collect();
     for plane in image.planes_mut() {
-        for (row, chunk) in rows.iter_mut().zip(plane.data_mut().chunks_mut(width)) {
-            row.3.push(chunk);
+        for (band, chunk) in bands.iter_mut().zip(plane.data_mut().chunks_mut(band)) {
+            band.channels.push(chunk);
         }
     }
-    rows
+    bands
 }
 
 /// Sampling taps of one view at one pixel: `N` clamped indices and their weights.
@@ -365,95 +370,241 @@ fn cubic_weights(t: f32) -> [f32; 4] {
     [far(1.0 + t), near(t), near(1.0 - t), far(2.0 - t)]
 }
 
-/// Scratch buffers of one row, reused across rows by a worker.
-struct RowPlan<const N: usize> {
-    left: Vec<Taps<N>>,
-    right: Vec<Taps<N>>,
-    visibility: Vec<Visibility>,
+/// Where one view's samples come from along a row: per pixel the first tap's index into the
+/// row padded by [`pad_row`] and the `N` tap weights.
+struct ViewPlan<const N: usize> {
+    base: Vec<u32>,
+    weight: Vec<[f32; N]>,
 }
 
-impl<const N: usize> RowPlan<N> {
+impl<const N: usize> ViewPlan<N> {
+    fn new(width: usize) -> Self {
+        Self { base: vec![0; width], weight: vec![[0.0; N]; width] }
+    }
+
+    /// Plans the taps of every pixel from its source coordinate (NaN sources get harmless
+    /// taps at the row start; the visibility says not to use them).
+    fn plan(&mut self, sources: &[f32]) {
+        let last = (sources.len() - 1) as f32;
+        for ((&source, base), weight) in sources.iter().zip(&mut self.base).zip(&mut self.weight) {
+            (*base, *weight) = plan_taps(source, last);
+        }
+    }
+
+    /// The sample of pixel `x` from `padded`, the row as [`pad_row`] extends it.
+    #[inline(always)]
+    fn sample(&self, padded: &[f32], base: u32, weight: &[f32; N]) -> f32 {
+        let taps = &padded[base as usize..base as usize + N];
+        let mut sum = 0.0;
+        for k in 0..N {
+            sum += weight[k] * taps[k];
+        }
+        sum
+    }
+}
+
+/// [`Taps::at`] with the clamping moved into the padded row: the first tap's index into the
+/// row as [`pad_row`] extends it, and the weights. Same values, bit for bit.
+#[inline(always)]
+fn plan_taps<const N: usize>(source: f32, last: f32) -> (u32, [f32; N]) {
+    let source = source.clamp(0.0, last);
+    // `source` lies in [0, last] (or is NaN, which casts to 0): the cast is its floor.
+    let base = source as i32;
+    let t = source - base as f32;
+    let mut weight = [0.0; N];
+    if N == 2 {
+        weight[0] = 1.0 - t;
+        weight[1] = t;
+    } else {
+        weight.copy_from_slice(&cubic_weights(t));
+    }
+    (base as u32, weight)
+}
+
+/// `row` extended by replicated borders so that every tap of [`plan_taps`] is in range: one
+/// sample after it for linear sampling; one before and two after for cubic.
+fn pad_row<const N: usize>(row: &[f32], padded: &mut Vec<f32>) {
+    let (first, last) = (row[0], row[row.len() - 1]);
+    padded.clear();
+    if N == 4 {
+        padded.push(first);
+    }
+    padded.extend_from_slice(row);
+    padded.push(last);
+    if N == 4 {
+        padded.push(last);
+    }
+}
+
+/// Scratch of one worker, reused across rows.
+struct RowScratch<const N: usize> {
+    left: ViewPlan<N>,
+    right: ViewPlan<N>,
+    visibility: Vec<Visibility>,
+    /// The row's runs of holes, `start..end`.
+    holes: Vec<(usize, usize)>,
+    /// The row's implied disparity when the band keeps none.
+    disparity: Vec<f32>,
+    /// Sources of a view without a map (not needed at this alpha): unseen everywhere.
+    unseen: Vec<f32>,
+    padded_left: Vec<f32>,
+    padded_right: Vec<f32>,
+}
+
+impl<const N: usize> RowScratch<N> {
     fn new(width: usize) -> Self {
         Self {
-            left: vec![Taps::default(); width],
-            right: vec![Taps::default(); width],
+            left: ViewPlan::new(width),
+            right: ViewPlan::new(width),
             visibility: vec![Visibility::Hole; width],
+            holes: Vec::new(),
+            disparity: vec![0.0; width],
+            unseen: vec![f32::NAN; width],
+            padded_left: Vec::with_capacity(width + 3),
+            padded_right: Vec::with_capacity(width + 3),
         }
-    }
-
-    /// Fills the plan of row `y` (and its implied disparity into `disparity`); returns
-    /// whether any pixel is visible.
-    fn plan(&mut self, views: &Views, y: usize, disparity: &mut [f32]) -> bool {
-        let width = self.left.len();
-        let left_map = views.left_map.map(|map| map.row(y));
-        let right_map = views.right_map.map(|map| map.row(y));
-        let mut any = false;
-        for x in 0..width {
-            let from_left = left_map.map(|row| row[x]).filter(|s| s.is_finite());
-            let from_right = right_map.map(|row| row[x]).filter(|s| s.is_finite());
-            if let Some(s) = from_left {
-                self.left[x] = Taps::at(s, width);
-            }
-            if let Some(s) = from_right {
-                self.right[x] = Taps::at(s, width);
-            }
-            let visibility = Visibility::from_flags(from_left.is_some(), from_right.is_some());
-            disparity[x] = implied_disparity(x, views.alpha, from_left, from_right);
-            any |= visibility != Visibility::Hole;
-            self.visibility[x] = visibility;
-        }
-        any
     }
 }
 
-/// Samples, blends and fills every row.
-fn synthesize_rows<const N: usize>(views: &Views, rows: Vec<OutputRow>, enhancements: Enhancements) {
+/// Samples, blends and fills every band.
+fn synthesize_bands<const N: usize>(views: &Views, bands: Vec<Band>, enhancements: Enhancements) {
     let width = views.left.width();
-    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
-    rows.into_par_iter().for_each_init(
-        || RowPlan::<N>::new(width),
-        |plan, (y, mask_row, disparity_row, mut channel_rows)| {
-            let any_visible = plan.plan(views, y, disparity_row);
-            for (code, visibility) in mask_row.iter_mut().zip(&plan.visibility) {
-                *code = visibility.code();
-            }
-            for (c, out) in channel_rows.iter_mut().enumerate() {
-                let (left_row, right_row) = (views.left.plane(c).row(y), views.right.plane(c).row(y));
-                if !any_visible {
-                    for (x, value) in out.iter_mut().enumerate() {
-                        *value = weight_left * left_row[x] + weight_right * right_row[x];
-                    }
-                    continue;
-                }
-                for (x, value) in out.iter_mut().enumerate() {
-                    *value = match plan.visibility[x] {
-                        Visibility::Both => {
-                            weight_left * plan.left[x].apply(left_row)
-                                + weight_right * plan.right[x].apply(right_row)
-                        }
-                        Visibility::LeftOnly => plan.left[x].apply(left_row),
-                        Visibility::RightOnly => plan.right[x].apply(right_row),
-                        Visibility::Hole => 0.0,
-                    };
-                }
-                if enhancements.background_fill {
-                    fill_holes_background(out, &plan.visibility, disparity_row);
-                } else {
-                    fill_holes_linear(out, &plan.visibility);
-                }
-            }
-            if enhancements.background_fill || enhancements.edge_smoothing {
-                fill_disparity_holes(disparity_row, &plan.visibility);
+    bands.into_par_iter().for_each_init(
+        || RowScratch::<N>::new(width),
+        |scratch, band| {
+            let Band { first_row, mask, mut disparity, mut channels } = band;
+            for (row_in_band, mask_row) in mask.chunks_exact_mut(width).enumerate() {
+                let range = row_in_band * width..(row_in_band + 1) * width;
+                let disparity_row = disparity.as_deref_mut().map(|band| &mut band[range.clone()]);
+                let mut channel_rows: Vec<&mut [f32]> =
+                    channels.iter_mut().map(|channel| &mut channel[range.clone()]).collect();
+                let row = OutputRow { y: first_row + row_in_band, mask: mask_row, disparity: disparity_row };
+                synthesize_row(views, enhancements, scratch, row, &mut channel_rows);
             }
         },
     );
 }
 
+/// One row of the outputs.
+struct OutputRow<'a> {
+    y: usize,
+    mask: &'a mut [f32],
+    disparity: Option<&'a mut [f32]>,
+}
+
+/// Samples, blends and fills one row of every channel.
+fn synthesize_row<const N: usize>(
+    views: &Views,
+    enhancements: Enhancements,
+    scratch: &mut RowScratch<N>,
+    row: OutputRow,
+    channel_rows: &mut [&mut [f32]],
+) {
+    let OutputRow { y, mask, disparity } = row;
+    let left_sources = views.left_map.map_or(&scratch.unseen[..], |map| map.row(y));
+    let right_sources = views.right_map.map_or(&scratch.unseen[..], |map| map.row(y));
+    let mut any_visible = false;
+    for (((visibility, code), &left), &right) in
+        scratch.visibility.iter_mut().zip(mask.iter_mut()).zip(left_sources).zip(right_sources)
+    {
+        *visibility = Visibility::from_flags(left.is_finite(), right.is_finite());
+        *code = visibility.code();
+        any_visible |= *visibility != Visibility::Hole;
+    }
+    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
+    if !any_visible {
+        for (c, out) in channel_rows.iter_mut().enumerate() {
+            let (left_row, right_row) = (views.left.plane(c).row(y), views.right.plane(c).row(y));
+            for ((value, &l), &r) in out.iter_mut().zip(left_row).zip(right_row) {
+                *value = weight_left * l + weight_right * r;
+            }
+        }
+        if let Some(disparity) = disparity {
+            disparity.fill(f32::NAN);
+        }
+        return;
+    }
+    scratch.left.plan(left_sources);
+    scratch.right.plan(right_sources);
+    find_holes(&scratch.visibility, &mut scratch.holes);
+    let needs_disparity = enhancements.background_fill || disparity.is_some();
+    let disparity = disparity.unwrap_or(&mut scratch.disparity[..]);
+    if needs_disparity {
+        implied_disparity_row(views.alpha, left_sources, right_sources, disparity);
+    }
+    for (c, out) in channel_rows.iter_mut().enumerate() {
+        pad_row::<N>(views.left.plane(c).row(y), &mut scratch.padded_left);
+        pad_row::<N>(views.right.plane(c).row(y), &mut scratch.padded_right);
+        let (left, right) = (&scratch.left, &scratch.right);
+        let (padded_left, padded_right) = (&scratch.padded_left[..], &scratch.padded_right[..]);
+        let plans = left.base.iter().zip(&left.weight).zip(right.base.iter().zip(&right.weight));
+        for ((value, &visibility), ((&left_base, left_weight), (&right_base, right_weight))) in
+            out.iter_mut().zip(&scratch.visibility).zip(plans)
+        {
+            *value = match visibility {
+                Visibility::Both => {
+                    weight_left * left.sample(padded_left, left_base, left_weight)
+                        + weight_right * right.sample(padded_right, right_base, right_weight)
+                }
+                Visibility::LeftOnly => left.sample(padded_left, left_base, left_weight),
+                Visibility::RightOnly => right.sample(padded_right, right_base, right_weight),
+                Visibility::Hole => 0.0,
+            };
+        }
+        if enhancements.background_fill {
+            fill_holes_background(out, &scratch.holes, disparity);
+        } else {
+            for &(start, end) in &scratch.holes {
+                interpolate_hole(out, start, end);
+            }
+        }
+    }
+    if needs_disparity {
+        fill_disparity_holes(disparity, &scratch.holes);
+    }
+}
+
+/// The disparity of each new-view pixel implied by its backward-map sources: from the left
+/// view `x = s − α·d`, from the right one `x = s + (1−α)·d`. The nearer of the two when both
+/// see it; NaN when neither does (or at a camera, where it is not defined).
+fn implied_disparity_row(alpha: f32, left: &[f32], right: &[f32], disparity: &mut [f32]) {
+    let (use_left, use_right) = (alpha > 0.0, alpha < 1.0);
+    let right_scale = 1.0 - alpha;
+    for (x, ((value, &left), &right)) in disparity.iter_mut().zip(left).zip(right).enumerate() {
+        let x = x as u32 as f32;
+        let from_left = if use_left && left.is_finite() { (left - x) / alpha } else { f32::NAN };
+        let from_right = if use_right && right.is_finite() { (x - right) / right_scale } else { f32::NAN };
+        // `max` returns the other operand when one is NaN: the one valid value, if any.
+        *value = from_left.max(from_right);
+    }
+}
+
+/// The maximal runs of holes `start..end` of a row, into `holes`.
+fn find_holes(visibility: &[Visibility], holes: &mut Vec<(usize, usize)>) {
+    holes.clear();
+    let width = visibility.len();
+    let mut x = 0;
+    while x < width {
+        match visibility[x..].iter().position(|&v| v == Visibility::Hole) {
+            None => break,
+            Some(offset) => {
+                let start = x + offset;
+                let end = visibility[start..]
+                    .iter()
+                    .position(|&v| v != Visibility::Hole)
+                    .map_or(width, |n| start + n);
+                holes.push((start, end));
+                x = end;
+            }
+        }
+    }
+}
+
 /// Fills holes from the background side: across a hole whose two sides lie within
 /// [`SIMILAR_DEPTH_PX`] of each other, linear interpolation; otherwise the farther side's
 /// value (smaller disparity) extends over the whole hole. Row ends extend the nearest pixel.
-fn fill_holes_background(row: &mut [f32], visibility: &[Visibility], disparity: &[f32]) {
-    for_each_hole(visibility, |start, end| {
+fn fill_holes_background(row: &mut [f32], holes: &[(usize, usize)], disparity: &[f32]) {
+    for &(start, end) in holes {
         let before = start.checked_sub(1);
         let after = (end < row.len()).then_some(end);
         match (before, after) {
@@ -464,13 +615,13 @@ fn fill_holes_background(row: &mut [f32], visibility: &[Visibility], disparity: 
             }
             _ => interpolate_hole(row, start, end),
         }
-    });
+    }
 }
 
 /// The new view's disparity in holes: the farther of the two sides (the surface a
 /// disocclusion uncovers), the nearest side at the row ends.
-fn fill_disparity_holes(disparity: &mut [f32], visibility: &[Visibility]) {
-    for_each_hole(visibility, |start, end| {
+fn fill_disparity_holes(disparity: &mut [f32], holes: &[(usize, usize)]) {
+    for &(start, end) in holes {
         let before = start.checked_sub(1).map(|b| disparity[b]);
         let after = disparity.get(end).copied();
         let value = match (before, after) {
@@ -479,21 +630,6 @@ fn fill_disparity_holes(disparity: &mut [f32], visibility: &[Visibility]) {
             (None, None) => f32::NAN,
         };
         disparity[start..end].fill(value);
-    });
-}
-
-/// Calls `f(start, end)` for every maximal run of holes `start..end`.
-fn for_each_hole(visibility: &[Visibility], mut f: impl FnMut(usize, usize)) {
-    let width = visibility.len();
-    let mut x = 0;
-    while x < width {
-        if visibility[x] != Visibility::Hole {
-            x += 1;
-            continue;
-        }
-        let end = (x..width).find(|&i| visibility[i] != Visibility::Hole).unwrap_or(width);
-        f(x, end);
-        x = end;
     }
 }
 
@@ -522,72 +658,144 @@ fn interpolate_hole(row: &mut [f32], start: usize, end: usize) {
 
 /// Replaces each pixel on the foreground side of a depth edge (a 4-neighbour farther by more
 /// than [`EDGE_JUMP_PX`]) by the 3×3 mean of the unsmoothed image (borders replicated).
+///
+/// Edge pixels are few: the bands find them and compute their means reading the unsmoothed
+/// image, then the means are written, so no copy of the image is needed.
 fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
     let (width, height) = disparity.size();
-    let is_edge = |x: usize, y: usize| {
-        let d = disparity.get(x, y);
-        let neighbours = [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)];
-        neighbours
-            .iter()
-            .any(|&(nx, ny)| nx < width && ny < height && d - disparity.get(nx, ny) > EDGE_JUMP_PX)
-    };
-    for plane in image.planes_mut() {
-        let source = plane.clone();
-        plane.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-            for (x, value) in row.iter_mut().enumerate() {
-                if !is_edge(x, y) {
-                    continue;
-                }
-                let mut sum = 0.0;
-                for dy in [-1isize, 0, 1] {
-                    let yy = (y as isize + dy).clamp(0, height as isize - 1) as usize;
-                    let source_row = source.row(yy);
-                    for dx in [-1isize, 0, 1] {
-                        sum += source_row[(x as isize + dx).clamp(0, width as isize - 1) as usize];
+    let rows = rows_per_band(height);
+    let source = &*image;
+    let smoothed: Vec<(Vec<usize>, Vec<f32>)> = (0..height.div_ceil(rows))
+        .into_par_iter()
+        .map_init(
+            || vec![false; width],
+            |edges, band| {
+                let (mut indices, mut means) = (Vec::new(), Vec::new());
+                for y in band * rows..((band + 1) * rows).min(height) {
+                    mark_depth_edges(disparity, y, edges);
+                    for x in edges.iter().enumerate().filter_map(|(x, &edge)| edge.then_some(x)) {
+                        indices.push(y * width + x);
+                        means.extend(source.planes().iter().map(|plane| box_mean_3x3(plane, x, y)));
                     }
                 }
-                *value = sum / 9.0;
+                (indices, means)
+            },
+        )
+        .collect();
+    let channels = image.channels();
+    for (indices, means) in &smoothed {
+        for (&index, pixel_means) in indices.iter().zip(means.chunks_exact(channels)) {
+            for (plane, &mean) in image.planes_mut().iter_mut().zip(pixel_means) {
+                plane.data_mut()[index] = mean;
             }
-        });
+        }
     }
 }
 
-/// Fills the holes of `row` by linear interpolation between the nearest valid pixels, the
-/// nearest one at the row ends. Rows without any valid pixel are left as they are.
-fn fill_holes_linear(row: &mut [f32], visibility: &[Visibility]) {
-    for_each_hole(visibility, |start, end| interpolate_hole(row, start, end));
+/// Marks in `edges` the pixels of row `y` on the foreground side of a depth edge: some
+/// 4-neighbour is farther by more than [`EDGE_JUMP_PX`] (NaN compares false: no edge).
+fn mark_depth_edges(disparity: &Plane, y: usize, edges: &mut [bool]) {
+    let height = disparity.height();
+    let row = disparity.row(y);
+    edges.fill(false);
+    let neighbour_rows = [y.checked_sub(1), (y + 1 < height).then_some(y + 1)];
+    for neighbour in neighbour_rows.into_iter().flatten().map(|ny| disparity.row(ny)) {
+        for ((edge, &d), &n) in edges.iter_mut().zip(row).zip(neighbour) {
+            *edge |= d - n > EDGE_JUMP_PX;
+        }
+    }
+    for (edge, pair) in edges[1..].iter_mut().zip(row.windows(2)) {
+        *edge |= pair[1] - pair[0] > EDGE_JUMP_PX;
+    }
+    for (edge, pair) in edges.iter_mut().zip(row.windows(2)) {
+        *edge |= pair[0] - pair[1] > EDGE_JUMP_PX;
+    }
+}
+
+/// The mean of the 3×3 neighbourhood of `(x, y)` (borders replicated).
+#[inline]
+fn box_mean_3x3(plane: &Plane, x: usize, y: usize) -> f32 {
+    let (width, height) = plane.size();
+    let columns = [x.saturating_sub(1), x, (x + 1).min(width - 1)];
+    let mut sum = 0.0;
+    for yy in [y.saturating_sub(1), y, (y + 1).min(height - 1)] {
+        let row = plane.row(yy);
+        for &xx in &columns {
+            sum += row[xx];
+        }
+    }
+    sum / 9.0
 }
 
 /// The disparities enhanced mode inverts: unknowns filled
 /// ([`fill_unknown_disparity`](crate::backward_map::fill_unknown_disparity)), then the
 /// foreground grown by one pixel (3×3 maximum filter) in both maps.
 pub fn enhance_disparities(disparity_left: &Plane, disparity_right: &Plane) -> (Plane, Plane) {
-    let grow = |plane: &Plane| max_filter_3x3(&crate::backward_map::fill_unknown_disparity(plane));
+    let grow = |plane: &Plane| max_filter_bands(plane, true);
     (grow(disparity_left), grow(disparity_right))
 }
 
 /// 3×3 maximum filter (borders replicated). NaN never wins against a finite neighbour.
 pub fn max_filter_3x3(plane: &Plane) -> Plane {
+    max_filter_bands(plane, false)
+}
+
+/// The 3×3 maximum filter, separable (row maxima, then column maxima of those) in bands of
+/// rows, each band computing the row maxima of its rows and of the two rows around it; with
+/// `fill_unknown`, each row first gets
+/// [`fill_unknown_disparity`](crate::backward_map::fill_unknown_disparity)'s rule.
+fn max_filter_bands(plane: &Plane, fill_unknown: bool) -> Plane {
     let (width, height) = plane.size();
-    let mut horizontal = Plane::zeros(width, height);
-    horizontal.data_mut().par_chunks_mut(width.max(1)).zip(plane.data().par_chunks(width.max(1))).for_each(
-        |(out, row)| {
-            for x in 0..width {
-                let lo = x.saturating_sub(1);
-                let hi = (x + 1).min(width - 1);
-                out[x] = row[lo].max(row[x]).max(row[hi]);
+    let mut result = Plane::zeros(width, height);
+    if width == 0 || height == 0 {
+        return result;
+    }
+    let rows = rows_per_band(height);
+    result.data_mut().par_chunks_mut(width * rows).enumerate().for_each_init(
+        || (Vec::new(), vec![0.0; width]),
+        |(row_maxima, filled), (band, out)| {
+            let first = band * rows;
+            let (top, bottom) = (first.saturating_sub(1), (first + out.len() / width).min(height - 1));
+            row_maxima.resize((bottom - top + 1) * width, 0.0);
+            for (y, maxima) in (top..=bottom).zip(row_maxima.chunks_exact_mut(width)) {
+                let source = if fill_unknown {
+                    filled.copy_from_slice(plane.row(y));
+                    crate::backward_map::fill_row_farther(filled);
+                    &filled[..]
+                } else {
+                    plane.row(y)
+                };
+                row_max_3(source, maxima);
+            }
+            let maxima_row = |y: usize| &row_maxima[(y - top) * width..(y - top + 1) * width];
+            for (y, out_row) in (first..).zip(out.chunks_exact_mut(width)) {
+                let (up, middle, down) =
+                    (maxima_row(y.saturating_sub(1)), maxima_row(y), maxima_row((y + 1).min(height - 1)));
+                for (((value, &a), &b), &c) in out_row.iter_mut().zip(up).zip(middle).zip(down) {
+                    *value = a.max(b).max(c);
+                }
             }
         },
     );
-    let mut result = Plane::zeros(width, height);
-    result.data_mut().par_chunks_mut(width.max(1)).enumerate().for_each(|(y, out)| {
-        let (up, down) = (y.saturating_sub(1), (y + 1).min(height - 1));
-        let (a, b, c) = (horizontal.row(up), horizontal.row(y), horizontal.row(down));
-        for x in 0..width {
-            out[x] = a[x].max(b[x]).max(c[x]);
-        }
-    });
     result
+}
+
+/// The maximum of each sample and its two horizontal neighbours (borders replicated).
+fn row_max_3(row: &[f32], out: &mut [f32]) {
+    let width = row.len();
+    if width < 3 {
+        for x in 0..width {
+            let (lo, hi) = (x.saturating_sub(1), (x + 1).min(width - 1));
+            out[x] = row[lo].max(row[x]).max(row[hi]);
+        }
+        return;
+    }
+    out[0] = row[0].max(row[0]).max(row[1]);
+    let triples = row.iter().zip(&row[1..]).zip(&row[2..]);
+    for (value, ((&a, &b), &c)) in out[1..width - 1].iter_mut().zip(triples) {
+        *value = a.max(b).max(c);
+    }
+    out[width - 1] = row[width - 2].max(row[width - 1]).max(row[width - 1]);
 }
 
 #[cfg(test)]
@@ -600,7 +808,12 @@ mod tests {
         let seen = Visibility::Both;
         let mut row = [0.0, 2.0, 0.0, 0.0, 8.0, 0.0];
         let mask = [hole, seen, hole, hole, seen, hole];
-        fill_holes_linear(&mut row, &mask);
+        let mut holes = Vec::new();
+        find_holes(&mask, &mut holes);
+        assert_eq!(holes, [(0, 1), (2, 4), (5, 6)]);
+        for (start, end) in holes {
+            interpolate_hole(&mut row, start, end);
+        }
         assert_eq!(row, [2.0, 2.0, 4.0, 6.0, 8.0, 8.0]);
     }
 
