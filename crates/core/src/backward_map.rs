@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use crate::error::{CoreError, Result};
 use crate::image::{Plane, rows_per_band};
 use crate::param::ParamRange;
-use crate::synthesis::{DISAGREEMENT_PX, Enhancements, SynthesisMode};
+use crate::synthesis::{DISAGREEMENT_PX, Enhancements, GrowScratch, SynthesisMode, grow_band};
 
 #[cfg(test)]
 pub(crate) mod reference;
@@ -132,13 +132,9 @@ pub fn backward_maps_with(
     }
     disparity_right.expect_size("right disparity map", width, height)?;
     let alpha = params.alpha;
-    let prepared;
-    let (disparity_left, disparity_right) = if enhancements.foreground_growth {
-        prepared = crate::synthesis::enhance_disparities(disparity_left, disparity_right);
-        (&prepared.0, &prepared.1)
-    } else {
-        (disparity_left, disparity_right)
-    };
+    // Foreground growth is `enhance_disparities`, computed band by band inside the inversion
+    // (no intermediate planes); a test checks the two agree bit for bit.
+    let grow = enhancements.foreground_growth;
     let threshold = params.expansion_threshold;
     let (left, right) = if alpha == 0.0 {
         (Some(identity_map(width, height)), None)
@@ -146,8 +142,8 @@ pub fn backward_maps_with(
         (None, Some(identity_map(width, height)))
     } else {
         let sweeps = [
-            Sweep { disparity: disparity_left, sign: -alpha, threshold, side: Side::Left },
-            Sweep { disparity: disparity_right, sign: 1.0 - alpha, threshold, side: Side::Right },
+            Sweep { disparity: disparity_left, grow, sign: -alpha, threshold, side: Side::Left },
+            Sweep { disparity: disparity_right, grow, sign: 1.0 - alpha, threshold, side: Side::Right },
         ];
         let (left, right) = invert_both(sweeps, enhancements.keep_nearer.then_some(alpha));
         (Some(left), Some(right))
@@ -173,13 +169,16 @@ fn identity_map(width: usize, height: usize) -> Plane {
 #[derive(Clone, Copy)]
 struct Sweep<'a> {
     disparity: &'a Plane,
+    /// Invert [`enhance_disparities`](crate::synthesis::enhance_disparities) of `disparity`.
+    grow: bool,
     sign: f32,
     threshold: f32,
     side: Side,
 }
 
-/// Inverts both forward maps in bands of rows, then (when `keep_nearer` holds the alpha)
-/// forgets the farther source where the two maps disagree, while the band is in cache.
+/// Inverts both forward maps in bands of rows (growing each band's disparities first when
+/// asked), then (when `keep_nearer` holds the alpha) forgets the farther source where the
+/// two maps disagree, while the band is in cache.
 fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<f32>) -> (Plane, Plane) {
     let [left_sweep, right_sweep] = sweeps;
     let (width, height) = left_sweep.disparity.size();
@@ -190,18 +189,51 @@ fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<f32>) -> (Plane, Plane) {
         .par_chunks_mut(band)
         .zip(right.data_mut().par_chunks_mut(band))
         .enumerate()
-        .for_each_init(InvertScratch::default, |scratch, (index, (left_band, right_band))| {
+        .for_each_init(BandScratch::default, |scratch, (index, (left_band, right_band))| {
             let first_row = index * band / width;
+            let rows = left_band.len();
+            let left_disparity =
+                band_disparity(&left_sweep, first_row, rows, &mut scratch.grow, &mut scratch.grown_left);
+            let right_disparity =
+                band_disparity(&right_sweep, first_row, rows, &mut scratch.grow, &mut scratch.grown_right);
+            let sources = left_disparity.chunks_exact(width).zip(right_disparity.chunks_exact(width));
             let rows = left_band.chunks_exact_mut(width).zip(right_band.chunks_exact_mut(width));
-            for (y, (left_row, right_row)) in (first_row..).zip(rows) {
-                invert_row(left_sweep.disparity.row(y), &left_sweep, scratch, left_row);
-                invert_row(right_sweep.disparity.row(y), &right_sweep, scratch, right_row);
+            for ((left_source, right_source), (left_row, right_row)) in sources.zip(rows) {
+                invert_row(left_source, &left_sweep, &mut scratch.invert, left_row);
+                invert_row(right_source, &right_sweep, &mut scratch.invert, right_row);
                 if let Some(alpha) = keep_nearer {
                     keep_nearer_row(left_row, right_row, alpha);
                 }
             }
         });
     (left, right)
+}
+
+/// Scratch of one worker of [`invert_both`].
+#[derive(Default)]
+struct BandScratch {
+    invert: InvertScratch,
+    grow: GrowScratch,
+    grown_left: Vec<f32>,
+    grown_right: Vec<f32>,
+}
+
+/// The disparities of `samples` samples from row `first_row` that `sweep` inverts: the
+/// plane's own, or grown into `grown`.
+fn band_disparity<'a>(
+    sweep: &Sweep<'a>,
+    first_row: usize,
+    samples: usize,
+    scratch: &mut GrowScratch,
+    grown: &'a mut Vec<f32>,
+) -> &'a [f32] {
+    let start = first_row * sweep.disparity.width();
+    if !sweep.grow {
+        return &sweep.disparity.data()[start..start + samples];
+    }
+    grown.resize(samples, 0.0);
+    grow_band(sweep.disparity, first_row, true, scratch, grown);
+    grown
 }
 
 /// Where both maps see a pixel but the disparities they imply (`(s_l − x)/α` and

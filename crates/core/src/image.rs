@@ -4,7 +4,12 @@
 //! [`Image`] is a stack of planes of one size (RGB, RGBA, luminance…).
 //! Pixels are stored row-major, `data[y * width + x]`.
 
+use rayon::prelude::*;
+
 use crate::error::{CoreError, Result};
+
+/// Planes of at least this many samples are filled in parallel.
+const PARALLEL_FILL_SAMPLES: usize = 1 << 18;
 
 /// One channel of `width × height` `f32` samples, row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,8 +21,18 @@ pub struct Plane {
 
 impl Plane {
     /// A plane filled with `value`.
+    ///
+    /// Large planes are filled by all threads: the allocator usually hands out recycled
+    /// memory that must be written anyway, and one thread writing megabytes would hold up
+    /// the parallel stages that follow.
     pub fn filled(width: usize, height: usize, value: f32) -> Self {
-        Self { width, height, data: vec![value; width * height] }
+        let count = width * height;
+        let data = if count >= PARALLEL_FILL_SAMPLES {
+            rayon::iter::repeat_n(value, count).collect()
+        } else {
+            vec![value; count]
+        };
+        Self { width, height, data }
     }
 
     /// A plane of zeros.

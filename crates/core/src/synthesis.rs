@@ -370,76 +370,155 @@ fn cubic_weights(t: f32) -> [f32; 4] {
     [far(1.0 + t), near(t), near(1.0 - t), far(2.0 - t)]
 }
 
-/// Where one view's samples come from along a row: per pixel the first tap's index into the
-/// row padded by [`pad_row`] and the `N` tap weights.
-struct ViewPlan<const N: usize> {
-    base: Vec<u32>,
-    weight: Vec<[f32; N]>,
-}
+/// Largest value [`round_small`] and [`small_index`] handle exactly, 2^22.
+const SMALL_LIMIT: f32 = 4_194_304.0;
+/// Adding then subtracting 2^23 rounds a float in `[0, 2^22]` to the nearest integer exactly
+/// (at 2^23 the float spacing is 1).
+const ROUNDING: f32 = 8_388_608.0;
 
-impl<const N: usize> ViewPlan<N> {
-    fn new(width: usize) -> Self {
-        Self { base: vec![0; width], weight: vec![[0.0; N]; width] }
-    }
-
-    /// Plans the taps of every pixel from its source coordinate (NaN sources get harmless
-    /// taps at the row start; the visibility says not to use them).
-    fn plan(&mut self, sources: &[f32]) {
-        let last = (sources.len() - 1) as f32;
-        for ((&source, base), weight) in sources.iter().zip(&mut self.base).zip(&mut self.weight) {
-            (*base, *weight) = plan_taps(source, last);
-        }
-    }
-
-    /// The sample of pixel `x` from `padded`, the row as [`pad_row`] extends it.
-    #[inline(always)]
-    fn sample(&self, padded: &[f32], base: u32, weight: &[f32; N]) -> f32 {
-        let taps = &padded[base as usize..base as usize + N];
-        let mut sum = 0.0;
-        for k in 0..N {
-            sum += weight[k] * taps[k];
-        }
-        sum
-    }
-}
-
-/// [`Taps::at`] with the clamping moved into the padded row: the first tap's index into the
-/// row as [`pad_row`] extends it, and the weights. Same values, bit for bit.
+/// `value` (in `[0, 2^22]`) rounded to the nearest integer, in two additions (unlike a
+/// saturating `as` cast, this vectorises).
 #[inline(always)]
-fn plan_taps<const N: usize>(source: f32, last: f32) -> (u32, [f32; N]) {
-    let source = source.clamp(0.0, last);
-    // `source` lies in [0, last] (or is NaN, which casts to 0): the cast is its floor.
-    let base = source as i32;
-    let t = source - base as f32;
-    let mut weight = [0.0; N];
-    if N == 2 {
-        weight[0] = 1.0 - t;
-        weight[1] = t;
-    } else {
-        weight.copy_from_slice(&cubic_weights(t));
-    }
-    (base as u32, weight)
+fn round_small(value: f32) -> f32 {
+    (value + ROUNDING) - ROUNDING
 }
 
-/// `row` extended by replicated borders so that every tap of [`plan_taps`] is in range: one
-/// sample after it for linear sampling; one before and two after for cubic.
-fn pad_row<const N: usize>(row: &[f32], padded: &mut Vec<f32>) {
-    let (first, last) = (row[0], row[row.len() - 1]);
-    padded.clear();
-    if N == 4 {
-        padded.push(first);
+/// The integer-valued `value` (in `[0, 2^22]`) as an index: after adding 2^23 the mantissa
+/// bits hold it.
+#[inline(always)]
+fn small_index(value: f32) -> u32 {
+    (value + ROUNDING).to_bits() - ROUNDING.to_bits()
+}
+
+/// The taps of one view for every pixel of a row, one array per tap weight (so that the
+/// loop computing them vectorises): `base[x]` is the floor of the clamped source.
+struct RowTaps<const N: usize> {
+    base: Vec<u32>,
+    weight: [Vec<f32>; N],
+}
+
+impl<const N: usize> RowTaps<N> {
+    fn new(width: usize) -> Self {
+        Self { base: vec![0; width], weight: std::array::from_fn(|_| vec![0.0; width]) }
     }
-    padded.extend_from_slice(row);
-    padded.push(last);
-    if N == 4 {
-        padded.push(last);
+
+    /// The taps of every source of a row: [`Taps::at`]'s weights bit for bit (NaN sources
+    /// get harmless taps at the row start; the visibility says not to use them).
+    fn plan(&mut self, sources: &[f32]) {
+        let width = sources.len();
+        let last = (width - 1) as f32;
+        if last > SMALL_LIMIT {
+            // Rows too wide for `round_small`: the same taps through `Taps::at`.
+            for (x, &source) in sources.iter().enumerate() {
+                let taps = Taps::<N>::at(if source.is_finite() { source } else { 0.0 }, width);
+                self.base[x] = taps.index[if N == 4 { 1 } else { 0 }];
+                for k in 0..N {
+                    self.weight[k][x] = taps.weight[k];
+                }
+            }
+            return;
+        }
+        if N == 2 {
+            let [w0, w1, ..] = &mut self.weight[..] else { unreachable!("N = 2") };
+            for (((&source, base), w0), w1) in sources.iter().zip(&mut self.base).zip(w0).zip(w1) {
+                let (floor, t) = floor_and_fraction(source, last);
+                *base = small_index(floor);
+                *w0 = 1.0 - t;
+                *w1 = t;
+            }
+        } else {
+            let [w0, w1, w2, w3, ..] = &mut self.weight[..] else { unreachable!("N = 4") };
+            let weights = w0.iter_mut().zip(w1.iter_mut()).zip(w2.iter_mut().zip(w3.iter_mut()));
+            for ((&source, base), ((w0, w1), (w2, w3))) in sources.iter().zip(&mut self.base).zip(weights) {
+                let (floor, t) = floor_and_fraction(source, last);
+                *base = small_index(floor);
+                [*w0, *w1, *w2, *w3] = cubic_weights(t);
+            }
+        }
+    }
+
+    /// The weights of pixel `x`.
+    #[inline(always)]
+    fn weights(&self, x: usize) -> [f32; N] {
+        std::array::from_fn(|k| self.weight[k][x])
+    }
+}
+
+/// The source clamped to `[0, last]` (NaN to 0), its floor and its fraction, as
+/// [`Taps::at`] computes them, without the saturating cast that keeps loops scalar.
+#[inline(always)]
+fn floor_and_fraction(source: f32, last: f32) -> (f32, f32) {
+    let source = if source > 0.0 { if source < last { source } else { last } } else { 0.0 };
+    let nearest = round_small(source);
+    let floor = if nearest > source { nearest - 1.0 } else { nearest };
+    (floor, source - floor)
+}
+
+/// The samples of `C` rows (of one length) at taps `base − 1 … base + 2` (cubic) or
+/// `base, base + 1` (linear) with `weight`, indices clamped to the row (replicated borders),
+/// summed as [`Taps::apply`] sums them. Away from the borders the taps are one slice; only
+/// border pixels clamp each index.
+#[inline(always)]
+fn sample_rows<const N: usize, const C: usize>(rows: &[&[f32]; C], base: u32, weight: &[f32; N]) -> [f32; C] {
+    let first = if N == 4 { (base as usize).wrapping_sub(1) } else { base as usize };
+    // `Taps::apply` starts its sum at 0.0; starting at −0.0 gives the same sum (x + −0.0 = x
+    // for every x, where 0.0 would turn a −0.0 into 0.0) and the compiler drops the addition.
+    let mut sums = [-0.0; C];
+    for (sum, row) in sums.iter_mut().zip(rows) {
+        match row.get(first..first.wrapping_add(N)) {
+            Some(taps) => {
+                for k in 0..N {
+                    *sum += weight[k] * taps[k];
+                }
+            }
+            None => {
+                let last = row.len() as isize - 1;
+                let offset = if N == 4 { 1 } else { 0 };
+                for (k, &w) in weight.iter().enumerate() {
+                    *sum += w * row[(base as isize + k as isize - offset).clamp(0, last) as usize];
+                }
+            }
+        }
+    }
+    sums
+}
+
+/// Samples and blends `C` channels (from `first_channel`) of row `y` into `outputs`, holes
+/// left at 0, each pixel's taps (planned in `taps`) read once for all its channels.
+fn sample_pixels<const N: usize, const C: usize>(
+    views: &Views,
+    y: usize,
+    first_channel: usize,
+    taps: &(RowTaps<N>, RowTaps<N>),
+    visibility: &[Visibility],
+    outputs: &mut [&mut [f32]; C],
+) {
+    let lefts: [&[f32]; C] = std::array::from_fn(|c| views.left.plane(first_channel + c).row(y));
+    let rights: [&[f32]; C] = std::array::from_fn(|c| views.right.plane(first_channel + c).row(y));
+    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
+    let (left_taps, right_taps) = taps;
+    let bases = left_taps.base.iter().zip(&right_taps.base);
+    for (x, (&visibility, (&left_base, &right_base))) in visibility.iter().zip(bases).enumerate() {
+        let values: [f32; C] = match visibility {
+            Visibility::Both => {
+                let left = sample_rows(&lefts, left_base, &left_taps.weights(x));
+                let right = sample_rows(&rights, right_base, &right_taps.weights(x));
+                std::array::from_fn(|c| weight_left * left[c] + weight_right * right[c])
+            }
+            Visibility::LeftOnly => sample_rows(&lefts, left_base, &left_taps.weights(x)),
+            Visibility::RightOnly => sample_rows(&rights, right_base, &right_taps.weights(x)),
+            Visibility::Hole => [0.0; C],
+        };
+        for (output, value) in outputs.iter_mut().zip(values) {
+            output[x] = value;
+        }
     }
 }
 
 /// Scratch of one worker, reused across rows.
 struct RowScratch<const N: usize> {
-    left: ViewPlan<N>,
-    right: ViewPlan<N>,
+    /// The taps of the left and the right view.
+    taps: (RowTaps<N>, RowTaps<N>),
     visibility: Vec<Visibility>,
     /// The row's runs of holes, `start..end`.
     holes: Vec<(usize, usize)>,
@@ -447,21 +526,16 @@ struct RowScratch<const N: usize> {
     disparity: Vec<f32>,
     /// Sources of a view without a map (not needed at this alpha): unseen everywhere.
     unseen: Vec<f32>,
-    padded_left: Vec<f32>,
-    padded_right: Vec<f32>,
 }
 
 impl<const N: usize> RowScratch<N> {
     fn new(width: usize) -> Self {
         Self {
-            left: ViewPlan::new(width),
-            right: ViewPlan::new(width),
+            taps: (RowTaps::new(width), RowTaps::new(width)),
             visibility: vec![Visibility::Hole; width],
             holes: Vec::new(),
             disparity: vec![0.0; width],
             unseen: vec![f32::NAN; width],
-            padded_left: Vec::with_capacity(width + 3),
-            padded_right: Vec::with_capacity(width + 3),
         }
     }
 }
@@ -479,7 +553,7 @@ fn synthesize_bands<const N: usize>(views: &Views, bands: Vec<Band>, enhancement
                 let mut channel_rows: Vec<&mut [f32]> =
                     channels.iter_mut().map(|channel| &mut channel[range.clone()]).collect();
                 let row = OutputRow { y: first_row + row_in_band, mask: mask_row, disparity: disparity_row };
-                synthesize_row(views, enhancements, scratch, row, &mut channel_rows);
+                synthesize_row::<N>(views, enhancements, scratch, row, &mut channel_rows);
             }
         },
     );
@@ -524,33 +598,25 @@ fn synthesize_row<const N: usize>(
         }
         return;
     }
-    scratch.left.plan(left_sources);
-    scratch.right.plan(right_sources);
     find_holes(&scratch.visibility, &mut scratch.holes);
     let needs_disparity = enhancements.background_fill || disparity.is_some();
     let disparity = disparity.unwrap_or(&mut scratch.disparity[..]);
     if needs_disparity {
         implied_disparity_row(views.alpha, left_sources, right_sources, disparity);
     }
-    for (c, out) in channel_rows.iter_mut().enumerate() {
-        pad_row::<N>(views.left.plane(c).row(y), &mut scratch.padded_left);
-        pad_row::<N>(views.right.plane(c).row(y), &mut scratch.padded_right);
-        let (left, right) = (&scratch.left, &scratch.right);
-        let (padded_left, padded_right) = (&scratch.padded_left[..], &scratch.padded_right[..]);
-        let plans = left.base.iter().zip(&left.weight).zip(right.base.iter().zip(&right.weight));
-        for ((value, &visibility), ((&left_base, left_weight), (&right_base, right_weight))) in
-            out.iter_mut().zip(&scratch.visibility).zip(plans)
-        {
-            *value = match visibility {
-                Visibility::Both => {
-                    weight_left * left.sample(padded_left, left_base, left_weight)
-                        + weight_right * right.sample(padded_right, right_base, right_weight)
-                }
-                Visibility::LeftOnly => left.sample(padded_left, left_base, left_weight),
-                Visibility::RightOnly => right.sample(padded_right, right_base, right_weight),
-                Visibility::Hole => 0.0,
-            };
+    scratch.taps.0.plan(left_sources);
+    scratch.taps.1.plan(right_sources);
+    let (taps, visibility) = (&scratch.taps, &scratch.visibility[..]);
+    match channel_rows {
+        [r, g, b] => sample_pixels::<N, 3>(views, y, 0, taps, visibility, &mut [r, g, b]),
+        [r, g, b, a] => sample_pixels::<N, 4>(views, y, 0, taps, visibility, &mut [r, g, b, a]),
+        _ => {
+            for (c, out) in channel_rows.iter_mut().enumerate() {
+                sample_pixels::<N, 1>(views, y, c, taps, visibility, &mut [out]);
+            }
         }
+    }
+    for out in channel_rows.iter_mut() {
         if enhancements.background_fill {
             fill_holes_background(out, &scratch.holes, disparity);
         } else {
@@ -751,33 +817,56 @@ fn max_filter_bands(plane: &Plane, fill_unknown: bool) -> Plane {
         return result;
     }
     let rows = rows_per_band(height);
-    result.data_mut().par_chunks_mut(width * rows).enumerate().for_each_init(
-        || (Vec::new(), vec![0.0; width]),
-        |(row_maxima, filled), (band, out)| {
-            let first = band * rows;
-            let (top, bottom) = (first.saturating_sub(1), (first + out.len() / width).min(height - 1));
-            row_maxima.resize((bottom - top + 1) * width, 0.0);
-            for (y, maxima) in (top..=bottom).zip(row_maxima.chunks_exact_mut(width)) {
-                let source = if fill_unknown {
-                    filled.copy_from_slice(plane.row(y));
-                    crate::backward_map::fill_row_farther(filled);
-                    &filled[..]
-                } else {
-                    plane.row(y)
-                };
-                row_max_3(source, maxima);
-            }
-            let maxima_row = |y: usize| &row_maxima[(y - top) * width..(y - top + 1) * width];
-            for (y, out_row) in (first..).zip(out.chunks_exact_mut(width)) {
-                let (up, middle, down) =
-                    (maxima_row(y.saturating_sub(1)), maxima_row(y), maxima_row((y + 1).min(height - 1)));
-                for (((value, &a), &b), &c) in out_row.iter_mut().zip(up).zip(middle).zip(down) {
-                    *value = a.max(b).max(c);
-                }
-            }
-        },
-    );
     result
+        .data_mut()
+        .par_chunks_mut(width * rows)
+        .enumerate()
+        .for_each_init(GrowScratch::default, |scratch, (band, out)| {
+            grow_band(plane, band * rows, fill_unknown, scratch, out)
+        });
+    result
+}
+
+/// Scratch rows of [`grow_band`].
+#[derive(Debug, Default)]
+pub(crate) struct GrowScratch {
+    row_maxima: Vec<f32>,
+    filled: Vec<f32>,
+}
+
+/// Rows `first..` (as many as `out` holds) of [`max_filter_3x3`] of `plane` into `out`;
+/// with `fill_unknown`, of [`enhance_disparities`]' filled-then-grown plane. The row maxima
+/// of the band's rows and of the row on each side are computed, then their column maxima.
+pub(crate) fn grow_band(
+    plane: &Plane,
+    first: usize,
+    fill_unknown: bool,
+    scratch: &mut GrowScratch,
+    out: &mut [f32],
+) {
+    let (width, height) = plane.size();
+    let GrowScratch { row_maxima, filled } = scratch;
+    let (top, bottom) = (first.saturating_sub(1), (first + out.len() / width).min(height - 1));
+    row_maxima.resize((bottom - top + 1) * width, 0.0);
+    for (y, maxima) in (top..=bottom).zip(row_maxima.chunks_exact_mut(width)) {
+        let source = if fill_unknown {
+            filled.clear();
+            filled.extend_from_slice(plane.row(y));
+            crate::backward_map::fill_row_farther(filled);
+            &filled[..]
+        } else {
+            plane.row(y)
+        };
+        row_max_3(source, maxima);
+    }
+    let maxima_row = |y: usize| &row_maxima[(y - top) * width..(y - top + 1) * width];
+    for (y, out_row) in (first..).zip(out.chunks_exact_mut(width)) {
+        let (up, middle, down) =
+            (maxima_row(y.saturating_sub(1)), maxima_row(y), maxima_row((y + 1).min(height - 1)));
+        for (((value, &a), &b), &c) in out_row.iter_mut().zip(up).zip(middle).zip(down) {
+            *value = a.max(b).max(c);
+        }
+    }
 }
 
 /// The maximum of each sample and its two horizontal neighbours (borders replicated).

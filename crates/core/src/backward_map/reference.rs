@@ -308,6 +308,31 @@ pub(crate) mod tests {
         }
     }
 
+    /// Backward maps grow the disparities band by band inside the inversion: that must stay
+    /// exactly `enhance_disparities` followed by the inversion of its planes (a change to
+    /// `enhance_disparities` must reach the band path too).
+    #[test]
+    fn band_growth_equals_enhance_disparities_then_inversion() {
+        let (left, right) = scene_disparities(131, 47);
+        let (grown_left, grown_right) = synthesis::enhance_disparities(&left, &right);
+        for alpha in [0.0, 0.3, 0.5, 1.0] {
+            for keep_nearer in [false, true] {
+                let params =
+                    BackwardMapParams { alpha, expansion_threshold: 2.0, mode: SynthesisMode::Paper };
+                let mut grown = Enhancements { keep_nearer, ..Enhancements::NONE };
+                let plain = fast::backward_maps_with(&grown_left, &grown_right, &params, grown).unwrap();
+                grown.foreground_growth = true;
+                let banded = fast::backward_maps_with(&left, &right, &params, grown).unwrap();
+                for (a, b) in [(&banded.left, &plain.left), (&banded.right, &plain.right)] {
+                    assert_eq!(a.is_some(), b.is_some());
+                    if let (Some(a), Some(b)) = (a, b) {
+                        assert_identical(&format!("alpha {alpha} keep_nearer {keep_nearer}"), a, b);
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn fast_filters_equal_the_reference_at_every_small_size() {
         for (width, height) in [(1, 1), (2, 1), (1, 3), (3, 2), (4, 4), (17, 9), (64, 70)] {
