@@ -4,7 +4,9 @@
 //! folder per scene), runs disparities → backward maps → synthesis → confidence → diffusion
 //! on every scene and every requested alpha that has a ground-truth view, and writes
 //! `eval.csv` and `eval.md` (per scene PSNR and SSIM before and after artifact removal, the
-//! fraction of pixels removal changed, time per stage; means at the bottom).
+//! fraction of pixels removal changed, time per stage; means at the bottom). With
+//! `--figures`, also one PNG and JSON sidecar per scene and alpha in `figures/` (see
+//! [`eval_figures`](super::eval_figures)), linked from `eval.md`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -20,7 +22,10 @@ use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::metrics::{psnr, ssim};
 use interaxial_core::synthesis::{Enhancements, SynthesisMode, synthesize_with};
 use interaxial_core::{Image, Plane};
-use interaxial_io::{read_image, read_middlebury_disparity};
+use interaxial_io::{PngDepth, read_image, read_middlebury_disparity, write_png};
+
+use super::eval_figures::{self, Figure, FigureInputs};
+use super::run::write_atomically;
 
 /// Where the disparities come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -63,9 +68,16 @@ pub struct EvalArgs {
     /// maximum rounded up to a multiple of 16 (the range Middlebury publishes with a scene).
     #[arg(long)]
     max_disp: Option<usize>,
-    /// Folder for `eval.csv` and `eval.md`.
+    /// Folder for `eval.csv` and `eval.md` (and `figures/`).
     #[arg(long, default_value = "interaxial-eval")]
     out: PathBuf,
+    /// Also write, per scene and alpha, `figures/<scene>_a<alpha>.png`: row 1 before removal,
+    /// after removal, ground truth; row 2 their absolute errors ×4 and the confidence map;
+    /// then the 3 worst 64-px windows after removal, magnified (before, after, truth),
+    /// outlined red, green, blue on the panels. A `.json` beside each gives the windows,
+    /// their errors and every panel's rectangle.
+    #[arg(long)]
+    figures: bool,
 }
 
 fn parse_mode(text: &str) -> Result<SynthesisMode, String> {
@@ -198,13 +210,20 @@ fn enhancements(args: &EvalArgs) -> anyhow::Result<Enhancements> {
     Ok(enhancements)
 }
 
+/// The images of one run, for the figures.
+struct Outcome {
+    view: Image,
+    confidence: Plane,
+    removed: Image,
+}
+
 fn evaluate(
     scene: &Scene,
     inputs: &Inputs,
     alpha: f32,
     truth: &Image,
     args: &EvalArgs,
-) -> anyhow::Result<Row> {
+) -> anyhow::Result<(Row, Outcome)> {
     let context = || format!("scene {} at alpha {alpha}", scene.name);
     let start = Instant::now();
     let params = BackwardMapParams { alpha, mode: args.mode, ..BackwardMapParams::DEFAULT };
@@ -230,7 +249,7 @@ fn evaluate(
             view.image.planes().iter().zip(removed.planes()).any(|(a, b)| a.data()[i] != b.data()[i])
         })
         .count();
-    Ok(Row {
+    let row = Row {
         scene: scene.name.clone(),
         alpha,
         psnr_before: psnr(truth, &view.image, 1.0)?,
@@ -243,7 +262,8 @@ fn evaluate(
         synthesize_ms,
         confidence_ms,
         diffuse_ms,
-    })
+    };
+    Ok((row, Outcome { view: view.image, confidence: map, removed }))
 }
 
 const COLUMNS: [&str; 12] = [
@@ -320,11 +340,10 @@ fn csv(rows: &[Row]) -> String {
     text
 }
 
-fn markdown(rows: &[Row], args: &EvalArgs) -> String {
-    let mut text = String::new();
-    let _ = writeln!(
-        text,
-        "Disparities: {:?}, mode: {}{}, detection: {}. PSNR in dB (RGB, peak 1, all pixels).\n",
+/// What was run: disparity source, mode (with its changes) and detection.
+fn settings(args: &EvalArgs) -> String {
+    format!(
+        "Disparities: {:?}, mode: {}{}, detection: {}",
         args.disparity,
         args.mode.name(),
         [("with", &args.with), ("without", &args.without)]
@@ -333,21 +352,83 @@ fn markdown(rows: &[Row], args: &EvalArgs) -> String {
             .map(|(word, names)| format!(" {word} {}", names.join(", ")))
             .collect::<String>(),
         args.detection.name()
-    );
+    )
+}
+
+fn markdown(rows: &[Row], figures: &[eval_figures::Sidecar], args: &EvalArgs) -> String {
+    let mut text = String::new();
+    let _ = writeln!(text, "{}. PSNR in dB (RGB, peak 1, all pixels).\n", settings(args));
     let _ = writeln!(text, "| {} |", COLUMNS.join(" | "));
     let _ = writeln!(text, "|{}", "---|".repeat(COLUMNS.len()));
     for row in rows {
         let fields = row.fields();
         let _ = writeln!(text, "| {} |", fields.join(" | "));
     }
+    if !figures.is_empty() {
+        text += &figure_index(figures);
+    }
     text
 }
 
-/// Writes `contents` to `path` through a temporary file in the same folder and a rename.
-fn write_atomically(path: &Path, contents: &str) -> anyhow::Result<()> {
-    let temporary = path.with_extension("tmp~");
-    std::fs::write(&temporary, contents).with_context(|| format!("cannot write {}", temporary.display()))?;
-    std::fs::rename(&temporary, path).with_context(|| format!("cannot write {}", path.display()))
+/// The Markdown list of figures: a link to each and its crops (window, mean error before →
+/// after removal).
+fn figure_index(figures: &[eval_figures::Sidecar]) -> String {
+    let mut text = String::from(
+        "\nFigures (row 1: before removal, after removal, ground truth; row 2: |before − truth| ×4, \
+         |after − truth| ×4, confidence; then one row per crop: before, after, truth magnified). \
+         Crops: the windows with the largest squared error after removal, `x,y size` in image \
+         pixels, their PSNR before → after removal:\n\n",
+    );
+    for figure in figures {
+        let stem = eval_figures::file_stem(&figure.scene, figure.alpha);
+        let decibels = |psnr: Option<f64>| psnr.map_or_else(|| "exact".to_owned(), |db| format!("{db:.2}"));
+        let crops: Vec<String> = figure
+            .crops
+            .iter()
+            .map(|crop| {
+                format!(
+                    "{} {},{} {}×{}: {} → {} dB",
+                    crop.colour,
+                    crop.window.x,
+                    crop.window.y,
+                    crop.window.width,
+                    crop.window.height,
+                    decibels(crop.psnr_before),
+                    decibels(crop.psnr_after)
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            text,
+            "- [{stem}](figures/{stem}.png) ([sidecar](figures/{stem}.json)): {}",
+            crops.join("; ")
+        );
+    }
+    text
+}
+
+/// Composes and writes the figure of one scene at one alpha (PNG and JSON sidecar).
+fn write_figure(
+    scene: &Scene,
+    alpha: f32,
+    outcome: &Outcome,
+    truth: &Image,
+    args: &EvalArgs,
+) -> anyhow::Result<eval_figures::Sidecar> {
+    let inputs = FigureInputs {
+        before: &outcome.view,
+        after: &outcome.removed,
+        truth,
+        confidence: &outcome.confidence,
+    };
+    let Figure { image, sidecar } = eval_figures::compose(inputs, &scene.name, alpha, &settings(args));
+    let folder = args.out.join("figures");
+    std::fs::create_dir_all(&folder).with_context(|| format!("cannot create {}", folder.display()))?;
+    let stem = eval_figures::file_stem(&scene.name, alpha);
+    write_png(&folder.join(format!("{stem}.png")), &image, PngDepth::Eight)?;
+    let json = serde_json::to_string_pretty(&sidecar)? + "\n";
+    write_atomically(&folder.join(format!("{stem}.json")), json.as_bytes())?;
+    Ok(sidecar)
 }
 
 /// Runs `interaxial eval`.
@@ -368,6 +449,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         scenes.retain(|scene| args.scenes.contains(&scene.name));
     }
     let mut rows = Vec::new();
+    let mut figures = Vec::new();
     for scene in &scenes {
         let wanted: Vec<&(f32, PathBuf)> = scene
             .views
@@ -381,7 +463,10 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("scene {} in {}", scene.name, scene.folder.display()))?;
         for (alpha, truth_path) in wanted {
             let truth = read_image(truth_path)?;
-            let row = evaluate(scene, &inputs, *alpha, &truth, &args)?;
+            let (row, outcome) = evaluate(scene, &inputs, *alpha, &truth, &args)?;
+            if args.figures {
+                figures.push(write_figure(scene, *alpha, &outcome, &truth, &args)?);
+            }
             eprintln!(
                 "{:<12} alpha {:<4} PSNR {:.2} -> {:.2} dB, SSIM {:.4} -> {:.4}",
                 row.scene, row.alpha, row.psnr_before, row.psnr_after, row.ssim_before, row.ssim_after
@@ -394,9 +479,9 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
     }
     let all = with_means(&rows, &args.alpha);
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    write_atomically(&args.out.join("eval.csv"), &csv(&all))?;
-    let table = markdown(&all, &args);
-    write_atomically(&args.out.join("eval.md"), &table)?;
+    write_atomically(&args.out.join("eval.csv"), csv(&all).as_bytes())?;
+    let table = markdown(&all, &figures, &args);
+    write_atomically(&args.out.join("eval.md"), table.as_bytes())?;
     print!("{table}");
     Ok(ExitCode::SUCCESS)
 }
