@@ -5,6 +5,7 @@
 
 mod cli;
 mod core_stages;
+mod eval_figures;
 mod exr_cli;
 mod exr_compositing;
 mod farm;
