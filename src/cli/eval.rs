@@ -71,13 +71,19 @@ pub struct EvalArgs {
     /// Folder for `eval.csv` and `eval.md` (and `figures/`).
     #[arg(long, default_value = "interaxial-eval")]
     out: PathBuf,
-    /// Also write, per scene and alpha, `figures/<scene>_a<alpha>.png`: row 1 before removal,
-    /// after removal, ground truth; row 2 their absolute errors ×4 and the confidence map;
-    /// then the 3 worst 64-px windows after removal, magnified (before, after, truth),
-    /// outlined red, green, blue on the panels. A `.json` beside each gives the windows,
-    /// their errors and every panel's rectangle.
-    #[arg(long)]
+    /// Also write one PNG and JSON sidecar per scene and alpha in `figures/`, linked from
+    /// `eval.md`.
+    #[arg(long, long_help = figures_help())]
     figures: bool,
+}
+
+fn figures_help() -> String {
+    format!(
+        "Also write, per scene and alpha, `figures/<scene>_a<alpha>.png` (alpha with 2 decimals) \
+         and a `.json` sidecar beside it (the crop windows, their PSNR before and after removal, \
+         every panel's and tile's rectangle in the PNG), linked from `eval.md`. The PNG: {}",
+        eval_figures::description()
+    )
 }
 
 fn parse_mode(text: &str) -> Result<SynthesisMode, String> {
@@ -373,11 +379,10 @@ fn markdown(rows: &[Row], figures: &[eval_figures::Sidecar], args: &EvalArgs) ->
 /// The Markdown list of figures: a link to each and its crops (window, mean error before →
 /// after removal).
 fn figure_index(figures: &[eval_figures::Sidecar]) -> String {
-    let mut text = String::from(
-        "\nFigures (row 1: before removal, after removal, ground truth; row 2: |before − truth| ×4, \
-         |after − truth| ×4, confidence; then one row per crop: before, after, truth magnified). \
-         Crops: the windows with the largest squared error after removal, `x,y size` in image \
-         pixels, their PSNR before → after removal:\n\n",
+    let mut text = format!(
+        "\nFigures: {} Below: each crop's window (`x,y size` in image pixels) and its PSNR \
+         before → after removal.\n\n",
+        eval_figures::description()
     );
     for figure in figures {
         let stem = eval_figures::file_stem(&figure.scene, figure.alpha);

@@ -50,6 +50,20 @@ const GROUND: f32 = 0.15;
 pub const CROP_COLOURS: [(&str, [u8; 3]); CROP_COUNT] =
     [("red", [235, 30, 30]), ("green", [30, 215, 40]), ("blue", [40, 110, 255])];
 
+/// What a figure shows where, in words: for `eval --help`, `eval.md` and the sidecar.
+pub fn description() -> String {
+    let colours: Vec<&str> = CROP_COLOURS.iter().map(|(name, _)| *name).collect();
+    format!(
+        "row 1: synthesized view before removal, after removal, ground truth; row 2: \
+         |before - truth| x{ERROR_GAIN}, |after - truth| x{ERROR_GAIN} (mean over the colour \
+         channels), confidence map (black = not marked); then one row per crop, worst first: \
+         before, after, ground truth, magnified up to x{MAX_MAGNIFICATION}. The crops are the \
+         {CROP_COUNT} disjoint {CROP_SIDE}-px windows with the largest squared error after \
+         removal, outlined on every panel in {}.",
+        colours.join(", ")
+    )
+}
+
 /// What a figure shows: the view before and after removal, the ground truth (same shape) and
 /// the confidence map (same size).
 #[derive(Debug, Clone, Copy)]
@@ -363,10 +377,8 @@ pub struct Sidecar {
     pub figure_width: usize,
     /// Size of the PNG.
     pub figure_height: usize,
-    /// How the error is measured and shown.
-    pub error: &'static str,
-    /// How the confidence is shown.
-    pub confidence: &'static str,
+    /// What the figure shows where ([`description`]).
+    pub layout: String,
     /// Gain of the error panels.
     pub error_gain: f32,
     /// Magnification of the crop tiles.
@@ -472,9 +484,7 @@ pub fn compose(inputs: FigureInputs<'_>, scene: &str, alpha: f32, settings: &str
         image_height: height,
         figure_width: layout.size.0,
         figure_height: layout.size.1,
-        error: "panels: mean over colour channels of |view - truth| x error_gain; crops: the windows \
-                with the largest summed squared error after removal",
-        confidence: "0 black; a marked pixel 0.25 + 0.75 x score",
+        layout: description(),
         error_gain: ERROR_GAIN,
         magnification: layout.magnification,
         panels: PANELS.iter().zip(layout.panels).map(|(&name, rect)| Panel { name, rect }).collect(),
