@@ -203,18 +203,18 @@ fn figures_crop_the_worst_windows_and_their_sidecars_agree_with_the_png() {
     );
 }
 
-/// A grey stereo pair of `width × height` with constant disparity 4, in the Middlebury
-/// layout, with its middle view.
+/// A grey stereo pair of `width × height` with constant disparity 3, in the Middlebury
+/// layout, with its middle view (shifted by half a pixel, so no synthesis is exact).
 fn write_grey_scene(data: &Path, width: usize, height: usize) {
     let folder = data.join("Tiny");
     std::fs::create_dir_all(&folder).unwrap();
     let texture = |x: f32, y: usize| 0.5 + 0.4 * ((x * 0.7).sin() * ((y as f32) * 0.45).cos());
     let view = |shift: f32| Image::from_fn(width, height, 1, |_, x, y| texture(x as f32 + shift, y));
-    let disparity = Image::from_fn(width, height, 1, |_, _, _| 4.0 / 255.0);
+    let disparity = Image::from_fn(width, height, 1, |_, _, _| 3.0 / 255.0);
     for (name, image) in [
         ("im0.png", view(0.0)),
-        ("im1.png", view(4.0)),
-        ("view.png", view(2.0)),
+        ("im1.png", view(3.0)),
+        ("view.png", view(1.5)),
         ("disp0.png", disparity.clone()),
     ] {
         write_png(&folder.join(name), &image, PngDepth::Eight).unwrap();

@@ -16,16 +16,17 @@
 //! visible). Grey images are shown as grey; samples are clamped to `[0, 1]`.
 //!
 //! The crops are the [`CROP_COUNT`] disjoint square windows of side [`CROP_SIDE`] (less when
-//! the image is smaller) with the largest summed squared error **after** removal — the
-//! windows that cost the delivered view the most PSNR: the worst window, then the worst
-//! window disjoint from it, and so on (ties go to the first in raster order). Squared, not
-//! absolute, error ranks them so that a few strong artifacts (ghost edges, smears) outweigh
-//! the faint resampling noise of a whole textured window. Every window position is
-//! evaluated, in constant time each, from a summed-area table. Each crop row shows the window magnified
-//! (nearest neighbour, integer factor up to [`MAX_MAGNIFICATION`]) and framed in its colour;
-//! the same colour outlines the window (its inner [`OUTLINE`] px) on the six full panels:
-//! crop 1 red, crop 2 green, crop 3 blue. The sidecar gives the windows, their mean squared
-//! error and PSNR before and after removal, and every panel's and tile's rectangle in the PNG.
+//! the image is smaller; exact windows are left out) with the largest summed squared error
+//! **after** removal — the windows that cost the delivered view the most PSNR: the worst
+//! window, then the worst window disjoint from it, and so on (ties go to the first in raster
+//! order). Squared, not absolute, error ranks them so that a few strong artifacts (ghost
+//! edges, smears) outweigh the faint resampling noise of a whole textured window. Every
+//! window position is evaluated, in constant time each, from a summed-area table. Each crop
+//! row shows the window magnified (nearest neighbour, integer factor up to
+//! [`MAX_MAGNIFICATION`]) and framed in its colour; the same colour outlines the window (its
+//! inner [`OUTLINE`] px) on the six full panels: crop 1 red, crop 2 green, crop 3 blue. The
+//! sidecar gives the windows, their summed squared error and PSNR before and after removal,
+//! and every panel's and tile's rectangle in the PNG.
 
 use interaxial_core::{Image, Plane};
 use serde::Serialize;
@@ -408,12 +409,13 @@ fn window_psnr(sum: f64, area: usize) -> Option<f64> {
     (mse > 0.0).then(|| -10.0 * mse.log10())
 }
 
-/// The crops: `side × side` windows ranked by the squared error after removal (tiles not
-/// yet placed).
+/// The crops: `side × side` windows ranked by the squared error after removal, leaving out
+/// exact windows (nothing to show); tiles not yet placed.
 fn find_crops(squared_before: &Plane, squared_after: &Plane, side: usize) -> Vec<Crop> {
     let before_table = SummedArea::new(squared_before);
     worst_windows(squared_after, side, CROP_COUNT)
         .into_iter()
+        .filter(|(_, sum)| *sum > 0.0)
         .zip(CROP_COLOURS)
         .enumerate()
         .map(|(index, ((window, squared_error_after), (colour, rgb)))| {
@@ -642,8 +644,13 @@ mod tests {
         let (width, height) = (300, 90);
         let truth = Image::from_fn(width, height, 3, |c, x, y| ((x + 2 * y + 30 * c) % 100) as f32 / 100.0);
         let mut after = truth.clone();
-        for c in 0..3 {
-            after.plane_mut(c).set(100, 40, 1.0 - truth.plane(c).get(100, 40));
+        // Three wrong pixels, each off by `error` in every channel, far enough apart for three
+        // disjoint windows.
+        for (x, error) in [(100, 0.5), (200, 0.4), (290, 0.3)] {
+            for c in 0..3 {
+                let value = truth.plane(c).get(x, 40);
+                after.plane_mut(c).set(x, 40, if value >= 0.5 { value - error } else { value + error });
+            }
         }
         let before = Image::from_fn(width, height, 3, |c, x, y| truth.plane(c).get(x, y) * 0.5);
         let confidence = Plane::zeros(width, height);
@@ -657,7 +664,9 @@ mod tests {
         assert_eq!(figure.image.size(), (sidecar.figure_width, sidecar.figure_height));
         assert_eq!(sidecar.crops.len(), 3);
         let worst = &sidecar.crops[0];
-        assert!(worst.window.overlaps(&Rect::square(100, 40, 1)), "{:?}", worst.window);
+        for (crop, x) in sidecar.crops.iter().zip([100, 200, 290]) {
+            assert!(crop.window.overlaps(&Rect::square(x, 40, 1)), "{:?}", crop.window);
+        }
         assert!(worst.squared_error_after > 0.0 && worst.squared_error_before > worst.squared_error_after);
         assert!(worst.psnr_after.unwrap() > worst.psnr_before.unwrap());
         // A window with one wrong pixel of a 64 × 64: the PSNR of its mean squared error.
@@ -710,5 +719,21 @@ mod tests {
             }
         }
         assert_eq!(file_stem("Teddy", 0.5), "Teddy_a0.50");
+    }
+
+    #[test]
+    fn an_exact_result_has_no_crops() {
+        let view = Image::from_fn(90, 70, 3, |c, x, y| ((c + x + y) % 7) as f32 / 6.0);
+        let mut before = view.clone();
+        before.plane_mut(1).set(10, 10, 0.0);
+        let confidence = Plane::zeros(90, 70);
+        let figure = compose(
+            FigureInputs { before: &before, after: &view, truth: &view, confidence: &confidence },
+            "s",
+            0.5,
+            "",
+        );
+        assert!(figure.sidecar.crops.is_empty());
+        assert_eq!(figure.image.size(), (3 * 90 + 4 * GAP, 2 * 70 + 3 * GAP));
     }
 }
