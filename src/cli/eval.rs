@@ -79,7 +79,7 @@ pub struct EvalArgs {
 
 fn figures_help() -> String {
     format!(
-        "Also write, per scene and alpha, `figures/<scene>_a<alpha>.png` (alpha with 2 decimals) \
+        "Also write, per scene and alpha, `figures/<scene>_a<alpha>.png` (alpha with 2 decimals or more) \
          and a `.json` sidecar beside it (the crop windows, their PSNR before and after removal, \
          every panel's and tile's rectangle in the PNG), linked from `eval.md`. The PNG: {}",
         eval_figures::description()

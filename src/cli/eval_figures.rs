@@ -495,9 +495,15 @@ pub fn compose(inputs: FigureInputs<'_>, scene: &str, alpha: f32, settings: &str
     Figure { image: canvas.into_image(), sidecar }
 }
 
-/// The figure's file stem: `<scene>_a<alpha with 2 decimals>`.
+/// The figure's file stem: `<scene>_a<alpha>`, alpha with 2 decimals (more when it has more,
+/// so that two alphas never share a file).
 pub fn file_stem(scene: &str, alpha: f32) -> String {
-    format!("{scene}_a{alpha:.2}")
+    let two_decimals = format!("{alpha:.2}");
+    if two_decimals.parse::<f32>() == Ok(alpha) {
+        format!("{scene}_a{two_decimals}")
+    } else {
+        format!("{scene}_a{alpha}")
+    }
 }
 
 #[cfg(test)]
@@ -719,6 +725,8 @@ mod tests {
             }
         }
         assert_eq!(file_stem("Teddy", 0.5), "Teddy_a0.50");
+        assert_eq!(file_stem("Teddy", 0.75), "Teddy_a0.75");
+        assert_eq!(file_stem("Teddy", 0.125), "Teddy_a0.125");
     }
 
     #[test]
