@@ -312,7 +312,7 @@ impl Layout {
     /// The layout for `width × height` images and `crops` crop rows.
     pub fn new(width: usize, height: usize, crops: usize) -> Self {
         let side = Self::crop_side(width, height);
-        let magnification = (width / side).clamp(1, MAX_MAGNIFICATION);
+        let magnification = width.checked_div(side).unwrap_or(1).clamp(1, MAX_MAGNIFICATION);
         let tile = side * magnification;
         let column = |c: usize| GAP + c * (width + GAP);
         let panel_row = |r: usize| GAP + r * (height + GAP);
@@ -412,6 +412,9 @@ fn window_psnr(sum: f64, area: usize) -> Option<f64> {
 /// The crops: `side × side` windows ranked by the squared error after removal, leaving out
 /// exact windows (nothing to show); tiles not yet placed.
 fn find_crops(squared_before: &Plane, squared_after: &Plane, side: usize) -> Vec<Crop> {
+    if side == 0 {
+        return Vec::new();
+    }
     let before_table = SummedArea::new(squared_before);
     worst_windows(squared_after, side, CROP_COUNT)
         .into_iter()
@@ -705,7 +708,7 @@ mod tests {
     #[test]
     fn grey_alpha_and_tiny_images_compose() {
         for channels in [1, 2, 4] {
-            for (width, height) in [(7, 5), (64, 64), (65, 3)] {
+            for (width, height) in [(7, 5), (64, 64), (65, 3), (0, 0), (4, 0)] {
                 let truth = Image::from_fn(width, height, channels, |c, x, y| ((c + x * y) % 5) as f32 / 4.0);
                 let after = Image::from_fn(width, height, channels, |_, x, _| x as f32 / width as f32);
                 let confidence = Plane::filled(width, height, f32::NAN);
@@ -718,7 +721,7 @@ mod tests {
                 let expected = Layout::new(width, height, figure.sidecar.crops.len());
                 assert_eq!(figure.image.size(), expected.size);
                 assert_eq!(figure.image.channels(), 3);
-                assert!(!figure.sidecar.crops.is_empty());
+                assert_eq!(figure.sidecar.crops.is_empty(), width * height == 0);
                 assert!(
                     figure.image.planes().iter().all(|p| p.data().iter().all(|v| (0.0..=1.0).contains(v)))
                 );
