@@ -17,6 +17,14 @@
 //!
 //! [`fill_unknown_disparity`] is the hole-filling rule the pipeline applies to unknown
 //! disparities before building maps (the block matcher uses the same rule).
+//!
+//! **How it runs.** Bands of rows in parallel; each band inverts both forward maps (growing
+//! the band's disparities first in enhanced mode, with one halo row on each side, so no
+//! intermediate plane is written) and applies `keep_nearer` while the band is in cache. With
+//! segments shorter than 2 px (the default threshold) a segment covers at most two pixels,
+//! so the targets and values of all segments of a row are computed in a branch-free loop
+//! that vectorises, then written in sweep order. `backward_map/reference.rs` keeps the
+//! straightforward row-by-row implementation; tests check the two agree bit for bit.
 
 use rayon::prelude::*;
 
@@ -334,12 +342,12 @@ fn invert_row_short_segments(disparity: &[f32], sweep: &Sweep, scratch: &mut Inv
             (length > 0.0) & (length < threshold) & start.is_finite() & (end >= 0.0) & (start <= last);
         // Clamped into [0, last] whatever the ends hold (NaN clamps to 0); for valid segments
         // `first` and `to` are `write_segment`'s first and last integers (ceil and floor).
-        let from = start.max(0.0).min(last);
+        let from = clamp_to_row(start, last);
         let nearest = round_small(from);
-        let first = if nearest < from { nearest + 1.0 } else { nearest };
-        let until = end.max(0.0).min(last);
+        let first = nearest + if nearest < from { 1.0 } else { 0.0 };
+        let until = clamp_to_row(end, last);
         let nearest = round_small(until);
-        let to = if nearest > until { nearest - 1.0 } else { nearest };
+        let to = nearest - if nearest > until { 1.0 } else { 0.0 };
         let inverse = 1.0 / length;
         *first_sample = source + (first - start) * inverse;
         *second_sample = source + ((first + 1.0) - start) * inverse;
@@ -365,6 +373,14 @@ const SMALL_LIMIT: f32 = 4_194_304.0; // 2^22
 /// Adding then subtracting 2^23 rounds a float in `[0, 2^22]` to the nearest integer (ties to
 /// even) exactly: at 2^23 the float spacing is 1.
 const ROUNDING: f32 = 8_388_608.0; // 2^23
+
+/// `value` clamped to `[0, last]`, NaN to 0: two compare-and-selects (single `maxps` and
+/// `minps` instructions, where `f32::max` and `f32::min` need four each for their NaN rule).
+#[inline(always)]
+fn clamp_to_row(value: f32, last: f32) -> f32 {
+    let low = if value > 0.0 { value } else { 0.0 };
+    if low < last { low } else { last }
+}
 
 /// `value` (in `[0, 2^22]`) rounded to the nearest integer. Unlike `as` casts, which saturate
 /// and so keep the loop from vectorising, this is two additions.

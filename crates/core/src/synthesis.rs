@@ -10,6 +10,13 @@
 //!
 //! Non-finite input samples are not repaired: the pixels that sample one (and holes filled
 //! from them) are non-finite too. Finite inputs always give finite outputs.
+//!
+//! **How it runs.** Bands of rows in parallel. Per row, each view's taps are planned for the
+//! whole row in a loop that vectorises, then every pixel samples all its channels (3 or 4 at
+//! once) from those taps; hole runs are found once per row. Edge smoothing visits only the
+//! edge pixels, computing their means from the unsmoothed image before writing any.
+//! `synthesis/reference.rs` keeps the straightforward implementation; tests check the two
+//! agree (bit for bit, up to the sign of a zero).
 
 use rayon::prelude::*;
 
@@ -460,23 +467,24 @@ fn floor_and_fraction(source: f32, last: f32) -> (f32, f32) {
 /// border pixels clamp each index.
 #[inline(always)]
 fn sample_rows<const N: usize, const C: usize>(rows: &[&[f32]; C], base: u32, weight: &[f32; N]) -> [f32; C] {
+    let width = rows[0].len();
     let first = if N == 4 { (base as usize).wrapping_sub(1) } else { base as usize };
-    // `Taps::apply` starts its sum at 0.0; starting at −0.0 gives the same sum (x + −0.0 = x
-    // for every x, where 0.0 would turn a −0.0 into 0.0) and the compiler drops the addition.
+    // `Taps::apply` starts its sum at 0.0; starting at −0.0 gives the same value (x + −0.0 = x,
+    // where 0.0 would only turn a −0.0 sum into 0.0) and the compiler drops the addition.
     let mut sums = [-0.0; C];
-    for (sum, row) in sums.iter_mut().zip(rows) {
-        match row.get(first..first.wrapping_add(N)) {
-            Some(taps) => {
-                for k in 0..N {
-                    *sum += weight[k] * taps[k];
-                }
+    if first < width && width - first >= N {
+        for (sum, row) in sums.iter_mut().zip(rows) {
+            let taps = &row[first..first + N];
+            for k in 0..N {
+                *sum += weight[k] * taps[k];
             }
-            None => {
-                let last = row.len() as isize - 1;
-                let offset = if N == 4 { 1 } else { 0 };
-                for (k, &w) in weight.iter().enumerate() {
-                    *sum += w * row[(base as isize + k as isize - offset).clamp(0, last) as usize];
-                }
+        }
+    } else {
+        let last = width as isize - 1;
+        let offset = if N == 4 { 1 } else { 0 };
+        for (sum, row) in sums.iter_mut().zip(rows) {
+            for (k, &w) in weight.iter().enumerate() {
+                *sum += w * row[(base as isize + k as isize - offset).clamp(0, last) as usize];
             }
         }
     }
@@ -493,8 +501,10 @@ fn sample_pixels<const N: usize, const C: usize>(
     visibility: &[Visibility],
     outputs: &mut [&mut [f32]; C],
 ) {
-    let lefts: [&[f32]; C] = std::array::from_fn(|c| views.left.plane(first_channel + c).row(y));
-    let rights: [&[f32]; C] = std::array::from_fn(|c| views.right.plane(first_channel + c).row(y));
+    // Rows of one length (the row width): one bounds test serves every channel.
+    let width = visibility.len();
+    let lefts: [&[f32]; C] = std::array::from_fn(|c| &views.left.plane(first_channel + c).row(y)[..width]);
+    let rights: [&[f32]; C] = std::array::from_fn(|c| &views.right.plane(first_channel + c).row(y)[..width]);
     let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
     let (left_taps, right_taps) = taps;
     let bases = left_taps.base.iter().zip(&right_taps.base);

@@ -211,11 +211,12 @@ pub(crate) mod tests {
     use crate::scene::SyntheticScene;
     use crate::synthesis::{self, Enhancements};
 
-    /// Equal bit for bit, NaN (unseen) included.
+    /// Equal bit for bit, NaN (unseen) included; 0 and −0 count as equal (sums starting at
+    /// −0 instead of 0 differ only there).
     pub(crate) fn assert_identical(what: &str, fast: &Plane, reference: &Plane) {
         assert_eq!(fast.size(), reference.size(), "{what}");
         for (index, (&a, &b)) in fast.data().iter().zip(reference.data()).enumerate() {
-            let same = a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+            let same = a == b || (a.is_nan() && b.is_nan());
             assert!(
                 same,
                 "{what}: sample {index} (x {}, y {}): fast {a}, reference {b}",
