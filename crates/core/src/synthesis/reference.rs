@@ -266,7 +266,7 @@ fn fill_holes_linear(row: &mut [f32], visibility: &[Visibility]) {
 /// The fast implementation against this reference.
 #[cfg(test)]
 mod tests {
-    use super::super::{self as fast, Enhancements, Synthesis};
+    use super::super::{self as fast, EDGE_JUMP_PX, Enhancements, Synthesis};
     use crate::backward_map::reference::tests::{assert_identical, enhancement_sets, scene_disparities};
     use crate::backward_map::{BackwardMapParams, BackwardMaps, backward_maps_with};
     use crate::image::Image;
@@ -304,6 +304,23 @@ mod tests {
                     assert_same_synthesis(&left, &right, &maps, enhancements);
                 }
             }
+        }
+    }
+
+    /// Depth jumps of exactly, just under and just over the edge threshold, horizontal and
+    /// vertical: the edge tests' strict comparison must match.
+    #[test]
+    fn fast_synthesis_equals_the_reference_at_the_edge_threshold() {
+        let (width, height) = (48, 24);
+        let scene = SyntheticScene::new(width, height).unwrap();
+        let disparity = crate::Plane::from_fn(width, height, |x, y| {
+            let step = ((x / 8 + y / 6) % 3) as f32 * EDGE_JUMP_PX;
+            step + if y >= 12 && (x / 8) % 2 == 1 { 0.25 } else { 0.0 }
+        });
+        let params = BackwardMapParams { alpha: 0.5, ..BackwardMapParams::DEFAULT };
+        let maps = backward_maps_with(&disparity, &disparity, &params, Enhancements::NONE).unwrap();
+        for enhancements in enhancement_sets() {
+            assert_same_synthesis(&scene.left(), &scene.right(), &maps, enhancements);
         }
     }
 
