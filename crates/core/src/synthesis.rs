@@ -859,7 +859,8 @@ pub(crate) fn grow_band(
     let (top, bottom) = (first.saturating_sub(1), (first + out.len() / width).min(height - 1));
     row_maxima.resize((bottom - top + 1) * width, 0.0);
     for (y, maxima) in (top..=bottom).zip(row_maxima.chunks_exact_mut(width)) {
-        let source = if fill_unknown {
+        // Rows without unknowns (most) are their own filled rows: no copy.
+        let source = if fill_unknown && !plane.row(y).iter().all(|value| value.is_finite()) {
             filled.clear();
             filled.extend_from_slice(plane.row(y));
             crate::backward_map::fill_row_farther(filled);
