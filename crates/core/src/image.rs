@@ -4,7 +4,12 @@
 //! [`Image`] is a stack of planes of one size (RGB, RGBA, luminance…).
 //! Pixels are stored row-major, `data[y * width + x]`.
 
+use rayon::prelude::*;
+
 use crate::error::{CoreError, Result};
+
+/// Planes of at least this many samples are filled in parallel.
+const PARALLEL_FILL_SAMPLES: usize = 1 << 18;
 
 /// One channel of `width × height` `f32` samples, row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -16,8 +21,18 @@ pub struct Plane {
 
 impl Plane {
     /// A plane filled with `value`.
+    ///
+    /// Large planes are filled by all threads: the allocator usually hands out recycled
+    /// memory that must be written anyway, and one thread writing megabytes would hold up
+    /// the parallel stages that follow.
     pub fn filled(width: usize, height: usize, value: f32) -> Self {
-        Self { width, height, data: vec![value; width * height] }
+        let count = width * height;
+        let data = if count >= PARALLEL_FILL_SAMPLES {
+            rayon::iter::repeat_n(value, count).collect()
+        } else {
+            vec![value; count]
+        };
+        Self { width, height, data }
     }
 
     /// A plane of zeros.
@@ -113,6 +128,14 @@ impl Plane {
     }
 }
 
+/// Rows per parallel task of the stages that work in bands of rows: enough bands to keep
+/// every thread busy to the end, few enough that per-band set-up (scratch rows, the halo
+/// rows of 3×3 filters) stays small.
+pub(crate) fn rows_per_band(height: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    (height / (threads * 8)).clamp(1, 32)
+}
+
 /// A stack of [`Plane`]s of one size: the colour channels of a view.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Image {
@@ -124,7 +147,9 @@ pub struct Image {
 impl Image {
     /// An image of `channels` planes filled with zeros.
     pub fn zeros(width: usize, height: usize, channels: usize) -> Self {
-        Self { width, height, planes: vec![Plane::zeros(width, height); channels] }
+        // One zeroed allocation per plane (not clones of a first one): the pages are touched
+        // only when written, by whichever thread writes them.
+        Self { width, height, planes: (0..channels).map(|_| Plane::zeros(width, height)).collect() }
     }
 
     /// Stacks planes; all must have one size and there must be at least one.
