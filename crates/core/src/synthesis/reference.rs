@@ -4,7 +4,9 @@
 
 use rayon::prelude::*;
 
-use super::{EDGE_JUMP_PX, Enhancements, SIMILAR_DEPTH_PX, Synthesis, Taps, Views, Visibility};
+use super::{
+    EDGE_CENTRE_WEIGHT, EDGE_JUMP_PX, Enhancements, SIMILAR_DEPTH_PX, Synthesis, Taps, Views, Visibility,
+};
 use crate::backward_map::BackwardMaps;
 use crate::error::Result;
 use crate::image::{Image, Plane};
@@ -225,8 +227,9 @@ fn interpolate_hole(row: &mut [f32], start: usize, end: usize) {
     }
 }
 
-/// Replaces each pixel on the foreground side of a depth edge (a 4-neighbour farther by more
-/// than [`EDGE_JUMP_PX`]) by the 3×3 mean of the unsmoothed image (borders replicated).
+/// Replaces each pixel on either side of a depth edge (a 4-neighbour whose disparity differs
+/// by more than [`EDGE_JUMP_PX`]) by the 3×3 weighted mean ([`EDGE_CENTRE_WEIGHT`]) of the
+/// unsmoothed image (borders replicated).
 fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
     let (width, height) = disparity.size();
     let is_edge = |x: usize, y: usize| {
@@ -234,7 +237,7 @@ fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
         let neighbours = [(x.wrapping_sub(1), y), (x + 1, y), (x, y.wrapping_sub(1)), (x, y + 1)];
         neighbours
             .iter()
-            .any(|&(nx, ny)| nx < width && ny < height && d - disparity.get(nx, ny) > EDGE_JUMP_PX)
+            .any(|&(nx, ny)| nx < width && ny < height && (d - disparity.get(nx, ny)).abs() > EDGE_JUMP_PX)
     };
     for plane in image.planes_mut() {
         let source = plane.clone();
@@ -248,10 +251,11 @@ fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
                     let yy = (y as isize + dy).clamp(0, height as isize - 1) as usize;
                     let source_row = source.row(yy);
                     for dx in [-1isize, 0, 1] {
-                        sum += source_row[(x as isize + dx).clamp(0, width as isize - 1) as usize];
+                        let weight = if dx == 0 && dy == 0 { EDGE_CENTRE_WEIGHT } else { 1.0 };
+                        sum += weight * source_row[(x as isize + dx).clamp(0, width as isize - 1) as usize];
                     }
                 }
-                *value = sum / 9.0;
+                *value = sum / (EDGE_CENTRE_WEIGHT + 8.0);
             }
         });
     }
