@@ -757,7 +757,7 @@ fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
                     mark_depth_edges(disparity, y, edges);
                     for x in edges.iter().enumerate().filter_map(|(x, &edge)| edge.then_some(x)) {
                         indices.push(y * width + x);
-                        means.extend(source.planes().iter().map(|plane| edge_mean_3x3(plane, x, y)));
+                        means.extend(source.planes().iter().map(|plane| box_mean_3x3(plane, x, y)));
                     }
                 }
                 (indices, means)
@@ -794,17 +794,17 @@ fn mark_depth_edges(disparity: &Plane, y: usize, edges: &mut [bool]) {
     }
 }
 
-/// The weighted mean of the 3×3 neighbourhood of `(x, y)`: [`EDGE_CENTRE_WEIGHT`] for the
-/// pixel, 1 for each neighbour (borders replicated).
+/// The weighted mean of the 3×3 neighbourhood of `(x, y)`: the pixel itself weighs
+/// [`EDGE_CENTRE_WEIGHT`], its 8 neighbours 1 each (borders replicated).
 #[inline]
-fn edge_mean_3x3(plane: &Plane, x: usize, y: usize) -> f32 {
+fn box_mean_3x3(plane: &Plane, x: usize, y: usize) -> f32 {
     let (width, height) = plane.size();
     let columns = [x.saturating_sub(1), x, (x + 1).min(width - 1)];
     let mut sum = 0.0;
     for (dy, yy) in [y.saturating_sub(1), y, (y + 1).min(height - 1)].into_iter().enumerate() {
         let row = plane.row(yy);
         for (dx, &xx) in columns.iter().enumerate() {
-            let weight = if (dx, dy) == (1, 1) { EDGE_CENTRE_WEIGHT } else { 1.0 };
+            let weight = if dx == 1 && dy == 1 { EDGE_CENTRE_WEIGHT } else { 1.0 };
             sum += weight * row[xx];
         }
     }
