@@ -17,7 +17,8 @@ use divan::{Bencher, black_box};
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
-use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::matcher::{DisparityPair, MatchParams, block_match};
+use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::{Synthesis, synthesize};
 use interaxial_core::{Image, Plane};
@@ -177,5 +178,20 @@ fn pipeline_with_matcher_hd(bencher: Bencher) {
     bench_with_cpu_time(bencher, "pipeline_with_matcher_hd", || {
         let pair = block_match(black_box(&f.left), &f.right, &match_params()).unwrap();
         four_stages(f, &pair.left, &pair.right)
+    });
+}
+
+/// The matcher's post-processing (`refine = weighted_median`) on both matched maps of the HD
+/// scene (target: 100 ms). The input copy is part of each iteration (about 2 ms).
+#[divan::bench(sample_count = 10)]
+fn refine_hd(bencher: Bencher) {
+    static MATCHED: LazyLock<DisparityPair> = LazyLock::new(|| {
+        let f = &*HD;
+        block_match(&f.left, &f.right, &match_params()).expect("matched disparities")
+    });
+    let f = &*HD;
+    let pair = &*MATCHED;
+    bench_with_cpu_time(bencher, "refine_hd", || {
+        refine_pair(black_box(&f.left), &f.right, pair.clone(), Refinement::WeightedMedian).unwrap()
     });
 }

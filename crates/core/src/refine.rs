@@ -24,8 +24,11 @@ use rayon::prelude::*;
 
 use crate::backward_map::fill_unknown_disparity;
 use crate::error::{CoreError, Result};
-use crate::image::{Image, Plane};
+use crate::image::{Image, Plane, rows_per_band};
 use crate::matcher::DisparityPair;
+
+#[cfg(test)]
+mod reference;
 
 /// Which post-processing the matcher's disparities get.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -109,54 +112,76 @@ pub fn refine_pair(
     })
 }
 
+/// Largest number of integer bins (range of a window's disparities + 1) the histogram path of
+/// [`WeightedMedian`] takes; wider windows are sorted.
+const MAX_BINS: i64 = 512;
+
+/// Half-width, relative to the total weight, of the band around half the total in which the
+/// histogram path cannot decide and the samples are sorted instead. The sorted path sums up to
+/// 81 weights in `f32`; a recursive sum of `n` non-negative terms errs by at most
+/// `γ(n−1) = (n−1)·u/(1−(n−1)·u)` of their total, `u = 2⁻²⁴`: with 81 samples `4.8e-6`.
+/// The test "cumulative ≥ half the total" compares two such sums, so its outcome is certain
+/// once the exact cumulative weight lies more than `1.5·γ(80) ≈ 7.2e-6` of the total from
+/// half of it; `1e-5` leaves room for the histogram's own `f64` rounding (about `1e-14`).
+const UNDECIDED_BAND: f64 = 1e-5;
+
+/// The colour weight for each step of [`WEIGHT_STEPS`] of colour difference.
+fn weight_table() -> Vec<f32> {
+    let table_len = (3.0 * WEIGHT_STEPS) as usize + 1;
+    (0..table_len).map(|i| (-(i as f32 / WEIGHT_STEPS) / COLOUR_SIGMA).exp()).collect()
+}
+
 /// `disparity` with the joint weighted median of `image`'s colours wherever its window holds
-/// a depth edge.
+/// a depth edge. Bands of rows in parallel, one sample buffer per band.
 fn weighted_median_at_edges(image: &Image, disparity: &Plane) -> Plane {
     let (width, height) = disparity.size();
     let colours = interleaved_colours(image);
     let span = window_span(disparity, WINDOW_RADIUS);
-    let table_len = (3.0 * WEIGHT_STEPS) as usize + 1;
-    let weights: Vec<f32> =
-        (0..table_len).map(|i| (-(i as f32 / WEIGHT_STEPS) / COLOUR_SIGMA).exp()).collect();
+    let weights = weight_table();
     let mut out = disparity.clone();
-    out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-        let mut samples: Vec<(f32, f32)> = Vec::with_capacity((2 * WINDOW_RADIUS / WINDOW_STRIDE + 1).pow(2));
-        for (x, value) in row.iter_mut().enumerate() {
-            if span.get(x, y) <= EDGE_JUMP_PX {
-                continue;
-            }
-            samples.clear();
-            let centre = colours[y * width + x];
-            for yy in window(y, height) {
-                let disparity_row = disparity.row(yy);
-                let colour_row = &colours[yy * width..(yy + 1) * width];
-                for xx in window(x, width) {
-                    let d = disparity_row[xx];
-                    if !d.is_finite() {
-                        continue;
-                    }
-                    let c = colour_row[xx];
-                    let difference =
-                        (c[0] - centre[0]).abs() + (c[1] - centre[1]).abs() + (c[2] - centre[2]).abs();
-                    // NaN colours fall to index 0 (weight 1): never a panic.
-                    let index = ((difference * WEIGHT_STEPS) as usize).min(table_len - 1);
-                    samples.push((d, weights[index]));
+    let rows = rows_per_band(height);
+    out.data_mut().par_chunks_mut(width * rows).enumerate().for_each(|(band, out_rows)| {
+        let mut median = WeightedMedian::default();
+        for (i, row) in out_rows.chunks_exact_mut(width).enumerate() {
+            let y = band * rows + i;
+            for (x, value) in row.iter_mut().enumerate() {
+                if span.get(x, y) <= EDGE_JUMP_PX {
+                    continue;
                 }
-            }
-            if !samples.is_empty() {
-                *value = weighted_median(&mut samples);
+                median.clear();
+                let centre = colours[y * width + x];
+                let columns = window(x, width);
+                for yy in window(y, height).step_by(WINDOW_STRIDE) {
+                    let disparity_row = &disparity.row(yy)[columns.clone()];
+                    let colour_row = &colours[yy * width..(yy + 1) * width][columns.clone()];
+                    let samples = disparity_row.iter().zip(colour_row).step_by(WINDOW_STRIDE);
+                    for (&d, c) in samples {
+                        if !d.is_finite() {
+                            continue;
+                        }
+                        let difference =
+                            (c[0] - centre[0]).abs() + (c[1] - centre[1]).abs() + (c[2] - centre[2]).abs();
+                        // NaN colours fall to index 0 (weight 1): never a panic.
+                        let index = ((difference * WEIGHT_STEPS) as usize).min(weights.len() - 1);
+                        median.push(d, weights[index]);
+                    }
+                }
+                if let Some(median) = median.value() {
+                    *value = median;
+                }
             }
         }
     });
     out
 }
 
-/// The sample positions of a window around `centre` along an axis of `len`: every
-/// [`WINDOW_STRIDE`]-th pixel within [`WINDOW_RADIUS`], the centre included.
-fn window(centre: usize, len: usize) -> impl Iterator<Item = usize> + Clone {
+/// The columns (or rows) of the window around `centre` along an axis of `len`, from the first
+/// sample to the last: every [`WINDOW_STRIDE`]-th of them is a sample, the centre included.
+fn window(centre: usize, len: usize) -> std::ops::RangeInclusive<usize> {
     let reach = WINDOW_RADIUS / WINDOW_STRIDE * WINDOW_STRIDE;
     let first = centre - (centre.min(reach) / WINDOW_STRIDE * WINDOW_STRIDE);
-    (first..=(centre + reach).min(len - 1)).step_by(WINDOW_STRIDE)
+    let last = (centre + reach).min(len - 1);
+    first..=last
 }
 
 /// The first three channels of `image` per pixel (a grey or two-channel image repeats its
@@ -168,39 +193,173 @@ fn interleaved_colours(image: &Image) -> Vec<[f32; 3]> {
     r.iter().zip(g).zip(b).map(|((&r, &g), &b)| [r, g, b]).collect()
 }
 
-/// The range (max − min) of the finite disparities in the `(2r+1)²` window of each pixel, by
-/// separable sliding extrema (0 where the window holds none).
+/// The range (max − min) of the finite disparities in the `(2r+1)²` window of each pixel (0
+/// where the window holds none): van Herk/Gil-Werman extrema along rows, then the extrema of
+/// those over `2r+1` rows, in bands of rows.
 fn window_span(disparity: &Plane, r: usize) -> Plane {
     let (width, height) = disparity.size();
     let mut low = Plane::zeros(width, height);
     let mut high = Plane::zeros(width, height);
-    low.data_mut().par_chunks_mut(width).zip(high.data_mut().par_chunks_mut(width)).enumerate().for_each(
-        |(y, (low_row, high_row))| {
-            let row = disparity.row(y);
-            for x in 0..width {
-                let window = &row[x.saturating_sub(r)..=(x + r).min(width - 1)];
-                let finite = window.iter().copied().filter(|d| d.is_finite());
-                low_row[x] = finite.clone().fold(f32::INFINITY, f32::min);
-                high_row[x] = finite.fold(f32::NEG_INFINITY, f32::max);
+    let band = width * rows_per_band(height);
+    low.data_mut()
+        .par_chunks_mut(band)
+        .zip(high.data_mut().par_chunks_mut(band))
+        .zip(disparity.data().par_chunks(band))
+        .for_each(|((low_rows, high_rows), rows)| {
+            let mut scratch = SlidingScratch::default();
+            for ((low_row, high_row), row) in
+                low_rows.chunks_exact_mut(width).zip(high_rows.chunks_exact_mut(width)).zip(rows.chunks_exact(width))
+            {
+                let finite_or = |sentinel: f32| move |d: &f32| if d.is_finite() { *d } else { sentinel };
+                scratch.sliding(row.iter().map(finite_or(f32::INFINITY)), r, f32::INFINITY, f32::min, low_row);
+                scratch.sliding(row.iter().map(finite_or(f32::NEG_INFINITY)), r, f32::NEG_INFINITY, f32::max, high_row);
             }
-        },
-    );
+        });
     let mut span = Plane::zeros(width, height);
-    span.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, out)| {
-        let rows = y.saturating_sub(r)..=(y + r).min(height - 1);
-        for (x, value) in out.iter_mut().enumerate() {
-            let lo = rows.clone().map(|yy| low.get(x, yy)).fold(f32::INFINITY, f32::min);
-            let hi = rows.clone().map(|yy| high.get(x, yy)).fold(f32::NEG_INFINITY, f32::max);
-            let range = hi - lo;
-            *value = if range.is_finite() { range } else { 0.0 };
+    let rows = rows_per_band(height);
+    span.data_mut().par_chunks_mut(band).enumerate().for_each(|(index, out_rows)| {
+        let mut lo = vec![0.0; width];
+        let mut hi = vec![0.0; width];
+        for (i, out) in out_rows.chunks_exact_mut(width).enumerate() {
+            let y = index * rows + i;
+            let (first, last) = (y.saturating_sub(r), (y + r).min(height - 1));
+            lo.copy_from_slice(low.row(first));
+            hi.copy_from_slice(high.row(first));
+            for yy in first + 1..=last {
+                lo.iter_mut().zip(low.row(yy)).for_each(|(a, &b)| *a = a.min(b));
+                hi.iter_mut().zip(high.row(yy)).for_each(|(a, &b)| *a = a.max(b));
+            }
+            for ((value, &lo), &hi) in out.iter_mut().zip(&lo).zip(&hi) {
+                let range = hi - lo;
+                *value = if range.is_finite() { range } else { 0.0 };
+            }
         }
     });
     span
 }
 
+/// Buffers of the van Herk/Gil-Werman sliding extremum, reused along a band.
+#[derive(Default)]
+struct SlidingScratch {
+    padded: Vec<f32>,
+    prefix: Vec<f32>,
+    suffix: Vec<f32>,
+}
+
+impl SlidingScratch {
+    /// `out[x]` = `combine` over `values[x−r..=x+r]` (clipped to the row), `identity` being
+    /// `combine`'s neutral element: the row is padded with it by `r` on each side and cut into
+    /// blocks of `2r+1`, whose running extrema from the left and from the right give each
+    /// window's extremum in one more `combine`.
+    fn sliding(
+        &mut self,
+        values: impl Iterator<Item = f32>,
+        r: usize,
+        identity: f32,
+        combine: impl Fn(f32, f32) -> f32,
+        out: &mut [f32],
+    ) {
+        let width = out.len();
+        let block = 2 * r + 1;
+        let len = (width + 2 * r).div_ceil(block) * block;
+        self.padded.clear();
+        self.padded.resize(r, identity);
+        self.padded.extend(values);
+        self.padded.resize(len, identity);
+        self.prefix.resize(len, identity);
+        self.suffix.resize(len, identity);
+        for (padded, (prefix, suffix)) in self
+            .padded
+            .chunks_exact(block)
+            .zip(self.prefix.chunks_exact_mut(block).zip(self.suffix.chunks_exact_mut(block)))
+        {
+            let mut running = identity;
+            for (&value, prefix) in padded.iter().zip(prefix.iter_mut()) {
+                running = combine(running, value);
+                *prefix = running;
+            }
+            running = identity;
+            for (&value, suffix) in padded.iter().zip(suffix.iter_mut()).rev() {
+                running = combine(running, value);
+                *suffix = running;
+            }
+        }
+        for (x, out) in out.iter_mut().enumerate() {
+            *out = combine(self.suffix[x], self.prefix[x + 2 * r]);
+        }
+    }
+}
+
+/// The weighted median of one window's `(value, weight)` samples, pushed in window order.
+///
+/// When every value is an integer over fewer than [`MAX_BINS`] bins, the weights are summed
+/// per bin and the first bin whose cumulative weight reaches half the total is the median, as
+/// sorting would find; where that comparison lies within [`UNDECIDED_BAND`] of half the total,
+/// floating-point summation order could decide it, and the samples are sorted and summed
+/// exactly as [`sorted_weighted_median`] does. Weights are positive and finite.
+#[derive(Default)]
+struct WeightedMedian {
+    samples: Vec<(f32, f32)>,
+    bins: Vec<f64>,
+    low: i32,
+    high: i32,
+    integers: bool,
+}
+
+impl WeightedMedian {
+    fn clear(&mut self) {
+        self.samples.clear();
+        self.low = i32::MAX;
+        self.high = i32::MIN;
+        self.integers = true;
+    }
+
+    fn push(&mut self, value: f32, weight: f32) {
+        let bin = value as i32;
+        // Bit equality: −0.0 (which sorts before +0.0) and saturated values are not integers.
+        self.integers &= (bin as f32).to_bits() == value.to_bits();
+        self.low = self.low.min(bin);
+        self.high = self.high.max(bin);
+        self.samples.push((value, weight));
+    }
+
+    /// The median, or `None` without samples.
+    fn value(&mut self) -> Option<f32> {
+        if self.samples.is_empty() {
+            return None;
+        }
+        let histogram = self.integers && i64::from(self.high) - i64::from(self.low) < MAX_BINS;
+        if histogram && let Some(median) = self.histogram_median() {
+            return Some(median);
+        }
+        Some(sorted_weighted_median(&mut self.samples))
+    }
+
+    /// The median by integer bins, `None` when it is too close to call.
+    fn histogram_median(&mut self) -> Option<f32> {
+        let low = self.low;
+        self.bins.clear();
+        self.bins.resize((self.high - low) as usize + 1, 0.0);
+        let mut total = 0.0;
+        for &(value, weight) in &self.samples {
+            self.bins[(value as i32 - low) as usize] += f64::from(weight);
+            total += f64::from(weight);
+        }
+        let (half, band) = (0.5 * total, UNDECIDED_BAND * total);
+        let mut cumulative = 0.0;
+        for (bin, &weight) in self.bins.iter().enumerate() {
+            cumulative += weight;
+            if cumulative >= half - band {
+                return (cumulative >= half + band).then(|| (low + bin as i32) as f32);
+            }
+        }
+        None
+    }
+}
+
 /// The weighted median of `(value, weight)` samples (not empty): the smallest value whose
 /// cumulative weight reaches half the total.
-fn weighted_median(samples: &mut [(f32, f32)]) -> f32 {
+fn sorted_weighted_median(samples: &mut [(f32, f32)]) -> f32 {
     samples.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
     let total: f32 = samples.iter().map(|s| s.1).sum();
     let mut cumulative = 0.0;
@@ -301,9 +460,142 @@ mod tests {
 
     #[test]
     fn windows_include_the_centre_and_stay_inside() {
-        let positions: Vec<usize> = window(3, 10).collect();
+        let positions: Vec<usize> = window(3, 10).step_by(WINDOW_STRIDE).collect();
         assert_eq!(positions, [1, 3, 5, 7, 9]);
-        let positions: Vec<usize> = window(0, 1).collect();
+        let positions: Vec<usize> = window(0, 1).step_by(WINDOW_STRIDE).collect();
         assert_eq!(positions, [0]);
+    }
+
+    /// A small xorshift generator: reproducible random test data without a dependency.
+    struct Random(u64);
+
+    impl Random {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+
+        /// Uniform in [0, 1).
+        fn unit(&mut self) -> f32 {
+            (self.next() >> 40) as f32 / (1u64 << 24) as f32
+        }
+
+        fn below(&mut self, n: u64) -> u64 {
+            self.next() % n
+        }
+    }
+
+    /// Fast and reference agree bit for bit on the span and on the refined disparities.
+    fn assert_matches_reference(image: &Image, disparity: &Plane, what: &str) {
+        let (fast_span, slow_span) =
+            (window_span(disparity, WINDOW_RADIUS), reference::window_span(disparity, WINDOW_RADIUS));
+        assert!(fast_span.data().iter().zip(slow_span.data()).all(|(a, b)| a == b), "{what}: span");
+        let fast = weighted_median_at_edges(image, disparity);
+        let slow = reference::weighted_median_at_edges(image, disparity);
+        assert_eq!(fast.size(), slow.size());
+        for (i, (a, b)) in fast.data().iter().zip(slow.data()).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "{what}: sample {i} ({a} vs {b})");
+        }
+    }
+
+    /// How many pixels the median changes (so a test is known to exercise it).
+    fn changed(disparity: &Plane, refined: &Plane) -> usize {
+        disparity.data().iter().zip(refined.data()).filter(|(a, b)| a.to_bits() != b.to_bits()).count()
+    }
+
+    #[test]
+    fn fast_equals_reference_on_matched_disparities_of_the_synthetic_scene() {
+        for (width, height) in [(192, 108), (320, 180)] {
+            let scene = crate::scene::SyntheticScene::new(width, height).unwrap();
+            let (left, right) = (scene.left(), scene.right());
+            let params = crate::matcher::MatchParams { max_disparity: width / 8, ..Default::default() };
+            let pair = crate::matcher::block_match(&left, &right, &params).unwrap();
+            for (image, disparity, side) in [(&left, &pair.left, "left"), (&right, &pair.right, "right")] {
+                assert_matches_reference(image, disparity, &format!("{width}x{height} {side}"));
+                assert!(changed(disparity, &weighted_median_at_edges(image, disparity)) > 0);
+            }
+            // The whole refinement too (cross-check and refill on top).
+            let expected = DisparityPair {
+                left: reference::weighted_median_at_edges(&left, &pair.left),
+                right: reference::weighted_median_at_edges(&right, &pair.right),
+            };
+            let refined = refine_pair(&left, &right, pair, Refinement::WeightedMedian).unwrap();
+            let checked_left = cross_check(&expected.left, &expected.right, -1.0);
+            assert_eq!(refined.left, fill_unknown_disparity(&checked_left));
+        }
+    }
+
+    /// Random maps: integer disparities in a few layers (the histogram path), fractional ones
+    /// (the sorted path), NaN and infinities, −0.0; colour, grey and four-channel images.
+    #[test]
+    fn fast_equals_reference_on_random_maps_and_images() {
+        let mut random = Random(0x9e37_79b9_7f4a_7c15);
+        let sizes = [(1, 1), (1, 7), (23, 1), (1, 40), (40, 1), (37, 29), (64, 48)];
+        for (case, &(width, height)) in sizes.iter().cycle().take(3 * sizes.len()).enumerate() {
+            for channels in [1, 2, 3, 4] {
+                let image = Image::from_fn(width, height, channels, |_, _, _| random.unit());
+                let layers: Vec<f32> = (0..4).map(|_| random.below(40) as f32).collect();
+                let integer = Plane::from_fn(width, height, |_, _| match random.below(20) {
+                    0 => f32::NAN,
+                    1 => -0.0,
+                    _ => layers[random.below(4) as usize],
+                });
+                let fractional = Plane::from_fn(width, height, |_, _| match random.below(30) {
+                    0 => f32::NAN,
+                    1 => f32::INFINITY,
+                    2 => f32::NEG_INFINITY,
+                    _ => 30.0 * random.unit(),
+                });
+                let what = format!("case {case}, {width}x{height}, {channels} channels");
+                assert_matches_reference(&image, &integer, &format!("{what}, integers"));
+                assert_matches_reference(&image, &fractional, &format!("{what}, fractions"));
+                // Flat colour: all weights 1, so cumulative sums land exactly on half the total.
+                let flat = Image::from_fn(width, height, channels, |_, _, _| 0.5);
+                assert_matches_reference(&flat, &integer, &format!("{what}, flat colour"));
+            }
+        }
+    }
+
+    #[test]
+    fn the_histogram_decides_clear_medians_and_defers_exact_ties() {
+        let mut median = WeightedMedian::default();
+        // Weights 1, 1 | 1, 1: the cumulative weight of value 2 is exactly half the total,
+        // where summation order could matter: deferred to sorting, which returns 2.
+        median.clear();
+        for value in [7.0, 2.0, 2.0, 7.0] {
+            median.push(value, 1.0);
+        }
+        assert_eq!(median.histogram_median(), None);
+        assert_eq!(median.value(), Some(2.0));
+        // A clear majority is decided by the bins.
+        median.clear();
+        for (value, weight) in [(7.0, 0.9), (2.0, 0.2), (3.0, 0.1), (7.0, 0.3)] {
+            median.push(value, weight);
+        }
+        assert_eq!(median.histogram_median(), Some(7.0));
+        // Fractions, −0.0 and wide ranges are sorted.
+        for values in [[0.5, 1.0], [-0.0, 3.0], [0.0, 1e6]] {
+            median.clear();
+            values.into_iter().for_each(|v| median.push(v, 1.0));
+            assert!(!median.integers || i64::from(median.high) - i64::from(median.low) >= MAX_BINS);
+        }
+        // Random windows of integer samples: the same answer as sorting, ties included.
+        let mut random = Random(12345);
+        let mut decided = 0;
+        for _ in 0..20_000 {
+            median.clear();
+            let count = 1 + random.below(81) as usize;
+            let mut samples = Vec::new();
+            for _ in 0..count {
+                let weight = if random.below(2) == 0 { 1.0 } else { random.unit().max(1e-6) };
+                samples.push((random.below(6) as f32, weight));
+            }
+            samples.iter().for_each(|&(v, w)| median.push(v, w));
+            decided += usize::from(median.histogram_median().is_some());
+            assert_eq!(median.value(), Some(sorted_weighted_median(&mut samples)));
+        }
+        assert!(decided > 18_000, "{decided}");
     }
 }
