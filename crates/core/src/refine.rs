@@ -112,9 +112,9 @@ pub fn refine_pair(
     })
 }
 
-/// Largest number of integer bins (range of a window's disparities + 1) the histogram path of
-/// [`WeightedMedian`] takes; wider windows are sorted.
-const MAX_BINS: i64 = 512;
+/// Number of integer bins of the histogram path of [`WeightedMedian`], centred on a window's
+/// first sample: windows whose disparities reach farther from it are sorted.
+const MAX_BINS: usize = 1024;
 
 /// Half-width, relative to the total weight, of the band around half the total in which the
 /// histogram path cannot decide and the samples are sorted instead. The sorted path sums up to
@@ -138,6 +138,7 @@ fn weighted_median_at_edges(image: &Image, disparity: &Plane) -> Plane {
     let colours = interleaved_colours(image);
     let span = window_span(disparity, WINDOW_RADIUS);
     let weights = weight_table();
+    let last = weights.len() - 1;
     let mut out = disparity.clone();
     let rows = rows_per_band(height);
     out.data_mut().par_chunks_mut(width * rows).enumerate().for_each(|(band, out_rows)| {
@@ -161,8 +162,11 @@ fn weighted_median_at_edges(image: &Image, disparity: &Plane) -> Plane {
                         }
                         let difference =
                             (c[0] - centre[0]).abs() + (c[1] - centre[1]).abs() + (c[2] - centre[2]).abs();
-                        // NaN colours fall to index 0 (weight 1): never a panic.
-                        let index = ((difference * WEIGHT_STEPS) as usize).min(weights.len() - 1);
+                        // NaN colours fall to index 0 (weight 1): never a panic. The same index
+                        // as `((difference * WEIGHT_STEPS) as usize).min(last)`, as differences
+                        // are not negative, with a cheaper conversion.
+                        let scaled = difference * WEIGHT_STEPS;
+                        let index = if scaled >= last as f32 { last } else { scaled as i32 as usize };
                         median.push(d, weights[index]);
                     }
                 }
@@ -190,7 +194,7 @@ fn interleaved_colours(image: &Image) -> Vec<[f32; 3]> {
     let channels = image.channels();
     let plane = |c: usize| image.plane(c.min(channels - 1)).data();
     let (r, g, b) = (plane(0), plane(1), plane(2));
-    r.iter().zip(g).zip(b).map(|((&r, &g), &b)| [r, g, b]).collect()
+    r.par_iter().zip(g).zip(b).map(|((&r, &g), &b)| [r, g, b]).collect()
 }
 
 /// The range (max − min) of the finite disparities in the `(2r+1)²` window of each pixel (0
@@ -207,12 +211,26 @@ fn window_span(disparity: &Plane, r: usize) -> Plane {
         .zip(disparity.data().par_chunks(band))
         .for_each(|((low_rows, high_rows), rows)| {
             let mut scratch = SlidingScratch::default();
-            for ((low_row, high_row), row) in
-                low_rows.chunks_exact_mut(width).zip(high_rows.chunks_exact_mut(width)).zip(rows.chunks_exact(width))
+            for ((low_row, high_row), row) in low_rows
+                .chunks_exact_mut(width)
+                .zip(high_rows.chunks_exact_mut(width))
+                .zip(rows.chunks_exact(width))
             {
                 let finite_or = |sentinel: f32| move |d: &f32| if d.is_finite() { *d } else { sentinel };
-                scratch.sliding(row.iter().map(finite_or(f32::INFINITY)), r, f32::INFINITY, f32::min, low_row);
-                scratch.sliding(row.iter().map(finite_or(f32::NEG_INFINITY)), r, f32::NEG_INFINITY, f32::max, high_row);
+                scratch.sliding(
+                    row.iter().map(finite_or(f32::INFINITY)),
+                    r,
+                    f32::INFINITY,
+                    f32::min,
+                    low_row,
+                );
+                scratch.sliding(
+                    row.iter().map(finite_or(f32::NEG_INFINITY)),
+                    r,
+                    f32::NEG_INFINITY,
+                    f32::max,
+                    high_row,
+                );
             }
         });
     let mut span = Plane::zeros(width, height);
@@ -300,26 +318,18 @@ impl SlidingScratch {
 #[derive(Default)]
 struct WeightedMedian {
     samples: Vec<(f32, f32)>,
+    /// Weight per bin; all zero between windows.
     bins: Vec<f64>,
-    low: i32,
-    high: i32,
-    integers: bool,
+    /// The bins holding weight, to scan and clear.
+    touched: Vec<usize>,
 }
 
 impl WeightedMedian {
     fn clear(&mut self) {
         self.samples.clear();
-        self.low = i32::MAX;
-        self.high = i32::MIN;
-        self.integers = true;
     }
 
     fn push(&mut self, value: f32, weight: f32) {
-        let bin = value as i32;
-        // Bit equality: −0.0 (which sorts before +0.0) and saturated values are not integers.
-        self.integers &= (bin as f32).to_bits() == value.to_bits();
-        self.low = self.low.min(bin);
-        self.high = self.high.max(bin);
         self.samples.push((value, weight));
     }
 
@@ -328,33 +338,72 @@ impl WeightedMedian {
         if self.samples.is_empty() {
             return None;
         }
-        let histogram = self.integers && i64::from(self.high) - i64::from(self.low) < MAX_BINS;
-        if histogram && let Some(median) = self.histogram_median() {
+        if let Some(median) = self.histogram_median() {
             return Some(median);
         }
         Some(sorted_weighted_median(&mut self.samples))
     }
 
-    /// The median by integer bins, `None` when it is too close to call.
+    /// The median by integer bins centred on the first sample's value; `None` when a sample
+    /// is not an integer within [`MAX_BINS`]/2 of it, or the median is too close to call.
+    /// Runs of samples in one bin are summed in a register; only the bins touched are scanned
+    /// (in ascending order) and cleared.
     fn histogram_median(&mut self) -> Option<f32> {
-        let low = self.low;
-        self.bins.clear();
-        self.bins.resize((self.high - low) as usize + 1, 0.0);
-        let mut total = 0.0;
+        self.bins.resize(MAX_BINS, 0.0);
+        let base = i64::from(self.samples[0].0 as i32) - (MAX_BINS / 2) as i64;
+        let mut integers = true;
+        let (mut run_bin, mut run_weight) = (usize::MAX, 0.0);
         for &(value, weight) in &self.samples {
-            self.bins[(value as i32 - low) as usize] += f64::from(weight);
-            total += f64::from(weight);
+            let whole = value as i32;
+            // Negative offsets wrap to huge ones and fail the range test.
+            let bin = (i64::from(whole) - base) as usize;
+            // Bit equality: −0.0 (which sorts before +0.0) and saturated values are not integers.
+            if (whole as f32).to_bits() != value.to_bits() || bin >= MAX_BINS {
+                integers = false;
+                break;
+            }
+            if bin != run_bin {
+                add_to_bin(&mut self.bins, &mut self.touched, run_bin, run_weight);
+                (run_bin, run_weight) = (bin, 0.0);
+            }
+            run_weight += f64::from(weight);
         }
+        add_to_bin(&mut self.bins, &mut self.touched, run_bin, run_weight);
+        self.touched.sort_unstable();
+        let median = integers.then(|| self.first_bin_past_half()).flatten();
+        for &bin in &self.touched {
+            self.bins[bin] = 0.0;
+        }
+        self.touched.clear();
+        median.map(|bin| (base + bin as i64) as f32)
+    }
+
+    /// The first touched bin whose cumulative weight reaches half the total, when that is
+    /// more than [`UNDECIDED_BAND`] of the total clear of half.
+    fn first_bin_past_half(&self) -> Option<usize> {
+        let total: f64 = self.touched.iter().map(|&bin| self.bins[bin]).sum();
         let (half, band) = (0.5 * total, UNDECIDED_BAND * total);
         let mut cumulative = 0.0;
-        for (bin, &weight) in self.bins.iter().enumerate() {
-            cumulative += weight;
+        for &bin in &self.touched {
+            cumulative += self.bins[bin];
             if cumulative >= half - band {
-                return (cumulative >= half + band).then(|| (low + bin as i32) as f32);
+                return (cumulative >= half + band).then_some(bin);
             }
         }
         None
     }
+}
+
+/// Adds `weight` to `bins[bin]` (no bin: `usize::MAX`), noting in `touched` bins that were
+/// empty.
+fn add_to_bin(bins: &mut [f64], touched: &mut Vec<usize>, bin: usize, weight: f64) {
+    if bin == usize::MAX {
+        return;
+    }
+    if bins[bin] == 0.0 {
+        touched.push(bin);
+    }
+    bins[bin] += weight;
 }
 
 /// The weighted median of `(value, weight)` samples (not empty): the smallest value whose
@@ -576,10 +625,12 @@ mod tests {
         }
         assert_eq!(median.histogram_median(), Some(7.0));
         // Fractions, −0.0 and wide ranges are sorted.
-        for values in [[0.5, 1.0], [-0.0, 3.0], [0.0, 1e6]] {
+        for values in [[0.5, 1.0], [-0.0, 3.0], [0.0, 1e6], [1e6, 0.0], [3.0, 2.5]] {
             median.clear();
-            values.into_iter().for_each(|v| median.push(v, 1.0));
-            assert!(!median.integers || i64::from(median.high) - i64::from(median.low) >= MAX_BINS);
+            median.push(values[0], 1.0);
+            median.push(values[1], 0.2);
+            assert_eq!(median.histogram_median(), None, "{values:?}");
+            assert_eq!(median.value(), Some(values[0]));
         }
         // Random windows of integer samples: the same answer as sorting, ties included.
         let mut random = Random(12345);
