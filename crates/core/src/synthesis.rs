@@ -449,10 +449,10 @@ impl<const N: usize> RowTaps<N> {
         }
     }
 
-    /// The weights of pixel `x`.
+    /// The weight arrays, each cut to the first `width` pixels.
     #[inline(always)]
-    fn weights(&self, x: usize) -> [f32; N] {
-        std::array::from_fn(|k| self.weight[k][x])
+    fn weights_of_row(&self, width: usize) -> [&[f32]; N] {
+        std::array::from_fn(|k| &self.weight[k][..width])
     }
 }
 
@@ -512,16 +512,21 @@ fn sample_pixels<const N: usize, const C: usize>(
     let rights: [&[f32]; C] = std::array::from_fn(|c| &views.right.plane(first_channel + c).row(y)[..width]);
     let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
     let (left_taps, right_taps) = taps;
-    let bases = left_taps.base.iter().zip(&right_taps.base);
-    for (x, (&visibility, (&left_base, &right_base))) in visibility.iter().zip(bases).enumerate() {
-        let values: [f32; C] = match visibility {
+    // Every per-pixel slice cut to the row width, so that indexing by `x < width` needs no
+    // bounds test.
+    let (left_weights, right_weights) = (left_taps.weights_of_row(width), right_taps.weights_of_row(width));
+    let (left_bases, right_bases) = (&left_taps.base[..width], &right_taps.base[..width]);
+    let mut outputs: [&mut [f32]; C] = outputs.each_mut().map(|output| &mut output[..width]);
+    for x in 0..width {
+        let weights = |view: &[&[f32]; N]| -> [f32; N] { std::array::from_fn(|k| view[k][x]) };
+        let values: [f32; C] = match visibility[x] {
             Visibility::Both => {
-                let left = sample_rows(&lefts, left_base, &left_taps.weights(x));
-                let right = sample_rows(&rights, right_base, &right_taps.weights(x));
+                let left = sample_rows(&lefts, left_bases[x], &weights(&left_weights));
+                let right = sample_rows(&rights, right_bases[x], &weights(&right_weights));
                 std::array::from_fn(|c| weight_left * left[c] + weight_right * right[c])
             }
-            Visibility::LeftOnly => sample_rows(&lefts, left_base, &left_taps.weights(x)),
-            Visibility::RightOnly => sample_rows(&rights, right_base, &right_taps.weights(x)),
+            Visibility::LeftOnly => sample_rows(&lefts, left_bases[x], &weights(&left_weights)),
+            Visibility::RightOnly => sample_rows(&rights, right_bases[x], &weights(&right_weights)),
             Visibility::Hole => [0.0; C],
         };
         for (output, value) in outputs.iter_mut().zip(values) {
