@@ -873,7 +873,7 @@ pub(crate) fn grow_band(
     row_maxima.resize((bottom - top + 1) * width, 0.0);
     for (y, maxima) in (top..=bottom).zip(row_maxima.chunks_exact_mut(width)) {
         // Rows without unknowns (most) are their own filled rows: no copy.
-        let source = if fill_unknown && !plane.row(y).iter().all(|value| value.is_finite()) {
+        let source = if fill_unknown && !all_finite(plane.row(y)) {
             filled.clear();
             filled.extend_from_slice(plane.row(y));
             crate::backward_map::fill_row_farther(filled);
@@ -891,6 +891,13 @@ pub(crate) fn grow_band(
             *value = a.max(b).max(c);
         }
     }
+}
+
+/// Whether every sample of `row` is finite. Blocks of samples are tested without an early
+/// exit inside them, so the test vectorises (a sample-by-sample `all` does not).
+fn all_finite(row: &[f32]) -> bool {
+    const BLOCK: usize = 64;
+    row.chunks(BLOCK).all(|block| block.iter().fold(true, |all, value| all & value.is_finite()))
 }
 
 /// The maximum of each sample and its two horizontal neighbours (borders replicated).
