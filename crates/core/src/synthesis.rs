@@ -13,8 +13,10 @@
 //!
 //! **How it runs.** Bands of rows in parallel. Per row, each view's taps are planned for the
 //! whole row in a loop that vectorises, then every pixel samples all its channels (3 or 4 at
-//! once) from those taps; hole runs are found once per row. Edge smoothing visits only the
-//! edge pixels, computing their means from the unsmoothed image before writing any.
+//! once) from those taps; hole runs are found once per row. For edge smoothing each band
+//! keeps the new view's disparity of its rows (plus one row above and below) and lists its
+//! edge pixels; only those are visited, their means computed from the unsmoothed image
+//! before any is written.
 //! `synthesis/reference.rs` keeps the straightforward implementation; tests check the two
 //! agree (bit for bit, up to the sign of a zero).
 
@@ -225,16 +227,16 @@ pub fn synthesize_with(
     let (width, height) = left.size();
     let mut image = Image::zeros(width, height, left.channels());
     let mut mask = Plane::zeros(width, height);
-    // The new view's disparity outlives its row only for edge smoothing.
-    let mut disparity = enhancements.edge_smoothing.then(|| Plane::zeros(width, height));
-    let bands = split_bands(&mut image, &mut mask, disparity.as_mut());
-    if enhancements.cubic_sampling {
-        synthesize_bands::<4>(&views, bands, enhancements);
+    let bands = split_bands(&mut image, &mut mask);
+    // With edge smoothing, each band lists its depth-edge pixels (found from the new view's
+    // disparity while the band is in cache); their means are computed once all are written.
+    let edges = if enhancements.cubic_sampling {
+        synthesize_bands::<4>(&views, bands, enhancements)
     } else {
-        synthesize_bands::<2>(&views, bands, enhancements);
-    }
-    if let Some(disparity) = &disparity {
-        smooth_depth_edges(&mut image, disparity);
+        synthesize_bands::<2>(&views, bands, enhancements)
+    };
+    if enhancements.edge_smoothing {
+        smooth_depth_edges(&mut image, &edges);
     }
     Ok(Synthesis { image, mask })
 }
@@ -282,35 +284,24 @@ impl<'a> Views<'a> {
     }
 }
 
-/// A band of output rows: its first row, its mask, its disparity (when kept) and its rows of
-/// every channel, all row-major over the band.
+/// A band of output rows: its first row, its mask and its rows of every channel, all
+/// row-major over the band.
 struct Band<'a> {
     first_row: usize,
     mask: &'a mut [f32],
-    disparity: Option<&'a mut [f32]>,
     channels: Vec<&'a mut [f32]>,
 }
 
-/// Splits an image, its mask and its disparity into bands of rows written in parallel.
-fn split_bands<'a>(
-    image: &'a mut Image,
-    mask: &'a mut Plane,
-    disparity: Option<&'a mut Plane>,
-) -> Vec<Band<'a>> {
+/// Splits an image and its mask into bands of rows written in parallel.
+fn split_bands<'a>(image: &'a mut Image, mask: &'a mut Plane) -> Vec<Band<'a>> {
     let (width, height, channels) = (image.width(), image.height(), image.channels());
     let rows = rows_per_band(height);
     let band = width * rows;
-    let mut disparity_bands = disparity.map(|plane| plane.data_mut().chunks_mut(band));
     let mut bands: Vec<Band<'a>> = mask
         .data_mut()
         .chunks_mut(band)
         .enumerate()
-        .map(|(index, mask)| Band {
-            first_row: index * rows,
-            mask,
-            disparity: disparity_bands.as_mut().and_then(Iterator::next),
-            channels: Vec::with_capacity(channels),
-        })
+        .map(|(index, mask)| Band { first_row: index * rows, mask, channels: Vec::with_capacity(channels) })
         .collect();
     for plane in image.planes_mut() {
         for (band, chunk) in bands.iter_mut().zip(plane.data_mut().chunks_mut(band)) {
@@ -544,6 +535,10 @@ struct RowScratch<const N: usize> {
     holes: Vec<(usize, usize)>,
     /// The row's implied disparity when the band keeps none.
     disparity: Vec<f32>,
+    /// With edge smoothing: the band's disparity, with one row above and below it.
+    band_disparity: Vec<f32>,
+    /// The depth-edge flags of one row.
+    edges: Vec<bool>,
     /// Sources of a view without a map (not needed at this alpha): unseen everywhere.
     unseen: Vec<f32>,
 }
@@ -555,28 +550,99 @@ impl<const N: usize> RowScratch<N> {
             visibility: vec![Visibility::Hole; width],
             holes: Vec::new(),
             disparity: vec![0.0; width],
+            band_disparity: Vec::new(),
+            edges: vec![false; width],
             unseen: vec![f32::NAN; width],
         }
     }
 }
 
-/// Samples, blends and fills every band.
-fn synthesize_bands<const N: usize>(views: &Views, bands: Vec<Band>, enhancements: Enhancements) {
-    let width = views.left.width();
-    bands.into_par_iter().for_each_init(
-        || RowScratch::<N>::new(width),
-        |scratch, band| {
-            let Band { first_row, mask, mut disparity, mut channels } = band;
-            for (row_in_band, mask_row) in mask.chunks_exact_mut(width).enumerate() {
-                let range = row_in_band * width..(row_in_band + 1) * width;
-                let disparity_row = disparity.as_deref_mut().map(|band| &mut band[range.clone()]);
-                let mut channel_rows: Vec<&mut [f32]> =
-                    channels.iter_mut().map(|channel| &mut channel[range.clone()]).collect();
-                let row = OutputRow { y: first_row + row_in_band, mask: mask_row, disparity: disparity_row };
-                synthesize_row::<N>(views, enhancements, scratch, row, &mut channel_rows);
-            }
-        },
-    );
+/// Samples, blends and fills every band; with edge smoothing, returns each band's depth-edge
+/// pixels (indices into a plane), in band order.
+fn synthesize_bands<const N: usize>(
+    views: &Views,
+    bands: Vec<Band>,
+    enhancements: Enhancements,
+) -> Vec<Vec<usize>> {
+    let (width, height) = views.left.size();
+    bands
+        .into_par_iter()
+        .map_init(
+            || RowScratch::<N>::new(width),
+            |scratch, band| {
+                let Band { first_row, mask, mut channels } = band;
+                let rows = mask.len() / width;
+                let smoothing = enhancements.edge_smoothing;
+                // Row `first_row + r` of the band's disparity is row `r + 1` of `band_disparity`.
+                let mut band_disparity = std::mem::take(&mut scratch.band_disparity);
+                band_disparity.resize(if smoothing { (rows + 2) * width } else { 0 }, 0.0);
+                for (row_in_band, mask_row) in mask.chunks_exact_mut(width).enumerate() {
+                    let range = row_in_band * width..(row_in_band + 1) * width;
+                    let disparity_row =
+                        smoothing.then(|| &mut band_disparity[range.start + width..range.end + width]);
+                    let mut channel_rows: Vec<&mut [f32]> =
+                        channels.iter_mut().map(|channel| &mut channel[range.clone()]).collect();
+                    let row =
+                        OutputRow { y: first_row + row_in_band, mask: mask_row, disparity: disparity_row };
+                    synthesize_row::<N>(views, enhancements, scratch, row, &mut channel_rows);
+                }
+                let edges = if smoothing {
+                    let last = first_row + rows;
+                    if first_row > 0 {
+                        row_disparity(views, first_row - 1, scratch, &mut band_disparity[..width]);
+                    }
+                    if last < height {
+                        row_disparity(views, last, scratch, &mut band_disparity[(rows + 1) * width..]);
+                    }
+                    band_depth_edges(&band_disparity, first_row, rows, height, &mut scratch.edges)
+                } else {
+                    Vec::new()
+                };
+                scratch.band_disparity = band_disparity;
+                edges
+            },
+        )
+        .collect()
+}
+
+/// The new view's disparity along row `y`, as [`synthesize_row`] computes it, into `out`.
+fn row_disparity<const N: usize>(views: &Views, y: usize, scratch: &mut RowScratch<N>, out: &mut [f32]) {
+    let left_sources = views.left_map.map_or(&scratch.unseen[..], |map| map.row(y));
+    let right_sources = views.right_map.map_or(&scratch.unseen[..], |map| map.row(y));
+    let mut any_visible = false;
+    for ((visibility, &left), &right) in scratch.visibility.iter_mut().zip(left_sources).zip(right_sources) {
+        *visibility = Visibility::from_flags(left.is_finite(), right.is_finite());
+        any_visible |= *visibility != Visibility::Hole;
+    }
+    if !any_visible {
+        out.fill(f32::NAN);
+        return;
+    }
+    find_holes(&scratch.visibility, &mut scratch.holes);
+    implied_disparity_row(views.alpha, left_sources, right_sources, out);
+    fill_disparity_holes(out, &scratch.holes);
+}
+
+/// The depth-edge pixels (plane indices) of the `rows` rows from `first_row`, whose
+/// disparity `band_disparity` holds with one row on each side (unused at the image borders).
+fn band_depth_edges(
+    band_disparity: &[f32],
+    first_row: usize,
+    rows: usize,
+    height: usize,
+    edges: &mut [bool],
+) -> Vec<usize> {
+    let width = edges.len();
+    let row = |r: usize| &band_disparity[r * width..(r + 1) * width];
+    let mut indices = Vec::new();
+    for r in 1..=rows {
+        let y = first_row + r - 1;
+        let up = (y > 0).then(|| row(r - 1));
+        let down = (y + 1 < height).then(|| row(r + 1));
+        mark_depth_edges(row(r), [up, down], edges);
+        indices.extend(edges.iter().enumerate().filter_map(|(x, &edge)| edge.then_some(y * width + x)));
+    }
+    indices
 }
 
 /// One row of the outputs.
@@ -742,35 +808,28 @@ fn interpolate_hole(row: &mut [f32], start: usize, end: usize) {
     }
 }
 
-/// Replaces each pixel on either side of a depth edge (a 4-neighbour whose disparity differs
-/// by more than [`EDGE_JUMP_PX`]) by the 3×3 weighted mean ([`EDGE_CENTRE_WEIGHT`]) of the
-/// unsmoothed image (borders replicated).
+/// Replaces each depth-edge pixel (`edges`, plane indices listed by band: pixels on either
+/// side of a 4-neighbour whose disparity differs by more than [`EDGE_JUMP_PX`]) by the 3×3
+/// weighted mean ([`EDGE_CENTRE_WEIGHT`]) of the unsmoothed image (borders replicated).
 ///
-/// Edge pixels are few: the bands find them and compute their means reading the unsmoothed
-/// image, then the means are written, so no copy of the image is needed.
-fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
-    let (width, height) = disparity.size();
-    let rows = rows_per_band(height);
+/// Edge pixels are few: the bands compute their means reading the unsmoothed image, then the
+/// means are written, so no copy of the image is needed.
+fn smooth_depth_edges(image: &mut Image, edges: &[Vec<usize>]) {
+    let width = image.width();
     let source = &*image;
-    let smoothed: Vec<(Vec<usize>, Vec<f32>)> = (0..height.div_ceil(rows))
-        .into_par_iter()
-        .map_init(
-            || vec![false; width],
-            |edges, band| {
-                let (mut indices, mut means) = (Vec::new(), Vec::new());
-                for y in band * rows..((band + 1) * rows).min(height) {
-                    mark_depth_edges(disparity, y, edges);
-                    for x in edges.iter().enumerate().filter_map(|(x, &edge)| edge.then_some(x)) {
-                        indices.push(y * width + x);
-                        means.extend(source.planes().iter().map(|plane| box_mean_3x3(plane, x, y)));
-                    }
-                }
-                (indices, means)
-            },
-        )
+    let smoothed: Vec<Vec<f32>> = edges
+        .par_iter()
+        .map(|indices| {
+            let mut means = Vec::with_capacity(indices.len() * source.channels());
+            for &index in indices {
+                let (x, y) = (index % width, index / width);
+                means.extend(source.planes().iter().map(|plane| box_mean_3x3(plane, x, y)));
+            }
+            means
+        })
         .collect();
     let channels = image.channels();
-    for (indices, means) in &smoothed {
+    for (indices, means) in edges.iter().zip(&smoothed) {
         for (&index, pixel_means) in indices.iter().zip(means.chunks_exact(channels)) {
             for (plane, &mean) in image.planes_mut().iter_mut().zip(pixel_means) {
                 plane.data_mut()[index] = mean;
@@ -779,14 +838,12 @@ fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
     }
 }
 
-/// Marks in `edges` the pixels of row `y` on either side of a depth edge: some 4-neighbour's
-/// disparity differs by more than [`EDGE_JUMP_PX`] (NaN compares false: no edge).
-fn mark_depth_edges(disparity: &Plane, y: usize, edges: &mut [bool]) {
-    let height = disparity.height();
-    let row = disparity.row(y);
+/// Marks in `edges` the pixels of disparity row `row` on either side of a depth edge: some
+/// 4-neighbour's disparity (in the row or the `neighbours` rows above and below, where they
+/// exist) differs by more than [`EDGE_JUMP_PX`] (NaN compares false: no edge).
+fn mark_depth_edges(row: &[f32], neighbours: [Option<&[f32]>; 2], edges: &mut [bool]) {
     edges.fill(false);
-    let neighbour_rows = [y.checked_sub(1), (y + 1 < height).then_some(y + 1)];
-    for neighbour in neighbour_rows.into_iter().flatten().map(|ny| disparity.row(ny)) {
+    for neighbour in neighbours.into_iter().flatten() {
         for ((edge, &d), &n) in edges.iter_mut().zip(row).zip(neighbour) {
             *edge |= (d - n).abs() > EDGE_JUMP_PX;
         }
