@@ -640,7 +640,14 @@ fn band_depth_edges(
         let up = (y > 0).then(|| row(r - 1));
         let down = (y + 1 < height).then(|| row(r + 1));
         mark_depth_edges(row(r), [up, down], edges);
-        indices.extend(edges.iter().enumerate().filter_map(|(x, &edge)| edge.then_some(y * width + x)));
+        // Edges are rare: blocks without any are skipped with one vectorised test each.
+        const BLOCK: usize = 32;
+        for (block_index, block) in edges.chunks(BLOCK).enumerate() {
+            if block.iter().fold(false, |any, &edge| any | edge) {
+                let start = y * width + block_index * BLOCK;
+                indices.extend(block.iter().enumerate().filter_map(|(x, &edge)| edge.then_some(start + x)));
+            }
+        }
     }
     indices
 }
@@ -841,18 +848,33 @@ fn smooth_depth_edges(image: &mut Image, edges: &[Vec<usize>]) {
 /// Marks in `edges` the pixels of disparity row `row` on either side of a depth edge: some
 /// 4-neighbour's disparity (in the row or the `neighbours` rows above and below, where they
 /// exist) differs by more than [`EDGE_JUMP_PX`] (NaN compares false: no edge).
+///
+/// One pass over the row: a missing neighbour (at the image and row borders) is the pixel
+/// itself, whose difference (0, or NaN) is never a jump.
 fn mark_depth_edges(row: &[f32], neighbours: [Option<&[f32]>; 2], edges: &mut [bool]) {
-    edges.fill(false);
-    for neighbour in neighbours.into_iter().flatten() {
-        for ((edge, &d), &n) in edges.iter_mut().zip(row).zip(neighbour) {
-            *edge |= (d - n).abs() > EDGE_JUMP_PX;
+    let [up, down] = neighbours.map(|neighbour| neighbour.unwrap_or(row));
+    let jump = |a: f32, b: f32| (a - b).abs() > EDGE_JUMP_PX;
+    let width = row.len();
+    let last = width - 1;
+    let at = |x: usize| {
+        let d = row[x];
+        jump(d, up[x])
+            | jump(d, down[x])
+            | jump(d, row[x.saturating_sub(1)])
+            | jump(d, row[(x + 1).min(last)])
+    };
+    if width < 3 {
+        for (x, edge) in edges.iter_mut().enumerate() {
+            *edge = at(x);
         }
+        return;
     }
-    for (edge, pair) in edges[1..].iter_mut().zip(row.windows(2)) {
-        *edge |= (pair[1] - pair[0]).abs() > EDGE_JUMP_PX;
-    }
-    for (edge, pair) in edges.iter_mut().zip(row.windows(2)) {
-        *edge |= (pair[0] - pair[1]).abs() > EDGE_JUMP_PX;
+    (edges[0], edges[last]) = (at(0), at(last));
+    let triples = row.iter().zip(&row[1..]).zip(&row[2..]);
+    let vertical = up[1..].iter().zip(&down[1..]);
+    for (edge, (((&left, &d), &right), (&up, &down))) in edges[1..last].iter_mut().zip(triples.zip(vertical))
+    {
+        *edge = jump(d, up) | jump(d, down) | jump(d, left) | jump(d, right);
     }
 }
 
