@@ -33,14 +33,31 @@
 //! originals' absolute Laplacians — + its own robust noise level);
 //! and the pixel belongs to an 8-connected group of at least [`MIN_COMPONENT`] such pixels.
 //! The `max_fraction` cap still applies.
+//!
+//! **Implementation.** One parallel pass over bands of rows computes every per-pixel term
+//! ([`evidence`]); the medians and the selection threshold are exact order statistics found
+//! from histograms of the values' bit patterns ([`select`]), never by sorting. Consistent
+//! detection then visits only the pixels whose disagreement and Laplacian difference pass
+//! their thresholds, and computes the paper's product only at the pixels it keeps. A slow,
+//! direct implementation of the same definitions is kept for the tests (`reference`).
+
+mod evidence;
+mod select;
+
+#[cfg(test)]
+mod reference;
+#[cfg(test)]
+mod tests;
 
 use rayon::prelude::*;
 
+use self::evidence::{Evidence, Measures, Sources};
+use self::select::{Histogram, nth_smallest, quota, robust_sigma};
 use crate::backward_map::BackwardMaps;
 use crate::error::Result;
 use crate::image::{Image, Plane};
 use crate::param::ParamRange;
-use crate::synthesis::{SynthesisMode, Taps, Views};
+use crate::synthesis::Views;
 
 /// How artifacts are detected from the evidence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -145,20 +162,16 @@ pub fn confidence(
     params: &ConfidenceParams,
 ) -> Result<Plane> {
     params.validate()?;
-    let evidence = Evidence::new(synthesized, left, right, maps)?;
-    let (intensity, laplacian) = evidence.intensity_and_laplacian();
-    let mut score = product(&dilate_3x3(&laplacian), &intensity);
-    if params.detection == Detection::Consistent {
-        let inconsistent = evidence.inconsistencies();
-        for (value, keep) in score.data_mut().iter_mut().zip(inconsistent) {
-            if !keep {
-                *value = 0.0;
-            }
-        }
-    }
-    keep_largest(score.data_mut(), params.max_fraction);
-    normalise_by_max(score.data_mut());
-    Ok(score)
+    let sources = sources(synthesized, left, right, maps)?;
+    let (width, height) = left.size();
+    let consistent = params.detection == Detection::Consistent;
+    let evidence = evidence::evidence(&sources, Measures::IntensityLaplacian, consistent);
+    let map = if consistent {
+        consistent_map(evidence, width, height, params.max_fraction)
+    } else {
+        paper_map(evidence, width, height, params.max_fraction)
+    };
+    Ok(Plane::from_vec(width, height, map).expect("one value per pixel"))
 }
 
 /// The intensity, gradient and Laplacian differences, for inspection.
@@ -168,196 +181,192 @@ pub fn confidence_terms(
     right: &Image,
     maps: &BackwardMaps,
 ) -> Result<ConfidenceTerms> {
-    let evidence = Evidence::new(synthesized, left, right, maps)?;
-    let (intensity, laplacian) = evidence.intensity_and_laplacian();
-    Ok(ConfidenceTerms { intensity, gradient: evidence.gradient(), laplacian })
+    let sources = sources(synthesized, left, right, maps)?;
+    let (width, height) = left.size();
+    let plane = |data| Plane::from_vec(width, height, data).expect("one value per pixel");
+    let terms = evidence::evidence(&sources, Measures::IntensityLaplacian, false);
+    let gradients = evidence::evidence(&sources, Measures::Gradient, false);
+    let gradient = gradients.first.iter().zip(&gradients.second).map(|(x, y)| x + y).collect();
+    Ok(ConfidenceTerms {
+        intensity: plane(terms.first),
+        gradient: plane(gradient),
+        laplacian: plane(terms.second),
+    })
 }
 
-/// Channel means of the three images, and the maps between them.
-struct Evidence<'a> {
-    views: Views<'a>,
-    mode: SynthesisMode,
-    synthesized: Plane,
-    left: Plane,
-    right: Plane,
+/// Checks the inputs against each other (the maps as synthesis does).
+fn sources<'a>(
+    synthesized: &'a Image,
+    left: &'a Image,
+    right: &'a Image,
+    maps: &'a BackwardMaps,
+) -> Result<Sources<'a>> {
+    let views = Views::new(left, right, maps)?;
+    left.expect_same_shape("synthesized image", synthesized)?;
+    Ok(Sources {
+        synthesized,
+        left,
+        right,
+        left_map: views.left_map,
+        right_map: views.right_map,
+        alpha: views.alpha,
+        mode: maps.mode,
+    })
 }
 
-impl<'a> Evidence<'a> {
-    fn new(synthesized: &Image, left: &'a Image, right: &'a Image, maps: &'a BackwardMaps) -> Result<Self> {
-        let views = Views::new(left, right, maps)?;
-        left.expect_same_shape("synthesized image", synthesized)?;
-        Ok(Self {
-            views,
-            mode: maps.mode,
-            synthesized: channel_mean(synthesized),
-            left: channel_mean(left),
-            right: channel_mean(right),
+/// The paper's map: `dilate₃ₓ₃(Laplacian difference) × intensity difference` (each factor
+/// divided by its maximum), the largest `fraction` kept, divided by its maximum.
+fn paper_map(evidence: Evidence, width: usize, height: usize, fraction: f32) -> Vec<f32> {
+    let laplacian_scale = laplacian_scale(&evidence, width, height);
+    let intensity_scale = reciprocal(evidence.first_max);
+    let Evidence { first: mut score, second: laplacian, .. } = evidence;
+    let rows_per_task = 32;
+    let summary = score
+        .par_chunks_mut(rows_per_task * width)
+        .enumerate()
+        .fold(ScoreSummary::new, |mut summary, (band, chunk)| {
+            let mut dilated = vec![0.0; width];
+            for (index, row) in chunk.chunks_exact_mut(width).enumerate() {
+                dilate_row(&laplacian, width, height, band * rows_per_task + index, &mut dilated);
+                for (value, &lap) in row.iter_mut().zip(&dilated) {
+                    *value = product(lap, laplacian_scale, *value, intensity_scale);
+                }
+                summary.add(row);
+            }
+            summary
         })
+        .reduce(ScoreSummary::new, ScoreSummary::merge);
+    let quota = quota(fraction, score.len());
+    let threshold = (summary.nonzero > quota)
+        .then(|| nth_smallest(&score, |_| true, &summary.histogram, score.len() - quota - 1));
+    let scale = match threshold {
+        Some(threshold) if summary.finite_max.total_cmp(&threshold).is_le() => 0.0,
+        _ => reciprocal(summary.finite_max),
+    };
+    score.par_iter_mut().for_each(|value| {
+        let kept = threshold.is_none_or(|threshold| value.total_cmp(&threshold).is_gt());
+        *value = normalised(if kept { *value } else { 0.0 }, scale);
+    });
+    score
+}
+
+/// The histogram, non-zero count and largest finite value of a score map.
+struct ScoreSummary {
+    histogram: Histogram,
+    nonzero: usize,
+    finite_max: f32,
+}
+
+impl ScoreSummary {
+    fn new() -> Self {
+        Self { histogram: Histogram::new(), nonzero: 0, finite_max: 0.0 }
     }
 
-    /// Intensity and Laplacian differences.
-    fn intensity_and_laplacian(&self) -> (Plane, Plane) {
-        let laplacian = [&self.synthesized, &self.left, &self.right].map(|plane| filter(plane, laplacian_at));
-        let measures =
-            [[&self.synthesized, &self.left, &self.right], [&laplacian[0], &laplacian[1], &laplacian[2]]];
-        let [intensity, laplacian] = match self.mode {
-            SynthesisMode::Paper => self.differences::<2, 2>(measures),
-            SynthesisMode::Enhanced => self.differences::<4, 2>(measures),
-        };
-        (intensity, laplacian)
+    fn add(&mut self, row: &[f32]) {
+        self.histogram.count(row.iter().copied());
+        self.nonzero += row.iter().filter(|&&v| v != 0.0).count();
+        self.finite_max =
+            row.iter().fold(self.finite_max, |max, &v| if v.is_finite() { max.max(v) } else { max });
     }
 
-    /// The pixels [`Detection::Consistent`] marks (row-major).
-    fn inconsistencies(&self) -> Vec<bool> {
-        let (width, height) = self.synthesized.size();
-        let laplacian = [&self.synthesized, &self.left, &self.right].map(|plane| filter(plane, laplacian_at));
-        let mut disagreement = vec![f32::NAN; width * height];
-        let mut lap_difference = vec![0.0f32; width * height];
-        let mut texture = vec![0.0f32; width * height];
-        match self.mode {
-            SynthesisMode::Paper => {
-                self.consistency_terms::<2>(&laplacian, &mut disagreement, &mut lap_difference, &mut texture)
-            }
-            SynthesisMode::Enhanced => {
-                self.consistency_terms::<4>(&laplacian, &mut disagreement, &mut lap_difference, &mut texture)
-            }
-        }
-        let both: Vec<f32> = disagreement.iter().copied().filter(|v| !v.is_nan()).collect();
-        let sigma = robust_sigma(both);
-        let lap_sigma = robust_sigma(lap_difference.clone());
-        let texture = dilate_3x3(&Plane::from_vec(width, height, texture).expect("same size"));
-        let mut marked: Vec<bool> = (0..width * height)
-            .into_par_iter()
-            .map(|i| {
-                let d = disagreement[i];
-                !d.is_nan()
-                    && d > DISAGREEMENT_SIGMAS * sigma
-                    && lap_difference[i] > TEXTURE_RATIO * (texture.data()[i] + lap_sigma)
-            })
-            .collect();
-        remove_small_components(&mut marked, width, height, MIN_COMPONENT);
-        marked
-    }
-
-    /// Per pixel: the left/right disagreement `|I_l − I_r|` where both views see it (NaN
-    /// elsewhere), the smaller of the Laplacian differences to each valid view, and the
-    /// smaller absolute Laplacian of the valid views (texture energy: real texture is in
-    /// both views, an artifact of one view is not texture).
-    fn consistency_terms<const N: usize>(
-        &self,
-        laplacian: &[Plane; 3],
-        disagreement: &mut [f32],
-        lap_difference: &mut [f32],
-        texture: &mut [f32],
-    ) {
-        let width = self.synthesized.width();
-        disagreement
-            .par_chunks_mut(width)
-            .zip(lap_difference.par_chunks_mut(width))
-            .zip(texture.par_chunks_mut(width))
-            .enumerate()
-            .for_each(|(y, ((disagreement, lap_difference), texture))| {
-                let left_map = self.views.left_map.map(|map| map.row(y));
-                let right_map = self.views.right_map.map(|map| map.row(y));
-                for x in 0..width {
-                    let taps = |map: Option<&[f32]>| {
-                        map.map(|row| row[x]).filter(|s| s.is_finite()).map(|s| Taps::<N>::at(s, width))
-                    };
-                    let lap = laplacian[0].row(y)[x];
-                    let from_left =
-                        taps(left_map).map(|t| (t.apply(self.left.row(y)), t.apply(laplacian[1].row(y))));
-                    let from_right =
-                        taps(right_map).map(|t| (t.apply(self.right.row(y)), t.apply(laplacian[2].row(y))));
-                    let (d, l, e) = match (from_left, from_right) {
-                        (Some(a), Some(b)) => (
-                            (a.0 - b.0).abs(),
-                            (lap - a.1).abs().min((lap - b.1).abs()),
-                            a.1.abs().min(b.1.abs()),
-                        ),
-                        (Some(a), None) | (None, Some(a)) => (f32::NAN, (lap - a.1).abs(), a.1.abs()),
-                        (None, None) => (f32::NAN, 0.0, 0.0),
-                    };
-                    disagreement[x] = d;
-                    lap_difference[x] = l;
-                    texture[x] = e;
-                }
-            });
-    }
-
-    /// Gradient difference: L1 norm of the difference of the central-difference gradients.
-    fn gradient(&self) -> Plane {
-        let planes = [&self.synthesized, &self.left, &self.right];
-        let gx = planes.map(|plane| filter(plane, |p, x, y| gradient_at(p, x, y).0));
-        let gy = planes.map(|plane| filter(plane, |p, x, y| gradient_at(p, x, y).1));
-        let measures = [[&gx[0], &gx[1], &gx[2]], [&gy[0], &gy[1], &gy[2]]];
-        let [x, y] = match self.mode {
-            SynthesisMode::Paper => self.differences::<2, 2>(measures),
-            SynthesisMode::Enhanced => self.differences::<4, 2>(measures),
-        };
-        Plane::from_vec(x.width(), x.height(), x.data().iter().zip(y.data()).map(|(a, b)| a + b).collect())
-            .expect("same size")
-    }
-
-    /// For each of `M` measures given as `[synthesized, left, right]` planes: the blended
-    /// absolute difference between the synthesized value and the originals' values sampled
-    /// (with `N` taps) through the backward maps.
-    fn differences<const N: usize, const M: usize>(&self, measures: [[&Plane; 3]; M]) -> [Plane; M] {
-        let (width, height) = self.synthesized.size();
-        let alpha = self.views.alpha;
-        let mut outputs: [Plane; M] = std::array::from_fn(|_| Plane::zeros(width, height));
-        let mut rows: Vec<(usize, Vec<&mut [f32]>)> =
-            (0..height).map(|y| (y, Vec::with_capacity(M))).collect();
-        for output in outputs.iter_mut() {
-            for (row, chunk) in rows.iter_mut().zip(output.data_mut().chunks_mut(width)) {
-                row.1.push(chunk);
-            }
-        }
-        rows.into_par_iter().for_each(|(y, mut out)| {
-            let left_map = self.views.left_map.map(|map| map.row(y));
-            let right_map = self.views.right_map.map(|map| map.row(y));
-            for x in 0..width {
-                let from_left =
-                    left_map.map(|row| row[x]).filter(|s| s.is_finite()).map(|s| Taps::<N>::at(s, width));
-                let from_right =
-                    right_map.map(|row| row[x]).filter(|s| s.is_finite()).map(|s| Taps::<N>::at(s, width));
-                for (measure, out) in measures.iter().zip(out.iter_mut()) {
-                    let value = measure[0].row(y)[x];
-                    let left = from_left.map(|taps| (value - taps.apply(measure[1].row(y))).abs());
-                    let right = from_right.map(|taps| (value - taps.apply(measure[2].row(y))).abs());
-                    out[x] = match (left, right) {
-                        (Some(l), Some(r)) => (1.0 - alpha) * l + alpha * r,
-                        (Some(l), None) => l,
-                        (None, Some(r)) => r,
-                        (None, None) => 0.0,
-                    };
-                }
-            }
-        });
-        outputs
+    fn merge(mut self, other: Self) -> Self {
+        self.histogram.add(&other.histogram);
+        self.nonzero += other.nonzero;
+        self.finite_max = self.finite_max.max(other.finite_max);
+        self
     }
 }
 
-/// A robust standard deviation of non-negative deviations: `1.4826 × median` (the
-/// median absolute deviation from zero); 0 for no values. Non-finite values count as large.
-fn robust_sigma(mut values: Vec<f32>) -> f32 {
-    if values.is_empty() {
-        return 0.0;
+/// Consistent detection: the paper's map only at the pixels with real evidence (see the
+/// module docs), then the same cap and normalisation.
+fn consistent_map(evidence: Evidence, width: usize, height: usize, fraction: f32) -> Vec<f32> {
+    let laplacian_scale = laplacian_scale(&evidence, width, height);
+    let intensity_scale = reciprocal(evidence.first_max);
+    let terms = evidence.consistency.as_ref().expect("consistency terms were asked for");
+    let sigma = robust_sigma(&terms.disagreement, |v| !v.is_nan(), &terms.disagreement_histogram);
+    let lap_sigma = robust_sigma(&terms.lap_difference, |_| true, &terms.lap_histogram);
+    let marked = marked_pixels(terms, width, height, sigma, lap_sigma);
+    let kept = without_small_components(marked, width, height, MIN_COMPONENT);
+    let scores: Vec<(usize, f32)> = kept
+        .into_iter()
+        .map(|index| {
+            let lap = dilated_at(&evidence.second, width, height, index);
+            (index, product(lap, laplacian_scale, evidence.first[index], intensity_scale))
+        })
+        .filter(|&(_, score)| score != 0.0)
+        .collect();
+    let quota = quota(fraction, width * height);
+    let threshold = (scores.len() > quota).then(|| {
+        let mut values: Vec<f32> = scores.iter().map(|&(_, score)| score).collect();
+        let rank = values.len() - quota - 1;
+        *values.select_nth_unstable_by(rank, f32::total_cmp).1
+    });
+    let survives = |score: f32| threshold.is_none_or(|threshold| score.total_cmp(&threshold).is_gt());
+    let finite_max = scores
+        .iter()
+        .map(|&(_, score)| score)
+        .filter(|&score| score.is_finite() && survives(score))
+        .fold(0.0, f32::max);
+    let scale = reciprocal(finite_max);
+    let mut map = vec![normalised(0.0, scale); width * height];
+    for (index, score) in scores {
+        if survives(score) {
+            map[index] = normalised(score, scale);
+        }
     }
-    let middle = values.len() / 2;
-    let (_, &mut median, _) = values.select_nth_unstable_by(middle, f32::total_cmp);
-    if median.is_finite() { 1.4826 * median } else { 0.0 }
+    map
 }
 
-/// Unmarks the 8-connected groups of marked pixels smaller than `min_size`.
-fn remove_small_components(marked: &mut [bool], width: usize, height: usize, min_size: usize) {
-    let mut seen = vec![false; marked.len()];
+/// The pixels (row-major) whose left/right disagreement exceeds [`DISAGREEMENT_SIGMAS`] ×
+/// `sigma` and whose Laplacian difference exceeds [`TEXTURE_RATIO`] × (the 3×3 maximum of
+/// the texture energy + `lap_sigma`).
+fn marked_pixels(
+    terms: &evidence::Consistency,
+    width: usize,
+    height: usize,
+    sigma: f32,
+    lap_sigma: f32,
+) -> Vec<usize> {
+    let disagreement_min = DISAGREEMENT_SIGMAS * sigma;
+    // The texture energy is non-negative, so this bound is necessary: a cheap first test.
+    let lap_min = TEXTURE_RATIO * lap_sigma;
+    let chunk = 1 << 16;
+    terms
+        .disagreement
+        .par_chunks(chunk)
+        .zip(terms.lap_difference.par_chunks(chunk))
+        .enumerate()
+        .flat_map_iter(|(index, (disagreement, lap_difference))| {
+            disagreement
+                .iter()
+                .zip(lap_difference)
+                .enumerate()
+                .filter(move |&(_, (&d, &l))| d > disagreement_min && l > lap_min)
+                .map(move |(offset, _)| index * chunk + offset)
+        })
+        .filter(|&index| {
+            let texture = dilated_at(&terms.texture, width, height, index);
+            terms.lap_difference[index] > TEXTURE_RATIO * (texture + lap_sigma)
+        })
+        .collect()
+}
+
+/// `marked` (row-major indices) without the 8-connected groups smaller than `min_size`.
+fn without_small_components(marked: Vec<usize>, width: usize, height: usize, min_size: usize) -> Vec<usize> {
+    const MARKED: u8 = 1;
+    const SEEN: u8 = 2;
+    const REMOVED: u8 = 3;
+    let mut state = vec![0u8; width * height];
+    for &index in &marked {
+        state[index] = MARKED;
+    }
     let mut stack = Vec::new();
     let mut component = Vec::new();
-    for start in 0..marked.len() {
-        if !marked[start] || seen[start] {
+    for &start in &marked {
+        if state[start] != MARKED {
             continue;
         }
-        seen[start] = true;
+        state[start] = SEEN;
         stack.push(start);
         component.clear();
         while let Some(index) = stack.pop() {
@@ -366,8 +375,8 @@ fn remove_small_components(marked: &mut [bool], width: usize, height: usize, min
             for ny in y.saturating_sub(1)..=(y + 1).min(height - 1) {
                 for nx in x.saturating_sub(1)..=(x + 1).min(width - 1) {
                     let neighbour = ny * width + nx;
-                    if marked[neighbour] && !seen[neighbour] {
-                        seen[neighbour] = true;
+                    if state[neighbour] == MARKED {
+                        state[neighbour] = SEEN;
                         stack.push(neighbour);
                     }
                 }
@@ -375,203 +384,88 @@ fn remove_small_components(marked: &mut [bool], width: usize, height: usize, min
         }
         if component.len() < min_size {
             for &index in &component {
-                marked[index] = false;
+                state[index] = REMOVED;
             }
         }
     }
+    marked.into_iter().filter(|&index| state[index] != REMOVED).collect()
 }
 
-/// The mean of an image's channels.
-fn channel_mean(image: &Image) -> Plane {
-    let (width, height) = image.size();
-    let scale = 1.0 / image.channels() as f32;
-    let mut mean = Plane::zeros(width, height);
-    mean.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-        for plane in image.planes() {
-            for (out, &value) in row.iter_mut().zip(plane.row(y)) {
-                *out += value;
-            }
-        }
-        for out in row.iter_mut() {
-            *out *= scale;
-        }
-    });
-    mean
+/// `1 / max` of the 3×3 dilation of the Laplacian difference over its finite values (0 when
+/// none is positive). When every difference is finite the dilation has the same maximum.
+fn laplacian_scale(evidence: &Evidence, width: usize, height: usize) -> f32 {
+    if evidence.second_finite {
+        return reciprocal(evidence.second_max);
+    }
+    let max = (0..height)
+        .into_par_iter()
+        .map_init(
+            || vec![0.0; width],
+            |dilated, y| {
+                dilate_row(&evidence.second, width, height, y, dilated);
+                dilated.iter().fold(0.0, |max: f32, &v| if v.is_finite() { max.max(v) } else { max })
+            },
+        )
+        .reduce(|| 0.0, f32::max);
+    reciprocal(max)
 }
 
-/// `f(plane, x, y)` at every pixel, rows in parallel.
-fn filter(plane: &Plane, f: impl Fn(&Plane, usize, usize) -> f32 + Sync) -> Plane {
-    let (width, height) = plane.size();
-    let mut out = Plane::zeros(width, height);
-    out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
-        for (x, value) in row.iter_mut().enumerate() {
-            *value = f(plane, x, y);
-        }
-    });
-    out
-}
-
-/// 5-point Laplacian at `(x, y)`, borders replicated.
-#[inline]
-fn laplacian_at(plane: &Plane, x: usize, y: usize) -> f32 {
-    let (width, height) = plane.size();
-    let row = plane.row(y);
-    let centre = row[x];
-    let west = row[x.saturating_sub(1)];
-    let east = row[(x + 1).min(width - 1)];
-    let north = plane.row(y.saturating_sub(1))[x];
-    let south = plane.row((y + 1).min(height - 1))[x];
-    west + east + north + south - 4.0 * centre
-}
-
-/// Central-difference gradient at `(x, y)`, borders replicated.
-#[inline]
-fn gradient_at(plane: &Plane, x: usize, y: usize) -> (f32, f32) {
-    let (width, height) = plane.size();
-    let row = plane.row(y);
-    let gx = 0.5 * (row[(x + 1).min(width - 1)] - row[x.saturating_sub(1)]);
-    let gy = 0.5 * (plane.row((y + 1).min(height - 1))[x] - plane.row(y.saturating_sub(1))[x]);
-    (gx, gy)
-}
-
-/// 3×3 maximum filter of a non-negative map (borders replicated). A non-finite value
-/// spreads as `+∞`, so its neighbourhood is kept as the worst evidence.
-fn dilate_3x3(plane: &Plane) -> Plane {
-    let sanitised = Plane::from_vec(
-        plane.width(),
-        plane.height(),
-        plane.data().iter().map(|&v| if v.is_finite() { v } else { f32::INFINITY }).collect(),
-    )
-    .expect("same size");
-    crate::synthesis::max_filter_3x3(&sanitised)
-}
-
-/// `a / max(a) × b / max(b)` per pixel (maxima over finite values; a non-finite product
-/// becomes `+∞`). Every finite factor lies in [0, 1], so the product cannot overflow.
-fn product(a: &Plane, b: &Plane) -> Plane {
-    let scale_a = reciprocal_of_max(a.data());
-    let scale_b = reciprocal_of_max(b.data());
-    let mut out = Plane::zeros(a.width(), a.height());
-    out.data_mut().par_iter_mut().zip(a.data().par_iter().zip(b.data().par_iter())).for_each(
-        |(out, (&x, &y))| {
-            let value = (x * scale_a) * (y * scale_b);
-            *out = if value.is_finite() {
-                value
-            } else if x == 0.0 || y == 0.0 {
-                0.0
-            } else {
-                f32::INFINITY
-            };
-        },
-    );
-    out
-}
-
-/// `1 / max` over the finite values, or 0 when there is no positive finite value.
-fn reciprocal_of_max(values: &[f32]) -> f32 {
-    let max = values.par_iter().copied().filter(|v| v.is_finite()).reduce(|| 0.0, f32::max);
+/// `1 / max`, or 0 when `max` is not positive.
+fn reciprocal(max: f32) -> f32 {
     if max > 0.0 { 1.0 / max } else { 0.0 }
 }
 
-/// Zeroes all but the largest values so that at most `fraction` of them stay non-zero
-/// (strictly above the threshold; ties at it are dropped). Values are non-negative.
-///
-/// The threshold is found exactly: a histogram of the values' bit patterns (monotonic for
-/// non-negative floats) narrows the candidates to those at or above the bin that holds it,
-/// then `select_nth_unstable_by(total_cmp)` picks it among them. No sort.
-pub(crate) fn keep_largest(values: &mut [f32], fraction: f32) {
-    let quota = ((f64::from(fraction) * values.len() as f64).floor() as usize).min(values.len());
-    let nonzero = values.par_iter().filter(|&&v| v != 0.0).count();
-    if nonzero <= quota {
-        return;
-    }
-    let bin = |v: f32| (v.to_bits() >> BIN_SHIFT) as usize;
-    let histogram = values
-        .par_chunks(1 << 16)
-        .fold(
-            || vec![0usize; BINS],
-            |mut histogram, chunk| {
-                for &v in chunk {
-                    histogram[bin(v)] += 1;
-                }
-                histogram
-            },
-        )
-        .reduce(
-            || vec![0usize; BINS],
-            |mut a, b| {
-                a.iter_mut().zip(b).for_each(|(a, b)| *a += b);
-                a
-            },
-        );
-    // The bin holding the (quota+1)-th largest value, scanning from the top.
-    let mut above = 0;
-    let mut threshold_bin = 0;
-    for (index, &count) in histogram.iter().enumerate().rev() {
-        above += count;
-        if above > quota {
-            threshold_bin = index;
-            break;
-        }
-    }
-    let mut candidates: Vec<f32> = values.iter().copied().filter(|&v| bin(v) >= threshold_bin).collect();
-    let rank = candidates.len() - quota - 1;
-    let (_, &mut threshold, _) = candidates.select_nth_unstable_by(rank, f32::total_cmp);
-    values.par_iter_mut().for_each(|v| {
-        if v.total_cmp(&threshold).is_le() {
-            *v = 0.0;
-        }
-    });
+/// A value of the final map: divided by the maximum (`scale` is its reciprocal), `+∞` → 1.
+#[inline]
+fn normalised(value: f32, scale: f32) -> f32 {
+    if value.is_finite() { value * scale } else { 1.0 }
 }
 
-/// Bits dropped from an `f32` bit pattern to get its histogram bin (sign, exponent and the
-/// top 7 mantissa bits remain: bins under 1% wide).
-const BIN_SHIFT: u32 = 16;
-/// Number of histogram bins.
-const BINS: usize = 1 << (32 - BIN_SHIFT);
-
-/// Divides by the largest finite value so the map lies in [0, 1]; `+∞` becomes 1.
-fn normalise_by_max(values: &mut [f32]) {
-    let scale = reciprocal_of_max(values);
-    values.par_iter_mut().for_each(|v| {
-        *v = if v.is_finite() { *v * scale } else { 1.0 };
-    });
+/// `x / max(x) × y / max(y)` given both reciprocals; a non-finite product is `+∞` (0 when a
+/// factor is 0). Every finite factor lies in [0, 1], so the product cannot overflow.
+#[inline]
+fn product(x: f32, x_scale: f32, y: f32, y_scale: f32) -> f32 {
+    let value = (x * x_scale) * (y * y_scale);
+    if value.is_finite() {
+        value
+    } else if x == 0.0 || y == 0.0 {
+        0.0
+    } else {
+        f32::INFINITY
+    }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// A non-negative value for a 3×3 maximum: a non-finite one spreads as `+∞`, so its
+/// neighbourhood is kept as the worst evidence.
+#[inline]
+fn sanitised(value: f32) -> f32 {
+    if value.is_finite() { value } else { f32::INFINITY }
+}
 
-    #[test]
-    fn keep_largest_is_strict_at_ties_and_skips_small_maps() {
-        let mut values = vec![0.0, 5.0, 3.0, 3.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        keep_largest(&mut values, 0.2); // quota 2; threshold = 3 (third largest): keep only 5.
-        assert_eq!(values, [0.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        let mut few = vec![0.0, 2.0, 0.0, 0.0, 0.0];
-        keep_largest(&mut few, 0.2); // one non-zero, quota 1: unchanged.
-        assert_eq!(few, [0.0, 2.0, 0.0, 0.0, 0.0]);
-        let mut none = vec![1.0, 2.0];
-        keep_largest(&mut none, 0.0);
-        assert_eq!(none, [0.0, 0.0]);
+/// Row `y` of the 3×3 maximum filter of `plane` (sanitised, borders replicated).
+fn dilate_row(plane: &[f32], width: usize, height: usize, y: usize, out: &mut [f32]) {
+    let row = |y: usize| &plane[y * width..(y + 1) * width];
+    let (north, centre, south) = (row(y.saturating_sub(1)), row(y), row((y + 1).min(height - 1)));
+    for (((out, &n), &c), &s) in out.iter_mut().zip(north).zip(centre).zip(south) {
+        *out = sanitised(n).max(sanitised(c)).max(sanitised(s));
     }
-
-    #[test]
-    fn normalise_maps_infinity_to_one_and_keeps_zero() {
-        let mut values = vec![0.0, 2.0, 4.0, f32::INFINITY];
-        normalise_by_max(&mut values);
-        assert_eq!(values, [0.0, 0.5, 1.0, 1.0]);
-        let mut zero = vec![0.0; 3];
-        normalise_by_max(&mut zero);
-        assert_eq!(zero, [0.0; 3]);
+    let mut previous = out[0];
+    for x in 0..width {
+        let current = out[x];
+        let next = out[(x + 1).min(width - 1)];
+        out[x] = previous.max(current).max(next);
+        previous = current;
     }
+}
 
-    #[test]
-    fn detection_names_round_trip() {
-        for detection in Detection::ALL {
-            assert_eq!(Detection::from_name(detection.name()).unwrap(), detection);
+/// The 3×3 maximum of `plane` (sanitised, borders replicated) around pixel `index`.
+fn dilated_at(plane: &[f32], width: usize, height: usize, index: usize) -> f32 {
+    let (x, y) = (index % width, index / width);
+    let mut max = 0.0f32;
+    for ny in y.saturating_sub(1)..=(y + 1).min(height - 1) {
+        for nx in x.saturating_sub(1)..=(x + 1).min(width - 1) {
+            max = max.max(sanitised(plane[ny * width + nx]));
         }
-        assert!(Detection::from_name("x").unwrap_err().to_string().contains("`detection`"));
-        let bad = ConfidenceParams { max_fraction: 1.5, ..ConfidenceParams::DEFAULT };
-        assert!(bad.validate().unwrap_err().to_string().contains("`max_fraction`"));
     }
+    max
 }

@@ -358,7 +358,7 @@ impl<const N: usize> Taps<N> {
 
 /// Keys' cubic convolution weights of taps at offsets −1, 0, 1, 2 for fraction `t`.
 #[inline]
-fn cubic_weights(t: f32) -> [f32; 4] {
+pub(crate) fn cubic_weights(t: f32) -> [f32; 4] {
     let a = CUBIC_A;
     let near = |x: f32| ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0;
     let far = |x: f32| ((a * x - 5.0 * a) * x + 8.0 * a) * x - 4.0 * a;
