@@ -36,10 +36,14 @@
 //!
 //! **Implementation.** One parallel pass over bands of rows computes every per-pixel term
 //! ([`evidence`]); the medians and the selection threshold are exact order statistics found
-//! from histograms of the values' bit patterns ([`select`]), never by sorting. Consistent
-//! detection then visits only the pixels whose disagreement and Laplacian difference pass
-//! their thresholds, and computes the paper's product only at the pixels it keeps. A slow,
-//! direct implementation of the same definitions is kept for the tests (`reference`).
+//! from histograms of the values' bit patterns ([`select`]), never by sorting. For
+//! consistent detection that pass keeps only histograms and the few pixels that can be
+//! marked whatever the noise levels (the views disagree, and the Laplacian difference
+//! exceeds [`TEXTURE_RATIO`] × the local texture energy); the median's histogram bin bounds
+//! each noise level, which decides almost every such pixel, and only when one lies within
+//! those bounds does a second pass collect the bins' members for the exact medians. The
+//! paper's product is computed only at the pixels kept. A slow, direct implementation of
+//! the same definitions is kept for the tests (`reference`).
 
 mod evidence;
 mod select;
@@ -51,8 +55,8 @@ mod tests;
 
 use rayon::prelude::*;
 
-use self::evidence::{Evidence, Measures, Sources};
-use self::select::{Histogram, nth_smallest, quota, robust_sigma};
+use self::evidence::{Candidate, Measures, Sources, Task, evidence};
+use self::select::{Histogram, NoiseLevel, nth_smallest, quota};
 use crate::backward_map::BackwardMaps;
 use crate::error::Result;
 use crate::image::{Image, Plane};
@@ -164,12 +168,9 @@ pub fn confidence(
     params.validate()?;
     let sources = sources(synthesized, left, right, maps)?;
     let (width, height) = left.size();
-    let consistent = params.detection == Detection::Consistent;
-    let evidence = evidence::evidence(&sources, Measures::IntensityLaplacian, consistent);
-    let map = if consistent {
-        consistent_map(evidence, width, height, params.max_fraction)
-    } else {
-        paper_map(evidence, width, height, params.max_fraction)
+    let map = match params.detection {
+        Detection::Paper => paper_map(&sources, params.max_fraction),
+        Detection::Consistent => consistent_map(&sources, params.max_fraction, false),
     };
     Ok(Plane::from_vec(width, height, map).expect("one value per pixel"))
 }
@@ -184,8 +185,8 @@ pub fn confidence_terms(
     let sources = sources(synthesized, left, right, maps)?;
     let (width, height) = left.size();
     let plane = |data| Plane::from_vec(width, height, data).expect("one value per pixel");
-    let terms = evidence::evidence(&sources, Measures::IntensityLaplacian, false);
-    let gradients = evidence::evidence(&sources, Measures::Gradient, false);
+    let terms = evidence(&sources, Task::Terms(Measures::IntensityLaplacian));
+    let gradients = evidence(&sources, Task::Terms(Measures::Gradient));
     let gradient = gradients.first.iter().zip(&gradients.second).map(|(x, y)| x + y).collect();
     Ok(ConfidenceTerms {
         intensity: plane(terms.first),
@@ -216,23 +217,20 @@ fn sources<'a>(
 
 /// The paper's map: `dilate₃ₓ₃(Laplacian difference) × intensity difference` (each factor
 /// divided by its maximum), the largest `fraction` kept, divided by its maximum.
-fn paper_map(evidence: Evidence, width: usize, height: usize, fraction: f32) -> Vec<f32> {
-    let laplacian_scale = laplacian_scale(&evidence, width, height);
-    let intensity_scale = reciprocal(evidence.first_max);
-    let Evidence { first: mut score, second: laplacian, .. } = evidence;
-    let rows_per_task = 32;
+fn paper_map(sources: &Sources, fraction: f32) -> Vec<f32> {
+    let evidence = evidence(sources, Task::Paper);
+    let laplacian_scale = reciprocal(evidence.laplacian_max);
+    let intensity_scale = reciprocal(evidence.intensity_max);
+    let (mut score, laplacian) = (evidence.first, evidence.second);
+    let chunk = 1 << 16;
     let summary = score
-        .par_chunks_mut(rows_per_task * width)
-        .enumerate()
-        .fold(ScoreSummary::new, |mut summary, (band, chunk)| {
-            let mut dilated = vec![0.0; width];
-            for (index, row) in chunk.chunks_exact_mut(width).enumerate() {
-                dilate_row(&laplacian, width, height, band * rows_per_task + index, &mut dilated);
-                for (value, &lap) in row.iter_mut().zip(&dilated) {
-                    *value = product(lap, laplacian_scale, *value, intensity_scale);
-                }
-                summary.add(row);
+        .par_chunks_mut(chunk)
+        .zip(laplacian.par_chunks(chunk))
+        .fold(ScoreSummary::new, |mut summary, (score, laplacian)| {
+            for (value, &lap) in score.iter_mut().zip(laplacian) {
+                *value = product(lap, laplacian_scale, *value, intensity_scale);
             }
+            summary.add(score);
             summary
         })
         .reduce(ScoreSummary::new, ScoreSummary::merge);
@@ -262,11 +260,10 @@ impl ScoreSummary {
         Self { histogram: Histogram::new(), nonzero: 0, finite_max: 0.0 }
     }
 
-    fn add(&mut self, row: &[f32]) {
-        self.histogram.count(row.iter().copied());
-        self.nonzero += row.iter().filter(|&&v| v != 0.0).count();
-        self.finite_max =
-            row.iter().fold(self.finite_max, |max, &v| if v.is_finite() { max.max(v) } else { max });
+    fn add(&mut self, values: &[f32]) {
+        self.histogram.count(values.iter().copied());
+        self.nonzero += values.iter().filter(|&&v| v != 0.0).count();
+        self.finite_max = self.finite_max.max(evidence::finite_max(values));
     }
 
     fn merge(mut self, other: Self) -> Self {
@@ -278,21 +275,31 @@ impl ScoreSummary {
 }
 
 /// Consistent detection: the paper's map only at the pixels with real evidence (see the
-/// module docs), then the same cap and normalisation.
-fn consistent_map(evidence: Evidence, width: usize, height: usize, fraction: f32) -> Vec<f32> {
-    let laplacian_scale = laplacian_scale(&evidence, width, height);
-    let intensity_scale = reciprocal(evidence.first_max);
-    let terms = evidence.consistency.as_ref().expect("consistency terms were asked for");
-    let sigma = robust_sigma(&terms.disagreement, |v| !v.is_nan(), &terms.disagreement_histogram);
-    let lap_sigma = robust_sigma(&terms.lap_difference, |_| true, &terms.lap_histogram);
-    let marked = marked_pixels(terms, width, height, sigma, lap_sigma);
+/// module docs), then the same cap and normalisation. `exact_levels` looks the exact noise
+/// levels up even when their ranges decide every pixel (the tests compare both ways).
+fn consistent_map(sources: &Sources, fraction: f32, exact_levels: bool) -> Vec<f32> {
+    let (width, height) = sources.left.size();
+    let evidence = evidence(sources, Task::Consistent);
+    let (disagreement_histogram, lap_histogram) = evidence.histograms.as_ref().expect("consistent task");
+    let mut levels = [NoiseLevel::new(disagreement_histogram), NoiseLevel::new(lap_histogram)];
+    let decided = if exact_levels { None } else { marked(&evidence.candidates, &levels) };
+    let marked = match decided {
+        Some(marked) => marked,
+        None => {
+            let [disagreement_bin, lap_bin] = levels.map(|level| level.bin().unwrap_or(usize::MAX));
+            let mut collected =
+                self::evidence::evidence(sources, Task::Collect { disagreement_bin, lap_bin }).collected;
+            levels[0].resolve(&mut collected.0);
+            levels[1].resolve(&mut collected.1);
+            marked(&evidence.candidates, &levels).expect("exact noise levels decide every pixel")
+        }
+    };
     let kept = without_small_components(marked, width, height, MIN_COMPONENT);
+    let laplacian_scale = reciprocal(evidence.laplacian_max);
+    let intensity_scale = reciprocal(evidence.intensity_max);
     let scores: Vec<(usize, f32)> = kept
         .into_iter()
-        .map(|index| {
-            let lap = dilated_at(&evidence.second, width, height, index);
-            (index, product(lap, laplacian_scale, evidence.first[index], intensity_scale))
-        })
+        .map(|c| (c.index, product(c.laplacian, laplacian_scale, c.intensity, intensity_scale)))
         .filter(|&(_, score)| score != 0.0)
         .collect();
     let quota = quota(fraction, width * height);
@@ -317,52 +324,48 @@ fn consistent_map(evidence: Evidence, width: usize, height: usize, fraction: f32
     map
 }
 
-/// The pixels (row-major) whose left/right disagreement exceeds [`DISAGREEMENT_SIGMAS`] ×
-/// `sigma` and whose Laplacian difference exceeds [`TEXTURE_RATIO`] × (the 3×3 maximum of
-/// the texture energy + `lap_sigma`).
-fn marked_pixels(
-    terms: &evidence::Consistency,
-    width: usize,
-    height: usize,
-    sigma: f32,
-    lap_sigma: f32,
-) -> Vec<usize> {
-    let disagreement_min = DISAGREEMENT_SIGMAS * sigma;
-    // The texture energy is non-negative, so this bound is necessary: a cheap first test.
-    let lap_min = TEXTURE_RATIO * lap_sigma;
-    let chunk = 1 << 16;
-    terms
-        .disagreement
-        .par_chunks(chunk)
-        .zip(terms.lap_difference.par_chunks(chunk))
-        .enumerate()
-        .flat_map_iter(|(index, (disagreement, lap_difference))| {
-            disagreement
-                .iter()
-                .zip(lap_difference)
-                .enumerate()
-                .filter(move |&(_, (&d, &l))| d > disagreement_min && l > lap_min)
-                .map(move |(offset, _)| index * chunk + offset)
-        })
-        .filter(|&index| {
-            let texture = dilated_at(&terms.texture, width, height, index);
-            terms.lap_difference[index] > TEXTURE_RATIO * (texture + lap_sigma)
-        })
-        .collect()
+/// The candidates consistent detection marks: the disagreement exceeds
+/// [`DISAGREEMENT_SIGMAS`] × its noise level and the Laplacian difference exceeds
+/// [`TEXTURE_RATIO`] × (the local texture energy + its noise level). `None` when a
+/// candidate's mark depends on where within their ranges the noise levels lie.
+fn marked(candidates: &[Candidate], levels: &[NoiseLevel; 2]) -> Option<Vec<Candidate>> {
+    let [sigma, lap_sigma] = levels;
+    let mut marked = Vec::new();
+    for candidate in candidates {
+        // Both conditions weaken as the noise levels grow (float rounding is monotonic).
+        let disagrees = |sigma: f32| candidate.disagreement > DISAGREEMENT_SIGMAS * sigma;
+        let exceeds = |sigma: f32| candidate.lap_difference > TEXTURE_RATIO * (candidate.texture + sigma);
+        if !disagrees(sigma.low) || !exceeds(lap_sigma.low) {
+            continue;
+        }
+        if !disagrees(sigma.high) || !exceeds(lap_sigma.high) {
+            return None;
+        }
+        marked.push(*candidate);
+    }
+    Some(marked)
 }
 
-/// `marked` (row-major indices) without the 8-connected groups smaller than `min_size`.
-fn without_small_components(marked: Vec<usize>, width: usize, height: usize, min_size: usize) -> Vec<usize> {
+/// `marked` (row-major) without the 8-connected groups smaller than `min_size`.
+fn without_small_components(
+    marked: Vec<Candidate>,
+    width: usize,
+    height: usize,
+    min_size: usize,
+) -> Vec<Candidate> {
     const MARKED: u8 = 1;
     const SEEN: u8 = 2;
     const REMOVED: u8 = 3;
+    if marked.is_empty() {
+        return marked;
+    }
     let mut state = vec![0u8; width * height];
-    for &index in &marked {
-        state[index] = MARKED;
+    for candidate in &marked {
+        state[candidate.index] = MARKED;
     }
     let mut stack = Vec::new();
     let mut component = Vec::new();
-    for &start in &marked {
+    for start in marked.iter().map(|candidate| candidate.index) {
         if state[start] != MARKED {
             continue;
         }
@@ -388,26 +391,7 @@ fn without_small_components(marked: Vec<usize>, width: usize, height: usize, min
             }
         }
     }
-    marked.into_iter().filter(|&index| state[index] != REMOVED).collect()
-}
-
-/// `1 / max` of the 3×3 dilation of the Laplacian difference over its finite values (0 when
-/// none is positive). When every difference is finite the dilation has the same maximum.
-fn laplacian_scale(evidence: &Evidence, width: usize, height: usize) -> f32 {
-    if evidence.second_finite {
-        return reciprocal(evidence.second_max);
-    }
-    let max = (0..height)
-        .into_par_iter()
-        .map_init(
-            || vec![0.0; width],
-            |dilated, y| {
-                dilate_row(&evidence.second, width, height, y, dilated);
-                dilated.iter().fold(0.0, |max: f32, &v| if v.is_finite() { max.max(v) } else { max })
-            },
-        )
-        .reduce(|| 0.0, f32::max);
-    reciprocal(max)
+    marked.into_iter().filter(|candidate| state[candidate.index] != REMOVED).collect()
 }
 
 /// `1 / max`, or 0 when `max` is not positive.
@@ -442,30 +426,8 @@ fn sanitised(value: f32) -> f32 {
     if value.is_finite() { value } else { f32::INFINITY }
 }
 
-/// Row `y` of the 3×3 maximum filter of `plane` (sanitised, borders replicated).
-fn dilate_row(plane: &[f32], width: usize, height: usize, y: usize, out: &mut [f32]) {
-    let row = |y: usize| &plane[y * width..(y + 1) * width];
-    let (north, centre, south) = (row(y.saturating_sub(1)), row(y), row((y + 1).min(height - 1)));
-    for (((out, &n), &c), &s) in out.iter_mut().zip(north).zip(centre).zip(south) {
-        *out = sanitised(n).max(sanitised(c)).max(sanitised(s));
-    }
-    let mut previous = out[0];
-    for x in 0..width {
-        let current = out[x];
-        let next = out[(x + 1).min(width - 1)];
-        out[x] = previous.max(current).max(next);
-        previous = current;
-    }
-}
-
-/// The 3×3 maximum of `plane` (sanitised, borders replicated) around pixel `index`.
-fn dilated_at(plane: &[f32], width: usize, height: usize, index: usize) -> f32 {
-    let (x, y) = (index % width, index / width);
-    let mut max = 0.0f32;
-    for ny in y.saturating_sub(1)..=(y + 1).min(height - 1) {
-        for nx in x.saturating_sub(1)..=(x + 1).min(width - 1) {
-            max = max.max(sanitised(plane[ny * width + nx]));
-        }
-    }
-    max
+/// The larger of two values that are not NaN (a plain comparison, which vectorises).
+#[inline]
+fn larger(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
 }

@@ -1,21 +1,26 @@
 //! The per-pixel evidence, in one pass over bands of rows.
 //!
-//! Each worker keeps the channel means of three consecutive rows of each image, computes a
-//! pair of measures per row from them (the intensity and its 5-point Laplacian, or the two
-//! central-difference gradients), and samples both originals' pairs through the backward
-//! maps: each view's taps are computed once per pixel and applied to both measures at once
-//! (the pairs are stored interleaved, in rows padded so that clamped taps need no test).
-//! Then the blended differences (and, for consistent detection, the left/right terms) are
-//! written out, with the maxima and histograms the later stages need.
+//! Each worker keeps the channel means of three consecutive rows of each image and the
+//! per-pixel terms of three consecutive rows, so Laplacians and 3×3 maxima are computed on
+//! the fly. Both originals' measure pairs (the intensity and its 5-point Laplacian, or the
+//! two central-difference gradients) are sampled through the backward maps with each view's
+//! taps computed once per pixel and applied to both measures (the pairs are stored
+//! interleaved, in rows padded so that clamped taps need no test). A band recomputes the
+//! terms of the row above and below it, so no pass needs another band's results.
+//!
+//! What a pass keeps depends on its [`Task`]: full planes of the terms, the paper's two
+//! factors, or — for consistent detection — only histograms, maxima and the few pixels that
+//! can be marked at all.
 
 use rayon::prelude::*;
 
-use super::select::Histogram;
+use super::select::{Histogram, key};
+use super::{TEXTURE_RATIO, larger, sanitised};
 use crate::image::{Image, Plane};
 use crate::synthesis::{SynthesisMode, cubic_weights};
 
 /// Rows per parallel task.
-const BAND_ROWS: usize = 32;
+const BAND_ROWS: usize = 48;
 
 /// The inputs of the stage, checked against each other.
 #[derive(Clone, Copy)]
@@ -38,265 +43,346 @@ pub(super) enum Measures {
     Gradient,
 }
 
-/// The blended differences of both measures, and the consistency terms when asked for.
+/// What a pass computes and keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Task {
+    /// Full planes of both blended differences.
+    Terms(Measures),
+    /// Full planes of the intensity difference and the 3×3 maximum of the Laplacian difference.
+    Paper,
+    /// Histograms of the disagreement and the Laplacian difference, and the [`Candidate`]s.
+    Consistent,
+    /// The disagreements and Laplacian differences whose histogram bins are these
+    /// (as [`key`]s), for exact medians.
+    Collect { disagreement_bin: usize, lap_bin: usize },
+}
+
+/// A pixel consistent detection may mark, whatever the noise levels turn out to be: the
+/// views disagree (`disagreement > 0`) and the Laplacian difference exceeds
+/// [`TEXTURE_RATIO`] × the 3×3 maximum of the texture energy.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Candidate {
+    pub(super) index: usize,
+    pub(super) disagreement: f32,
+    pub(super) lap_difference: f32,
+    /// 3×3 maximum of the texture energy.
+    pub(super) texture: f32,
+    /// 3×3 maximum of the blended Laplacian difference.
+    pub(super) laplacian: f32,
+    /// Blended intensity difference.
+    pub(super) intensity: f32,
+}
+
+/// The results of a pass.
+#[derive(Default)]
 pub(super) struct Evidence {
-    /// Blended difference of the first measure (intensity, or x gradient), row-major.
+    /// [`Task::Terms`]: the first measure's blended difference; [`Task::Paper`]: the
+    /// intensity difference. Row-major; empty for the other tasks.
     pub(super) first: Vec<f32>,
-    /// Blended difference of the second measure (Laplacian, or y gradient), row-major.
+    /// [`Task::Terms`]: the second measure's blended difference; [`Task::Paper`]: the 3×3
+    /// maximum of the Laplacian difference. Row-major; empty for the other tasks.
     pub(super) second: Vec<f32>,
-    /// Largest finite value of `first` (0 when none is positive).
-    pub(super) first_max: f32,
-    /// Largest finite value of `second` (0 when none is positive).
-    pub(super) second_max: f32,
-    /// Whether every value of `second` is finite.
-    pub(super) second_finite: bool,
-    /// The terms of consistent detection, when asked for.
-    pub(super) consistency: Option<Consistency>,
+    /// Largest finite intensity difference (0 when none is positive).
+    pub(super) intensity_max: f32,
+    /// Largest finite value of the 3×3 maximum of the Laplacian difference.
+    pub(super) laplacian_max: f32,
+    /// [`Task::Consistent`]: histograms of the disagreements that are not NaN, and of all
+    /// Laplacian differences.
+    pub(super) histograms: Option<(Histogram, Histogram)>,
+    /// [`Task::Consistent`]: the candidates, row-major.
+    pub(super) candidates: Vec<Candidate>,
+    /// [`Task::Collect`]: keys of the disagreements and Laplacian differences in the bins.
+    pub(super) collected: (Vec<u32>, Vec<u32>),
 }
 
-/// The per-pixel terms of consistent detection (of the intensity/Laplacian measures).
-pub(super) struct Consistency {
-    /// `|I_l − I_r|` where both views see the pixel, NaN elsewhere.
-    pub(super) disagreement: Vec<f32>,
-    /// The smaller of the Laplacian differences to each valid view (0 for none).
-    pub(super) lap_difference: Vec<f32>,
-    /// The smaller absolute Laplacian of the valid views (0 for none).
-    pub(super) texture: Vec<f32>,
-    /// Histogram of the disagreements that are not NaN.
-    pub(super) disagreement_histogram: Histogram,
-    /// Histogram of all Laplacian differences.
-    pub(super) lap_histogram: Histogram,
-}
-
-/// Computes the evidence of `measures` (and the consistency terms when `consistency`).
-pub(super) fn evidence(sources: &Sources, measures: Measures, consistency: bool) -> Evidence {
-    match sources.mode {
-        SynthesisMode::Paper => evidence_with::<2>(sources, measures, consistency),
-        SynthesisMode::Enhanced => evidence_with::<4>(sources, measures, consistency),
-    }
-}
-
-/// One band's output rows.
-struct Band<'a> {
-    first_row: usize,
-    first: &'a mut [f32],
-    second: &'a mut [f32],
-    disagreement: &'a mut [f32],
-    lap_difference: &'a mut [f32],
-    texture: &'a mut [f32],
-}
-
-/// What a worker accumulates over its bands.
-struct Summary {
-    first_max: f32,
-    second_max: f32,
-    second_finite: bool,
-    histograms: Option<(Histogram, Histogram)>,
-}
-
-impl Summary {
-    fn new(consistency: bool) -> Self {
-        Self {
-            first_max: 0.0,
-            second_max: 0.0,
-            second_finite: true,
-            histograms: consistency.then(|| (Histogram::new(), Histogram::new())),
-        }
+impl Evidence {
+    fn new(task: Task) -> Self {
+        let histograms = (task == Task::Consistent).then(|| (Histogram::new(), Histogram::new()));
+        Self { histograms, ..Self::default() }
     }
 
     fn merge(mut self, other: Self) -> Self {
-        self.first_max = self.first_max.max(other.first_max);
-        self.second_max = self.second_max.max(other.second_max);
-        self.second_finite &= other.second_finite;
-        if let (Some(a), Some(b)) = (&mut self.histograms, other.histograms) {
+        self.intensity_max = self.intensity_max.max(other.intensity_max);
+        self.laplacian_max = self.laplacian_max.max(other.laplacian_max);
+        if let (Some(a), Some(b)) = (&mut self.histograms, &other.histograms) {
             a.0.add(&b.0);
             a.1.add(&b.1);
         }
+        self.candidates.extend(other.candidates);
+        self.collected.0.extend(other.collected.0);
+        self.collected.1.extend(other.collected.1);
         self
     }
 }
 
-fn evidence_with<const N: usize>(sources: &Sources, measures: Measures, consistency: bool) -> Evidence {
+/// Runs one pass.
+pub(super) fn evidence(sources: &Sources, task: Task) -> Evidence {
+    match sources.mode {
+        SynthesisMode::Paper => evidence_with::<2>(sources, task),
+        SynthesisMode::Enhanced => evidence_with::<4>(sources, task),
+    }
+}
+
+/// One band: its first row, its number of rows and its rows of the full-plane outputs.
+struct Band<'a> {
+    first_row: usize,
+    rows: usize,
+    first: &'a mut [f32],
+    second: &'a mut [f32],
+}
+
+fn evidence_with<const N: usize>(sources: &Sources, task: Task) -> Evidence {
     let (width, height) = sources.left.size();
-    let pixels = width * height;
-    let consistency_len = if consistency { pixels } else { 0 };
-    let mut first = vec![0.0; pixels];
-    let mut second = vec![0.0; pixels];
-    let mut disagreement = vec![0.0; consistency_len];
-    let mut lap_difference = vec![0.0; consistency_len];
-    let mut texture = vec![0.0; consistency_len];
-    let band_len = BAND_ROWS * width;
-    let mut bands: Vec<Band> = first
-        .chunks_mut(band_len)
-        .zip(second.chunks_mut(band_len))
-        .enumerate()
-        .map(|(index, (first, second))| Band {
-            first_row: index * BAND_ROWS,
-            first,
-            second,
-            disagreement: &mut [],
-            lap_difference: &mut [],
-            texture: &mut [],
+    let planes = matches!(task, Task::Terms(_) | Task::Paper);
+    let plane_len = if planes { width * height } else { 0 };
+    let mut first = vec![0.0; plane_len];
+    let mut second = vec![0.0; plane_len];
+    let band_len = if planes { BAND_ROWS * width } else { 0 };
+    let mut first_chunks = first.chunks_mut(band_len.max(1));
+    let mut second_chunks = second.chunks_mut(band_len.max(1));
+    let bands: Vec<Band> = (0..height)
+        .step_by(BAND_ROWS)
+        .map(|first_row| Band {
+            first_row,
+            rows: BAND_ROWS.min(height - first_row),
+            first: if planes { first_chunks.next().expect("one chunk per band") } else { &mut [] },
+            second: if planes { second_chunks.next().expect("one chunk per band") } else { &mut [] },
         })
         .collect();
-    if consistency {
-        let terms = disagreement
-            .chunks_mut(band_len)
-            .zip(lap_difference.chunks_mut(band_len))
-            .zip(texture.chunks_mut(band_len));
-        for (band, ((d, l), t)) in bands.iter_mut().zip(terms) {
-            (band.disagreement, band.lap_difference, band.texture) = (d, l, t);
-        }
-    }
-    let summary = bands
+    let mut evidence = bands
         .into_par_iter()
-        .with_min_len(2)
+        .with_min_len(3)
         .fold(
-            || (Worker::<N>::new(sources, measures), Summary::new(consistency)),
-            |(mut worker, mut summary), band| {
-                worker.band(band, &mut summary);
-                (worker, summary)
+            || (Worker::<N>::new(sources, task), Evidence::new(task)),
+            |(mut worker, mut evidence), band| {
+                worker.band(band, &mut evidence);
+                (worker, evidence)
             },
         )
-        .map(|(_, summary)| summary)
-        .reduce(|| Summary::new(consistency), Summary::merge);
-    let consistency = summary.histograms.map(|(disagreement_histogram, lap_histogram)| Consistency {
-        disagreement,
-        lap_difference,
-        texture,
-        disagreement_histogram,
-        lap_histogram,
-    });
-    Evidence {
-        first,
-        second,
-        first_max: summary.first_max,
-        second_max: summary.second_max,
-        second_finite: summary.second_finite,
-        consistency,
-    }
+        .map(|(_, evidence)| evidence)
+        .reduce(|| Evidence::new(task), Evidence::merge);
+    evidence.candidates.sort_unstable_by_key(|candidate| candidate.index);
+    evidence.first = first;
+    evidence.second = second;
+    evidence
 }
 
 /// One view's samples of a row: both measures and whether the view sees the pixel.
-struct Sampled {
+struct Sampled<const N: usize> {
     first: Vec<f32>,
     second: Vec<f32>,
     valid: Vec<bool>,
+    base: Vec<u32>,
+    /// Weight of each tap, per pixel.
+    weights: [Vec<f32>; N],
 }
 
-impl Sampled {
+impl<const N: usize> Sampled<N> {
     fn new(width: usize) -> Self {
-        Self { first: vec![0.0; width], second: vec![0.0; width], valid: vec![false; width] }
+        Self {
+            first: vec![0.0; width],
+            second: vec![0.0; width],
+            valid: vec![false; width],
+            base: vec![0; width],
+            weights: std::array::from_fn(|_| vec![0.0; width]),
+        }
     }
 }
 
-/// A worker's scratch rows, reused across its bands.
+/// The per-pixel terms of one row.
+struct Terms {
+    /// Blended difference of the first measure.
+    first: Vec<f32>,
+    /// Blended difference of the second measure.
+    second: Vec<f32>,
+    /// `|I_l − I_r|` where both views see the pixel, NaN elsewhere.
+    disagreement: Vec<f32>,
+    /// The smaller of the Laplacian differences to each valid view (0 for none).
+    lap_difference: Vec<f32>,
+    /// The smaller absolute Laplacian of the valid views (0 for none): texture energy.
+    texture: Vec<f32>,
+}
+
+impl Terms {
+    fn new(width: usize, consistency: bool) -> Self {
+        let row = |needed: bool| vec![0.0; if needed { width } else { 0 }];
+        Self {
+            first: row(true),
+            second: row(true),
+            disagreement: row(consistency),
+            lap_difference: row(consistency),
+            texture: row(consistency),
+        }
+    }
+}
+
+/// A worker's scratch rows, reused across its bands. Ring buffers hold row `r` in slot
+/// `r % 3`.
 struct Worker<'a, const N: usize> {
     sources: &'a Sources<'a>,
+    task: Task,
     measures: Measures,
-    /// Channel means of rows `y − 1`, `y`, `y + 1` (clamped) of the synthesized, left and
-    /// right images.
+    /// Channel means of the synthesized, left and right images.
     means: [[Vec<f32>; 3]; 3],
-    /// The synthesized view's measures at row `y`.
+    terms: [Terms; 3],
+    /// The synthesized view's measures of the current row.
     synthesized: [Vec<f32>; 2],
-    /// The originals' measures at row `y`, interleaved and padded (see [`pad_pairs`]).
+    /// The originals' measures of the current row, interleaved and padded (see [`sample_row`]).
     padded: [Vec<[f32; 2]>; 2],
-    left: Sampled,
-    right: Sampled,
+    left: Sampled<N>,
+    right: Sampled<N>,
+    dilated: Vec<f32>,
+    dilated_texture: Vec<f32>,
+    scratch: [Vec<f32>; 2],
 }
 
 impl<'a, const N: usize> Worker<'a, N> {
-    fn new(sources: &'a Sources<'a>, measures: Measures) -> Self {
+    fn new(sources: &'a Sources<'a>, task: Task) -> Self {
         let width = sources.left.width();
         let row = || vec![0.0; width];
+        let measures = match task {
+            Task::Terms(measures) => measures,
+            _ => Measures::IntensityLaplacian,
+        };
+        let consistency = matches!(task, Task::Consistent | Task::Collect { .. });
         Self {
             sources,
+            task,
             measures,
             means: std::array::from_fn(|_| std::array::from_fn(|_| row())),
+            terms: std::array::from_fn(|_| Terms::new(width, consistency)),
             synthesized: [row(), row()],
             padded: [vec![[0.0; 2]; width + 3], vec![[0.0; 2]; width + 3]],
             left: Sampled::new(width),
             right: Sampled::new(width),
+            dilated: row(),
+            dilated_texture: row(),
+            scratch: [row(), row()],
         }
     }
 
-    fn band(&mut self, band: Band, summary: &mut Summary) {
-        let (width, height) = self.sources.left.size();
-        let images = [self.sources.synthesized, self.sources.left, self.sources.right];
-        let start = band.first_row;
-        let rows = band.first.len() / width;
-        for (image, means) in images.iter().zip(&mut self.means) {
-            channel_mean(image, start.saturating_sub(1), &mut means[0]);
-            channel_mean(image, start, &mut means[1]);
-        }
-        for index in 0..rows {
-            let y = start + index;
-            for (image, means) in images.iter().zip(&mut self.means) {
-                if index > 0 {
-                    means.rotate_left(1);
+    fn band(&mut self, band: Band, evidence: &mut Evidence) {
+        let height = self.sources.left.height();
+        let last = height - 1;
+        let (first_row, end) = (band.first_row, band.first_row + band.rows);
+        let mut next_terms = first_row.saturating_sub(1);
+        let mut next_mean = next_terms.saturating_sub(1);
+        for y in first_row..end {
+            while next_terms <= (y + 1).min(last) {
+                while next_mean <= (next_terms + 1).min(last) {
+                    self.channel_means(next_mean);
+                    next_mean += 1;
                 }
-                channel_mean(image, (y + 1).min(height - 1), &mut means[2]);
+                self.terms_row(next_terms);
+                next_terms += 1;
             }
-            self.sample(y);
-            let range = index * width..(index + 1) * width;
-            let alpha = self.sources.alpha;
-            let [value, measure] = &self.synthesized;
-            let (first, second) = (&mut band.first[range.clone()], &mut band.second[range.clone()]);
-            blend_row(
-                alpha,
-                value,
-                &self.left.first,
-                &self.right.first,
-                &self.left.valid,
-                &self.right.valid,
-                first,
-            );
-            blend_row(
-                alpha,
-                measure,
-                &self.left.second,
-                &self.right.second,
-                &self.left.valid,
-                &self.right.valid,
-                second,
-            );
-            summary.first_max = summary.first_max.max(finite_max(first));
-            let (max, finite) = finite_max_and_all_finite(second);
-            summary.second_max = summary.second_max.max(max);
-            summary.second_finite &= finite;
-            if let Some((disagreement_histogram, lap_histogram)) = &mut summary.histograms {
-                let (d, l, t) = (
-                    &mut band.disagreement[range.clone()],
-                    &mut band.lap_difference[range.clone()],
-                    &mut band.texture[range],
-                );
-                consistency_row(measure, &self.left, &self.right, d, l, t);
-                disagreement_histogram.count(d.iter().copied().filter(|v| !v.is_nan()));
-                lap_histogram.count(l.iter().copied());
-            }
+            let offset = (y - first_row) * self.sources.left.width();
+            self.emit(y, offset, &mut *band.first, &mut *band.second, evidence);
         }
     }
 
-    /// The measures of row `y` of the three images, and both views sampled through the maps.
-    fn sample(&mut self, y: usize) {
+    /// Row `y` of the three images' channel means.
+    fn channel_means(&mut self, y: usize) {
+        let images = [self.sources.synthesized, self.sources.left, self.sources.right];
+        for (image, means) in images.iter().zip(&mut self.means) {
+            channel_mean(image, y, &mut means[y % 3]);
+        }
+    }
+
+    /// The per-pixel terms of row `y`.
+    fn terms_row(&mut self, y: usize) {
+        let last = self.sources.left.height() - 1;
+        let slots = [y.saturating_sub(1) % 3, y % 3, (y + 1).min(last) % 3];
+        fn rows(means: &[Vec<f32>; 3], slots: [usize; 3]) -> [&[f32]; 3] {
+            slots.map(|slot| means[slot].as_slice())
+        }
         let [synthesized, left, right] = &self.means;
-        let [first, second] = &mut self.synthesized;
-        measure_row(self.measures, synthesized, |x, a, b| {
-            first[x] = a;
-            second[x] = b;
-        });
+        let [value, measure] = &mut self.synthesized;
+        measure_row(self.measures, rows(synthesized, slots), value, measure);
         for (means, padded) in [left, right].into_iter().zip(&mut self.padded) {
-            measure_row(self.measures, means, |x, a, b| padded[x + 1] = [a, b]);
-            let last = padded.len() - 4;
-            padded[0] = padded[1];
-            padded[last + 2] = padded[last + 1];
-            padded[last + 3] = padded[last + 1];
+            padded_measure_row(self.measures, rows(means, slots), &mut self.scratch, padded);
         }
         let maps = [self.sources.left_map, self.sources.right_map];
         for ((map, padded), sampled) in maps.iter().zip(&self.padded).zip([&mut self.left, &mut self.right]) {
             match map {
-                Some(map) => sample_row::<N>(map.row(y), padded, sampled),
+                Some(map) => sample_row(map.row(y), padded, sampled),
                 None => sampled.valid.fill(false),
+            }
+        }
+        let terms = &mut self.terms[y % 3];
+        let (left, right, alpha) = (&self.left, &self.right, self.sources.alpha);
+        blend_row(alpha, value, [&left.first, &right.first], [&left.valid, &right.valid], &mut terms.first);
+        blend_row(
+            alpha,
+            measure,
+            [&left.second, &right.second],
+            [&left.valid, &right.valid],
+            &mut terms.second,
+        );
+        if !terms.disagreement.is_empty() {
+            consistency_row(measure, [left, right], terms);
+        }
+    }
+
+    /// The outputs of row `y` (at `offset` in the band's planes).
+    fn emit(
+        &mut self,
+        y: usize,
+        offset: usize,
+        first: &mut [f32],
+        second: &mut [f32],
+        evidence: &mut Evidence,
+    ) {
+        let width = self.sources.left.width();
+        let last = self.sources.left.height() - 1;
+        let [north, centre, south] =
+            [y.saturating_sub(1), y, (y + 1).min(last)].map(|row| &self.terms[row % 3]);
+        let out = offset..offset + width;
+        match self.task {
+            Task::Terms(_) => {
+                first[out.clone()].copy_from_slice(&centre.first);
+                second[out].copy_from_slice(&centre.second);
+                return;
+            }
+            Task::Collect { disagreement_bin, lap_bin } => {
+                let in_bin = |value: f32, bin: usize| (key(value) >> 16) as usize == bin;
+                let (disagreements, lap_differences) = &mut evidence.collected;
+                for (&d, &l) in centre.disagreement.iter().zip(&centre.lap_difference) {
+                    if !d.is_nan() && in_bin(d, disagreement_bin) {
+                        disagreements.push(key(d));
+                    }
+                    if in_bin(l, lap_bin) {
+                        lap_differences.push(key(l));
+                    }
+                }
+                return;
+            }
+            Task::Paper | Task::Consistent => {}
+        }
+        dilate_rows([&north.second, &centre.second, &south.second], &mut self.dilated);
+        evidence.intensity_max = evidence.intensity_max.max(finite_max(&centre.first));
+        evidence.laplacian_max = evidence.laplacian_max.max(finite_max(&self.dilated));
+        if self.task == Task::Paper {
+            first[out.clone()].copy_from_slice(&centre.first);
+            second[out].copy_from_slice(&self.dilated);
+            return;
+        }
+        let (disagreement_histogram, lap_histogram) = evidence.histograms.as_mut().expect("consistent task");
+        disagreement_histogram.count(centre.disagreement.iter().copied().filter(|d| !d.is_nan()));
+        lap_histogram.count(centre.lap_difference.iter().copied());
+        dilate_rows([&north.texture, &centre.texture, &south.texture], &mut self.dilated_texture);
+        let row = centre.disagreement.iter().zip(&centre.lap_difference).zip(&self.dilated_texture);
+        for (x, ((&disagreement, &lap_difference), &texture)) in row.enumerate() {
+            // Necessary for a mark: the noise levels are non-negative (see `marked`).
+            if disagreement > 0.0 && lap_difference > TEXTURE_RATIO * texture {
+                evidence.candidates.push(Candidate {
+                    index: y * width + x,
+                    disagreement,
+                    lap_difference,
+                    texture,
+                    laplacian: self.dilated[x],
+                    intensity: centre.first[x],
+                });
             }
         }
     }
@@ -305,58 +391,120 @@ impl<'a, const N: usize> Worker<'a, N> {
 /// The mean of row `y` of an image's channels, into `out`.
 fn channel_mean(image: &Image, y: usize, out: &mut [f32]) {
     let scale = 1.0 / image.channels() as f32;
-    out.fill(0.0);
-    for plane in image.planes() {
-        for (out, &value) in out.iter_mut().zip(plane.row(y)) {
-            *out += value;
+    match image.planes() {
+        [a, b, c] => {
+            for (((out, &a), &b), &c) in out.iter_mut().zip(a.row(y)).zip(b.row(y)).zip(c.row(y)) {
+                *out = (a + b + c) * scale;
+            }
         }
-    }
-    for out in out.iter_mut() {
-        *out *= scale;
+        planes => {
+            let (first, rest) = planes.split_first().expect("an image has a channel");
+            out.copy_from_slice(first.row(y));
+            for plane in rest {
+                for (out, &value) in out.iter_mut().zip(plane.row(y)) {
+                    *out += value;
+                }
+            }
+            for out in out.iter_mut() {
+                *out *= scale;
+            }
+        }
     }
 }
 
-/// Calls `put(x, first, second)` with both measures at each pixel of the middle row of
-/// `rows` (rows `y − 1`, `y`, `y + 1`; borders replicated).
-fn measure_row(measures: Measures, rows: &[Vec<f32>; 3], mut put: impl FnMut(usize, f32, f32)) {
+/// Both measures of the middle row of `rows` (rows `y − 1`, `y`, `y + 1`; borders
+/// replicated).
+fn measure_row(measures: Measures, rows: [&[f32]; 3], first: &mut [f32], second: &mut [f32]) {
     let [north, centre, south] = rows;
-    let last = centre.len() - 1;
-    for x in 0..centre.len() {
-        let west = centre[x.saturating_sub(1)];
-        let east = centre[(x + 1).min(last)];
+    let width = centre.len();
+    let (north, south, first, second) =
+        (&north[..width], &south[..width], &mut first[..width], &mut second[..width]);
+    let last = width - 1;
+    let at = |x: usize| {
+        let (west, east) = (centre[x.saturating_sub(1)], centre[(x + 1).min(last)]);
+        match measures {
+            Measures::IntensityLaplacian => (centre[x], west + east + north[x] + south[x] - 4.0 * centre[x]),
+            Measures::Gradient => (0.5 * (east - west), 0.5 * (south[x] - north[x])),
+        }
+    };
+    if width > 2 {
         match measures {
             Measures::IntensityLaplacian => {
-                put(x, centre[x], west + east + north[x] + south[x] - 4.0 * centre[x]);
+                first.copy_from_slice(centre);
+                for x in 1..last {
+                    second[x] = centre[x - 1] + centre[x + 1] + north[x] + south[x] - 4.0 * centre[x];
+                }
             }
-            Measures::Gradient => put(x, 0.5 * (east - west), 0.5 * (south[x] - north[x])),
+            Measures::Gradient => {
+                for x in 1..last {
+                    first[x] = 0.5 * (centre[x + 1] - centre[x - 1]);
+                    second[x] = 0.5 * (south[x] - north[x]);
+                }
+            }
         }
     }
+    for x in [0, last] {
+        (first[x], second[x]) = at(x);
+    }
+    if width <= 2 {
+        for x in 0..width {
+            (first[x], second[x]) = at(x);
+        }
+    }
+}
+
+/// Both measures of the middle row of `rows`, interleaved into `padded` (see [`sample_row`]).
+fn padded_measure_row(
+    measures: Measures,
+    rows: [&[f32]; 3],
+    scratch: &mut [Vec<f32>; 2],
+    padded: &mut [[f32; 2]],
+) {
+    let width = rows[1].len();
+    let [first, second] = scratch;
+    measure_row(measures, rows, first, second);
+    for ((pair, &a), &b) in padded[1..=width].iter_mut().zip(first.iter()).zip(second.iter()) {
+        *pair = [a, b];
+    }
+    padded[0] = padded[1];
+    padded[width + 1] = padded[width];
+    padded[width + 2] = padded[width];
 }
 
 /// Samples a row's measure pairs at each pixel's backward-map coordinate: linear for
 /// `N = 2`, Keys cubic for `N = 4`, exactly as synthesis does. `padded` holds the row with
 /// one pixel replicated on the left and two on the right, so the `N` taps at `base` are
 /// `padded[base + 2 − N/2..]`: the clamped indices without a test.
-fn sample_row<const N: usize>(map: &[f32], padded: &[[f32; 2]], out: &mut Sampled) {
-    let last = padded.len() - 4;
+fn sample_row<const N: usize>(map: &[f32], padded: &[[f32; 2]], out: &mut Sampled<N>) {
+    let width = map.len();
+    let last = (width - 1) as f32;
+    let (valid, base) = (&mut out.valid[..width], &mut out.base[..width]);
+    let weights: [&mut [f32]; N] = out.weights.each_mut().map(|weights| &mut weights[..width]);
+    let mut weights = weights;
+    for x in 0..width {
+        let s = map[x];
+        valid[x] = s.is_finite();
+        // `s.clamp(0, last)`, with NaN at 0 (invalid pixels only need in-range taps).
+        let s = if s > 0.0 { if s < last { s } else { last } } else { 0.0 };
+        let whole = s as i32;
+        base[x] = whole as u32;
+        let tap = tap_weights::<N>(s - whole as f32);
+        for (weights, tap) in weights.iter_mut().zip(tap) {
+            weights[x] = tap;
+        }
+    }
     let offset = 2 - N / 2;
-    let rows = out.first.iter_mut().zip(out.second.iter_mut()).zip(out.valid.iter_mut());
-    for (&s, ((first, second), valid)) in map.iter().zip(rows) {
-        *valid = s.is_finite();
-        if !*valid {
-            continue;
-        }
-        let s = s.clamp(0.0, last as f32);
-        let base = s as usize;
-        let weights = tap_weights::<N>(s - base as f32);
-        let taps = &padded[base + offset..base + offset + N];
+    let (first, second) = (&mut out.first[..width], &mut out.second[..width]);
+    for x in 0..width {
+        let start = base[x] as usize + offset;
+        let taps: &[[f32; 2]; N] = padded[start..start + N].try_into().expect("N taps");
         let (mut a, mut b) = (0.0, 0.0);
-        for (weight, tap) in weights.iter().zip(taps) {
-            a += weight * tap[0];
-            b += weight * tap[1];
+        for (weights, tap) in weights.iter().zip(taps) {
+            a += weights[x] * tap[0];
+            b += weights[x] * tap[1];
         }
-        *first = a;
-        *second = b;
+        first[x] = a;
+        second[x] = b;
     }
 }
 
@@ -374,18 +522,10 @@ fn tap_weights<const N: usize>(t: f32) -> [f32; N] {
 }
 
 /// The blended absolute difference of the synthesized `value` with each valid view's sample.
-fn blend_row(
-    alpha: f32,
-    value: &[f32],
-    left: &[f32],
-    right: &[f32],
-    left_valid: &[bool],
-    right_valid: &[bool],
-    out: &mut [f32],
-) {
+fn blend_row(alpha: f32, value: &[f32], samples: [&[f32]; 2], valid: [&[bool]; 2], out: &mut [f32]) {
     let n = out.len();
     let (value, left, right, left_valid, right_valid) =
-        (&value[..n], &left[..n], &right[..n], &left_valid[..n], &right_valid[..n]);
+        (&value[..n], &samples[0][..n], &samples[1][..n], &valid[0][..n], &valid[1][..n]);
     for x in 0..n {
         let l = (value[x] - left[x]).abs();
         let r = (value[x] - right[x]).abs();
@@ -401,19 +541,13 @@ fn blend_row(
 /// Consistent detection's terms of one row: the left/right disagreement where both views
 /// see the pixel (NaN elsewhere), the smaller Laplacian difference to a valid view, and the
 /// smaller absolute Laplacian of the valid views (texture energy).
-fn consistency_row(
-    lap: &[f32],
-    left: &Sampled,
-    right: &Sampled,
-    disagreement: &mut [f32],
-    lap_difference: &mut [f32],
-    texture: &mut [f32],
-) {
+fn consistency_row<const N: usize>(lap: &[f32], views: [&Sampled<N>; 2], terms: &mut Terms) {
     let n = lap.len();
+    let [left, right] = views;
     let (a0, a1, av) = (&left.first[..n], &left.second[..n], &left.valid[..n]);
     let (b0, b1, bv) = (&right.first[..n], &right.second[..n], &right.valid[..n]);
     let (disagreement, lap_difference, texture) =
-        (&mut disagreement[..n], &mut lap_difference[..n], &mut texture[..n]);
+        (&mut terms.disagreement[..n], &mut terms.lap_difference[..n], &mut terms.texture[..n]);
     for x in 0..n {
         let l = (lap[x] - a1[x]).abs();
         let r = (lap[x] - b1[x]).abs();
@@ -429,13 +563,32 @@ fn consistency_row(
     }
 }
 
-/// The largest finite value (0 when none is positive).
-fn finite_max(values: &[f32]) -> f32 {
-    values.iter().fold(0.0, |max: f32, &v| if v.is_finite() { max.max(v) } else { max })
+/// The 3×3 maximum (sanitised, borders replicated) of the middle one of three rows.
+fn dilate_rows(rows: [&[f32]; 3], out: &mut [f32]) {
+    let n = out.len();
+    let [north, centre, south] = rows.map(|row| &row[..n]);
+    for x in 0..n {
+        out[x] = larger(larger(sanitised(north[x]), sanitised(centre[x])), sanitised(south[x]));
+    }
+    let mut previous = out[0];
+    for x in 0..n {
+        let current = out[x];
+        let next = out[(x + 1).min(n - 1)];
+        out[x] = larger(larger(previous, current), next);
+        previous = current;
+    }
 }
 
-/// The largest finite value (0 when none is positive) and whether all values are finite.
-fn finite_max_and_all_finite(values: &[f32]) -> (f32, bool) {
-    let finite = values.iter().all(|v| v.is_finite());
-    (finite_max(values), finite)
+/// The largest finite value (0 when none is positive).
+pub(super) fn finite_max(values: &[f32]) -> f32 {
+    let mut lanes = [0.0f32; 8];
+    let chunks = values.chunks_exact(8);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for (lane, &v) in lanes.iter_mut().zip(chunk) {
+            *lane = larger(*lane, if v.is_finite() { v } else { 0.0 });
+        }
+    }
+    let max = rest.iter().fold(0.0, |max, &v| larger(max, if v.is_finite() { v } else { 0.0 }));
+    lanes.iter().fold(max, |max, &lane| larger(max, lane))
 }

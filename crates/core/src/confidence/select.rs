@@ -20,7 +20,7 @@ pub(super) fn key(value: f32) -> u32 {
 }
 
 /// The value of a [`key`].
-fn from_key(key: u32) -> f32 {
+pub(super) fn from_key(key: u32) -> f32 {
     f32::from_bits(if key >> 31 == 1 { key & 0x7FFF_FFFF } else { !key })
 }
 
@@ -62,7 +62,7 @@ impl Histogram {
     }
 
     /// The bin holding the value of ascending `rank`, and the number of values in lower bins.
-    fn locate(&self, rank: usize) -> (usize, usize) {
+    pub(super) fn locate(&self, rank: usize) -> (usize, usize) {
         let mut below = 0;
         for (index, &count) in self.bins.iter().enumerate() {
             let count = count as usize;
@@ -92,16 +92,60 @@ pub(super) fn nth_smallest(
     from_key(nth)
 }
 
-/// A robust standard deviation of non-negative deviations: `1.4826 × median` (the median
-/// absolute deviation from zero, the value of rank `n / 2`); 0 for no values or a
-/// non-finite median. `histogram` counts the values of `values` that pass `keep`.
-pub(super) fn robust_sigma(values: &[f32], keep: impl Fn(f32) -> bool + Sync, histogram: &Histogram) -> f32 {
-    let count = histogram.total();
-    if count == 0 {
-        return 0.0;
+/// A robust standard deviation of non-negative deviations, `1.4826 × median` (the median
+/// absolute deviation from zero, the value of rank `n / 2`; 0 for no values or a non-finite
+/// median), as a range: exact once [`resolve`](Self::resolve)d, and before that the range
+/// the histogram bin of the median allows — often enough to decide a comparison.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct NoiseLevel {
+    /// The smallest value the noise level can have.
+    pub(super) low: f32,
+    /// The largest value the noise level can have.
+    pub(super) high: f32,
+    /// The median's histogram bin and its rank within the bin, until resolved.
+    pending: Option<(usize, usize)>,
+}
+
+impl NoiseLevel {
+    /// The range the histogram of the deviations allows.
+    pub(super) fn new(histogram: &Histogram) -> Self {
+        let count = histogram.total();
+        if count == 0 {
+            return Self::exact(0.0);
+        }
+        let (bin, below) = histogram.locate(count / 2);
+        let (low, high) = (from_key((bin as u32) << 16), from_key(((bin as u32) << 16) | 0xFFFF));
+        if !low.is_finite() {
+            // Bins from +∞ up hold only non-finite values.
+            return Self::exact(0.0);
+        }
+        Self {
+            low: Self::of_median(low),
+            high: Self::of_median(high),
+            pending: Some((bin, count / 2 - below)),
+        }
     }
-    let median = nth_smallest(values, keep, histogram, count / 2);
-    if median.is_finite() { 1.4826 * median } else { 0.0 }
+
+    fn exact(value: f32) -> Self {
+        Self { low: value, high: value, pending: None }
+    }
+
+    fn of_median(median: f32) -> f32 {
+        if median.is_finite() { 1.4826 * median } else { 0.0 }
+    }
+
+    /// The histogram bin [`resolve`](Self::resolve) needs the members of (none when exact).
+    pub(super) fn bin(&self) -> Option<usize> {
+        self.pending.map(|(bin, _)| bin)
+    }
+
+    /// The exact level, given the keys of all values in [`bin`](Self::bin).
+    pub(super) fn resolve(&mut self, keys: &mut [u32]) {
+        if let Some((_, rank)) = self.pending.take() {
+            let (_, &mut median, _) = keys.select_nth_unstable(rank);
+            *self = Self::exact(Self::of_median(from_key(median)));
+        }
+    }
 }
 
 /// The number of values that stay non-zero when at most `fraction` of `len` may.
@@ -162,16 +206,25 @@ mod tests {
     }
 
     #[test]
-    fn robust_sigma_of_nothing_or_a_non_finite_median_is_zero() {
-        let histogram = Histogram::new();
-        assert_eq!(robust_sigma(&[], |_| true, &histogram), 0.0);
-        let values = [f32::INFINITY; 3];
+    fn noise_level_ranges_hold_the_exact_level() {
+        assert_eq!(NoiseLevel::new(&Histogram::new()), NoiseLevel::exact(0.0));
+        let infinite = [f32::INFINITY; 3];
+        let mut histogram = Histogram::new();
+        histogram.count(infinite.iter().copied());
+        assert_eq!(NoiseLevel::new(&histogram), NoiseLevel::exact(0.0));
+        let values = [1.0, 3.0, 2.0, 2.001, 0.5];
         let mut histogram = Histogram::new();
         histogram.count(values.iter().copied());
-        assert_eq!(robust_sigma(&values, |_| true, &histogram), 0.0);
-        let values = [1.0, 3.0, 2.0];
-        let mut histogram = Histogram::new();
-        histogram.count(values.iter().copied());
-        assert_eq!(robust_sigma(&values, |_| true, &histogram), 1.4826 * 2.0);
+        let mut level = NoiseLevel::new(&histogram);
+        assert!(
+            level.low <= 1.4826 * 2.0 && 1.4826 * 2.0 <= level.high && level.low < level.high,
+            "{level:?}"
+        );
+        let bin = level.bin().unwrap();
+        let mut keys: Vec<u32> =
+            values.iter().map(|&v| key(v)).filter(|&k| (k >> 16) as usize == bin).collect();
+        level.resolve(&mut keys);
+        assert_eq!(level, NoiseLevel::exact(1.4826 * 2.0));
+        assert_eq!(level.bin(), None);
     }
 }

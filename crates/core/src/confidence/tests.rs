@@ -52,13 +52,26 @@ fn cases() -> Vec<Case> {
     let (left, right) = (scene.left(), scene.right());
     let exact = (scene.disparity_left(), scene.disparity_right());
     let faulty = (damaged(&exact.0), damaged(&exact.1));
+    // Bright blotches in the right view only: the views disagree there.
+    let mut blotched = right.clone();
+    for plane in blotched.planes_mut() {
+        for (x0, y0) in [(40, 20), (100, 50), (130, 70)] {
+            for y in y0..y0 + 6 {
+                for x in x0..x0 + 7 {
+                    plane.set(x, y, 3.0);
+                }
+            }
+        }
+    }
     let mut cases = Vec::new();
     for mode in SynthesisMode::ALL {
         for alpha in [0.0, 0.3, 0.5, 1.0] {
-            for (kind, (d_left, d_right)) in [("exact", &exact), ("damaged", &faulty)] {
+            for (kind, (d_left, d_right), right) in
+                [("exact", &exact, &right), ("damaged", &faulty, &right), ("blotched", &exact, &blotched)]
+            {
                 let params = BackwardMapParams { alpha, mode, ..BackwardMapParams::DEFAULT };
                 let maps = backward_maps(d_left, d_right, &params).unwrap();
-                let synthesized = synthesize(&left, &right, &maps).unwrap().image;
+                let synthesized = synthesize(&left, right, &maps).unwrap().image;
                 let name = format!("{} alpha {alpha} {kind}", mode.name());
                 cases.push(Case { name, left: left.clone(), right: right.clone(), maps, synthesized });
             }
@@ -88,6 +101,24 @@ fn maps_equal_the_reference_on_the_synthetic_scene() {
     }
     // Both detections mark pixels somewhere, so the comparison is not of empty maps.
     assert!(marked.iter().all(|&count| count > 100), "{marked:?}");
+}
+
+#[test]
+fn exact_noise_levels_give_the_same_consistent_map() {
+    // The bounds of the medians' histogram bins decide the marks; looking the exact medians
+    // up (the second pass, needed when a pixel lies within the bounds) must agree.
+    let mut marked = 0;
+    for case in cases() {
+        let sources = sources(&case.synthesized, &case.left, &case.right, &case.maps).unwrap();
+        let params = ConfidenceParams { detection: Detection::Consistent, ..ConfidenceParams::DEFAULT };
+        let slow =
+            reference::confidence(&case.synthesized, &case.left, &case.right, &case.maps, &params).unwrap();
+        let exact = consistent_map(&sources, params.max_fraction, true);
+        let (width, height) = slow.size();
+        assert_same(&Plane::from_vec(width, height, exact).unwrap(), &slow, &case.name);
+        marked += slow.data().iter().filter(|&&v| v != 0.0).count();
+    }
+    assert!(marked > 100, "{marked}");
 }
 
 #[test]
