@@ -4,8 +4,9 @@
 //! per-pixel terms of three consecutive rows, so Laplacians and 3×3 maxima are computed on
 //! the fly. Both originals' measure pairs (the intensity and its 5-point Laplacian, or the
 //! two central-difference gradients) are sampled through the backward maps with each view's
-//! taps computed once per pixel and applied to both measures (the pairs are stored
-//! interleaved, in rows padded so that clamped taps need no test). A band recomputes the
+//! taps computed once per pixel and applied to both measures (in rows padded so that clamped
+//! taps need no test; where the taps of 8 consecutive pixels are consecutive, as along most
+//! of a smooth backward map, they are applied 8 pixels at once). A band recomputes the
 //! terms of the row above and below it, so no pass needs another band's results.
 //!
 //! What a pass keeps depends on its [`Task`]: full planes of the terms, the paper's two
@@ -171,7 +172,8 @@ fn evidence_with<const N: usize>(sources: &Sources, task: Task) -> Evidence {
 struct Sampled<const N: usize> {
     first: Vec<f32>,
     second: Vec<f32>,
-    valid: Vec<bool>,
+    /// 1 where the view sees the pixel, else 0 (an integer mask, which vectorises).
+    valid: Vec<u32>,
     base: Vec<u32>,
     /// Weight of each tap, per pixel.
     weights: [Vec<f32>; N],
@@ -182,7 +184,7 @@ impl<const N: usize> Sampled<N> {
         Self {
             first: vec![0.0; width],
             second: vec![0.0; width],
-            valid: vec![false; width],
+            valid: vec![0; width],
             base: vec![0; width],
             weights: std::array::from_fn(|_| vec![0.0; width]),
         }
@@ -227,13 +229,13 @@ struct Worker<'a, const N: usize> {
     terms: [Terms; 3],
     /// The synthesized view's measures of the current row.
     synthesized: [Vec<f32>; 2],
-    /// The originals' measures of the current row, interleaved and padded (see [`sample_row`]).
-    padded: [Vec<[f32; 2]>; 2],
+    /// The originals' two measures of the current row, padded (see [`sample_row`]).
+    padded: [[Vec<f32>; 2]; 2],
     left: Sampled<N>,
     right: Sampled<N>,
     dilated: Vec<f32>,
     dilated_texture: Vec<f32>,
-    scratch: [Vec<f32>; 2],
+    scratch: Vec<f32>,
 }
 
 impl<'a, const N: usize> Worker<'a, N> {
@@ -252,12 +254,12 @@ impl<'a, const N: usize> Worker<'a, N> {
             means: std::array::from_fn(|_| std::array::from_fn(|_| row())),
             terms: std::array::from_fn(|_| Terms::new(width, consistency)),
             synthesized: [row(), row()],
-            padded: [vec![[0.0; 2]; width + 3], vec![[0.0; 2]; width + 3]],
+            padded: std::array::from_fn(|_| std::array::from_fn(|_| vec![0.0; width + 3])),
             left: Sampled::new(width),
             right: Sampled::new(width),
             dilated: row(),
             dilated_texture: row(),
-            scratch: [row(), row()],
+            scratch: row(),
         }
     }
 
@@ -300,13 +302,13 @@ impl<'a, const N: usize> Worker<'a, N> {
         let [value, measure] = &mut self.synthesized;
         measure_row(self.measures, rows(synthesized, slots), value, measure);
         for (means, padded) in [left, right].into_iter().zip(&mut self.padded) {
-            padded_measure_row(self.measures, rows(means, slots), &mut self.scratch, padded);
+            padded_measure_row(self.measures, rows(means, slots), padded);
         }
         let maps = [self.sources.left_map, self.sources.right_map];
         for ((map, padded), sampled) in maps.iter().zip(&self.padded).zip([&mut self.left, &mut self.right]) {
             match map {
                 Some(map) => sample_row(map.row(y), padded, sampled),
-                None => sampled.valid.fill(false),
+                None => sampled.valid.fill(0),
             }
         }
         let terms = &mut self.terms[y % 3];
@@ -359,7 +361,7 @@ impl<'a, const N: usize> Worker<'a, N> {
             }
             Task::Paper | Task::Consistent => {}
         }
-        dilate_rows([&north.second, &centre.second, &south.second], &mut self.dilated);
+        dilate_rows([&north.second, &centre.second, &south.second], &mut self.scratch, &mut self.dilated);
         evidence.intensity_max = evidence.intensity_max.max(finite_max(&centre.first));
         evidence.laplacian_max = evidence.laplacian_max.max(finite_max(&self.dilated));
         if self.task == Task::Paper {
@@ -370,7 +372,11 @@ impl<'a, const N: usize> Worker<'a, N> {
         let (disagreement_histogram, lap_histogram) = evidence.histograms.as_mut().expect("consistent task");
         disagreement_histogram.count(centre.disagreement.iter().copied().filter(|d| !d.is_nan()));
         lap_histogram.count(centre.lap_difference.iter().copied());
-        dilate_rows([&north.texture, &centre.texture, &south.texture], &mut self.dilated_texture);
+        dilate_rows(
+            [&north.texture, &centre.texture, &south.texture],
+            &mut self.scratch,
+            &mut self.dilated_texture,
+        );
         let row = centre.disagreement.iter().zip(&centre.lap_difference).zip(&self.dilated_texture);
         for (x, ((&disagreement, &lap_difference), &texture)) in row.enumerate() {
             // Necessary for a mark: the noise levels are non-negative (see `marked`).
@@ -453,37 +459,30 @@ fn measure_row(measures: Measures, rows: [&[f32]; 3], first: &mut [f32], second:
     }
 }
 
-/// Both measures of the middle row of `rows`, interleaved into `padded` (see [`sample_row`]).
-fn padded_measure_row(
-    measures: Measures,
-    rows: [&[f32]; 3],
-    scratch: &mut [Vec<f32>; 2],
-    padded: &mut [[f32; 2]],
-) {
+/// Both measures of the middle row of `rows`, into rows padded for [`sample_row`].
+fn padded_measure_row(measures: Measures, rows: [&[f32]; 3], padded: &mut [Vec<f32>; 2]) {
     let width = rows[1].len();
-    let [first, second] = scratch;
-    measure_row(measures, rows, first, second);
-    for ((pair, &a), &b) in padded[1..=width].iter_mut().zip(first.iter()).zip(second.iter()) {
-        *pair = [a, b];
+    let [first, second] = padded;
+    measure_row(measures, rows, &mut first[1..=width], &mut second[1..=width]);
+    for row in [first, second] {
+        row[0] = row[1];
+        row[width + 1] = row[width];
+        row[width + 2] = row[width];
     }
-    padded[0] = padded[1];
-    padded[width + 1] = padded[width];
-    padded[width + 2] = padded[width];
 }
 
-/// Samples a row's measure pairs at each pixel's backward-map coordinate: linear for
-/// `N = 2`, Keys cubic for `N = 4`, exactly as synthesis does. `padded` holds the row with
+/// Samples a row's two measures at each pixel's backward-map coordinate: linear for
+/// `N = 2`, Keys cubic for `N = 4`, exactly as synthesis does. `padded` holds the rows with
 /// one pixel replicated on the left and two on the right, so the `N` taps at `base` are
 /// `padded[base + 2 − N/2..]`: the clamped indices without a test.
-fn sample_row<const N: usize>(map: &[f32], padded: &[[f32; 2]], out: &mut Sampled<N>) {
+fn sample_row<const N: usize>(map: &[f32], padded: &[Vec<f32>; 2], out: &mut Sampled<N>) {
     let width = map.len();
     let last = (width - 1) as f32;
     let (valid, base) = (&mut out.valid[..width], &mut out.base[..width]);
-    let weights: [&mut [f32]; N] = out.weights.each_mut().map(|weights| &mut weights[..width]);
-    let mut weights = weights;
+    let mut weights: [&mut [f32]; N] = out.weights.each_mut().map(|weights| &mut weights[..width]);
     for x in 0..width {
         let s = map[x];
-        valid[x] = s.is_finite();
+        valid[x] = u32::from(s.is_finite());
         // `s.clamp(0, last)`, with NaN at 0 (invalid pixels only need in-range taps).
         let s = if s > 0.0 { if s < last { s } else { last } } else { 0.0 };
         let whole = s as i32;
@@ -493,18 +492,48 @@ fn sample_row<const N: usize>(map: &[f32], padded: &[[f32; 2]], out: &mut Sample
             weights[x] = tap;
         }
     }
+    let weights: [&[f32]; N] = weights.map(|weights| &*weights);
     let offset = 2 - N / 2;
+    let [values, measures] = padded;
     let (first, second) = (&mut out.first[..width], &mut out.second[..width]);
-    for x in 0..width {
+    let sample = |x: usize| {
         let start = base[x] as usize + offset;
-        let taps: &[[f32; 2]; N] = padded[start..start + N].try_into().expect("N taps");
+        let (taps_a, taps_b) = (&values[start..start + N], &measures[start..start + N]);
         let (mut a, mut b) = (0.0, 0.0);
-        for (weights, tap) in weights.iter().zip(taps) {
-            a += weights[x] * tap[0];
-            b += weights[x] * tap[1];
+        for k in 0..N {
+            a += weights[k][x] * taps_a[k];
+            b += weights[k][x] * taps_b[k];
         }
-        first[x] = a;
-        second[x] = b;
+        (a, b)
+    };
+    const BLOCK: usize = 8;
+    let blocks = width / BLOCK * BLOCK;
+    for x in (0..blocks).step_by(BLOCK) {
+        let block: &[u32; BLOCK] = base[x..x + BLOCK].try_into().expect("a block");
+        let start = block[0] as usize;
+        if block.iter().enumerate().all(|(i, &b)| b as usize == start + i) {
+            // Consecutive taps: the same arithmetic, 8 pixels at once.
+            let (mut a, mut b) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
+            for k in 0..N {
+                let from = start + offset + k;
+                let w: &[f32; BLOCK] = weights[k][x..x + BLOCK].try_into().expect("a block");
+                let taps_a: &[f32; BLOCK] = values[from..from + BLOCK].try_into().expect("a block");
+                let taps_b: &[f32; BLOCK] = measures[from..from + BLOCK].try_into().expect("a block");
+                for i in 0..BLOCK {
+                    a[i] += w[i] * taps_a[i];
+                    b[i] += w[i] * taps_b[i];
+                }
+            }
+            first[x..x + BLOCK].copy_from_slice(&a);
+            second[x..x + BLOCK].copy_from_slice(&b);
+        } else {
+            for x in x..x + BLOCK {
+                (first[x], second[x]) = sample(x);
+            }
+        }
+    }
+    for x in blocks..width {
+        (first[x], second[x]) = sample(x);
     }
 }
 
@@ -522,14 +551,14 @@ fn tap_weights<const N: usize>(t: f32) -> [f32; N] {
 }
 
 /// The blended absolute difference of the synthesized `value` with each valid view's sample.
-fn blend_row(alpha: f32, value: &[f32], samples: [&[f32]; 2], valid: [&[bool]; 2], out: &mut [f32]) {
+fn blend_row(alpha: f32, value: &[f32], samples: [&[f32]; 2], valid: [&[u32]; 2], out: &mut [f32]) {
     let n = out.len();
     let (value, left, right, left_valid, right_valid) =
         (&value[..n], &samples[0][..n], &samples[1][..n], &valid[0][..n], &valid[1][..n]);
     for x in 0..n {
         let l = (value[x] - left[x]).abs();
         let r = (value[x] - right[x]).abs();
-        out[x] = match (left_valid[x], right_valid[x]) {
+        out[x] = match (left_valid[x] != 0, right_valid[x] != 0) {
             (true, true) => (1.0 - alpha) * l + alpha * r,
             (true, false) => l,
             (false, true) => r,
@@ -551,7 +580,7 @@ fn consistency_row<const N: usize>(lap: &[f32], views: [&Sampled<N>; 2], terms: 
     for x in 0..n {
         let l = (lap[x] - a1[x]).abs();
         let r = (lap[x] - b1[x]).abs();
-        let (d, difference, energy) = match (av[x], bv[x]) {
+        let (d, difference, energy) = match (av[x] != 0, bv[x] != 0) {
             (true, true) => ((a0[x] - b0[x]).abs(), l.min(r), a1[x].abs().min(b1[x].abs())),
             (true, false) => (f32::NAN, l, a1[x].abs()),
             (false, true) => (f32::NAN, r, b1[x].abs()),
@@ -564,18 +593,21 @@ fn consistency_row<const N: usize>(lap: &[f32], views: [&Sampled<N>; 2], terms: 
 }
 
 /// The 3×3 maximum (sanitised, borders replicated) of the middle one of three rows.
-fn dilate_rows(rows: [&[f32]; 3], out: &mut [f32]) {
+fn dilate_rows(rows: [&[f32]; 3], scratch: &mut [f32], out: &mut [f32]) {
     let n = out.len();
     let [north, centre, south] = rows.map(|row| &row[..n]);
+    let vertical = &mut scratch[..n];
     for x in 0..n {
-        out[x] = larger(larger(sanitised(north[x]), sanitised(centre[x])), sanitised(south[x]));
+        vertical[x] = larger(larger(sanitised(north[x]), sanitised(centre[x])), sanitised(south[x]));
     }
-    let mut previous = out[0];
-    for x in 0..n {
-        let current = out[x];
-        let next = out[(x + 1).min(n - 1)];
-        out[x] = larger(larger(previous, current), next);
-        previous = current;
+    let last = n - 1;
+    out[0] = larger(vertical[0], vertical[1.min(last)]);
+    out[last] = larger(vertical[last.saturating_sub(1)], vertical[last]);
+    if n > 2 {
+        let (west, middle, east) = (&vertical[..n - 2], &vertical[1..n - 1], &vertical[2..]);
+        for (((out, &w), &m), &e) in out[1..n - 1].iter_mut().zip(west).zip(middle).zip(east) {
+            *out = larger(larger(w, m), e);
+        }
     }
 }
 
