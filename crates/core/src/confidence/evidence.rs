@@ -514,9 +514,9 @@ fn sample_row<const N: usize>(map: &[f32], padded: &[Vec<f32>; 2], out: &mut Sam
         if block.iter().enumerate().all(|(i, &b)| b as usize == start + i) {
             // Consecutive taps: the same arithmetic, 8 pixels at once.
             let (mut a, mut b) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
-            for k in 0..N {
+            for (k, weights) in weights.iter().enumerate() {
                 let from = start + offset + k;
-                let w: &[f32; BLOCK] = weights[k][x..x + BLOCK].try_into().expect("a block");
+                let w: &[f32; BLOCK] = weights[x..x + BLOCK].try_into().expect("a block");
                 let taps_a: &[f32; BLOCK] = values[from..from + BLOCK].try_into().expect("a block");
                 let taps_b: &[f32; BLOCK] = measures[from..from + BLOCK].try_into().expect("a block");
                 for i in 0..BLOCK {
