@@ -15,7 +15,7 @@ use std::sync::{LazyLock, Mutex};
 
 use divan::{Bencher, black_box};
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
-use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::scene::SyntheticScene;
@@ -111,12 +111,15 @@ fn synthesize_hd(bencher: Bencher) {
     });
 }
 
-#[divan::bench(sample_count = 20)]
-fn confidence_hd(bencher: Bencher) {
+/// Both detections: `consistent` (the default) and the paper's.
+#[divan::bench(sample_count = 20, args = ["consistent", "paper"])]
+fn confidence_hd(bencher: Bencher, detection: &str) {
     let f = &*HD;
-    bench_with_cpu_time(bencher, "confidence_hd", || {
-        confidence(black_box(&f.synthesis.image), &f.left, &f.right, &f.maps, &ConfidenceParams::DEFAULT)
-            .unwrap()
+    let params =
+        ConfidenceParams { detection: Detection::from_name(detection).unwrap(), ..ConfidenceParams::DEFAULT };
+    let name = format!("confidence_hd/{detection}");
+    bench_with_cpu_time(bencher, &name, || {
+        confidence(black_box(&f.synthesis.image), &f.left, &f.right, &f.maps, &params).unwrap()
     });
 }
 
