@@ -2,8 +2,8 @@
 //! synthesized view with the originals seen through the same backward maps.
 //!
 //! For each measure, the synthesized view's value at a pixel is compared with the left and
-//! right originals' values sampled (linear interpolation along x) at the pixel's backward-map
-//! coordinates: absolute difference, blended by `1 − α` and `α` where both views see the
+//! right originals' values sampled along x at the pixel's backward-map coordinates, as
+//! synthesis samples them (linear, or Keys cubic for maps built in enhanced mode): absolute difference, blended by `1 − α` and `α` where both views see the
 //! pixel, the one valid term where one does, 0 in holes. Gradients are central differences
 //! (their difference is the L1 norm of the vector difference), Laplacians the 5-point
 //! stencil, both with replicated borders.
@@ -16,9 +16,10 @@
 //! **Artifact map (paper detection).** `D = dilate₃ₓ₃(Laplacian difference) × intensity
 //! difference`, computed on the two factors each divided by its maximum (so HDR inputs of
 //! any magnitude cannot overflow); then only the largest values are kept so that at most
-//! `max_fraction` of the pixels are non-zero: an exact selection of the threshold with
-//! `select_nth_unstable_by(total_cmp)` (no sort), values strictly above it survive, so ties
-//! at the threshold are all dropped and the fraction is never exceeded; selection is skipped
+//! `max_fraction` of the pixels are non-zero: an exact selection of the threshold (the
+//! value `select_nth_unstable_by(total_cmp)` would pick; no sort), values strictly above it
+//! survive, so ties at the threshold are all dropped and the fraction is never exceeded;
+//! selection is skipped
 //! when fewer pixels than the quota are non-zero. Finally the map is divided by its maximum,
 //! so it lies in [0, 1]; an all-zero map (a constant image, a perfect synthesis) stays zero.
 //! A pixel whose evidence is non-finite (a non-finite input sample) counts as the worst
@@ -35,8 +36,8 @@
 //! The `max_fraction` cap still applies.
 //!
 //! **Implementation.** One parallel pass over bands of rows computes every per-pixel term
-//! ([`evidence`]); the medians and the selection threshold are exact order statistics found
-//! from histograms of the values' bit patterns ([`select`]), never by sorting. For
+//! (`evidence`); the medians and the selection threshold are exact order statistics found
+//! from histograms of the values' bit patterns (`select`), never by sorting. For
 //! consistent detection that pass keeps only histograms and the few pixels that can be
 //! marked whatever the noise levels (the views disagree, and the Laplacian difference
 //! exceeds [`TEXTURE_RATIO`] × the local texture energy); the median's histogram bin bounds

@@ -21,7 +21,7 @@ use crate::image::{Image, Plane};
 use crate::synthesis::{SynthesisMode, cubic_weights};
 
 /// Rows per parallel task.
-const BAND_ROWS: usize = 48;
+const BAND_ROWS: usize = 96;
 
 /// The inputs of the stage, checked against each other.
 #[derive(Clone, Copy)]
@@ -152,7 +152,7 @@ fn evidence_with<const N: usize>(sources: &Sources, task: Task) -> Evidence {
         .collect();
     let mut evidence = bands
         .into_par_iter()
-        .with_min_len(3)
+        .with_min_len(2)
         .fold(
             || (Worker::<N>::new(sources, task), Evidence::new(task)),
             |(mut worker, mut evidence), band| {
