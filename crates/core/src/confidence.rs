@@ -236,8 +236,9 @@ fn paper_map(sources: &Sources, fraction: f32) -> Vec<f32> {
         })
         .reduce(ScoreSummary::new, ScoreSummary::merge);
     let quota = quota(fraction, score.len());
+    // Zeros (not in the histogram) hold the lowest ranks: scores are non-negative.
     let threshold = (summary.nonzero > quota)
-        .then(|| nth_smallest(&score, |_| true, &summary.histogram, score.len() - quota - 1));
+        .then(|| nth_smallest(&score, |v| v != 0.0, &summary.histogram, summary.nonzero - quota - 1));
     let scale = match threshold {
         Some(threshold) if summary.finite_max.total_cmp(&threshold).is_le() => 0.0,
         _ => reciprocal(summary.finite_max),
@@ -249,7 +250,8 @@ fn paper_map(sources: &Sources, fraction: f32) -> Vec<f32> {
     score
 }
 
-/// The histogram, non-zero count and largest finite value of a score map.
+/// The histogram of the non-zero values of a score map, their count and its largest finite
+/// value.
 struct ScoreSummary {
     histogram: Histogram,
     nonzero: usize,
@@ -262,7 +264,7 @@ impl ScoreSummary {
     }
 
     fn add(&mut self, values: &[f32]) {
-        self.histogram.count(values.iter().copied());
+        self.histogram.count(values.iter().copied().filter(|&v| v != 0.0));
         self.nonzero += values.iter().filter(|&&v| v != 0.0).count();
         self.finite_max = self.finite_max.max(evidence::finite_max(values));
     }
