@@ -32,13 +32,14 @@ fn bin(value: f32) -> usize {
 
 /// Counts of values per bin of their [`key`]'s top 16 bits.
 pub(super) struct Histogram {
-    bins: Vec<u32>,
+    /// A fixed-size array, so indexing by a 16-bit bin needs no bounds check.
+    bins: Box<[u32; BINS]>,
 }
 
 impl Histogram {
     /// An empty histogram.
     pub(super) fn new() -> Self {
-        Self { bins: vec![0; BINS] }
+        Self { bins: vec![0; BINS].into_boxed_slice().try_into().expect("BINS bins") }
     }
 
     /// Counts `values`.
@@ -51,7 +52,7 @@ impl Histogram {
 
     /// Adds another histogram's counts.
     pub(super) fn add(&mut self, other: &Self) {
-        for (a, b) in self.bins.iter_mut().zip(&other.bins) {
+        for (a, b) in self.bins.iter_mut().zip(other.bins.iter()) {
             *a += b;
         }
     }
