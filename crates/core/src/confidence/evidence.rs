@@ -312,17 +312,11 @@ impl<'a, const N: usize> Worker<'a, N> {
             }
         }
         let terms = &mut self.terms[y % 3];
-        let (left, right, alpha) = (&self.left, &self.right, self.sources.alpha);
-        blend_row(alpha, value, [&left.first, &right.first], [&left.valid, &right.valid], &mut terms.first);
-        blend_row(
-            alpha,
-            measure,
-            [&left.second, &right.second],
-            [&left.valid, &right.valid],
-            &mut terms.second,
-        );
-        if !terms.disagreement.is_empty() {
-            consistency_row(measure, [left, right], terms);
+        let views = [&self.left, &self.right];
+        if terms.disagreement.is_empty() {
+            terms_of_row::<N, false>(self.sources.alpha, [value, measure], views, terms);
+        } else {
+            terms_of_row::<N, true>(self.sources.alpha, [value, measure], views, terms);
         }
     }
 
@@ -550,45 +544,51 @@ fn tap_weights<const N: usize>(t: f32) -> [f32; N] {
     weights
 }
 
-/// The blended absolute difference of the synthesized `value` with each valid view's sample.
-fn blend_row(alpha: f32, value: &[f32], samples: [&[f32]; 2], valid: [&[u32]; 2], out: &mut [f32]) {
-    let n = out.len();
-    let (value, left, right, left_valid, right_valid) =
-        (&value[..n], &samples[0][..n], &samples[1][..n], &valid[0][..n], &valid[1][..n]);
+/// The terms of one row, from the synthesized view's two measures and both views' samples:
+/// the blended absolute differences of each measure (`(1 − α)·left + α·right` where both
+/// views see the pixel, the one valid term where one does, 0 in holes) and, with
+/// `CONSISTENCY`, the left/right disagreement where both see it (NaN elsewhere), the smaller
+/// Laplacian difference to a valid view and the smaller absolute Laplacian of the valid views.
+fn terms_of_row<const N: usize, const CONSISTENCY: bool>(
+    alpha: f32,
+    synthesized: [&[f32]; 2],
+    views: [&Sampled<N>; 2],
+    terms: &mut Terms,
+) {
+    let n = terms.first.len();
+    let [value, measure] = synthesized.map(|row| &row[..n]);
+    let [left, right] = views;
+    let (a0, a1, av) = (&left.first[..n], &left.second[..n], &left.valid[..n]);
+    let (b0, b1, bv) = (&right.first[..n], &right.second[..n], &right.valid[..n]);
+    let (first, second) = (&mut terms.first[..n], &mut terms.second[..n]);
+    let consistency_len = if CONSISTENCY { n } else { 0 };
+    let (disagreement, lap_difference, texture) = (
+        &mut terms.disagreement[..consistency_len],
+        &mut terms.lap_difference[..consistency_len],
+        &mut terms.texture[..consistency_len],
+    );
     for x in 0..n {
-        let l = (value[x] - left[x]).abs();
-        let r = (value[x] - right[x]).abs();
-        out[x] = match (left_valid[x] != 0, right_valid[x] != 0) {
+        let (left_valid, right_valid) = (av[x] != 0, bv[x] != 0);
+        let blend = |l: f32, r: f32| match (left_valid, right_valid) {
             (true, true) => (1.0 - alpha) * l + alpha * r,
             (true, false) => l,
             (false, true) => r,
             (false, false) => 0.0,
         };
-    }
-}
-
-/// Consistent detection's terms of one row: the left/right disagreement where both views
-/// see the pixel (NaN elsewhere), the smaller Laplacian difference to a valid view, and the
-/// smaller absolute Laplacian of the valid views (texture energy).
-fn consistency_row<const N: usize>(lap: &[f32], views: [&Sampled<N>; 2], terms: &mut Terms) {
-    let n = lap.len();
-    let [left, right] = views;
-    let (a0, a1, av) = (&left.first[..n], &left.second[..n], &left.valid[..n]);
-    let (b0, b1, bv) = (&right.first[..n], &right.second[..n], &right.valid[..n]);
-    let (disagreement, lap_difference, texture) =
-        (&mut terms.disagreement[..n], &mut terms.lap_difference[..n], &mut terms.texture[..n]);
-    for x in 0..n {
-        let l = (lap[x] - a1[x]).abs();
-        let r = (lap[x] - b1[x]).abs();
-        let (d, difference, energy) = match (av[x] != 0, bv[x] != 0) {
-            (true, true) => ((a0[x] - b0[x]).abs(), l.min(r), a1[x].abs().min(b1[x].abs())),
-            (true, false) => (f32::NAN, l, a1[x].abs()),
-            (false, true) => (f32::NAN, r, b1[x].abs()),
-            (false, false) => (f32::NAN, 0.0, 0.0),
-        };
-        disagreement[x] = d;
-        lap_difference[x] = difference;
-        texture[x] = energy;
+        let (l, r) = ((measure[x] - a1[x]).abs(), (measure[x] - b1[x]).abs());
+        first[x] = blend((value[x] - a0[x]).abs(), (value[x] - b0[x]).abs());
+        second[x] = blend(l, r);
+        if CONSISTENCY {
+            let (d, difference, energy) = match (left_valid, right_valid) {
+                (true, true) => ((a0[x] - b0[x]).abs(), l.min(r), a1[x].abs().min(b1[x].abs())),
+                (true, false) => (f32::NAN, l, a1[x].abs()),
+                (false, true) => (f32::NAN, r, b1[x].abs()),
+                (false, false) => (f32::NAN, 0.0, 0.0),
+            };
+            disagreement[x] = d;
+            lap_difference[x] = difference;
+            texture[x] = energy;
+        }
     }
 }
 
