@@ -357,8 +357,9 @@ impl<const N: usize> Taps<N> {
         taps
     }
 
-    /// The weighted sum of `row` at these taps.
-    #[inline]
+    /// The weighted sum of `row` at these taps (the sum the fast paths reproduce; the tests
+    /// and references use it).
+    #[cfg(test)]
     pub(crate) fn apply(&self, row: &[f32]) -> f32 {
         let mut sum = 0.0;
         for k in 0..N {
