@@ -371,7 +371,7 @@ impl<const N: usize> Taps<N> {
 
 /// Keys' cubic convolution weights of taps at offsets −1, 0, 1, 2 for fraction `t`.
 #[inline]
-pub(crate) fn cubic_weights(t: f32) -> [f32; 4] {
+fn cubic_weights(t: f32) -> [f32; 4] {
     let a = CUBIC_A;
     let near = |x: f32| ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0;
     let far = |x: f32| ((a * x - 5.0 * a) * x + 8.0 * a) * x - 4.0 * a;
@@ -400,19 +400,19 @@ fn small_index(value: f32) -> u32 {
 
 /// The taps of one view for every pixel of a row, one array per tap weight (so that the
 /// loop computing them vectorises): `base[x]` is the floor of the clamped source.
-struct RowTaps<const N: usize> {
-    base: Vec<u32>,
-    weight: [Vec<f32>; N],
+pub(crate) struct RowTaps<const N: usize> {
+    pub(crate) base: Vec<u32>,
+    pub(crate) weight: [Vec<f32>; N],
 }
 
 impl<const N: usize> RowTaps<N> {
-    fn new(width: usize) -> Self {
+    pub(crate) fn new(width: usize) -> Self {
         Self { base: vec![0; width], weight: std::array::from_fn(|_| vec![0.0; width]) }
     }
 
     /// The taps of every source of a row: [`Taps::at`]'s weights bit for bit (NaN sources
     /// get harmless taps at the row start; the visibility says not to use them).
-    fn plan(&mut self, sources: &[f32]) {
+    pub(crate) fn plan(&mut self, sources: &[f32]) {
         let width = sources.len();
         let last = (width - 1) as f32;
         if last > SMALL_LIMIT {

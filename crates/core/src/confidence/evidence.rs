@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use super::select::{Histogram, key};
 use super::{TEXTURE_RATIO, larger, sanitised};
 use crate::image::{Image, Plane};
-use crate::synthesis::{SynthesisMode, cubic_weights};
+use crate::synthesis::{RowTaps, SynthesisMode};
 
 /// Rows per parallel task.
 const BAND_ROWS: usize = 96;
@@ -174,9 +174,8 @@ struct Sampled<const N: usize> {
     second: Vec<f32>,
     /// 1 where the view sees the pixel, else 0 (an integer mask, which vectorises).
     valid: Vec<u32>,
-    base: Vec<u32>,
-    /// Weight of each tap, per pixel.
-    weights: [Vec<f32>; N],
+    /// The taps of each pixel, as synthesis computes them.
+    taps: RowTaps<N>,
 }
 
 impl<const N: usize> Sampled<N> {
@@ -185,8 +184,7 @@ impl<const N: usize> Sampled<N> {
             first: vec![0.0; width],
             second: vec![0.0; width],
             valid: vec![0; width],
-            base: vec![0; width],
-            weights: std::array::from_fn(|_| vec![0.0; width]),
+            taps: RowTaps::new(width),
         }
     }
 }
@@ -471,22 +469,12 @@ fn padded_measure_row(measures: Measures, rows: [&[f32]; 3], padded: &mut [Vec<f
 /// `padded[base + 2 − N/2..]`: the clamped indices without a test.
 fn sample_row<const N: usize>(map: &[f32], padded: &[Vec<f32>; 2], out: &mut Sampled<N>) {
     let width = map.len();
-    let last = (width - 1) as f32;
-    let (valid, base) = (&mut out.valid[..width], &mut out.base[..width]);
-    let mut weights: [&mut [f32]; N] = out.weights.each_mut().map(|weights| &mut weights[..width]);
-    for x in 0..width {
-        let s = map[x];
-        valid[x] = u32::from(s.is_finite());
-        // `s.clamp(0, last)`, with NaN at 0 (invalid pixels only need in-range taps).
-        let s = if s > 0.0 { if s < last { s } else { last } } else { 0.0 };
-        let whole = s as i32;
-        base[x] = whole as u32;
-        let tap = tap_weights::<N>(s - whole as f32);
-        for (weights, tap) in weights.iter_mut().zip(tap) {
-            weights[x] = tap;
-        }
+    out.taps.plan(map);
+    for (valid, &s) in out.valid[..width].iter_mut().zip(map) {
+        *valid = u32::from(s.is_finite());
     }
-    let weights: [&[f32]; N] = weights.map(|weights| &*weights);
+    let base = &out.taps.base[..width];
+    let weights: [&[f32]; N] = std::array::from_fn(|k| &out.taps.weight[k][..width]);
     let offset = 2 - N / 2;
     let [values, measures] = padded;
     let (first, second) = (&mut out.first[..width], &mut out.second[..width]);
@@ -529,19 +517,6 @@ fn sample_row<const N: usize>(map: &[f32], padded: &[Vec<f32>; 2], out: &mut Sam
     for x in blocks..width {
         (first[x], second[x]) = sample(x);
     }
-}
-
-/// Weights of the `N` taps at fraction `t`: linear or Keys cubic.
-#[inline]
-fn tap_weights<const N: usize>(t: f32) -> [f32; N] {
-    let mut weights = [0.0; N];
-    if N == 2 {
-        weights[0] = 1.0 - t;
-        weights[1] = t;
-    } else {
-        weights.copy_from_slice(&cubic_weights(t)[..N]);
-    }
-    weights
 }
 
 /// The terms of one row, from the synthesized view's two measures and both views' samples:
