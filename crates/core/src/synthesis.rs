@@ -95,8 +95,8 @@ pub struct Enhancements {
     /// Fill holes from the background side: interpolate across a hole only when both sides
     /// lie at similar depth ([`SIMILAR_DEPTH_PX`]), otherwise extend the farther side.
     pub background_fill: bool,
-    /// A 3×3 box smoothing restricted to the 1-px line on the foreground side of the new
-    /// view's depth edges (jumps above [`EDGE_JUMP_PX`]).
+    /// A light 3×3 smoothing ([`EDGE_CENTRE_WEIGHT`]) restricted to the 2-px line along the
+    /// new view's depth edges (jumps above [`EDGE_JUMP_PX`]), one pixel on each side.
     pub edge_smoothing: bool,
 }
 
@@ -148,8 +148,13 @@ impl Enhancements {
 pub const DISAGREEMENT_PX: f32 = 24.0;
 /// Disparity difference (pixels) under which the two sides of a hole count as one surface.
 pub const SIMILAR_DEPTH_PX: f32 = 2.0;
-/// Disparity jump (pixels) between 4-neighbours that makes a depth edge.
-pub const EDGE_JUMP_PX: f32 = 2.0;
+/// Disparity jump (pixels) between 4-neighbours that makes a depth edge. Smaller jumps are
+/// slanted surfaces, whose texture smoothing would only blur (2 px measured 0.2 dB worse).
+pub const EDGE_JUMP_PX: f32 = 4.0;
+/// Weight of the pixel itself in [`Enhancements::edge_smoothing`]'s 3×3 kernel, its 8
+/// neighbours weighing 1 each: half the pixel, half its neighbourhood (a plain 3×3 mean,
+/// weight 1, measured 0.1–0.2 dB worse).
+pub const EDGE_CENTRE_WEIGHT: f32 = 8.0;
 
 /// Where each pixel of the synthesized view came from (stored as `f32` codes in a [`Plane`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -733,8 +738,9 @@ fn interpolate_hole(row: &mut [f32], start: usize, end: usize) {
     }
 }
 
-/// Replaces each pixel on the foreground side of a depth edge (a 4-neighbour farther by more
-/// than [`EDGE_JUMP_PX`]) by the 3×3 mean of the unsmoothed image (borders replicated).
+/// Replaces each pixel on either side of a depth edge (a 4-neighbour whose disparity differs
+/// by more than [`EDGE_JUMP_PX`]) by the 3×3 weighted mean ([`EDGE_CENTRE_WEIGHT`]) of the
+/// unsmoothed image (borders replicated).
 ///
 /// Edge pixels are few: the bands find them and compute their means reading the unsmoothed
 /// image, then the means are written, so no copy of the image is needed.
@@ -769,8 +775,8 @@ fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
     }
 }
 
-/// Marks in `edges` the pixels of row `y` on the foreground side of a depth edge: some
-/// 4-neighbour is farther by more than [`EDGE_JUMP_PX`] (NaN compares false: no edge).
+/// Marks in `edges` the pixels of row `y` on either side of a depth edge: some 4-neighbour's
+/// disparity differs by more than [`EDGE_JUMP_PX`] (NaN compares false: no edge).
 fn mark_depth_edges(disparity: &Plane, y: usize, edges: &mut [bool]) {
     let height = disparity.height();
     let row = disparity.row(y);
@@ -778,30 +784,32 @@ fn mark_depth_edges(disparity: &Plane, y: usize, edges: &mut [bool]) {
     let neighbour_rows = [y.checked_sub(1), (y + 1 < height).then_some(y + 1)];
     for neighbour in neighbour_rows.into_iter().flatten().map(|ny| disparity.row(ny)) {
         for ((edge, &d), &n) in edges.iter_mut().zip(row).zip(neighbour) {
-            *edge |= d - n > EDGE_JUMP_PX;
+            *edge |= (d - n).abs() > EDGE_JUMP_PX;
         }
     }
     for (edge, pair) in edges[1..].iter_mut().zip(row.windows(2)) {
-        *edge |= pair[1] - pair[0] > EDGE_JUMP_PX;
+        *edge |= (pair[1] - pair[0]).abs() > EDGE_JUMP_PX;
     }
     for (edge, pair) in edges.iter_mut().zip(row.windows(2)) {
-        *edge |= pair[0] - pair[1] > EDGE_JUMP_PX;
+        *edge |= (pair[0] - pair[1]).abs() > EDGE_JUMP_PX;
     }
 }
 
-/// The mean of the 3×3 neighbourhood of `(x, y)` (borders replicated).
+/// The weighted mean of the 3×3 neighbourhood of `(x, y)`: the pixel itself weighs
+/// [`EDGE_CENTRE_WEIGHT`], its 8 neighbours 1 each (borders replicated).
 #[inline]
 fn box_mean_3x3(plane: &Plane, x: usize, y: usize) -> f32 {
     let (width, height) = plane.size();
     let columns = [x.saturating_sub(1), x, (x + 1).min(width - 1)];
     let mut sum = 0.0;
-    for yy in [y.saturating_sub(1), y, (y + 1).min(height - 1)] {
+    for (dy, yy) in [y.saturating_sub(1), y, (y + 1).min(height - 1)].into_iter().enumerate() {
         let row = plane.row(yy);
-        for &xx in &columns {
-            sum += row[xx];
+        for (dx, &xx) in columns.iter().enumerate() {
+            let weight = if dx == 1 && dy == 1 { EDGE_CENTRE_WEIGHT } else { 1.0 };
+            sum += weight * row[xx];
         }
     }
-    sum / 9.0
+    sum / (EDGE_CENTRE_WEIGHT + 8.0)
 }
 
 /// The disparities enhanced mode inverts: unknowns filled
