@@ -353,8 +353,9 @@ impl<const N: usize> Taps<N> {
         taps
     }
 
-    /// The weighted sum of `row` at these taps.
-    #[inline]
+    /// The weighted sum of `row` at these taps (the sum the fast paths reproduce; the tests
+    /// and references use it).
+    #[cfg(test)]
     pub(crate) fn apply(&self, row: &[f32]) -> f32 {
         let mut sum = 0.0;
         for k in 0..N {
@@ -395,19 +396,19 @@ fn small_index(value: f32) -> u32 {
 
 /// The taps of one view for every pixel of a row, one array per tap weight (so that the
 /// loop computing them vectorises): `base[x]` is the floor of the clamped source.
-struct RowTaps<const N: usize> {
-    base: Vec<u32>,
-    weight: [Vec<f32>; N],
+pub(crate) struct RowTaps<const N: usize> {
+    pub(crate) base: Vec<u32>,
+    pub(crate) weight: [Vec<f32>; N],
 }
 
 impl<const N: usize> RowTaps<N> {
-    fn new(width: usize) -> Self {
+    pub(crate) fn new(width: usize) -> Self {
         Self { base: vec![0; width], weight: std::array::from_fn(|_| vec![0.0; width]) }
     }
 
     /// The taps of every source of a row: [`Taps::at`]'s weights bit for bit (NaN sources
     /// get harmless taps at the row start; the visibility says not to use them).
-    fn plan(&mut self, sources: &[f32]) {
+    pub(crate) fn plan(&mut self, sources: &[f32]) {
         let width = sources.len();
         let last = (width - 1) as f32;
         if last > SMALL_LIMIT {
