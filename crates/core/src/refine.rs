@@ -19,6 +19,14 @@
 //! raises enhanced mode by about 0.9 dB (README, quality section). On ground-truth disparities,
 //! which already follow image edges, it would lower PSNR by about 1.2 dB: it belongs to the
 //! matcher (the `match` node's `refine` parameter), not to the synthesis.
+//!
+//! **How it runs.** Bands of rows in parallel. The window extrema that find depth edges are
+//! van Herk/Gil-Werman running extrema along rows, then over rows. The median of a window of
+//! integer disparities (the matcher's) is read from weight bins instead of sorting; where
+//! floating-point summation order could change the answer (cumulative weight within
+//! `UNDECIDED_BAND`, 1e-5, of half the total) the samples are sorted exactly as before.
+//! `refine/reference.rs` keeps the first, straightforward implementation; tests check the two
+//! agree bit for bit. `cargo bench --bench pipeline -- refine` measures an HD frame.
 
 use rayon::prelude::*;
 
