@@ -23,8 +23,8 @@
 //! **How it runs.** Bands of rows in parallel. The window extrema that find depth edges are
 //! van Herk/Gil-Werman running extrema along rows, then over rows. The median of a window of
 //! integer disparities (the matcher's) is read from weight bins instead of sorting; where
-//! floating-point summation order could change the answer (cumulative weight within
-//! `UNDECIDED_BAND`, 1e-5, of half the total) the samples are sorted exactly as before.
+//! floating-point summation order could change the answer (cumulative weight closer to half
+//! the total than 1e-5 of it, `UNDECIDED_BAND`) the samples are sorted exactly as before.
 //! `refine/reference.rs` keeps the first, straightforward implementation; tests check the two
 //! agree bit for bit. `cargo bench --bench pipeline -- refine` measures an HD frame.
 
