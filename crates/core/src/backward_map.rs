@@ -31,6 +31,7 @@ use rayon::prelude::*;
 use crate::error::{CoreError, Result};
 use crate::image::{Plane, rows_per_band};
 use crate::param::ParamRange;
+use crate::small_float::{SMALL_LIMIT, round_small, small_index};
 use crate::synthesis::{DISAGREEMENT_PX, Enhancements, GrowScratch, SynthesisMode, grow_band};
 
 #[cfg(test)]
@@ -368,32 +369,12 @@ fn invert_row_short_segments(disparity: &[f32], sweep: &Sweep, scratch: &mut Inv
     out.copy_from_slice(&row[..width]);
 }
 
-/// Largest row width (and sample value) [`round_small`] and [`small_index`] handle exactly.
-const SMALL_LIMIT: f32 = 4_194_304.0; // 2^22
-/// Adding then subtracting 2^23 rounds a float in `[0, 2^22]` to the nearest integer (ties to
-/// even) exactly: at 2^23 the float spacing is 1.
-const ROUNDING: f32 = 8_388_608.0; // 2^23
-
 /// `value` clamped to `[0, last]`, NaN to 0: two compare-and-selects (single `maxps` and
 /// `minps` instructions, where `f32::max` and `f32::min` need four each for their NaN rule).
 #[inline(always)]
 fn clamp_to_row(value: f32, last: f32) -> f32 {
     let low = if value > 0.0 { value } else { 0.0 };
     if low < last { low } else { last }
-}
-
-/// `value` (in `[0, 2^22]`) rounded to the nearest integer. Unlike `as` casts, which saturate
-/// and so keep the loop from vectorising, this is two additions.
-#[inline(always)]
-fn round_small(value: f32) -> f32 {
-    (value + ROUNDING) - ROUNDING
-}
-
-/// The integer-valued float `value` (in `[0, 2^22]`) as an index: after adding 2^23 its
-/// mantissa bits hold it.
-#[inline(always)]
-fn small_index(value: f32) -> u32 {
-    (value + ROUNDING).to_bits() - ROUNDING.to_bits()
 }
 
 /// Writes the segment from source `x` (landing at `start`) to `x + 1` (at `end`) into `out`:

@@ -30,6 +30,7 @@ pub mod metrics;
 pub mod param;
 pub mod refine;
 pub mod scene;
+mod small_float;
 pub mod synthesis;
 
 pub use error::{CoreError, Result};

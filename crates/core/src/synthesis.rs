@@ -25,6 +25,7 @@ use rayon::prelude::*;
 use crate::backward_map::BackwardMaps;
 use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane, rows_per_band};
+use crate::small_float::{SMALL_LIMIT, round_small, small_index};
 
 #[cfg(test)]
 mod reference;
@@ -372,26 +373,6 @@ fn cubic_weights(t: f32) -> [f32; 4] {
     let near = |x: f32| ((a + 2.0) * x - (a + 3.0)) * x * x + 1.0;
     let far = |x: f32| ((a * x - 5.0 * a) * x + 8.0 * a) * x - 4.0 * a;
     [far(1.0 + t), near(t), near(1.0 - t), far(2.0 - t)]
-}
-
-/// Largest value [`round_small`] and [`small_index`] handle exactly, 2^22.
-const SMALL_LIMIT: f32 = 4_194_304.0;
-/// Adding then subtracting 2^23 rounds a float in `[0, 2^22]` to the nearest integer exactly
-/// (at 2^23 the float spacing is 1).
-const ROUNDING: f32 = 8_388_608.0;
-
-/// `value` (in `[0, 2^22]`) rounded to the nearest integer, in two additions (unlike a
-/// saturating `as` cast, this vectorises).
-#[inline(always)]
-fn round_small(value: f32) -> f32 {
-    (value + ROUNDING) - ROUNDING
-}
-
-/// The integer-valued `value` (in `[0, 2^22]`) as an index: after adding 2^23 the mantissa
-/// bits hold it.
-#[inline(always)]
-fn small_index(value: f32) -> u32 {
-    (value + ROUNDING).to_bits() - ROUNDING.to_bits()
 }
 
 /// The taps of one view for every pixel of a row, one array per tap weight (so that the

@@ -6,6 +6,7 @@ use rayon::prelude::*;
 
 use super::{
     EDGE_CENTRE_WEIGHT, EDGE_JUMP_PX, Enhancements, SIMILAR_DEPTH_PX, Synthesis, Taps, Views, Visibility,
+    interpolate_hole,
 };
 use crate::backward_map::BackwardMaps;
 use crate::error::Result;
@@ -201,29 +202,6 @@ fn for_each_hole(visibility: &[Visibility], mut f: impl FnMut(usize, usize)) {
         let end = (x..width).find(|&i| visibility[i] != Visibility::Hole).unwrap_or(width);
         f(x, end);
         x = end;
-    }
-}
-
-/// Linear interpolation across the hole `start..end` between its valid neighbours (the
-/// nearest one at a row end; nothing when the row has none).
-fn interpolate_hole(row: &mut [f32], start: usize, end: usize) {
-    match (start.checked_sub(1), (end < row.len()).then_some(end)) {
-        (Some(before), Some(after)) => {
-            let (a, b) = (row[before], row[after]);
-            let span = (after - before) as f32;
-            for (offset, value) in row[start..end].iter_mut().enumerate() {
-                *value = a + (b - a) * ((start + offset - before) as f32 / span);
-            }
-        }
-        (Some(before), None) => {
-            let a = row[before];
-            row[start..end].fill(a);
-        }
-        (None, Some(after)) => {
-            let b = row[after];
-            row[start..end].fill(b);
-        }
-        (None, None) => {}
     }
 }
 
