@@ -126,6 +126,22 @@ pub fn backward_maps(
     backward_maps_with(disparity_left, disparity_right, params, params.mode.enhancements())
 }
 
+/// The size of the two disparity maps, after checking the parameters and that both maps
+/// have the same, non-empty size.
+fn check_inputs(
+    disparity_left: &Plane,
+    disparity_right: &Plane,
+    params: &BackwardMapParams,
+) -> Result<(usize, usize)> {
+    params.validate()?;
+    let (width, height) = disparity_left.size();
+    if width == 0 || height == 0 {
+        return Err(CoreError::InvalidImage(format!("left disparity map is {width}x{height}")));
+    }
+    disparity_right.expect_size("right disparity map", width, height)?;
+    Ok((width, height))
+}
+
 /// [`backward_maps`] with an explicit choice of improvements (to measure each one); only
 /// `foreground_growth` and `keep_nearer` act here.
 pub fn backward_maps_with(
@@ -134,12 +150,7 @@ pub fn backward_maps_with(
     params: &BackwardMapParams,
     enhancements: Enhancements,
 ) -> Result<BackwardMaps> {
-    params.validate()?;
-    let (width, height) = disparity_left.size();
-    if width == 0 || height == 0 {
-        return Err(CoreError::InvalidImage(format!("left disparity map is {width}x{height}")));
-    }
-    disparity_right.expect_size("right disparity map", width, height)?;
+    let (width, height) = check_inputs(disparity_left, disparity_right, params)?;
     let alpha = params.alpha;
     // Foreground growth is `enhance_disparities`, computed band by band inside the inversion
     // (no intermediate planes); a test checks the two agree bit for bit.

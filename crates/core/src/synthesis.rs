@@ -746,16 +746,21 @@ fn find_holes(visibility: &[Visibility], holes: &mut Vec<(usize, usize)>) {
 /// value (smaller disparity) extends over the whole hole. Row ends extend the nearest pixel.
 fn fill_holes_background(row: &mut [f32], holes: &[(usize, usize)], disparity: &[f32]) {
     for &(start, end) in holes {
-        let before = start.checked_sub(1);
-        let after = (end < row.len()).then_some(end);
-        match (before, after) {
-            (Some(b), Some(a)) if (disparity[b] - disparity[a]).abs() > SIMILAR_DEPTH_PX => {
-                let source = if disparity[b] < disparity[a] { b } else { a };
-                let value = row[source];
-                row[start..end].fill(value);
-            }
-            _ => interpolate_hole(row, start, end),
+        fill_hole_background(row, start, end, disparity);
+    }
+}
+
+/// [`fill_holes_background`] for the one hole `start..end`.
+fn fill_hole_background(row: &mut [f32], start: usize, end: usize, disparity: &[f32]) {
+    let before = start.checked_sub(1);
+    let after = (end < row.len()).then_some(end);
+    match (before, after) {
+        (Some(b), Some(a)) if (disparity[b] - disparity[a]).abs() > SIMILAR_DEPTH_PX => {
+            let source = if disparity[b] < disparity[a] { b } else { a };
+            let value = row[source];
+            row[start..end].fill(value);
         }
+        _ => interpolate_hole(row, start, end),
     }
 }
 

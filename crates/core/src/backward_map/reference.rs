@@ -3,8 +3,8 @@
 
 use rayon::prelude::*;
 
-use super::{BackwardMapParams, BackwardMaps, Side};
-use crate::error::{CoreError, Result};
+use super::{BackwardMapParams, BackwardMaps, Side, check_inputs};
+use crate::error::Result;
 use crate::image::Plane;
 use crate::synthesis::{DISAGREEMENT_PX, Enhancements};
 
@@ -16,12 +16,7 @@ pub fn backward_maps_with(
     params: &BackwardMapParams,
     enhancements: Enhancements,
 ) -> Result<BackwardMaps> {
-    params.validate()?;
-    let (width, height) = disparity_left.size();
-    if width == 0 || height == 0 {
-        return Err(CoreError::InvalidImage(format!("left disparity map is {width}x{height}")));
-    }
-    disparity_right.expect_size("right disparity map", width, height)?;
+    check_inputs(disparity_left, disparity_right, params)?;
     let alpha = params.alpha;
     let prepared;
     let (disparity_left, disparity_right) = if enhancements.foreground_growth {

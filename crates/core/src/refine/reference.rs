@@ -4,7 +4,10 @@
 
 use rayon::prelude::*;
 
-use super::{COLOUR_SIGMA, EDGE_JUMP_PX, WEIGHT_STEPS, WINDOW_RADIUS, WINDOW_STRIDE, interleaved_colours};
+use super::{
+    COLOUR_SIGMA, EDGE_JUMP_PX, WEIGHT_STEPS, WINDOW_RADIUS, WINDOW_STRIDE, interleaved_colours,
+    sorted_weighted_median,
+};
 use crate::image::{Image, Plane};
 
 /// `disparity` with the joint weighted median of `image`'s colours wherever its window holds
@@ -42,7 +45,7 @@ pub(crate) fn weighted_median_at_edges(image: &Image, disparity: &Plane) -> Plan
                 }
             }
             if !samples.is_empty() {
-                *value = weighted_median(&mut samples);
+                *value = sorted_weighted_median(&mut samples);
             }
         }
     });
@@ -85,19 +88,4 @@ pub(crate) fn window_span(disparity: &Plane, r: usize) -> Plane {
         }
     });
     span
-}
-
-/// The weighted median of `(value, weight)` samples (not empty): the smallest value whose
-/// cumulative weight reaches half the total.
-fn weighted_median(samples: &mut [(f32, f32)]) -> f32 {
-    samples.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-    let total: f32 = samples.iter().map(|s| s.1).sum();
-    let mut cumulative = 0.0;
-    for &(value, weight) in samples.iter() {
-        cumulative += weight;
-        if cumulative >= 0.5 * total {
-            return value;
-        }
-    }
-    samples[samples.len() - 1].0
 }

@@ -5,7 +5,7 @@
 use rayon::prelude::*;
 
 use super::{
-    EDGE_CENTRE_WEIGHT, EDGE_JUMP_PX, Enhancements, SIMILAR_DEPTH_PX, Synthesis, Taps, Views, Visibility,
+    EDGE_CENTRE_WEIGHT, EDGE_JUMP_PX, Enhancements, Synthesis, Taps, Views, Visibility, fill_hole_background,
     interpolate_hole,
 };
 use crate::backward_map::BackwardMaps;
@@ -158,21 +158,10 @@ fn synthesize_rows<const N: usize>(views: &Views, rows: Vec<OutputRow>, enhancem
 }
 
 /// Fills holes from the background side: across a hole whose two sides lie within
-/// [`SIMILAR_DEPTH_PX`] of each other, linear interpolation; otherwise the farther side's
+/// [`SIMILAR_DEPTH_PX`](super::SIMILAR_DEPTH_PX) of each other, linear interpolation; otherwise the farther side's
 /// value (smaller disparity) extends over the whole hole. Row ends extend the nearest pixel.
 fn fill_holes_background(row: &mut [f32], visibility: &[Visibility], disparity: &[f32]) {
-    for_each_hole(visibility, |start, end| {
-        let before = start.checked_sub(1);
-        let after = (end < row.len()).then_some(end);
-        match (before, after) {
-            (Some(b), Some(a)) if (disparity[b] - disparity[a]).abs() > SIMILAR_DEPTH_PX => {
-                let source = if disparity[b] < disparity[a] { b } else { a };
-                let value = row[source];
-                row[start..end].fill(value);
-            }
-            _ => interpolate_hole(row, start, end),
-        }
-    });
+    for_each_hole(visibility, |start, end| fill_hole_background(row, start, end, disparity));
 }
 
 /// The new view's disparity in holes: the farther of the two sides (the surface a
