@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::{BackwardMapParams, BackwardMaps, Side, check_inputs};
+use super::{BackwardMapParams, BackwardMaps, Side, check_inputs, fill_row_farther};
 use crate::error::Result;
 use crate::image::Plane;
 use crate::synthesis::{DISAGREEMENT_PX, Enhancements};
@@ -141,29 +141,6 @@ pub fn fill_unknown_disparity(disparity: &Plane) -> Plane {
     }
     filled.data_mut().par_chunks_mut(width).for_each(fill_row_farther);
     filled
-}
-
-/// [`fill_unknown_disparity`] on one row, in place.
-fn fill_row_farther(row: &mut [f32]) {
-    let mut previous: Option<f32> = None;
-    let mut x = 0;
-    while x < row.len() {
-        if row[x].is_finite() {
-            previous = Some(row[x]);
-            x += 1;
-            continue;
-        }
-        let run_end = (x..row.len()).find(|&i| row[i].is_finite()).unwrap_or(row.len());
-        let next = row.get(run_end).copied();
-        let value = match (previous, next) {
-            (Some(a), Some(b)) => a.min(b),
-            (Some(a), None) => a,
-            (None, Some(b)) => b,
-            (None, None) => f32::NAN,
-        };
-        row[x..run_end].fill(value);
-        x = run_end;
-    }
 }
 
 /// The disparities enhanced mode inverts: unknowns filled
