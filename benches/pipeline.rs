@@ -2,6 +2,10 @@
 //! a new view at alpha = 0.5 from the exact disparities, the block matcher searching
 //! disparities 0..=144.
 //!
+//! `four_stages_hd` is a frame of a sequence: backward maps, synthesis, confidence and
+//! in-place diffusion into the planes of the previous frame (`Frame`, the steady state of a
+//! sequence); `four_stages_hd_allocating` is a lone frame, its planes allocated anew.
+//!
 //! Run with `cargo bench --bench pipeline`; the README's performance section lists the
 //! figures and the machine they came from.
 //!
@@ -17,6 +21,7 @@ use divan::{Bencher, black_box};
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
+use interaxial_core::frame::{Frame, FrameParams};
 use interaxial_core::matcher::{DisparityPair, MatchParams, block_match};
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::scene::SyntheticScene;
@@ -134,20 +139,36 @@ fn diffuse_hd(bencher: Bencher, scheme: Scheme) {
     });
 }
 
-/// Backward maps, synthesis, confidence and diffusion from given disparities (target: 40 ms).
-fn four_stages(f: &Fixture, disparity_left: &Plane, disparity_right: &Plane) -> Image {
-    let maps = backward_maps(disparity_left, disparity_right, &map_params()).unwrap();
-    let synthesis = synthesize(&f.left, &f.right, &maps).unwrap();
-    let artifacts =
-        confidence(&synthesis.image, &f.left, &f.right, &maps, &ConfidenceParams::DEFAULT).unwrap();
-    diffuse(&synthesis.image, &artifacts, &DiffusionParams::DEFAULT).unwrap().image
+fn frame_params() -> FrameParams {
+    FrameParams { maps: map_params(), ..FrameParams::default() }
 }
 
+/// Backward maps, synthesis, confidence and diffusion (in place on the synthesized view)
+/// from given disparities into `frame`.
+fn four_stages(f: &Fixture, frame: &mut Frame, disparity_left: &Plane, disparity_right: &Plane) {
+    frame.run(&f.left, &f.right, disparity_left, disparity_right, &frame_params()).unwrap();
+}
+
+/// The four stages on a frame of a sequence (target: 40 ms): the planes of the previous
+/// frame are reused ([`Frame`]), as when frames are processed one after another.
 #[divan::bench(sample_count = 20)]
 fn four_stages_hd(bencher: Bencher) {
     let f = &*HD;
+    let frame = Mutex::new(Frame::new());
     bench_with_cpu_time(bencher, "four_stages_hd", || {
-        four_stages(f, black_box(&f.disparity_left), &f.disparity_right)
+        let mut frame = frame.lock().unwrap();
+        four_stages(f, &mut frame, black_box(&f.disparity_left), &f.disparity_right);
+    });
+}
+
+/// The four stages on a lone frame: every plane allocated (and its pages first touched) anew.
+#[divan::bench(sample_count = 20)]
+fn four_stages_hd_allocating(bencher: Bencher) {
+    let f = &*HD;
+    bench_with_cpu_time(bencher, "four_stages_hd_allocating", || {
+        let mut frame = Frame::new();
+        four_stages(f, &mut frame, black_box(&f.disparity_left), &f.disparity_right);
+        frame
     });
 }
 
@@ -180,7 +201,9 @@ fn pipeline_with_matcher_hd(bencher: Bencher) {
     let f = &*HD;
     bench_with_cpu_time(bencher, "pipeline_with_matcher_hd", || {
         let pair = block_match(black_box(&f.left), &f.right, &match_params()).unwrap();
-        four_stages(f, &pair.left, &pair.right)
+        let mut frame = Frame::new();
+        four_stages(f, &mut frame, &pair.left, &pair.right);
+        frame
     });
 }
 

@@ -29,7 +29,7 @@
 use rayon::prelude::*;
 
 use crate::error::{CoreError, Result};
-use crate::image::{Plane, rows_per_band};
+use crate::image::{Plane, rows_per_band, written};
 use crate::param::ParamRange;
 use crate::small_float::{SMALL_LIMIT, round_small, small_index};
 use crate::synthesis::{DISAGREEMENT_PX, Enhancements, GrowScratch, SynthesisMode, grow_band};
@@ -87,6 +87,18 @@ pub struct BackwardMaps {
     pub mode: SynthesisMode,
 }
 
+/// No maps yet: a workspace for [`backward_maps_into`] (synthesis errors on it).
+impl Default for BackwardMaps {
+    fn default() -> Self {
+        Self {
+            left: None,
+            right: None,
+            alpha: BackwardMapParams::DEFAULT.alpha,
+            mode: SynthesisMode::DEFAULT,
+        }
+    }
+}
+
 impl BackwardMaps {
     /// `(width, height)` of the new view, from whichever map is present.
     pub fn size(&self) -> Option<(usize, usize)> {
@@ -126,6 +138,18 @@ pub fn backward_maps(
     backward_maps_with(disparity_left, disparity_right, params, params.mode.enhancements())
 }
 
+/// [`backward_maps`] into `maps`, reusing its planes when they have the frame's size (a
+/// sequence allocates them once; see [`Plane::reshape`]). Every sample is written; on error
+/// `maps` is unchanged.
+pub fn backward_maps_into(
+    maps: &mut BackwardMaps,
+    disparity_left: &Plane,
+    disparity_right: &Plane,
+    params: &BackwardMapParams,
+) -> Result<()> {
+    write_backward_maps(maps, disparity_left, disparity_right, params, params.mode.enhancements())
+}
+
 /// The size of the two disparity maps, after checking the parameters and that both maps
 /// have the same, non-empty size.
 fn check_inputs(
@@ -150,31 +174,49 @@ pub fn backward_maps_with(
     params: &BackwardMapParams,
     enhancements: Enhancements,
 ) -> Result<BackwardMaps> {
+    written(|maps| write_backward_maps(maps, disparity_left, disparity_right, params, enhancements))
+}
+
+/// The one implementation of the functions above: builds the maps into `maps`.
+fn write_backward_maps(
+    maps: &mut BackwardMaps,
+    disparity_left: &Plane,
+    disparity_right: &Plane,
+    params: &BackwardMapParams,
+    enhancements: Enhancements,
+) -> Result<()> {
     let (width, height) = check_inputs(disparity_left, disparity_right, params)?;
     let alpha = params.alpha;
     // Foreground growth is `enhance_disparities`, computed band by band inside the inversion
     // (no intermediate planes); a test checks the two agree bit for bit.
     let grow = enhancements.foreground_growth;
     let threshold = params.expansion_threshold;
-    let (left, right) = if alpha == 0.0 {
-        (Some(identity_map(width, height)), None)
+    if alpha == 0.0 {
+        write_identity_map(Plane::reshape_slot(&mut maps.left, width, height));
+        maps.right = None;
     } else if alpha == 1.0 {
-        (None, Some(identity_map(width, height)))
+        maps.left = None;
+        write_identity_map(Plane::reshape_slot(&mut maps.right, width, height));
     } else {
         let sweeps = [
             Sweep { disparity: disparity_left, grow, sign: -alpha, threshold, side: Side::Left },
             Sweep { disparity: disparity_right, grow, sign: 1.0 - alpha, threshold, side: Side::Right },
         ];
-        let (left, right) = invert_both(sweeps, enhancements.keep_nearer.then_some(alpha));
-        (Some(left), Some(right))
-    };
-    Ok(BackwardMaps { left, right, alpha, mode: params.mode })
+        let mut left = maps.left.take();
+        let mut right = maps.right.take();
+        let outputs =
+            [Plane::reshape_slot(&mut left, width, height), Plane::reshape_slot(&mut right, width, height)];
+        invert_both(sweeps, enhancements.keep_nearer.then_some(alpha), outputs);
+        (maps.left, maps.right) = (left, right);
+    }
+    (maps.alpha, maps.mode) = (alpha, params.mode);
+    Ok(())
 }
 
-/// The map of a view at its own camera: every pixel is its own source, whatever the
-/// disparities hold.
-fn identity_map(width: usize, height: usize) -> Plane {
-    let mut map = Plane::zeros(width, height);
+/// Writes the map of a view at its own camera into `map`: every pixel is its own source,
+/// whatever the disparities hold.
+fn write_identity_map(map: &mut Plane) {
+    let (width, height) = map.size();
     map.data_mut().par_chunks_mut(width * rows_per_band(height)).for_each(|band| {
         for row in band.chunks_exact_mut(width) {
             for (x, value) in row.iter_mut().enumerate() {
@@ -182,7 +224,6 @@ fn identity_map(width: usize, height: usize) -> Plane {
             }
         }
     });
-    map
 }
 
 /// One forward map to invert: `φ(x) = x + sign·d(x)`, swept in the order of `side`.
@@ -196,14 +237,14 @@ struct Sweep<'a> {
     side: Side,
 }
 
-/// Inverts both forward maps in bands of rows (growing each band's disparities first when
-/// asked), then (when `keep_nearer` holds the alpha) forgets the farther source where the
-/// two maps disagree, while the band is in cache.
-fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<f32>) -> (Plane, Plane) {
+/// Inverts both forward maps into `outputs` (the left and right map, of the disparities'
+/// size) in bands of rows (growing each band's disparities first when asked), then (when
+/// `keep_nearer` holds the alpha) forgets the farther source where the two maps disagree,
+/// while the band is in cache.
+fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<f32>, outputs: [&mut Plane; 2]) {
     let [left_sweep, right_sweep] = sweeps;
+    let [left, right] = outputs;
     let (width, height) = left_sweep.disparity.size();
-    let mut left = Plane::zeros(width, height);
-    let mut right = Plane::zeros(width, height);
     let band = width * rows_per_band(height);
     left.data_mut()
         .par_chunks_mut(band)
@@ -226,7 +267,6 @@ fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<f32>) -> (Plane, Plane) {
                 }
             }
         });
-    (left, right)
 }
 
 /// Scratch of one worker of [`invert_both`].

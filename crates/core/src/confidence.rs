@@ -60,7 +60,7 @@ use self::evidence::{Candidate, Measures, Sources, Task, evidence};
 use self::select::{Histogram, NoiseLevel, nth_smallest, quota};
 use crate::backward_map::BackwardMaps;
 use crate::error::Result;
-use crate::image::{Image, Plane};
+use crate::image::{Image, Plane, written};
 use crate::param::ParamRange;
 use crate::synthesis::Views;
 
@@ -166,14 +166,29 @@ pub fn confidence(
     maps: &BackwardMaps,
     params: &ConfidenceParams,
 ) -> Result<Plane> {
+    written(|map| confidence_into(map, synthesized, left, right, maps, params))
+}
+
+/// [`confidence`] into `map`, reusing its buffer when it has the frame's size (a sequence
+/// allocates it once; see [`Plane::reshape`]). Every sample is written; on error `map` is
+/// unchanged.
+pub fn confidence_into(
+    map: &mut Plane,
+    synthesized: &Image,
+    left: &Image,
+    right: &Image,
+    maps: &BackwardMaps,
+    params: &ConfidenceParams,
+) -> Result<()> {
     params.validate()?;
     let sources = sources(synthesized, left, right, maps)?;
     let (width, height) = left.size();
-    let map = match params.detection {
-        Detection::Paper => paper_map(&sources, params.max_fraction),
-        Detection::Consistent => consistent_map(&sources, params.max_fraction, false),
-    };
-    Ok(Plane::from_vec(width, height, map).expect("one value per pixel"))
+    map.reshape(width, height);
+    match params.detection {
+        Detection::Paper => paper_map(&sources, params.max_fraction, map),
+        Detection::Consistent => consistent_map(&sources, params.max_fraction, false, map),
+    }
+    Ok(())
 }
 
 /// The intensity, gradient and Laplacian differences, for inspection.
@@ -186,8 +201,8 @@ pub fn confidence_terms(
     let sources = sources(synthesized, left, right, maps)?;
     let (width, height) = left.size();
     let plane = |data| Plane::from_vec(width, height, data).expect("one value per pixel");
-    let terms = evidence(&sources, Task::Terms(Measures::IntensityLaplacian));
-    let gradients = evidence(&sources, Task::Terms(Measures::Gradient));
+    let terms = evidence(&sources, Task::Terms(Measures::IntensityLaplacian), Vec::new());
+    let gradients = evidence(&sources, Task::Terms(Measures::Gradient), Vec::new());
     let gradient = gradients.first.iter().zip(&gradients.second).map(|(x, y)| x + y).collect();
     Ok(ConfidenceTerms {
         intensity: plane(terms.first),
@@ -216,10 +231,14 @@ fn sources<'a>(
     })
 }
 
-/// The paper's map: `dilate₃ₓ₃(Laplacian difference) × intensity difference` (each factor
-/// divided by its maximum), the largest `fraction` kept, divided by its maximum.
-fn paper_map(sources: &Sources, fraction: f32) -> Vec<f32> {
-    let evidence = evidence(sources, Task::Paper);
+/// The paper's map into `map` (of the views' size): `dilate₃ₓ₃(Laplacian difference) ×
+/// intensity difference` (each factor divided by its maximum), the largest `fraction` kept,
+/// divided by its maximum.
+fn paper_map(sources: &Sources, fraction: f32, map: &mut Plane) {
+    let (width, height) = map.size();
+    // The intensity differences are computed into the map's buffer, then turned into scores.
+    let buffer = std::mem::take(map).into_vec();
+    let evidence = evidence(sources, Task::Paper, buffer);
     let laplacian_scale = reciprocal(evidence.laplacian_max);
     let intensity_scale = reciprocal(evidence.intensity_max);
     let (mut score, laplacian) = (evidence.first, evidence.second);
@@ -247,7 +266,7 @@ fn paper_map(sources: &Sources, fraction: f32) -> Vec<f32> {
         let kept = threshold.is_none_or(|threshold| value.total_cmp(&threshold).is_gt());
         *value = normalised(if kept { *value } else { 0.0 }, scale);
     });
-    score
+    *map = Plane::from_vec(width, height, score).expect("one value per pixel");
 }
 
 /// The histogram of the non-zero values of a score map, their count and its largest finite
@@ -279,10 +298,11 @@ impl ScoreSummary {
 
 /// Consistent detection: the paper's map only at the pixels with real evidence (see the
 /// module docs), then the same cap and normalisation. `exact_levels` looks the exact noise
-/// levels up even when their ranges decide every pixel (the tests compare both ways).
-fn consistent_map(sources: &Sources, fraction: f32, exact_levels: bool) -> Vec<f32> {
+/// levels up even when their ranges decide every pixel (the tests compare both ways). The
+/// map is written into `map` (of the views' size).
+fn consistent_map(sources: &Sources, fraction: f32, exact_levels: bool, map: &mut Plane) {
     let (width, height) = sources.left.size();
-    let evidence = evidence(sources, Task::Consistent);
+    let evidence = evidence(sources, Task::Consistent, Vec::new());
     let (disagreement_histogram, lap_histogram) = evidence.histograms.as_ref().expect("consistent task");
     let mut levels = [NoiseLevel::new(disagreement_histogram), NoiseLevel::new(lap_histogram)];
     let decided = if exact_levels { None } else { marked(&evidence.candidates, &levels) };
@@ -291,7 +311,8 @@ fn consistent_map(sources: &Sources, fraction: f32, exact_levels: bool) -> Vec<f
         None => {
             let [disagreement_bin, lap_bin] = levels.map(|level| level.bin().unwrap_or(usize::MAX));
             let mut collected =
-                self::evidence::evidence(sources, Task::Collect { disagreement_bin, lap_bin }).collected;
+                self::evidence::evidence(sources, Task::Collect { disagreement_bin, lap_bin }, Vec::new())
+                    .collected;
             levels[0].resolve(&mut collected.0);
             levels[1].resolve(&mut collected.1);
             marked(&evidence.candidates, &levels).expect("exact noise levels decide every pixel")
@@ -318,13 +339,14 @@ fn consistent_map(sources: &Sources, fraction: f32, exact_levels: bool) -> Vec<f
         .filter(|&score| score.is_finite() && survives(score))
         .fold(0.0, f32::max);
     let scale = reciprocal(finite_max);
-    let mut map = vec![normalised(0.0, scale); width * height];
+    let background = normalised(0.0, scale);
+    map.data_mut().par_chunks_mut(1 << 16).for_each(|chunk| chunk.fill(background));
+    let map = map.data_mut();
     for (index, score) in scores {
         if survives(score) {
             map[index] = normalised(score, scale);
         }
     }
-    map
 }
 
 /// The candidates consistent detection marks: the disagreement exceeds

@@ -11,8 +11,8 @@ use crate::error::{CoreError, Result};
 /// Planes of at least this many samples are filled in parallel.
 const PARALLEL_FILL_SAMPLES: usize = 1 << 18;
 
-/// One channel of `width × height` `f32` samples, row-major.
-#[derive(Debug, Clone, PartialEq)]
+/// One channel of `width × height` `f32` samples, row-major. The default is a 0×0 plane.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Plane {
     width: usize,
     height: usize,
@@ -60,6 +60,25 @@ impl Plane {
             }
         }
         Self { width, height, data }
+    }
+
+    /// Makes this plane `width × height` for a stage that writes every sample, keeping its
+    /// buffer (and so its samples, now meaningless) when the sample count is unchanged; a
+    /// new buffer of zeros otherwise. This is how the `_into` stages reuse one frame's
+    /// planes for the next without allocating, or touching fresh pages, again.
+    pub fn reshape(&mut self, width: usize, height: usize) {
+        if self.data.len() != width * height {
+            *self = Self::zeros(width, height);
+        }
+        (self.width, self.height) = (width, height);
+    }
+
+    /// The plane in `slot`, [reshaped](Self::reshape) to `width × height` (a new one when
+    /// the slot is empty).
+    pub fn reshape_slot(slot: &mut Option<Plane>, width: usize, height: usize) -> &mut Plane {
+        let plane = slot.get_or_insert_with(|| Plane::zeros(width, height));
+        plane.reshape(width, height);
+        plane
     }
 
     /// Width in pixels.
@@ -128,6 +147,14 @@ impl Plane {
     }
 }
 
+/// A new `T` (default, so empty) that `write` fills: how each stage's allocating function
+/// calls its `_into` version, the one implementation.
+pub(crate) fn written<T: Default>(write: impl FnOnce(&mut T) -> Result<()>) -> Result<T> {
+    let mut value = T::default();
+    write(&mut value)?;
+    Ok(value)
+}
+
 /// Rows per parallel task of the stages that work in bands of rows: enough bands to keep
 /// every thread busy to the end, few enough that per-band set-up (scratch rows, the halo
 /// rows of 3×3 filters) stays small.
@@ -150,6 +177,19 @@ impl Image {
         // One zeroed allocation per plane (not clones of a first one): the pages are touched
         // only when written, by whichever thread writes them.
         Self { width, height, planes: (0..channels).map(|_| Plane::zeros(width, height)).collect() }
+    }
+
+    /// Makes this image `width × height` with `channels` planes for a stage that writes every
+    /// sample, keeping the planes it has ([`Plane::reshape`]).
+    pub fn reshape(&mut self, width: usize, height: usize, channels: usize) {
+        self.planes.truncate(channels);
+        for plane in &mut self.planes {
+            plane.reshape(width, height);
+        }
+        while self.planes.len() < channels {
+            self.planes.push(Plane::zeros(width, height));
+        }
+        (self.width, self.height) = (width, height);
     }
 
     /// Stacks planes; all must have one size and there must be at least one.
@@ -257,6 +297,22 @@ mod tests {
     fn from_planes_rejects_mixed_sizes() {
         let err = Image::from_planes(vec![Plane::zeros(4, 3), Plane::zeros(3, 4)]).unwrap_err();
         assert!(matches!(err, CoreError::SizeMismatch { found_width: 3, .. }), "{err}");
+    }
+
+    #[test]
+    fn reshape_keeps_buffers_of_the_same_size_only() {
+        let mut plane = Plane::filled(4, 3, 7.0);
+        plane.reshape(3, 4);
+        assert_eq!((plane.size(), plane.data()[0]), ((3, 4), 7.0), "same sample count: buffer kept");
+        plane.reshape(5, 5);
+        assert_eq!((plane.size(), plane.data()), ((5, 5), &[0.0; 25][..]), "new size: zeros");
+        let mut image = Image::zeros(2, 2, 4);
+        image.reshape(3, 1, 3);
+        assert_eq!((image.size(), image.channels()), ((3, 1), 3));
+        assert!(image.planes().iter().all(|plane| plane.size() == (3, 1)));
+        image.reshape(3, 1, 5);
+        assert_eq!(image.channels(), 5);
+        assert!(image.planes().iter().all(|plane| plane.size() == (3, 1)));
     }
 
     #[test]

@@ -12,7 +12,8 @@
 //!
 //! [`matcher`] is the paper's block matcher, [`refine`] its post-processing, [`scene`] a
 //! procedural stereo scene with exact ground truth, [`metrics`] PSNR and SSIM. This crate
-//! does no I/O and has no `unsafe`.
+//! does no I/O and has no `unsafe`. [`frame`] runs the four stages of a frame with buffers
+//! reused from one frame to the next.
 //!
 //! Conventions: images are rectified; `d_l(x_l)` maps left pixel `x_l` to `x_l − d_l` in the
 //! right image, `d_r(x_r)` maps right pixel `x_r` to `x_r + d_r` in the left image; bigger
@@ -24,6 +25,7 @@ pub mod backward_map;
 pub mod confidence;
 pub mod diffusion;
 pub mod error;
+pub mod frame;
 pub mod image;
 pub mod matcher;
 pub mod metrics;

@@ -24,7 +24,7 @@ use rayon::prelude::*;
 
 use crate::backward_map::BackwardMaps;
 use crate::error::{CoreError, Result};
-use crate::image::{Image, Plane, rows_per_band};
+use crate::image::{Image, Plane, rows_per_band, written};
 use crate::small_float::{SMALL_LIMIT, round_small, small_index};
 
 #[cfg(test)]
@@ -209,12 +209,31 @@ pub struct Synthesis {
     pub mask: Plane,
 }
 
+/// Nothing yet (a 0×0 view): a workspace for [`synthesize_into`].
+impl Default for Synthesis {
+    fn default() -> Self {
+        Self { image: Image::zeros(0, 0, 0), mask: Plane::default() }
+    }
+}
+
 /// Synthesizes the view at `maps.alpha` from the two originals.
 ///
 /// Errors when the images differ in shape, or the maps in size from the images, or a map
 /// needed at this alpha (the left one below 1, the right one above 0) is missing.
 pub fn synthesize(left: &Image, right: &Image, maps: &BackwardMaps) -> Result<Synthesis> {
     synthesize_with(left, right, maps, maps.mode.enhancements())
+}
+
+/// [`synthesize`] into `synthesis`, reusing its planes when they have the frame's shape (a
+/// sequence allocates them once; see [`Plane::reshape`]). Every sample is written; on error
+/// `synthesis` is unchanged.
+pub fn synthesize_into(
+    synthesis: &mut Synthesis,
+    left: &Image,
+    right: &Image,
+    maps: &BackwardMaps,
+) -> Result<()> {
+    write_synthesis(synthesis, left, right, maps, maps.mode.enhancements())
 }
 
 /// [`synthesize`] with an explicit choice of improvements (to measure each one).
@@ -224,11 +243,23 @@ pub fn synthesize_with(
     maps: &BackwardMaps,
     enhancements: Enhancements,
 ) -> Result<Synthesis> {
+    written(|synthesis| write_synthesis(synthesis, left, right, maps, enhancements))
+}
+
+/// The one implementation of the functions above: synthesizes into `synthesis`.
+fn write_synthesis(
+    synthesis: &mut Synthesis,
+    left: &Image,
+    right: &Image,
+    maps: &BackwardMaps,
+    enhancements: Enhancements,
+) -> Result<()> {
     let views = Views::new(left, right, maps)?;
     let (width, height) = left.size();
-    let mut image = Image::zeros(width, height, left.channels());
-    let mut mask = Plane::zeros(width, height);
-    let bands = split_bands(&mut image, &mut mask);
+    let Synthesis { image, mask } = synthesis;
+    image.reshape(width, height, left.channels());
+    mask.reshape(width, height);
+    let bands = split_bands(image, mask);
     // With edge smoothing, each band lists its depth-edge pixels (found from the new view's
     // disparity while the band is in cache); their means are computed once all are written.
     let edges = if enhancements.cubic_sampling {
@@ -237,9 +268,9 @@ pub fn synthesize_with(
         synthesize_bands::<2>(&views, bands, enhancements)
     };
     if enhancements.edge_smoothing {
-        smooth_depth_edges(&mut image, &edges);
+        smooth_depth_edges(image, &edges);
     }
-    Ok(Synthesis { image, mask })
+    Ok(())
 }
 
 /// The two originals and the maps that see into them, checked against each other.

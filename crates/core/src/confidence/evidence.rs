@@ -116,11 +116,12 @@ impl Evidence {
     }
 }
 
-/// Runs one pass.
-pub(super) fn evidence(sources: &Sources, task: Task) -> Evidence {
+/// Runs one pass. `first` is a buffer for [`Evidence::first`], reused when the task needs
+/// full planes (its contents do not matter).
+pub(super) fn evidence(sources: &Sources, task: Task, first: Vec<f32>) -> Evidence {
     match sources.mode {
-        SynthesisMode::Paper => evidence_with::<2>(sources, task),
-        SynthesisMode::Enhanced => evidence_with::<4>(sources, task),
+        SynthesisMode::Paper => evidence_with::<2>(sources, task, first),
+        SynthesisMode::Enhanced => evidence_with::<4>(sources, task, first),
     }
 }
 
@@ -132,11 +133,11 @@ struct Band<'a> {
     second: &'a mut [f32],
 }
 
-fn evidence_with<const N: usize>(sources: &Sources, task: Task) -> Evidence {
+fn evidence_with<const N: usize>(sources: &Sources, task: Task, mut first: Vec<f32>) -> Evidence {
     let (width, height) = sources.left.size();
     let planes = matches!(task, Task::Terms(_) | Task::Paper);
     let plane_len = if planes { width * height } else { 0 };
-    let mut first = vec![0.0; plane_len];
+    first.resize(plane_len, 0.0);
     let mut second = vec![0.0; plane_len];
     let band_len = if planes { BAND_ROWS * width } else { 0 };
     let mut first_chunks = first.chunks_mut(band_len.max(1));

@@ -113,9 +113,10 @@ fn exact_noise_levels_give_the_same_consistent_map() {
         let params = ConfidenceParams { detection: Detection::Consistent, ..ConfidenceParams::DEFAULT };
         let slow =
             reference::confidence(&case.synthesized, &case.left, &case.right, &case.maps, &params).unwrap();
-        let exact = consistent_map(&sources, params.max_fraction, true);
-        let (width, height) = slow.size();
-        assert_same(&Plane::from_vec(width, height, exact).unwrap(), &slow, &case.name);
+        // A map full of another frame's values: every sample must be written.
+        let mut exact = Plane::filled(slow.width(), slow.height(), 0.75);
+        consistent_map(&sources, params.max_fraction, true, &mut exact);
+        assert_same(&exact, &slow, &case.name);
         marked += slow.data().iter().filter(|&&v| v != 0.0).count();
     }
     assert!(marked > 100, "{marked}");
