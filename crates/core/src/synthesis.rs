@@ -500,41 +500,98 @@ fn sample_rows<const N: usize, const C: usize>(rows: &[&[f32]; C], base: u32, we
     sums
 }
 
+/// Consecutive pixels whose taps [`sample_row_taps`] applies at once.
+const TAP_BLOCK: usize = 8;
+
+/// The samples of `R` rows (of one length, at least the taps' width) at every pixel's taps,
+/// into `outputs`: [`sample_rows`]' sums bit for bit. Where the taps of [`TAP_BLOCK`]
+/// consecutive pixels are consecutive and inside the row (along most of a smooth backward
+/// map), the block is sampled at once, which vectorises.
+pub(crate) fn sample_row_taps<const N: usize, const R: usize>(
+    taps: &RowTaps<N>,
+    rows: [&[f32]; R],
+    outputs: [&mut [f32]; R],
+) {
+    let width = outputs[0].len();
+    let rows = rows.map(|row| &row[..width]);
+    let mut outputs = outputs.map(|output| &mut output[..width]);
+    let base = &taps.base[..width];
+    let weights = taps.weights_of_row(width);
+    // The first tap of a pixel is at `base − lead`.
+    let lead = if N == 4 { 1 } else { 0 };
+    let sample_one = |outputs: &mut [&mut [f32]; R], x: usize| {
+        let weight: [f32; N] = std::array::from_fn(|k| weights[k][x]);
+        let values = sample_rows(&rows, base[x], &weight);
+        for (output, value) in outputs.iter_mut().zip(values) {
+            output[x] = value;
+        }
+    };
+    let blocks = width / TAP_BLOCK * TAP_BLOCK;
+    for x in (0..blocks).step_by(TAP_BLOCK) {
+        let block: &[u32; TAP_BLOCK] = base[x..x + TAP_BLOCK].try_into().expect("a block");
+        let start = block[0] as usize;
+        let consecutive = block.iter().enumerate().fold(true, |all, (i, &b)| all & (b as usize == start + i));
+        if !(consecutive && start >= lead && start - lead + TAP_BLOCK + N - 1 <= width) {
+            for x in x..x + TAP_BLOCK {
+                sample_one(&mut outputs, x);
+            }
+            continue;
+        }
+        let first = start - lead;
+        let block_weights: [&[f32; TAP_BLOCK]; N] =
+            std::array::from_fn(|k| weights[k][x..x + TAP_BLOCK].try_into().expect("a block"));
+        for (row, output) in rows.iter().zip(outputs.iter_mut()) {
+            let span = &row[first..first + TAP_BLOCK + N - 1];
+            // From −0.0 as `sample_rows` sums.
+            let mut sums = [-0.0f32; TAP_BLOCK];
+            for (k, weight) in block_weights.iter().enumerate() {
+                let taps = &span[k..k + TAP_BLOCK];
+                for i in 0..TAP_BLOCK {
+                    sums[i] += weight[i] * taps[i];
+                }
+            }
+            output[x..x + TAP_BLOCK].copy_from_slice(&sums);
+        }
+    }
+    for x in blocks..width {
+        sample_one(&mut outputs, x);
+    }
+}
+
 /// Samples and blends `C` channels (from `first_channel`) of row `y` into `outputs`, holes
-/// left at 0, each pixel's taps (planned in `taps`) read once for all its channels.
+/// left at 0: each view's channels are sampled at its taps (planned in `taps`) for the whole
+/// row, the right view's into `right_samples`, then blended by visibility in a loop without
+/// branches.
 fn sample_pixels<const N: usize, const C: usize>(
     views: &Views,
     y: usize,
     first_channel: usize,
     taps: &(RowTaps<N>, RowTaps<N>),
     visibility: &[Visibility],
+    right_samples: &mut [Vec<f32>; 4],
     outputs: &mut [&mut [f32]; C],
 ) {
-    // Rows of one length (the row width): one bounds test serves every channel.
     let width = visibility.len();
-    let lefts: [&[f32]; C] = std::array::from_fn(|c| &views.left.plane(first_channel + c).row(y)[..width]);
-    let rights: [&[f32]; C] = std::array::from_fn(|c| &views.right.plane(first_channel + c).row(y)[..width]);
-    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
+    let lefts: [&[f32]; C] = std::array::from_fn(|c| views.left.plane(first_channel + c).row(y));
+    let rights: [&[f32]; C] = std::array::from_fn(|c| views.right.plane(first_channel + c).row(y));
     let (left_taps, right_taps) = taps;
-    // Every per-pixel slice cut to the row width, so that indexing by `x < width` needs no
-    // bounds test.
-    let (left_weights, right_weights) = (left_taps.weights_of_row(width), right_taps.weights_of_row(width));
-    let (left_bases, right_bases) = (&left_taps.base[..width], &right_taps.base[..width]);
-    let mut outputs: [&mut [f32]; C] = outputs.each_mut().map(|output| &mut output[..width]);
-    for x in 0..width {
-        let weights = |view: &[&[f32]; N]| -> [f32; N] { std::array::from_fn(|k| view[k][x]) };
-        let values: [f32; C] = match visibility[x] {
-            Visibility::Both => {
-                let left = sample_rows(&lefts, left_bases[x], &weights(&left_weights));
-                let right = sample_rows(&rights, right_bases[x], &weights(&right_weights));
-                std::array::from_fn(|c| weight_left * left[c] + weight_right * right[c])
-            }
-            Visibility::LeftOnly => sample_rows(&lefts, left_bases[x], &weights(&left_weights)),
-            Visibility::RightOnly => sample_rows(&rights, right_bases[x], &weights(&right_weights)),
-            Visibility::Hole => [0.0; C],
-        };
-        for (output, value) in outputs.iter_mut().zip(values) {
-            output[x] = value;
+    sample_row_taps(left_taps, lefts, outputs.each_mut().map(|output| &mut output[..width]));
+    let [a, b, c, d] = right_samples;
+    let mut samples = [a, b, c, d].into_iter();
+    let mut right_rows: [&mut [f32]; C] =
+        std::array::from_fn(|_| &mut samples.next().expect("at most four channels")[..width]);
+    sample_row_taps(right_taps, rights, right_rows.each_mut().map(|row| &mut **row));
+    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
+    for (output, right) in outputs.iter_mut().zip(&right_rows) {
+        for ((value, &right), &visibility) in output[..width].iter_mut().zip(&right[..width]).zip(visibility)
+        {
+            let left = *value;
+            let both = weight_left * left + weight_right * right;
+            // Selects on the visibility code, not a `match` (which compiles to branches).
+            let code = visibility as u8;
+            let seen_left = if code == Visibility::Both as u8 { both } else { left };
+            let seen = if code & Visibility::LeftOnly as u8 != 0 { seen_left } else { right };
+            *value = if code == Visibility::Hole as u8 { 0.0 } else { seen };
         }
     }
 }
@@ -554,6 +611,8 @@ struct RowScratch<const N: usize> {
     edges: Vec<bool>,
     /// Sources of a view without a map (not needed at this alpha): unseen everywhere.
     unseen: Vec<f32>,
+    /// The right view's samples of up to four channels of a row.
+    samples: [Vec<f32>; 4],
 }
 
 impl<const N: usize> RowScratch<N> {
@@ -566,6 +625,7 @@ impl<const N: usize> RowScratch<N> {
             band_disparity: Vec::new(),
             edges: vec![false; width],
             unseen: vec![f32::NAN; width],
+            samples: std::array::from_fn(|_| vec![0.0; width]),
         }
     }
 }
@@ -712,13 +772,13 @@ fn synthesize_row<const N: usize>(
     }
     scratch.taps.0.plan(left_sources);
     scratch.taps.1.plan(right_sources);
-    let (taps, visibility) = (&scratch.taps, &scratch.visibility[..]);
+    let (taps, visibility, samples) = (&scratch.taps, &scratch.visibility[..], &mut scratch.samples);
     match channel_rows {
-        [r, g, b] => sample_pixels::<N, 3>(views, y, 0, taps, visibility, &mut [r, g, b]),
-        [r, g, b, a] => sample_pixels::<N, 4>(views, y, 0, taps, visibility, &mut [r, g, b, a]),
+        [r, g, b] => sample_pixels::<N, 3>(views, y, 0, taps, visibility, samples, &mut [r, g, b]),
+        [r, g, b, a] => sample_pixels::<N, 4>(views, y, 0, taps, visibility, samples, &mut [r, g, b, a]),
         _ => {
             for (c, out) in channel_rows.iter_mut().enumerate() {
-                sample_pixels::<N, 1>(views, y, c, taps, visibility, &mut [out]);
+                sample_pixels::<N, 1>(views, y, c, taps, visibility, samples, &mut [out]);
             }
         }
     }
@@ -1050,6 +1110,46 @@ mod tests {
             assert!((value - s).abs() < 1e-5, "{s}: {value}");
         }
         assert_eq!(cubic_weights(0.0), [0.0, 1.0, 0.0, 0.0]);
+    }
+
+    /// The block sampler equals [`Taps::apply`] pixel by pixel (bit for bit, `Taps::apply`
+    /// summing from +0.0 only turns a −0.0 into +0.0): blocks of consecutive taps, taps
+    /// reaching past either row end, scattered and unknown sources, rows not a whole number
+    /// of blocks.
+    fn assert_block_sampling_equals_taps<const N: usize>() {
+        for width in [1, 5, 8, 23, 64] {
+            let rows: [Vec<f32>; 2] = [
+                (0..width).map(|x| (x * x % 7) as f32 - 2.5).collect(),
+                (0..width).map(|x| x as f32).collect(),
+            ];
+            let sources: Vec<f32> = (0..width)
+                .map(|x| match x % 19 {
+                    0 if x > 0 => f32::NAN,
+                    11 => (x * 5 % width) as f32 + 0.3,
+                    _ => x as f32 + 0.375 - if x > width / 2 { 1.0 } else { 0.0 },
+                })
+                .collect();
+            let mut taps = RowTaps::<N>::new(width);
+            taps.plan(&sources);
+            let (mut first, mut second) = (vec![9.0; width], vec![9.0; width]);
+            sample_row_taps(&taps, [&rows[0], &rows[1]], [&mut first, &mut second]);
+            for (x, &source) in sources.iter().enumerate() {
+                let at = Taps::<N>::at(if source.is_finite() { source } else { 0.0 }, width);
+                for (row, got) in rows.iter().zip([first[x], second[x]]) {
+                    let want = at.apply(row);
+                    assert!(
+                        got.to_bits() == want.to_bits() || (got == 0.0 && want == 0.0),
+                        "N {N} width {width} x {x}: {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn block_sampling_equals_per_pixel_taps() {
+        assert_block_sampling_equals_taps::<2>();
+        assert_block_sampling_equals_taps::<4>();
     }
 
     #[test]

@@ -4,9 +4,9 @@
 //! per-pixel terms of three consecutive rows, so Laplacians and 3×3 maxima are computed on
 //! the fly. Both originals' measure pairs (the intensity and its 5-point Laplacian, or the
 //! two central-difference gradients) are sampled through the backward maps with each view's
-//! taps computed once per pixel and applied to both measures (in rows padded so that clamped
-//! taps need no test; where the taps of 8 consecutive pixels are consecutive, as along most
-//! of a smooth backward map, they are applied 8 pixels at once). A band recomputes the
+//! taps computed once per pixel and applied to both measures by synthesis' own sampler
+//! (where the taps of 8 consecutive pixels are consecutive, as along most of a smooth
+//! backward map, it applies them 8 pixels at once). A band recomputes the
 //! terms of the row above and below it, so no pass needs another band's results.
 //!
 //! What a pass keeps depends on its [`Task`]: full planes of the terms, the paper's two
@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use super::select::{Histogram, key};
 use super::{TEXTURE_RATIO, larger, sanitised};
 use crate::image::{Image, Plane};
-use crate::synthesis::{RowTaps, SynthesisMode};
+use crate::synthesis::{RowTaps, SynthesisMode, sample_row_taps};
 
 /// Rows per parallel task.
 const BAND_ROWS: usize = 96;
@@ -228,8 +228,8 @@ struct Worker<'a, const N: usize> {
     terms: [Terms; 3],
     /// The synthesized view's measures of the current row.
     synthesized: [Vec<f32>; 2],
-    /// The originals' two measures of the current row, padded (see [`sample_row`]).
-    padded: [[Vec<f32>; 2]; 2],
+    /// The originals' two measures of the current row.
+    measured: [[Vec<f32>; 2]; 2],
     left: Sampled<N>,
     right: Sampled<N>,
     dilated: Vec<f32>,
@@ -253,7 +253,7 @@ impl<'a, const N: usize> Worker<'a, N> {
             means: std::array::from_fn(|_| std::array::from_fn(|_| row())),
             terms: std::array::from_fn(|_| Terms::new(width, consistency)),
             synthesized: [row(), row()],
-            padded: std::array::from_fn(|_| std::array::from_fn(|_| vec![0.0; width + 3])),
+            measured: std::array::from_fn(|_| std::array::from_fn(|_| row())),
             left: Sampled::new(width),
             right: Sampled::new(width),
             dilated: row(),
@@ -300,13 +300,15 @@ impl<'a, const N: usize> Worker<'a, N> {
         let [synthesized, left, right] = &self.means;
         let [value, measure] = &mut self.synthesized;
         measure_row(self.measures, rows(synthesized, slots), value, measure);
-        for (means, padded) in [left, right].into_iter().zip(&mut self.padded) {
-            padded_measure_row(self.measures, rows(means, slots), padded);
+        for (means, [first, second]) in [left, right].into_iter().zip(&mut self.measured) {
+            measure_row(self.measures, rows(means, slots), first, second);
         }
         let maps = [self.sources.left_map, self.sources.right_map];
-        for ((map, padded), sampled) in maps.iter().zip(&self.padded).zip([&mut self.left, &mut self.right]) {
+        for ((map, measured), sampled) in
+            maps.iter().zip(&self.measured).zip([&mut self.left, &mut self.right])
+        {
             match map {
-                Some(map) => sample_row(map.row(y), padded, sampled),
+                Some(map) => sample_row(map.row(y), measured, sampled),
                 None => sampled.valid.fill(0),
             }
         }
@@ -452,72 +454,17 @@ fn measure_row(measures: Measures, rows: [&[f32]; 3], first: &mut [f32], second:
     }
 }
 
-/// Both measures of the middle row of `rows`, into rows padded for [`sample_row`].
-fn padded_measure_row(measures: Measures, rows: [&[f32]; 3], padded: &mut [Vec<f32>; 2]) {
-    let width = rows[1].len();
-    let [first, second] = padded;
-    measure_row(measures, rows, &mut first[1..=width], &mut second[1..=width]);
-    for row in [first, second] {
-        row[0] = row[1];
-        row[width + 1] = row[width];
-        row[width + 2] = row[width];
-    }
-}
-
 /// Samples a row's two measures at each pixel's backward-map coordinate: linear for
-/// `N = 2`, Keys cubic for `N = 4`, exactly as synthesis does. `padded` holds the rows with
-/// one pixel replicated on the left and two on the right, so the `N` taps at `base` are
-/// `padded[base + 2 − N/2..]`: the clamped indices without a test.
-fn sample_row<const N: usize>(map: &[f32], padded: &[Vec<f32>; 2], out: &mut Sampled<N>) {
+/// `N = 2`, Keys cubic for `N = 4`, with synthesis' taps and sums
+/// ([`sample_row_taps`]).
+fn sample_row<const N: usize>(map: &[f32], measures: &[Vec<f32>; 2], out: &mut Sampled<N>) {
     let width = map.len();
     out.taps.plan(map);
     for (valid, &s) in out.valid[..width].iter_mut().zip(map) {
         *valid = u32::from(s.is_finite());
     }
-    let base = &out.taps.base[..width];
-    let weights: [&[f32]; N] = std::array::from_fn(|k| &out.taps.weight[k][..width]);
-    let offset = 2 - N / 2;
-    let [values, measures] = padded;
-    let (first, second) = (&mut out.first[..width], &mut out.second[..width]);
-    let sample = |x: usize| {
-        let start = base[x] as usize + offset;
-        let (taps_a, taps_b) = (&values[start..start + N], &measures[start..start + N]);
-        let (mut a, mut b) = (0.0, 0.0);
-        for k in 0..N {
-            a += weights[k][x] * taps_a[k];
-            b += weights[k][x] * taps_b[k];
-        }
-        (a, b)
-    };
-    const BLOCK: usize = 8;
-    let blocks = width / BLOCK * BLOCK;
-    for x in (0..blocks).step_by(BLOCK) {
-        let block: &[u32; BLOCK] = base[x..x + BLOCK].try_into().expect("a block");
-        let start = block[0] as usize;
-        if block.iter().enumerate().all(|(i, &b)| b as usize == start + i) {
-            // Consecutive taps: the same arithmetic, 8 pixels at once.
-            let (mut a, mut b) = ([0.0f32; BLOCK], [0.0f32; BLOCK]);
-            for (k, weights) in weights.iter().enumerate() {
-                let from = start + offset + k;
-                let w: &[f32; BLOCK] = weights[x..x + BLOCK].try_into().expect("a block");
-                let taps_a: &[f32; BLOCK] = values[from..from + BLOCK].try_into().expect("a block");
-                let taps_b: &[f32; BLOCK] = measures[from..from + BLOCK].try_into().expect("a block");
-                for i in 0..BLOCK {
-                    a[i] += w[i] * taps_a[i];
-                    b[i] += w[i] * taps_b[i];
-                }
-            }
-            first[x..x + BLOCK].copy_from_slice(&a);
-            second[x..x + BLOCK].copy_from_slice(&b);
-        } else {
-            for x in x..x + BLOCK {
-                (first[x], second[x]) = sample(x);
-            }
-        }
-    }
-    for x in blocks..width {
-        (first[x], second[x]) = sample(x);
-    }
+    let [values, measures] = measures;
+    sample_row_taps(&out.taps, [values, measures], [&mut out.first[..width], &mut out.second[..width]]);
 }
 
 /// The terms of one row, from the synthesized view's two measures and both views' samples:
