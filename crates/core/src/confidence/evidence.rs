@@ -490,27 +490,28 @@ fn terms_of_row<const N: usize, const CONSISTENCY: bool>(
         &mut terms.lap_difference[..consistency_len],
         &mut terms.texture[..consistency_len],
     );
+    // Every case is computed and the result picked by selects (a `match` on the visibility
+    // compiles to branches and keeps the loop scalar).
+    let pick = |left_valid: bool, right_valid: bool, both: f32, l: f32, r: f32, none: f32| {
+        let one = if left_valid { l } else { r };
+        let seen = if left_valid & right_valid { both } else { one };
+        if left_valid | right_valid { seen } else { none }
+    };
+    let (left_weight, right_weight) = (1.0 - alpha, alpha);
     for x in 0..n {
         let (left_valid, right_valid) = (av[x] != 0, bv[x] != 0);
-        let blend = |l: f32, r: f32| match (left_valid, right_valid) {
-            (true, true) => (1.0 - alpha) * l + alpha * r,
-            (true, false) => l,
-            (false, true) => r,
-            (false, false) => 0.0,
-        };
+        let blend =
+            |l: f32, r: f32| pick(left_valid, right_valid, left_weight * l + right_weight * r, l, r, 0.0);
         let (l, r) = ((measure[x] - a1[x]).abs(), (measure[x] - b1[x]).abs());
         first[x] = blend((value[x] - a0[x]).abs(), (value[x] - b0[x]).abs());
         second[x] = blend(l, r);
         if CONSISTENCY {
-            let (d, difference, energy) = match (left_valid, right_valid) {
-                (true, true) => ((a0[x] - b0[x]).abs(), l.min(r), a1[x].abs().min(b1[x].abs())),
-                (true, false) => (f32::NAN, l, a1[x].abs()),
-                (false, true) => (f32::NAN, r, b1[x].abs()),
-                (false, false) => (f32::NAN, 0.0, 0.0),
-            };
-            disagreement[x] = d;
-            lap_difference[x] = difference;
-            texture[x] = energy;
+            let (left_energy, right_energy) = (a1[x].abs(), b1[x].abs());
+            let both = left_valid & right_valid;
+            disagreement[x] = if both { (a0[x] - b0[x]).abs() } else { f32::NAN };
+            lap_difference[x] = pick(left_valid, right_valid, l.min(r), l, r, 0.0);
+            texture[x] =
+                pick(left_valid, right_valid, left_energy.min(right_energy), left_energy, right_energy, 0.0);
         }
     }
 }
