@@ -176,11 +176,13 @@ pub enum Visibility {
 impl Visibility {
     /// The visibility of a pixel seen (or not) from each view.
     pub const fn from_flags(left: bool, right: bool) -> Self {
-        match (left, right) {
-            (false, false) => Self::Hole,
-            (true, false) => Self::LeftOnly,
-            (false, true) => Self::RightOnly,
-            (true, true) => Self::Both,
+        // The code is the discriminant, so this match compiles to nothing (a match on the
+        // pair of flags compiles to branches).
+        match left as u8 | (right as u8) << 1 {
+            0 => Self::Hole,
+            1 => Self::LeftOnly,
+            2 => Self::RightOnly,
+            _ => Self::Both,
         }
     }
 
