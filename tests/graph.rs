@@ -317,6 +317,30 @@ fn a_graph_run_equals_the_core_functions_bit_for_bit() {
     assert_ne!(expected, view.image, "the scene should have artifacts to remove");
 }
 
+/// The diffuse node works in place on the synthesized view only when nothing else reads it:
+/// with the raw view requested too, both outputs are the core's results.
+#[test]
+fn diffusion_in_place_leaves_a_shared_view_unchanged() {
+    let text = CHAIN.replace("type = \"confidence\"\n", "type = \"confidence\"\ndetection = \"paper\"\n");
+    let graph = parse(&text);
+    let requested = ["view.image".to_owned(), "clean.image".to_owned()];
+    let plan = plan::plan(&graph, &requested, false).unwrap();
+    let outcome = run::run(&graph, &plan, &RunOptions::default(), &Silent).unwrap();
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+
+    let scene = SyntheticScene::new(48, 32).unwrap();
+    let (left, right) = (scene.left(), scene.right());
+    let maps = backward_maps(&scene.disparity_left(), &scene.disparity_right(), &BackwardMapParams::DEFAULT)
+        .unwrap();
+    let view = synthesize(&left, &right, &maps).unwrap();
+    let paper = ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };
+    let map = confidence(&view.image, &left, &right, &maps, &paper).unwrap();
+    let clean = diffuse(&view.image, &map, &DiffusionParams::DEFAULT).unwrap().image;
+    assert_ne!(clean, view.image, "the diffusion changes the view");
+    assert_eq!(*image_output(&outcome.outputs, "view.image"), view.image);
+    assert_eq!(*image_output(&outcome.outputs, "clean.image"), clean);
+}
+
 #[test]
 fn nodes_run_once_per_frame_and_compare_reaches_the_report() {
     let graph = parse(CHAIN);

@@ -152,6 +152,12 @@ impl<'a> NodeContext<'a> {
         self.inputs.get(port)
     }
 
+    /// Takes the value on input `port` out of the context (a node that owns the only
+    /// reference to it may then change it in place).
+    pub fn take_input(&mut self, port: &str) -> Option<Value> {
+        self.inputs.remove(port)
+    }
+
     /// The value on required input `port`.
     pub fn required(&self, port: &str) -> Result<&Value, NodeError> {
         self.input(port).ok_or_else(|| NodeError::new(format!("input `{port}` is not connected")))

@@ -275,6 +275,16 @@ struct FrameValues {
 }
 
 impl FrameValues {
+    /// The value for one reader: moved out when this is its last read (so a node that owns
+    /// the only reference may reuse its buffers, e.g. diffusion in place), shared otherwise.
+    fn for_reader(&mut self, key: &(usize, String)) -> Option<Value> {
+        if self.readers.get(key) == Some(&1) {
+            self.values.remove(key)
+        } else {
+            self.values.get(key).cloned()
+        }
+    }
+
     /// A value was read once; drops it after its last read.
     fn read(&mut self, key: &(usize, String)) {
         if let Some(count) = self.readers.get_mut(key) {
@@ -319,8 +329,8 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
                     .iter()
                     .filter_map(|port| {
                         let source = plan.inputs[index].get(port)?;
-                        let value = values.values.get(&(source.node, source.port.clone()))?;
-                        Some((port.clone(), value.clone()))
+                        let value = values.for_reader(&(source.node, source.port.clone()))?;
+                        Some((port.clone(), value))
                     })
                     .collect();
                 (index, inputs)

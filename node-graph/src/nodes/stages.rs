@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
-use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
+use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse_in_place};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::{SynthesisMode, Visibility, synthesize};
@@ -268,15 +268,19 @@ impl NodeKind for Diffuse {
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
         let params = Self::core_params(context.params).map_err(|p| NodeError::new(p.message))?;
         let view = image(context, "image")?.clone();
+        // The runner hands over the view when this node is its last reader: drop the
+        // context's reference too, so that the diffusion runs in place without a copy.
+        context.take_input("image");
         let conductance = plane(context, "confidence")?;
         if conductance.data().iter().all(|&c| c == 0.0) {
             context.notes.push("skipped: the confidence map is all zero".into());
             context.set_output("image", Value::Image(view));
             return Ok(());
         }
-        let diffused = diffuse(&view, conductance, &params)?;
-        context.notes.extend(diffused.stats.warnings);
-        context.set_output("image", Value::Image(Arc::new(diffused.image)));
+        let mut image = Arc::try_unwrap(view).unwrap_or_else(|shared| (*shared).clone());
+        let stats = diffuse_in_place(&mut image, conductance, &params)?;
+        context.notes.extend(stats.warnings);
+        context.set_output("image", Value::Image(Arc::new(image)));
         Ok(())
     }
 }
