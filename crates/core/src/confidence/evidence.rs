@@ -20,8 +20,15 @@ use super::{TEXTURE_RATIO, larger, sanitised};
 use crate::image::{Image, Plane};
 use crate::synthesis::{RowTaps, SynthesisMode, sample_row_taps};
 
-/// Rows per parallel task.
-const BAND_ROWS: usize = 96;
+/// Bands per thread: bands of equal size (so no thread waits on a short last band), a few
+/// per thread for work stealing, each large enough that its recomputed halo rows stay few.
+const BANDS_PER_THREAD: usize = 6;
+
+/// Rows per parallel task for an image of `height` rows.
+fn band_rows(height: usize) -> usize {
+    let bands = rayon::current_num_threads().max(1) * BANDS_PER_THREAD;
+    height.div_ceil(bands).max(16)
+}
 
 /// The inputs of the stage, checked against each other.
 #[derive(Clone, Copy)]
@@ -139,14 +146,15 @@ fn evidence_with<const N: usize>(sources: &Sources, task: Task, mut first: Vec<f
     let plane_len = if planes { width * height } else { 0 };
     first.resize(plane_len, 0.0);
     let mut second = vec![0.0; plane_len];
-    let band_len = if planes { BAND_ROWS * width } else { 0 };
+    let band_rows = band_rows(height);
+    let band_len = if planes { band_rows * width } else { 0 };
     let mut first_chunks = first.chunks_mut(band_len.max(1));
     let mut second_chunks = second.chunks_mut(band_len.max(1));
     let bands: Vec<Band> = (0..height)
-        .step_by(BAND_ROWS)
+        .step_by(band_rows)
         .map(|first_row| Band {
             first_row,
-            rows: BAND_ROWS.min(height - first_row),
+            rows: band_rows.min(height - first_row),
             first: if planes { first_chunks.next().expect("one chunk per band") } else { &mut [] },
             second: if planes { second_chunks.next().expect("one chunk per band") } else { &mut [] },
         })
