@@ -19,6 +19,7 @@ struct Row {
     psnr_after: f64,
     ssim_before: f64,
     ssim_after: f64,
+    changed_fraction: f64,
 }
 
 fn eval(out: &Path, scenes: &str, extra: &[&str]) -> Vec<Row> {
@@ -54,6 +55,7 @@ fn eval_at(out: &Path, scenes: &str, alpha: &str, extra: &[&str]) -> Vec<Row> {
                 psnr_after: number("psnr_after"),
                 ssim_before: number("ssim_before"),
                 ssim_after: number("ssim_after"),
+                changed_fraction: number("changed_fraction"),
             }
         })
         .collect()
@@ -140,10 +142,34 @@ fn eval_errors_name_the_problem_and_write_nothing() {
     assert!(String::from_utf8_lossy(&output.stderr).contains("Atlantis"));
     let output = run(&["--data", data.to_str().unwrap(), "--mode", "fancy"]);
     assert_eq!(output.status.code(), Some(2));
+    let output = run(&["--data", data.to_str().unwrap(), "--oracle-mask=-1"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("oracle threshold"));
     let output = run(&["--data", data.to_str().unwrap(), "--alpha", "1.5"]);
     assert_eq!(output.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&output.stderr).contains("`alpha`"));
     assert!(!out.exists(), "no output on error");
+}
+
+/// `--oracle-mask`: above every error it marks nothing, so removal changes nothing; below,
+/// it marks the pixels with large errors, more than the consistent detection finds.
+#[test]
+fn the_oracle_mask_replaces_the_detection() {
+    let dir = tempfile::tempdir().unwrap();
+    let nothing = &eval(&dir.path().join("nothing"), "Teddy", &["--oracle-mask", "1"])[0];
+    assert_eq!(nothing.changed_fraction, 0.0);
+    assert_eq!(nothing.psnr_after, nothing.psnr_before);
+    let oracle = &eval(&dir.path().join("oracle"), "Teddy", &["--oracle-mask", "0.2"])[0];
+    let consistent = &eval(&dir.path().join("consistent"), "Teddy", &[])[0];
+    assert_eq!(oracle.psnr_before, consistent.psnr_before, "the same synthesis");
+    assert!(
+        oracle.changed_fraction > consistent.changed_fraction,
+        "oracle changes {} of the pixels, consistent detection {}",
+        oracle.changed_fraction,
+        consistent.changed_fraction
+    );
+    let markdown = std::fs::read_to_string(dir.path().join("oracle").join("eval.md")).unwrap();
+    assert!(markdown.contains("oracle mask (ground-truth error > 0.2)"), "{markdown}");
 }
 
 #[test]

@@ -55,6 +55,12 @@ pub struct EvalArgs {
     /// Artifact detection of the confidence stage.
     #[arg(long, default_value = Detection::DEFAULT.name(), value_parser = parse_detection)]
     detection: Detection,
+    /// Replace the detection's map by the pixels whose error against the ground truth (mean
+    /// absolute difference over the colour channels, on [0, 1] images) exceeds this value,
+    /// each with conductance 1: a detection that knows the answer, so its gain bounds what any
+    /// detection can gain with this artifact removal.
+    #[arg(long, value_parser = parse_oracle_threshold)]
+    oracle_mask: Option<f32>,
     /// The mode without these improvements (comma-separated: foreground_growth,
     /// keep_nearer, cubic_sampling, background_fill, edge_smoothing), to measure each one.
     #[arg(long, value_delimiter = ',')]
@@ -101,6 +107,34 @@ fn parse_refinement(text: &str) -> Result<Refinement, String> {
 
 fn parse_detection(text: &str) -> Result<Detection, String> {
     Detection::from_name(text).map_err(|err| err.to_string())
+}
+
+fn parse_oracle_threshold(text: &str) -> Result<f32, String> {
+    let value: f32 = text.parse().map_err(|_| format!("`{text}` is not a number"))?;
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(format!("the oracle threshold must be a finite number >= 0, not {text}"))
+    }
+}
+
+/// The conductance map of `--oracle-mask`: 1 where the mean absolute difference of `view`
+/// and `truth` over the channels exceeds `threshold`, else 0.
+fn oracle_mask(view: &Image, truth: &Image, threshold: f32) -> anyhow::Result<Plane> {
+    let (width, height) = view.size();
+    let channels = view.planes().len() as f32;
+    let marks = (0..width * height)
+        .map(|i| {
+            let error: f32 = view
+                .planes()
+                .iter()
+                .zip(truth.planes())
+                .map(|(v, t)| (v.data()[i] - t.data()[i]).abs())
+                .sum();
+            if error / channels > threshold { 1.0 } else { 0.0 }
+        })
+        .collect();
+    Ok(Plane::from_vec(width, height, marks)?)
 }
 
 /// One scene of the index.
@@ -255,15 +289,19 @@ fn evaluate(
     let start = Instant::now();
     let view = synthesize_with(&inputs.left, &inputs.right, &maps, enhancements).with_context(context)?;
     let synthesize_ms = ms(start);
+    truth.expect_same_shape(&format!("synthesized view of scene {}", scene.name), &view.image)?;
     let start = Instant::now();
     let confidence_params = ConfidenceParams { detection: args.detection, ..ConfidenceParams::DEFAULT };
     let map = confidence(&view.image, &inputs.left, &inputs.right, &maps, &confidence_params)
         .with_context(context)?;
+    let map = match args.oracle_mask {
+        Some(threshold) => oracle_mask(&view.image, truth, threshold)?,
+        None => map,
+    };
     let confidence_ms = ms(start);
     let start = Instant::now();
     let removed = diffuse(&view.image, &map, &DiffusionParams::DEFAULT).with_context(context)?.image;
     let diffuse_ms = ms(start);
-    truth.expect_same_shape(&format!("synthesized view of scene {}", scene.name), &view.image)?;
     let pixels = view.image.width() * view.image.height();
     let changed = (0..pixels)
         .filter(|&i| {
@@ -364,7 +402,7 @@ fn csv(rows: &[Row]) -> String {
 /// What was run: disparity source, mode (with its changes) and detection.
 fn settings(args: &EvalArgs) -> String {
     format!(
-        "Disparities: {:?}, mode: {}{}, detection: {}",
+        "Disparities: {:?}, mode: {}{}, detection: {}{}",
         args.disparity,
         args.mode.name(),
         [("with", &args.with), ("without", &args.without)]
@@ -372,7 +410,10 @@ fn settings(args: &EvalArgs) -> String {
             .filter(|(_, names)| !names.is_empty())
             .map(|(word, names)| format!(" {word} {}", names.join(", ")))
             .collect::<String>(),
-        args.detection.name()
+        args.detection.name(),
+        args.oracle_mask
+            .map(|threshold| format!(" replaced by the oracle mask (ground-truth error > {threshold})"))
+            .unwrap_or_default()
     )
 }
 
