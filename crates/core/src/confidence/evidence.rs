@@ -22,7 +22,7 @@ use crate::synthesis::{RowTaps, SynthesisMode, sample_row_taps};
 
 /// Bands per thread: bands of equal size (so no thread waits on a short last band), a few
 /// per thread for work stealing, each large enough that its recomputed halo rows stay few.
-const BANDS_PER_THREAD: usize = 6;
+const BANDS_PER_THREAD: usize = 3;
 
 /// Rows per parallel task for an image of `height` rows.
 fn band_rows(height: usize) -> usize {
