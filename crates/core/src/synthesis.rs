@@ -12,8 +12,9 @@
 //! from them) are non-finite too. Finite inputs always give finite outputs.
 //!
 //! **How it runs.** Bands of rows in parallel. Per row, each view's taps are planned for the
-//! whole row in a loop that vectorises, then every pixel samples all its channels (3 or 4 at
-//! once) from those taps; hole runs are found once per row. For edge smoothing each band
+//! whole row in a loop that vectorises, then each view's channels are sampled for the whole
+//! row (`sample_row_taps`: 8 pixels at once where their taps are consecutive) and blended
+//! by visibility with selects; hole runs are found once per row. For edge smoothing each band
 //! keeps the new view's disparity of its rows (plus one row above and below) and lists its
 //! edge pixels; only those are visited, their means computed from the unsmoothed image
 //! before any is written.
