@@ -178,7 +178,8 @@ pub fn novel_view(
     let synthesized = output(run_node("synthesize", inputs.clone(), settings, scale)?, "image")?;
     inputs.insert("image".to_owned(), synthesized.clone());
     let artifacts = output(run_node("confidence", inputs, settings, scale)?, "confidence")?;
-    let inputs = pair(("image", &synthesized), ("confidence", &artifacts));
+    // Moved, not cloned: with the only reference to the view, `diffuse` works in place.
+    let inputs = Inputs::from([("image".to_owned(), synthesized), ("confidence".to_owned(), artifacts)]);
     match output(run_node("diffuse", inputs, settings, scale)?, "image")? {
         Value::Image(image) => Ok(Arc::unwrap_or_clone(image)),
         other => Err(Failure::failed(format!("diffuse gave {}, not an image", other.port_type()))),
