@@ -10,7 +10,7 @@ use interaxial_graph::value::Value;
 use interaxial_ofx_abi::*;
 use std::sync::Arc;
 
-use crate::compute::{self, Inputs, Setting, Settings};
+use crate::compute::{self, FrameSlot, FrameStore, Inputs, Setting, Settings};
 use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
 use crate::error::{Failure, Result};
 use crate::host::{self, Clip, Effect, HostImage, ParamValue, Props, ValueKind};
@@ -23,6 +23,8 @@ static LOADED: AtomicUsize = AtomicUsize::new(0);
 #[derive(Debug)]
 struct Instance {
     context: Context,
+    /// The Novel View's planes, reused by the instance's next render.
+    frames: FrameStore,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -91,8 +93,8 @@ fn instance_action(
         return Ok(kOfxStatReplyDefault);
     }
     let effect = Effect::new(handle)?;
-    let context = instance(&effect)?.context;
-    let call = Call { spec, effect, context };
+    let instance = instance(&effect)?;
+    let call = Call { spec, effect, context: instance.context, frames: &instance.frames };
     if is(kOfxImageEffectActionRender) {
         call.render(Props::new(in_args, "inArgs")?)?;
     } else if is(kOfxImageEffectActionIsIdentity) {
@@ -274,7 +276,7 @@ fn create_instance(spec: &EffectSpec, effect: Effect) -> Result<()> {
     } else {
         return Err(Failure::new(kOfxStatErrUnsupported, format!("context {context} was not described")));
     };
-    let instance = Box::into_raw(Box::new(Instance { context }));
+    let instance = Box::into_raw(Box::new(Instance { context, frames: FrameStore::default() }));
     if let Err(failure) = props.set_pointer(kOfxPropInstanceData, instance.cast()) {
         // SAFETY-free path: the box was never handed out, take it back.
         drop(take_box(instance));
@@ -334,6 +336,7 @@ struct Call<'a> {
     spec: &'a EffectSpec,
     effect: Effect,
     context: Context,
+    frames: &'a FrameStore,
 }
 
 impl Call<'_> {
@@ -545,21 +548,35 @@ impl Call<'_> {
         let view = Self::view(&in_args);
         let settings = self.settings(time)?;
         let output_clip = self.effect.clip(kOfxImageEffectOutputClipName)?;
-        let (region, value) = match self.spec.kind {
-            Kind::NovelView => self.render_novel_view(time, view, scale[0], &settings)?,
-            Kind::PackedStereo => self.render_packed(time, scale[0], &settings)?,
-            Kind::Stage(node) => {
-                self.render_stage(&node.type_name, &node.outputs, time, window, scale[0], &settings)?
+        let write = |region, value: &Value| {
+            if self.effect.aborted() {
+                return Ok(());
             }
+            let mut output = output_clip
+                .image(time, None)?
+                .ok_or_else(|| Failure::failed(format!("the host gave no Output image at time {time}")))?;
+            pixels::write_output(&mut output, window, region, value);
+            Ok(())
         };
-        if self.effect.aborted() {
-            return Ok(());
+        match self.spec.kind {
+            Kind::NovelView => {
+                let mut frame = self.frames.take();
+                let (region, value) = self.render_novel_view(time, view, scale[0], &settings, &mut frame)?;
+                let written = write(region, &value);
+                compute::keep_view(&mut frame, value);
+                written
+            }
+            Kind::PackedStereo => {
+                let (region, value) =
+                    self.render_packed(time, scale[0], &settings, &mut self.frames.take())?;
+                write(region, &value)
+            }
+            Kind::Stage(node) => {
+                let (region, value) =
+                    self.render_stage(&node.type_name, &node.outputs, time, window, scale[0], &settings)?;
+                write(region, &value)
+            }
         }
-        let mut output = output_clip
-            .image(time, None)?
-            .ok_or_else(|| Failure::failed(format!("the host gave no Output image at time {time}")))?;
-        pixels::write_output(&mut output, window, region, &value);
-        Ok(())
     }
 
     fn render_novel_view(
@@ -568,6 +585,7 @@ impl Call<'_> {
         view: Option<i32>,
         scale: f64,
         settings: &Settings,
+        frame: &mut FrameSlot<'_>,
     ) -> Result<(OfxRectI, Value)> {
         let (left, right) = self.stereo_pair(time)?;
         let region = left.bounds;
@@ -580,7 +598,8 @@ impl Call<'_> {
             Context::General => self.disparities(time, region, scale as f32)?,
             Context::Filter => None,
         };
-        let image = compute::novel_view(left_image, right_image, disparities, settings, scale)?;
+        let (left_image, right_image) = (Arc::new(left_image), Arc::new(right_image));
+        let image = compute::novel_view(&left_image, &right_image, disparities, settings, scale, frame)?;
         Ok((region, Value::Image(Arc::new(image))))
     }
 
@@ -604,7 +623,13 @@ impl Call<'_> {
         Ok(Some((pixels::read_plane(&left, region, scale), pixels::read_plane(&right, region, scale))))
     }
 
-    fn render_packed(&self, time: f64, scale: f64, settings: &Settings) -> Result<(OfxRectI, Value)> {
+    fn render_packed(
+        &self,
+        time: f64,
+        scale: f64,
+        settings: &Settings,
+        planes: &mut FrameSlot<'_>,
+    ) -> Result<(OfxRectI, Value)> {
         let source = self.effect.clip(kOfxImageEffectSimpleSourceClipName)?;
         let source =
             source.image(time, None)?.ok_or_else(|| Failure::failed("the host gave no Source image"))?;
@@ -631,13 +656,14 @@ impl Call<'_> {
                 frame.plane(c).get(x + offset_x, y + offset_y)
             })
         };
-        let (left, right) = (view(0, 0), view(dx, dy));
-        let new_view = compute::novel_view(left.clone(), right, None, settings, scale)?;
+        let (left, right) = (Arc::new(view(0, 0)), Arc::new(view(dx, dy)));
+        let new_view = compute::novel_view(&left, &right, None, settings, scale, planes)?;
         // The same packing out: the original left view, then the new right view.
         let packed = Image::from_fn(width, height, channels, |c, x, y| {
             let in_first = if side_by_side { x < view_width } else { y < view_height };
             if in_first { left.plane(c).get(x, y) } else { new_view.plane(c).get(x - dx, y - dy) }
         });
+        compute::keep_view(planes, Value::Image(Arc::new(new_view)));
         Ok((region, Value::Image(Arc::new(packed))))
     }
 

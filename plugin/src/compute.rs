@@ -1,14 +1,20 @@
 //! What the effects compute: the graph's own node implementations (looked up in the built-in
 //! catalog and run on one frame), with parameter values read by the names the node
-//! declarations give them. A render therefore runs exactly the code the node graph runs.
+//! declarations give them. The Novel View runs its four stages (backward maps, synthesis,
+//! confidence, diffusion) through the core's [`Frame`], with core parameters built by the
+//! nodes' own `core_params`: the same core code the nodes call, on planes an effect instance
+//! keeps from render to render ([`FrameStore`]).
 
 use std::collections::BTreeMap;
+use std::ops::{Deref, DerefMut};
 use std::path::Path;
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock, TryLockError};
 
+use interaxial_core::frame::{Frame, FrameParams};
 use interaxial_core::{Image, Plane};
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType};
-use interaxial_graph::node::{Catalog, NodeContext};
+use interaxial_graph::node::{Catalog, NodeContext, ParamProblem};
+use interaxial_graph::nodes::stages::{BackwardMapsNode, Confidence, Diffuse};
 use interaxial_graph::value::{ParamValue, Params, Value};
 
 use crate::error::{Failure, Result};
@@ -132,12 +138,16 @@ pub fn run_node(
         .find(type_name)
         .ok_or_else(|| Failure::failed(format!("node type `{type_name}` is not built in")))?;
     let params = settings.graph_params(scale);
-    kind.check_params(&params)
-        .map_err(|problem| Failure::new(interaxial_ofx_abi::kOfxStatErrValue, problem.message))?;
+    kind.check_params(&params).map_err(bad_param)?;
     let demanded: Vec<String> = kind.declaration().outputs.iter().map(|port| port.name.to_string()).collect();
     let mut context = NodeContext::new(type_name, None, &params, Path::new("."), &demanded, inputs);
     kind.run(&mut context).map_err(|error| Failure::failed(format!("{type_name}: {error}")))?;
     Ok(context.take_outputs())
+}
+
+/// A parameter value a node refuses, as the OpenFX error for a bad value.
+fn bad_param(problem: ParamProblem) -> Failure {
+    Failure::new(interaxial_ofx_abi::kOfxStatErrValue, problem.message)
 }
 
 /// Output `port` of a node's outputs.
@@ -149,40 +159,117 @@ fn output(outputs: Vec<(String, Value)>, port: &str) -> Result<Value> {
         .ok_or_else(|| Failure::failed(format!("no output `{port}`")))
 }
 
-/// The Novel View chain, node by node as a pipeline file would wire it: disparities (given,
-/// or from `match`), `backward_maps`, `synthesize`, `confidence`, `diffuse`. Returns the new
-/// right view.
+/// The four stages' parameters, each built by its node from the settings (one declaration
+/// per node: names, defaults, ranges and checks are the nodes').
+fn frame_params(settings: &Settings, scale: f64) -> Result<FrameParams> {
+    let params = settings.graph_params(scale);
+    Ok(FrameParams {
+        maps: BackwardMapsNode::core_params(&params).map_err(bad_param)?,
+        confidence: Confidence::core_params(&params).map_err(bad_param)?,
+        diffusion: Diffuse::core_params(&params).map_err(bad_param)?,
+    })
+}
+
+/// A disparity map on a node output.
+fn disparity(outputs: Vec<(String, Value)>, port: &str) -> Result<Arc<Plane>> {
+    match output(outputs, port)? {
+        Value::Disparity(plane) => Ok(plane),
+        other => {
+            Err(Failure::failed(format!("match gave {} on `{port}`, not a disparity", other.port_type())))
+        }
+    }
+}
+
+/// The Novel View: disparities (given, or from the `match` node), then backward maps,
+/// synthesis, confidence and diffusion through `frame`. Equals the chain of the
+/// `backward_maps`, `synthesize`, `confidence` and `diffuse` nodes bit for bit. Returns the
+/// new right view, its planes taken from `frame`: hand them back with [`keep_view`].
 pub fn novel_view(
-    left: Image,
-    right: Image,
+    left: &Arc<Image>,
+    right: &Arc<Image>,
     disparities: Option<(Plane, Plane)>,
     settings: &Settings,
     scale: f64,
+    frame: &mut Frame,
 ) -> Result<Image> {
-    let (left, right) = (Value::Image(Arc::new(left)), Value::Image(Arc::new(right)));
-    let pair = |a: (&str, &Value), b: (&str, &Value)| {
-        Inputs::from([(a.0.to_owned(), a.1.clone()), (b.0.to_owned(), b.1.clone())])
-    };
+    let params = frame_params(settings, scale)?;
     let (disparity_left, disparity_right) = match disparities {
-        Some((dl, dr)) => (Value::Disparity(Arc::new(dl)), Value::Disparity(Arc::new(dr))),
+        Some((left, right)) => (Arc::new(left), Arc::new(right)),
         None => {
-            let outputs = run_node("match", pair(("left", &left), ("right", &right)), settings, scale)?;
-            let dl = output(outputs.clone(), "disparity_left")?;
-            (dl, output(outputs, "disparity_right")?)
+            let inputs = Inputs::from([
+                ("left".to_owned(), Value::Image(left.clone())),
+                ("right".to_owned(), Value::Image(right.clone())),
+            ]);
+            let outputs = run_node("match", inputs, settings, scale)?;
+            (disparity(outputs.clone(), "disparity_left")?, disparity(outputs, "disparity_right")?)
         }
     };
-    let inputs = pair(("disparity_left", &disparity_left), ("disparity_right", &disparity_right));
-    let maps = output(run_node("backward_maps", inputs, settings, scale)?, "maps")?;
-    let mut inputs = pair(("left", &left), ("right", &right));
-    inputs.insert("maps".to_owned(), maps.clone());
-    let synthesized = output(run_node("synthesize", inputs.clone(), settings, scale)?, "image")?;
-    inputs.insert("image".to_owned(), synthesized.clone());
-    let artifacts = output(run_node("confidence", inputs, settings, scale)?, "confidence")?;
-    // Moved, not cloned: with the only reference to the view, `diffuse` works in place.
-    let inputs = Inputs::from([("image".to_owned(), synthesized), ("confidence".to_owned(), artifacts)]);
-    match output(run_node("diffuse", inputs, settings, scale)?, "image")? {
-        Value::Image(image) => Ok(Arc::unwrap_or_clone(image)),
-        other => Err(Failure::failed(format!("diffuse gave {}, not an image", other.port_type()))),
+    frame
+        .run(left, right, &disparity_left, &disparity_right, &params)
+        .map_err(|error| Failure::failed(format!("novel view: {error}")))?;
+    Ok(std::mem::replace(&mut frame.synthesis.image, Image::zeros(0, 0, 0)))
+}
+
+/// Gives a view [`novel_view`] took from `frame` back to it: its planes are the next
+/// render's to fill (whatever they hold is overwritten). Does nothing when the frame still
+/// has a view or when the value is not an image only this render holds.
+pub fn keep_view(frame: &mut Frame, view: Value) {
+    let taken = frame.synthesis.image.channels() == 0;
+    if let (true, Value::Image(image)) = (taken, view)
+        && let Ok(image) = Arc::try_unwrap(image)
+    {
+        frame.synthesis.image = image;
+    }
+}
+
+/// The planes one effect instance reuses from render to render.
+#[derive(Debug, Default)]
+pub struct FrameStore(Mutex<Frame>);
+
+/// The [`Frame`] of one render: the instance's own, or a fresh one.
+#[derive(Debug)]
+pub enum FrameSlot<'a> {
+    /// The instance's frame, held for this render.
+    Kept(MutexGuard<'a, Frame>),
+    /// A frame of this render only (another render holds the instance's).
+    Fresh(Frame),
+}
+
+impl FrameStore {
+    /// The instance's frame, or a fresh one while another render (hosts may render frames
+    /// concurrently) holds it. A lock poisoned by a render that panicked (the panic was
+    /// caught at the FFI edge) is taken over with fresh planes: never a panic here.
+    pub fn take(&self) -> FrameSlot<'_> {
+        match self.0.try_lock() {
+            Ok(frame) => FrameSlot::Kept(frame),
+            Err(TryLockError::WouldBlock) => FrameSlot::Fresh(Frame::new()),
+            Err(TryLockError::Poisoned(poisoned)) => {
+                let mut frame = poisoned.into_inner();
+                *frame = Frame::new();
+                self.0.clear_poison();
+                FrameSlot::Kept(frame)
+            }
+        }
+    }
+}
+
+impl Deref for FrameSlot<'_> {
+    type Target = Frame;
+
+    fn deref(&self) -> &Frame {
+        match self {
+            Self::Kept(frame) => frame,
+            Self::Fresh(frame) => frame,
+        }
+    }
+}
+
+impl DerefMut for FrameSlot<'_> {
+    fn deref_mut(&mut self) -> &mut Frame {
+        match self {
+            Self::Kept(frame) => frame,
+            Self::Fresh(frame) => frame,
+        }
     }
 }
 
@@ -196,5 +283,160 @@ pub fn vertical_reach(type_name: &str) -> Option<usize> {
         // Per scanline too, after the enhanced mode's 3×3 foreground growth of the disparities.
         "backward_maps" => Some(1),
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use interaxial_core::scene::SyntheticScene;
+
+    /// The Novel View chain node by node, as a pipeline file wires it: what a render through
+    /// a [`Frame`] must equal. Also says whether the diffusion changed the synthesized view.
+    fn node_chain(
+        left: &Arc<Image>,
+        right: &Arc<Image>,
+        disparities: Option<(Plane, Plane)>,
+        settings: &Settings,
+    ) -> (Image, bool) {
+        let (left, right) = (Value::Image(left.clone()), Value::Image(right.clone()));
+        let port = |name: &str, value: &Value| (name.to_owned(), value.clone());
+        let run = |node: &str, inputs: Vec<(String, Value)>| {
+            run_node(node, inputs.into_iter().collect(), settings, 1.0).unwrap()
+        };
+        let (disparity_left, disparity_right) = match disparities {
+            Some((dl, dr)) => (Value::Disparity(Arc::new(dl)), Value::Disparity(Arc::new(dr))),
+            None => {
+                let outputs = run("match", vec![port("left", &left), port("right", &right)]);
+                (
+                    output(outputs.clone(), "disparity_left").unwrap(),
+                    output(outputs, "disparity_right").unwrap(),
+                )
+            }
+        };
+        let maps = run(
+            "backward_maps",
+            vec![port("disparity_left", &disparity_left), port("disparity_right", &disparity_right)],
+        );
+        let maps = output(maps, "maps").unwrap();
+        let pair_and_maps = vec![port("left", &left), port("right", &right), port("maps", &maps)];
+        let image = output(run("synthesize", pair_and_maps.clone()), "image").unwrap();
+        let mut inputs = pair_and_maps;
+        inputs.push(port("image", &image));
+        let artifacts = output(run("confidence", inputs), "confidence").unwrap();
+        let diffused = run("diffuse", vec![port("image", &image), port("confidence", &artifacts)]);
+        match (output(diffused, "image").unwrap(), image) {
+            (Value::Image(diffused), Value::Image(image)) => {
+                let changed = diffused != image;
+                (Arc::unwrap_or_clone(diffused), changed)
+            }
+            (other, _) => panic!("diffuse gave {}", other.port_type()),
+        }
+    }
+
+    fn settings(changes: &[(&str, Setting)]) -> Settings {
+        let params = &crate::effects::effects()[0].params;
+        let mut settings = Settings::defaults(params);
+        for (name, value) in changes {
+            let param = params.iter().find(|param| param.name == *name).unwrap();
+            settings.set(param, value.clone()).unwrap();
+        }
+        settings
+    }
+
+    fn bits(image: &Image) -> Vec<Vec<u32>> {
+        image.planes().iter().map(|plane| plane.data().iter().map(|v| v.to_bits()).collect()).collect()
+    }
+
+    /// Frames of other content, size and settings through one [`Frame`] (each finding the
+    /// last one's planes) equal the node chain bit for bit, with given and matched disparities.
+    #[test]
+    fn novel_view_through_one_frame_equals_the_node_chain() {
+        let word = |text: &str| Setting::Word(text.to_owned());
+        // Size, seed, setting changes, whether the diffusion changes the view (`None`: the
+        // consistent detection may or may not find artifacts).
+        let paper = ("detection", word("paper"));
+        let frames = [
+            (64, 48, 7, vec![], None),
+            (
+                64,
+                48,
+                11,
+                vec![("alpha", Setting::Number(0.3)), ("mode", word("paper")), paper.clone()],
+                Some(true),
+            ),
+            (40, 30, 3, vec![paper, ("iterations", Setting::Number(5.0))], Some(true)),
+            // An all-zero artifact map: the diffuse node skips, the frame diffuses nothing.
+            (40, 30, 5, vec![("max_fraction", Setting::Number(0.0))], Some(false)),
+            (40, 30, 9, vec![("alpha", Setting::Number(0.0))], Some(false)),
+        ];
+        let mut frame = Frame::new();
+        for (width, height, seed, mut changes, diffuses) in frames {
+            let scene = SyntheticScene::with_seed(width, height, seed).unwrap();
+            changes.push(("max_disparity", Setting::Number(f64::from(scene.disparity_max().ceil()) + 2.0)));
+            let settings = settings(&changes);
+            // A bright blotch in the right view only: the views disagree there (artifacts).
+            let mut right = scene.right();
+            for plane in right.planes_mut() {
+                for (x, y) in (20..27).flat_map(|x| (8..14).map(move |y| (x, y))) {
+                    plane.set(x, y, plane.get(x, y) + 0.8);
+                }
+            }
+            let (left, right) = (Arc::new(scene.left()), Arc::new(right));
+            for matched in [false, true] {
+                let what = format!("{width}x{height} seed {seed} {changes:?} matched {matched}");
+                // A patch of the left disparities off by 5 px: an artifact the detection finds.
+                let damaged = Plane::from_fn(width, height, |x, y| match (x * 7 + y * 3) % 29 {
+                    0 => f32::NAN,
+                    _ if (12..26).contains(&x) && (6..18).contains(&y) => {
+                        scene.disparity_left().get(x, y) + 5.0
+                    }
+                    _ => scene.disparity_left().get(x, y),
+                });
+                let disparities = (!matched).then(|| (damaged, scene.disparity_right()));
+                let (expected, diffused) = node_chain(&left, &right, disparities.clone(), &settings);
+                if let Some(diffuses) = diffuses {
+                    assert_eq!(diffused, diffuses, "{what}: the diffusion changed the view");
+                }
+                let view = novel_view(&left, &right, disparities, &settings, 1.0, &mut frame).unwrap();
+                assert_eq!(view.size(), (width, height), "{what}");
+                assert!(bits(&view) == bits(&expected), "{what}: differs from the node chain");
+                keep_view(&mut frame, Value::Image(Arc::new(view)));
+                assert_eq!(frame.view().size(), (width, height), "{what}: the view's planes are kept");
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_parameter_is_a_value_error_naming_it() {
+        let scene = SyntheticScene::with_seed(16, 8, 1).unwrap();
+        let (left, right) = (Arc::new(scene.left()), Arc::new(scene.right()));
+        let mut bad = settings(&[]);
+        bad.values.retain(|(name, _)| name != "iterations");
+        bad.values.push(("iterations".to_owned(), Setting::Number(2.5)));
+        let pair = Some((scene.disparity_left(), scene.disparity_right()));
+        let failure = novel_view(&left, &right, pair, &bad, 1.0, &mut Frame::new()).unwrap_err();
+        assert_eq!(failure.status, interaxial_ofx_abi::kOfxStatErrValue);
+        assert!(failure.message.contains("iterations"), "{}", failure.message);
+    }
+
+    #[test]
+    fn a_held_frame_gives_a_fresh_one_and_a_poisoned_one_is_taken_over() {
+        let store = FrameStore::default();
+        let mut held = store.take();
+        assert!(matches!(held, FrameSlot::Kept(_)));
+        held.confidence = Plane::filled(4, 2, 1.0);
+        assert!(matches!(store.take(), FrameSlot::Fresh(_)), "another render holds the frame");
+        drop(held);
+        assert_eq!(store.take().confidence.size(), (4, 2), "the planes stay for the next render");
+
+        let panicked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let _held = store.take();
+            panic!("a render panicked");
+        }));
+        assert!(panicked.is_err());
+        let frame = store.take();
+        assert!(matches!(frame, FrameSlot::Kept(_)), "the poisoned frame is taken over");
+        assert_eq!(frame.confidence.size(), (0, 0), "with fresh planes");
     }
 }

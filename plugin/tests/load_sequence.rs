@@ -334,6 +334,43 @@ fn parameter_values_set_in_the_host_reach_the_core() {
     session.finish();
 }
 
+/// Renders of one instance, frame after frame (each finding the planes the last one left):
+/// frames of other content and of another size equal the core's allocating stages exactly.
+#[test]
+fn successive_renders_of_one_instance_equal_the_core_pipeline_frame_by_frame() {
+    let _lock = host::lock();
+    let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
+    // The paper's detection: every frame has artifacts, so the diffusion changes the view.
+    let paper = interaxial_core::confidence::Detection::Paper;
+    let detection_index =
+        interaxial_core::confidence::Detection::ALL.iter().position(|d| *d == paper).unwrap();
+    session.instance.set_param("detection", detection_index as f64);
+    let confidence_params = ConfidenceParams { detection: paper, ..ConfidenceParams::DEFAULT };
+    let mut last = None;
+    for (width, height, seed) in
+        [(WIDTH, HEIGHT, 7), (WIDTH, HEIGHT, 11), (WIDTH + 8, HEIGHT - 6, 3), (WIDTH, HEIGHT, 7)]
+    {
+        let what = format!("{width}x{height}, seed {seed}");
+        let frame = SyntheticScene::with_seed(width, height, seed).unwrap();
+        let (left, right) = (rgba(frame.left()), rgba(frame.right()));
+        let (dl, dr) = (frame.disparity_left(), frame.disparity_right());
+        connect_pair(&session.instance, &left, &right, &dl, &dr, kOfxBitDepthFloat);
+        let (status, output) = session.render(rect((width, height)), 1.0, (width, height), None);
+        assert_eq!(status, kOfxStatOK, "{what}: {:?}", host::MESSAGES.lock().unwrap());
+
+        let maps = backward_maps(&dl, &dr, &BackwardMapParams::DEFAULT).unwrap();
+        let synthesis = synthesize(&left, &right, &maps).unwrap();
+        let artifacts = confidence(&synthesis.image, &left, &right, &maps, &confidence_params).unwrap();
+        let expected = diffuse(&synthesis.image, &artifacts, &DiffusionParams::DEFAULT).unwrap().image;
+        assert_ne!(expected, synthesis.image, "{what}: the comparison includes the diffusion");
+        let rendered = from_host(&output, width, height);
+        assert_eq!(rendered, expected, "{what}");
+        assert_ne!(last.as_ref(), Some(&rendered), "{what}: another frame than the last");
+        last = Some(rendered);
+    }
+    session.finish();
+}
+
 #[test]
 fn a_view_aware_host_with_separate_left_and_right_clips_gets_the_new_view_in_every_view() {
     // A view-aware host rendering mono clips asks for view 0: with explicit Left and Right
