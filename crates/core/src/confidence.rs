@@ -180,15 +180,33 @@ pub fn confidence_into(
     maps: &BackwardMaps,
     params: &ConfidenceParams,
 ) -> Result<()> {
+    confidence_listed_into(map, synthesized, left, right, maps, params, &mut Vec::new()).map(|_| ())
+}
+
+/// [`confidence_into`], also listing the map's non-zero samples when the detection knows
+/// them without a scan: returns `true` when `nonzero` then holds the row-major indices of
+/// every non-zero sample, increasing (consistent detection), `false` when it is left empty.
+pub(crate) fn confidence_listed_into(
+    map: &mut Plane,
+    synthesized: &Image,
+    left: &Image,
+    right: &Image,
+    maps: &BackwardMaps,
+    params: &ConfidenceParams,
+    nonzero: &mut Vec<u32>,
+) -> Result<bool> {
     params.validate()?;
     let sources = sources(synthesized, left, right, maps)?;
     let (width, height) = left.size();
     map.reshape(width, height);
-    match params.detection {
-        Detection::Paper => paper_map(&sources, params.max_fraction, map),
-        Detection::Consistent => consistent_map(&sources, params.max_fraction, false, map),
-    }
-    Ok(())
+    nonzero.clear();
+    Ok(match params.detection {
+        Detection::Paper => {
+            paper_map(&sources, params.max_fraction, map);
+            false
+        }
+        Detection::Consistent => consistent_map(&sources, params.max_fraction, false, map, nonzero),
+    })
 }
 
 /// The intensity, gradient and Laplacian differences, for inspection.
@@ -299,8 +317,16 @@ impl ScoreSummary {
 /// Consistent detection: the paper's map only at the pixels with real evidence (see the
 /// module docs), then the same cap and normalisation. `exact_levels` looks the exact noise
 /// levels up even when their ranges decide every pixel (the tests compare both ways). The
-/// map is written into `map` (of the views' size).
-fn consistent_map(sources: &Sources, fraction: f32, exact_levels: bool, map: &mut Plane) {
+/// map is written into `map` (of the views' size). Returns whether its background (the
+/// samples not kept) is zero: the indices of its non-zero samples, increasing, are then
+/// appended to `nonzero` (left unchanged otherwise).
+fn consistent_map(
+    sources: &Sources,
+    fraction: f32,
+    exact_levels: bool,
+    map: &mut Plane,
+    nonzero: &mut Vec<u32>,
+) -> bool {
     let (width, height) = sources.left.size();
     let evidence = evidence(sources, Task::Consistent, Vec::new());
     let (disagreement_histogram, lap_histogram) = evidence.histograms.as_ref().expect("consistent task");
@@ -342,11 +368,18 @@ fn consistent_map(sources: &Sources, fraction: f32, exact_levels: bool, map: &mu
     let background = normalised(0.0, scale);
     map.data_mut().par_chunks_mut(1 << 16).for_each(|chunk| chunk.fill(background));
     let map = map.data_mut();
+    // The scores are in increasing index order (that of the candidates).
+    let listed = background == 0.0;
     for (index, score) in scores {
         if survives(score) {
-            map[index] = normalised(score, scale);
+            let value = normalised(score, scale);
+            map[index] = value;
+            if listed && value != 0.0 {
+                nonzero.push(index as u32);
+            }
         }
     }
+    listed
 }
 
 /// The candidates consistent detection marks: the disagreement exceeds

@@ -223,9 +223,23 @@ pub fn diffuse_in_place(
     conductance: &Plane,
     params: &DiffusionParams,
 ) -> Result<DiffusionStats> {
+    diffuse_listed_in_place(image, conductance, None, params)
+}
+
+/// [`diffuse_in_place`]; when `nonzero` is given it lists the non-zero samples of
+/// `conductance` (see [`ActiveSet::from_nonzero`]), which is then not scanned.
+pub(crate) fn diffuse_listed_in_place(
+    image: &mut Image,
+    conductance: &Plane,
+    nonzero: Option<&[u32]>,
+    params: &DiffusionParams,
+) -> Result<DiffusionStats> {
     params.validate()?;
     conductance.expect_size("conductance", image.width(), image.height())?;
-    let set = ActiveSet::new(conductance)?;
+    let set = match nonzero {
+        Some(nonzero) => ActiveSet::from_nonzero(conductance, nonzero)?,
+        None => ActiveSet::new(conductance)?,
+    };
     let plan = params.plan(&set);
     let mut warnings = Vec::new();
     if params.scheme == Scheme::Paper

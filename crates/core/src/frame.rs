@@ -4,12 +4,17 @@
 //! map. [`Frame::run`] computes them with the stages' `_into` functions
 //! ([`backward_maps_into`], [`synthesize_into`], [`confidence_into`]) and then diffuses the
 //! synthesized view in place ([`diffuse_in_place`]): from the second frame of one size on,
-//! no plane is allocated and no fresh memory page is touched. The results are those of the
+//! no plane is allocated and no fresh memory page is touched. Consistent detection lists the
+//! few non-zero samples of the artifact map it writes, so the diffusion finds its active
+//! pixels from that list instead of scanning the whole map. The results are those of the
 //! allocating functions, bit for bit.
+//!
+//! [`confidence_into`]: crate::confidence::confidence_into
+//! [`diffuse_in_place`]: crate::diffusion::diffuse_in_place
 
 use crate::backward_map::{BackwardMapParams, BackwardMaps, backward_maps_into};
-use crate::confidence::{ConfidenceParams, confidence_into};
-use crate::diffusion::{DiffusionParams, DiffusionStats, diffuse_in_place};
+use crate::confidence::{ConfidenceParams, confidence_listed_into};
+use crate::diffusion::{DiffusionParams, DiffusionStats, diffuse_listed_in_place};
 use crate::error::Result;
 use crate::image::{Image, Plane};
 use crate::synthesis::{Synthesis, synthesize_into};
@@ -57,8 +62,12 @@ impl Frame {
         backward_maps_into(&mut self.maps, disparity_left, disparity_right, &params.maps)?;
         synthesize_into(&mut self.synthesis, left, right, &self.maps)?;
         let Synthesis { image, .. } = &mut self.synthesis;
-        confidence_into(&mut self.confidence, image, left, right, &self.maps, &params.confidence)?;
-        diffuse_in_place(image, &self.confidence, &params.diffusion)
+        // The artifact map's few non-zero samples, when the detection lists them.
+        let mut nonzero = Vec::new();
+        let map = &mut self.confidence;
+        let listed =
+            confidence_listed_into(map, image, left, right, &self.maps, &params.confidence, &mut nonzero)?;
+        diffuse_listed_in_place(image, map, listed.then_some(nonzero.as_slice()), &params.diffusion)
     }
 
     /// The last frame's new view, its artifacts removed.

@@ -115,8 +115,16 @@ fn exact_noise_levels_give_the_same_consistent_map() {
             reference::confidence(&case.synthesized, &case.left, &case.right, &case.maps, &params).unwrap();
         // A map full of another frame's values: every sample must be written.
         let mut exact = Plane::filled(slow.width(), slow.height(), 0.75);
-        consistent_map(&sources, params.max_fraction, true, &mut exact);
+        let mut nonzero = vec![7];
+        assert!(
+            consistent_map(&sources, params.max_fraction, true, &mut exact, &mut nonzero),
+            "{}",
+            case.name
+        );
         assert_same(&exact, &slow, &case.name);
+        // The listed non-zero samples are those a scan of the map finds.
+        let scanned = slow.data().iter().enumerate().filter(|&(_, &v)| v != 0.0).map(|(i, _)| i as u32);
+        assert_eq!(nonzero, [7].into_iter().chain(scanned).collect::<Vec<_>>(), "{}", case.name);
         marked += slow.data().iter().filter(|&&v| v != 0.0).count();
     }
     assert!(marked > 100, "{marked}");

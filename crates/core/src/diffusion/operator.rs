@@ -68,15 +68,39 @@ pub struct ActiveSet {
 impl ActiveSet {
     /// Finds the active pixels of `conductance`, which must be finite and in [0, 1].
     pub fn new(conductance: &Plane) -> Result<Self> {
-        let (width, height) = conductance.size();
-        if u32::try_from(width.saturating_mul(height)).is_err() {
-            return Err(CoreError::InvalidImage(format!(
-                "{width}x{height} conductance map: too many pixels for diffusion"
-            )));
-        }
+        check_size(conductance)?;
         let nonzero = nonzero_in_rows(conductance)?;
+        Ok(Self::from_nonzero_rows(conductance, &nonzero))
+    }
+
+    /// [`new`](Self::new) when the non-zero samples of `conductance` are known: `nonzero`
+    /// lists their row-major indices, increasing, and every listed value is in (0, 1], every
+    /// other one is 0 (as [`confidence`](crate::confidence) writes its map). Skips the scan
+    /// of the whole map; the set is the one `new` finds.
+    pub(crate) fn from_nonzero(conductance: &Plane, nonzero: &[u32]) -> Result<Self> {
+        check_size(conductance)?;
+        let (width, height) = conductance.size();
+        debug_assert!(nonzero.windows(2).all(|pair| pair[0] < pair[1]), "increasing indices");
+        let mut rows = vec![Vec::new(); height];
+        for &index in nonzero {
+            let index = index as usize;
+            let (x, y) = (index % width, index / width);
+            let value = conductance.data()[index];
+            if !(0.0..=1.0).contains(&value) {
+                return Err(out_of_range(conductance, x, y, value));
+            }
+            if value > 0.0 {
+                rows[y].push(x as u32);
+            }
+        }
+        Ok(Self::from_nonzero_rows(conductance, &rows))
+    }
+
+    /// The set given, per row, the x of the non-zero conductances.
+    fn from_nonzero_rows(conductance: &Plane, nonzero: &[Vec<u32>]) -> Self {
+        let (width, height) = conductance.size();
         let row_lists: Vec<Vec<u32>> =
-            (0..height).into_par_iter().map(|y| active_in_row(&nonzero, width, y)).collect();
+            (0..height).into_par_iter().map(|y| active_in_row(nonzero, width, y)).collect();
         let mut row_starts = Vec::with_capacity(height + 1);
         let mut total = 0;
         row_starts.push(0);
@@ -97,7 +121,7 @@ impl ActiveSet {
             .with_min_len(CHUNK)
             .map(|node| node.weights.iter().sum::<f32>())
             .reduce(|| 0.0, f32::max);
-        Ok(Self { width, height, pixels, row_starts, nodes, max_degree })
+        Self { width, height, pixels, row_starts, nodes, max_degree }
     }
 
     /// Number of active pixels.
@@ -293,9 +317,29 @@ impl ActiveSet {
     }
 }
 
+/// Errors when `conductance` has more pixels than the compact indices can number.
+fn check_size(conductance: &Plane) -> Result<()> {
+    let (width, height) = conductance.size();
+    if u32::try_from(width.saturating_mul(height)).is_err() {
+        return Err(CoreError::InvalidImage(format!(
+            "{width}x{height} conductance map: too many pixels for diffusion"
+        )));
+    }
+    Ok(())
+}
+
+/// The error for a conductance `value` at `(x, y)` outside [0, 1] or NaN.
+fn out_of_range(conductance: &Plane, x: usize, y: usize, value: f32) -> CoreError {
+    let (width, height) = conductance.size();
+    CoreError::InvalidImage(format!(
+        "conductance at ({x}, {y}) of the {width}x{height} map is {value}: \
+         it must be a finite number in [0, 1]"
+    ))
+}
+
 /// Per row, the x of the non-zero conductances; errors on a value outside [0, 1] or NaN.
 fn nonzero_in_rows(conductance: &Plane) -> Result<Vec<Vec<u32>>> {
-    let (width, height) = conductance.size();
+    let height = conductance.height();
     (0..height)
         .into_par_iter()
         .map(|y| {
@@ -309,10 +353,7 @@ fn nonzero_in_rows(conductance: &Plane) -> Result<Vec<Vec<u32>>> {
                 for (offset, &value) in chunk.iter().enumerate() {
                     let x = chunk_index * 16 + offset;
                     if !(0.0..=1.0).contains(&value) {
-                        return Err(CoreError::InvalidImage(format!(
-                            "conductance at ({x}, {y}) of the {width}x{height} map is {value}: \
-                             it must be a finite number in [0, 1]"
-                        )));
+                        return Err(out_of_range(conductance, x, y, value));
                     }
                     if value > 0.0 {
                         nonzero.push(x as u32);
