@@ -366,7 +366,14 @@ fn consistent_map(
         .fold(0.0, f32::max);
     let scale = reciprocal(finite_max);
     let background = normalised(0.0, scale);
-    map.data_mut().par_chunks_mut(1 << 16).for_each(|chunk| chunk.fill(background));
+    // A reused map holds the last frame's background almost everywhere: reading a chunk is
+    // cheaper than writing it, so only chunks holding another value are written.
+    let background_bits = background.to_bits();
+    map.data_mut().par_chunks_mut(1 << 14).for_each(|chunk| {
+        if chunk.iter().fold(0, |differs, value| differs | (value.to_bits() ^ background_bits)) != 0 {
+            chunk.fill(background);
+        }
+    });
     let map = map.data_mut();
     // The scores are in increasing index order (that of the candidates).
     let listed = background == 0.0;
