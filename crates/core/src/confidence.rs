@@ -411,7 +411,9 @@ fn marked(candidates: &[Candidate], levels: &[NoiseLevel; 2]) -> Option<Vec<Cand
     Some(marked)
 }
 
-/// `marked` (row-major) without the 8-connected groups smaller than `min_size`.
+/// `marked` (row-major, increasing indices) without the 8-connected groups smaller than
+/// `min_size`. The marks are few: neighbours are looked up in the sorted list, so no plane of
+/// the image's size is allocated.
 fn without_small_components(
     marked: Vec<Candidate>,
     width: usize,
@@ -421,29 +423,27 @@ fn without_small_components(
     const MARKED: u8 = 1;
     const SEEN: u8 = 2;
     const REMOVED: u8 = 3;
-    if marked.is_empty() {
-        return marked;
-    }
-    let mut state = vec![0u8; width * height];
-    for candidate in &marked {
-        state[candidate.index] = MARKED;
-    }
+    debug_assert!(marked.windows(2).all(|pair| pair[0].index < pair[1].index), "increasing indices");
+    let position = |index: usize| marked.binary_search_by_key(&index, |candidate| candidate.index).ok();
+    let mut state = vec![MARKED; marked.len()];
     let mut stack = Vec::new();
     let mut component = Vec::new();
-    for start in marked.iter().map(|candidate| candidate.index) {
+    for start in 0..marked.len() {
         if state[start] != MARKED {
             continue;
         }
         state[start] = SEEN;
         stack.push(start);
         component.clear();
-        while let Some(index) = stack.pop() {
-            component.push(index);
+        while let Some(k) = stack.pop() {
+            component.push(k);
+            let index = marked[k].index;
             let (x, y) = (index % width, index / width);
             for ny in y.saturating_sub(1)..=(y + 1).min(height - 1) {
                 for nx in x.saturating_sub(1)..=(x + 1).min(width - 1) {
-                    let neighbour = ny * width + nx;
-                    if state[neighbour] == MARKED {
+                    if let Some(neighbour) = position(ny * width + nx)
+                        && state[neighbour] == MARKED
+                    {
                         state[neighbour] = SEEN;
                         stack.push(neighbour);
                     }
@@ -451,12 +451,17 @@ fn without_small_components(
             }
         }
         if component.len() < min_size {
-            for &index in &component {
-                state[index] = REMOVED;
+            for &k in &component {
+                state[k] = REMOVED;
             }
         }
     }
-    marked.into_iter().filter(|candidate| state[candidate.index] != REMOVED).collect()
+    marked
+        .into_iter()
+        .zip(state)
+        .filter(|&(_, state)| state != REMOVED)
+        .map(|(candidate, _)| candidate)
+        .collect()
 }
 
 /// `1 / max`, or 0 when `max` is not positive.
