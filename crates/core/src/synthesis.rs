@@ -862,15 +862,20 @@ fn fill_hole_background(row: &mut [f32], start: usize, end: usize, disparity: &[
 /// disocclusion uncovers), the nearest side at the row ends.
 fn fill_disparity_holes(disparity: &mut [f32], holes: &[(usize, usize)]) {
     for &(start, end) in holes {
-        let before = start.checked_sub(1).map(|b| disparity[b]);
-        let after = disparity.get(end).copied();
-        let value = match (before, after) {
-            (Some(a), Some(b)) => a.min(b),
-            (Some(a), None) | (None, Some(a)) => a,
-            (None, None) => f32::NAN,
-        };
-        disparity[start..end].fill(value);
+        fill_disparity_hole(disparity, start, end);
     }
+}
+
+/// [`fill_disparity_holes`] for the one hole `start..end`.
+pub(crate) fn fill_disparity_hole(disparity: &mut [f32], start: usize, end: usize) {
+    let before = start.checked_sub(1).map(|b| disparity[b]);
+    let after = disparity.get(end).copied();
+    let value = match (before, after) {
+        (Some(a), Some(b)) => a.min(b),
+        (Some(a), None) | (None, Some(a)) => a,
+        (None, None) => f32::NAN,
+    };
+    disparity[start..end].fill(value);
 }
 
 /// Linear interpolation across the hole `start..end` between its valid neighbours (the

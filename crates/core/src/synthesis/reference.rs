@@ -167,16 +167,7 @@ fn fill_holes_background(row: &mut [f32], visibility: &[Visibility], disparity: 
 /// The new view's disparity in holes: the farther of the two sides (the surface a
 /// disocclusion uncovers), the nearest side at the row ends.
 fn fill_disparity_holes(disparity: &mut [f32], visibility: &[Visibility]) {
-    for_each_hole(visibility, |start, end| {
-        let before = start.checked_sub(1).map(|b| disparity[b]);
-        let after = disparity.get(end).copied();
-        let value = match (before, after) {
-            (Some(a), Some(b)) => a.min(b),
-            (Some(a), None) | (None, Some(a)) => a,
-            (None, None) => f32::NAN,
-        };
-        disparity[start..end].fill(value);
-    });
+    for_each_hole(visibility, |start, end| super::fill_disparity_hole(disparity, start, end));
 }
 
 /// Calls `f(start, end)` for every maximal run of holes `start..end`.
