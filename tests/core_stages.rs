@@ -1,10 +1,12 @@
 //! The paper's stages 1–3 on real data: Middlebury scenes with ground-truth disparities and a
 //! captured middle view.
 
-use interaxial_core::backward_map::{BackwardMapParams, backward_maps, fill_unknown_disparity};
+use interaxial_core::backward_map::{
+    BackwardMapParams, SynthesisMode, backward_maps, fill_unknown_disparity,
+};
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::metrics::psnr;
-use interaxial_core::synthesis::{SynthesisMode, Visibility, synthesize};
+use interaxial_core::synthesis::{Visibility, synthesize};
 use interaxial_core::{Image, Plane};
 use interaxial_io::{read_image, read_middlebury_disparity};
 

@@ -6,13 +6,12 @@
 
 use std::borrow::Cow;
 
-use interaxial_core::backward_map::BackwardMapParams;
+use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode};
 use interaxial_core::confidence::{ConfidenceParams, Detection};
 use interaxial_core::diffusion::{DiffusionParams, Scheme};
 use interaxial_core::matcher::MatchParams;
 use interaxial_core::refine::Refinement;
 use interaxial_core::scene::{self, SyntheticScene};
-use interaxial_core::synthesis::SynthesisMode;
 
 use crate::declaration::{Channels, NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 

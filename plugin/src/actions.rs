@@ -751,7 +751,7 @@ fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -
                 |channel: usize| planes.planes().get(channel).and_then(|plane| plane.data().first().copied());
             let alpha = first(2).unwrap_or(0.5);
             let mode =
-                first(3).map_or(interaxial_core::synthesis::SynthesisMode::DEFAULT, pixels::mode_of_code);
+                first(3).map_or(interaxial_core::backward_map::SynthesisMode::DEFAULT, pixels::mode_of_code);
             Value::BackwardMaps(Arc::new(pixels::read_maps(image, region, alpha, mode)))
         }
         PortType::Scalar => Value::Scalar(f64::from(

@@ -4,8 +4,7 @@
 //! A *region* is the rectangle of absolute pixel coordinates a core image covers: core pixel
 //! `(x, y)` is host pixel `(region.x1 + x, region.y2 − 1 − y)`.
 
-use interaxial_core::backward_map::BackwardMaps;
-use interaxial_core::synthesis::SynthesisMode;
+use interaxial_core::backward_map::{BackwardMaps, SynthesisMode};
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::OfxRectI;
 

@@ -4,7 +4,7 @@
 use std::ffi::CStr;
 use std::sync::Arc;
 
-use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
+use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::scene::SyntheticScene;
@@ -312,8 +312,8 @@ fn parameter_values_set_in_the_host_reach_the_core() {
     let _lock = host::lock();
     let session = Session::start(kOfxImageEffectContextGeneral, ViewSuite::None);
     let (left, right, dl, dr) = connect_float_scene(&session.instance);
-    let paper = interaxial_core::synthesis::SynthesisMode::Paper;
-    let mode_index = interaxial_core::synthesis::SynthesisMode::ALL.iter().position(|m| *m == paper).unwrap();
+    let paper = SynthesisMode::Paper;
+    let mode_index = SynthesisMode::ALL.iter().position(|m| *m == paper).unwrap();
     session.instance.set_param("alpha", 0.25);
     session.instance.set_param("mode", mode_index as f64);
     session.instance.set_param("iterations", 5.0);

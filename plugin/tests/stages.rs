@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
+use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::synthesize;
@@ -83,8 +83,7 @@ fn synthesize_effect_reads_maps_from_a_clip_and_offers_both_outputs() {
     // The maps as a backward_maps effect would write them: R left, G right, B alpha, A mode.
     let nan_free =
         |map: &Option<Plane>| map.clone().unwrap_or_else(|| Plane::filled(WIDTH, HEIGHT, f32::NAN));
-    let mode =
-        interaxial_core::synthesis::SynthesisMode::ALL.iter().position(|m| *m == maps.mode).unwrap() as f32;
+    let mode = SynthesisMode::ALL.iter().position(|m| *m == maps.mode).unwrap() as f32;
     let maps_image = Image::from_planes(vec![
         nan_free(&maps.left),
         nan_free(&maps.right),

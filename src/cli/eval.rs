@@ -15,13 +15,15 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
-use interaxial_core::backward_map::{BackwardMapParams, backward_maps_with, fill_unknown_disparity};
+use interaxial_core::backward_map::{
+    BackwardMapParams, Enhancements, SynthesisMode, backward_maps_with, fill_unknown_disparity,
+};
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::metrics::{psnr, ssim};
 use interaxial_core::refine::{Refinement, refine_pair};
-use interaxial_core::synthesis::{Enhancements, SynthesisMode, synthesize_with};
+use interaxial_core::synthesis::synthesize_with;
 use interaxial_core::{Image, Plane};
 use interaxial_io::{PngDepth, read_image, read_middlebury_disparity, write_png};
 

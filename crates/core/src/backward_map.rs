@@ -18,6 +18,11 @@
 //! [`fill_unknown_disparity`] is the hole-filling rule the pipeline applies to unknown
 //! disparities before building maps (the block matcher uses the same rule).
 //!
+//! This module also holds stage 1's configuration, which the maps carry on to synthesis and
+//! confidence ([`SynthesisMode`], [`Enhancements`], [`DISAGREEMENT_PX`]; `mode.rs`), and
+//! enhanced mode's foreground growth ([`enhance_disparities`], [`max_filter_3x3`];
+//! `growth.rs`).
+//!
 //! **How it runs.** Bands of rows in parallel; each band inverts both forward maps (growing
 //! the band's disparities first in enhanced mode, with one halo row on each side, so no
 //! intermediate plane is written) and applies `keep_nearer` while the band is in cache. With
@@ -32,10 +37,15 @@ use crate::error::{CoreError, Result};
 use crate::image::{Plane, rows_per_band, written};
 use crate::param::ParamRange;
 use crate::small_float::{SMALL_LIMIT, round_small, small_index};
-use crate::synthesis::{DISAGREEMENT_PX, Enhancements, GrowScratch, SynthesisMode, grow_band};
 
+mod growth;
+mod mode;
 #[cfg(test)]
 pub(crate) mod reference;
+
+use self::growth::{GrowScratch, grow_band};
+pub use self::growth::{enhance_disparities, max_filter_3x3};
+pub use self::mode::{DISAGREEMENT_PX, Enhancements, SynthesisMode};
 
 /// Parameters of [`backward_maps`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -230,7 +240,7 @@ fn write_identity_map(map: &mut Plane) {
 #[derive(Clone, Copy)]
 struct Sweep<'a> {
     disparity: &'a Plane,
-    /// Invert [`enhance_disparities`](crate::synthesis::enhance_disparities) of `disparity`.
+    /// Invert [`enhance_disparities`] of `disparity`.
     grow: bool,
     sign: f32,
     threshold: f32,

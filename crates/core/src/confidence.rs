@@ -62,7 +62,7 @@ use crate::backward_map::BackwardMaps;
 use crate::error::Result;
 use crate::image::{Image, Plane, written};
 use crate::param::ParamRange;
-use crate::synthesis::Views;
+use crate::sampling::Views;
 
 /// How artifacts are detected from the evidence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -79,11 +79,11 @@ impl Frame {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::backward_map::backward_maps;
+    use crate::backward_map::{SynthesisMode, backward_maps};
     use crate::confidence::{Detection, confidence};
     use crate::diffusion::diffuse;
     use crate::scene::SyntheticScene;
-    use crate::synthesis::{SynthesisMode, synthesize};
+    use crate::synthesis::synthesize;
 
     fn bits(plane: &Plane) -> Vec<u32> {
         plane.data().iter().map(|value| value.to_bits()).collect()

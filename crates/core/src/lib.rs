@@ -31,6 +31,7 @@ pub mod matcher;
 pub mod metrics;
 pub mod param;
 pub mod refine;
+pub mod sampling;
 pub mod scene;
 mod small_float;
 pub mod synthesis;

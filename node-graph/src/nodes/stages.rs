@@ -3,12 +3,12 @@
 
 use std::sync::Arc;
 
-use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
+use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, SynthesisMode, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse_in_place};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::refine::{Refinement, refine_pair};
-use interaxial_core::synthesis::{SynthesisMode, Visibility, synthesize};
+use interaxial_core::synthesis::{Visibility, synthesize};
 use interaxial_core::{Image, Plane};
 
 use crate::declaration::NodeDeclaration;

@@ -3,10 +3,11 @@
 
 use rayon::prelude::*;
 
-use super::{BackwardMapParams, BackwardMaps, Side, check_inputs, fill_row_farther};
+use super::{
+    BackwardMapParams, BackwardMaps, DISAGREEMENT_PX, Enhancements, Side, check_inputs, fill_row_farther,
+};
 use crate::error::Result;
 use crate::image::Plane;
-use crate::synthesis::{DISAGREEMENT_PX, Enhancements};
 
 /// [`backward_maps`] with an explicit choice of improvements (to measure each one); only
 /// `foreground_growth` and `keep_nearer` act here.
@@ -178,10 +179,9 @@ pub fn max_filter_3x3(plane: &Plane) -> Plane {
 /// The fast implementation against this reference.
 #[cfg(test)]
 pub(crate) mod tests {
-    use super::super::{self as fast, BackwardMapParams, SynthesisMode};
+    use super::super::{self as fast, BackwardMapParams, Enhancements, SynthesisMode};
     use crate::image::Plane;
     use crate::scene::SyntheticScene;
-    use crate::synthesis::{self, Enhancements};
 
     /// Equal bit for bit, NaN (unseen) included; 0 and −0 count as equal (sums starting at
     /// −0 instead of 0 differ only there).
@@ -287,7 +287,7 @@ pub(crate) mod tests {
     #[test]
     fn band_growth_equals_enhance_disparities_then_inversion() {
         let (left, right) = scene_disparities(131, 47);
-        let (grown_left, grown_right) = synthesis::enhance_disparities(&left, &right);
+        let (grown_left, grown_right) = fast::enhance_disparities(&left, &right);
         for alpha in [0.0, 0.3, 0.5, 1.0] {
             for keep_nearer in [false, true] {
                 let params =
@@ -317,8 +317,8 @@ pub(crate) mod tests {
                 &fast::fill_unknown_disparity(&plane),
                 &super::fill_unknown_disparity(&plane),
             );
-            assert_identical(&what, &synthesis::max_filter_3x3(&plane), &super::max_filter_3x3(&plane));
-            let (a, b) = synthesis::enhance_disparities(&plane, &plane);
+            assert_identical(&what, &fast::max_filter_3x3(&plane), &super::max_filter_3x3(&plane));
+            let (a, b) = fast::enhance_disparities(&plane, &plane);
             let (c, d) = super::enhance_disparities(&plane, &plane);
             assert_identical(&what, &a, &c);
             assert_identical(&what, &b, &d);

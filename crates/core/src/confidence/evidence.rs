@@ -17,8 +17,9 @@ use rayon::prelude::*;
 
 use super::select::{Histogram, key};
 use super::{TEXTURE_RATIO, larger, sanitised};
+use crate::backward_map::SynthesisMode;
 use crate::image::{Image, Plane};
-use crate::synthesis::{RowTaps, SynthesisMode, sample_row_taps};
+use crate::sampling::{RowTaps, sample_row_taps};
 
 /// Bands per thread: bands of equal size (so no thread waits on a short last band), a few
 /// per thread for work stealing, each large enough that its recomputed halo rows stay few.

@@ -6,10 +6,10 @@ use rayon::prelude::*;
 use super::{
     ConfidenceParams, ConfidenceTerms, DISAGREEMENT_SIGMAS, Detection, MIN_COMPONENT, TEXTURE_RATIO,
 };
-use crate::backward_map::BackwardMaps;
+use crate::backward_map::{BackwardMaps, SynthesisMode};
 use crate::error::Result;
 use crate::image::{Image, Plane};
-use crate::synthesis::{SynthesisMode, Taps, Views};
+use crate::sampling::{Taps, Views};
 
 /// The artifact map in [0, 1]: 0 = trusted, 1 = the worst artifact.
 ///
@@ -321,7 +321,7 @@ fn dilate_3x3(plane: &Plane) -> Plane {
         plane.data().iter().map(|&v| if v.is_finite() { v } else { f32::INFINITY }).collect(),
     )
     .expect("same size");
-    crate::synthesis::max_filter_3x3(&sanitised)
+    crate::backward_map::max_filter_3x3(&sanitised)
 }
 
 /// `a / max(a) × b / max(b)` per pixel (maxima over finite values; a non-finite product

@@ -2,9 +2,9 @@
 //! details of its selection and normalisation.
 
 use super::*;
-use crate::backward_map::{BackwardMapParams, backward_maps};
+use crate::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
 use crate::scene::SyntheticScene;
-use crate::synthesis::{SynthesisMode, synthesize};
+use crate::synthesis::synthesize;
 
 /// Asserts two maps equal up to float rounding (1e-5 relative) with the same non-zero set.
 fn assert_same(fast: &Plane, reference: &Plane, what: &str) {

@@ -5,12 +5,12 @@
 use rayon::prelude::*;
 
 use super::{
-    EDGE_CENTRE_WEIGHT, EDGE_JUMP_PX, Enhancements, Synthesis, Taps, Views, Visibility, fill_hole_background,
-    interpolate_hole,
+    EDGE_CENTRE_WEIGHT, EDGE_JUMP_PX, Synthesis, Visibility, fill_hole_background, interpolate_hole,
 };
-use crate::backward_map::BackwardMaps;
+use crate::backward_map::{BackwardMaps, Enhancements};
 use crate::error::Result;
 use crate::image::{Image, Plane};
+use crate::sampling::{Taps, Views};
 
 /// [`synthesize`] with an explicit choice of improvements (to measure each one).
 pub fn synthesize_with(
@@ -228,9 +228,9 @@ fn fill_holes_linear(row: &mut [f32], visibility: &[Visibility]) {
 /// The fast implementation against this reference.
 #[cfg(test)]
 mod tests {
-    use super::super::{self as fast, EDGE_JUMP_PX, Enhancements, Synthesis};
+    use super::super::{self as fast, EDGE_JUMP_PX, Synthesis};
     use crate::backward_map::reference::tests::{assert_identical, enhancement_sets, scene_disparities};
-    use crate::backward_map::{BackwardMapParams, BackwardMaps, backward_maps_with};
+    use crate::backward_map::{BackwardMapParams, BackwardMaps, Enhancements, backward_maps_with};
     use crate::image::Image;
     use crate::scene::SyntheticScene;
 
