@@ -27,6 +27,8 @@ pub mod diffusion;
 pub mod error;
 pub mod frame;
 pub mod image;
+#[cfg(test)]
+mod layout;
 pub mod matcher;
 pub mod metrics;
 pub mod param;
