@@ -3,8 +3,10 @@
 //!
 //! For each measure, the synthesized view's value at a pixel is compared with the left and
 //! right originals' values sampled along x at the pixel's backward-map coordinates, as
-//! synthesis samples them (linear, or Keys cubic for maps built in enhanced mode): absolute difference, blended by `1 − α` and `α` where both views see the
-//! pixel, the one valid term where one does, 0 in holes. Gradients are central differences
+//! synthesis samples them, with the row sampler the two share ([`sampling`](crate::sampling):
+//! linear, or Keys cubic for maps built in enhanced mode): absolute difference, blended by
+//! `1 − α` and `α` where both views see the pixel, the one valid term where one does, 0 in
+//! holes. Gradients are central differences
 //! (their difference is the L1 norm of the vector difference), Laplacians the 5-point
 //! stencil, both with replicated borders.
 //!
