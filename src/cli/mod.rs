@@ -8,7 +8,6 @@ use clap::{Parser, Subcommand};
 
 mod demo;
 mod eval;
-mod eval_figures;
 mod nodes;
 mod ofx;
 mod ofx_list;

@@ -4,13 +4,17 @@
 use std::path::PathBuf;
 
 use interaxial_core::CoreError;
+use interaxial_io::IoError;
 
-/// Why a report could not be made or written.
+/// Why an evaluation, a figure or a report could not be made or written.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A core computation refused its input.
     #[error(transparent)]
     Core(#[from] CoreError),
+    /// An image or map could not be read or written.
+    #[error(transparent)]
+    Io(#[from] IoError),
     /// A file or folder could not be read, created or written (the path is the message).
     #[error("{}", path.display())]
     File {
@@ -19,6 +23,44 @@ pub enum Error {
         /// What the system said.
         #[source]
         source: std::io::Error,
+    },
+    /// The scene index `scenes.tsv` could not be read.
+    #[error("cannot read the scene index {}", path.display())]
+    ReadIndex {
+        /// The index file.
+        path: PathBuf,
+        /// What the system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A line of the scene index is malformed.
+    #[error("{}:{line}: {problem}", path.display())]
+    Index {
+        /// The index file.
+        path: PathBuf,
+        /// Line number, from 1.
+        line: usize,
+        /// What is wrong with it.
+        problem: String,
+        /// The parse failure, if any.
+        #[source]
+        source: Option<std::num::ParseFloatError>,
+    },
+    /// A scene asked for is not in the index.
+    #[error("scene {name:?} is not in {} (or has no ground-truth view)", index.display())]
+    UnknownScene {
+        /// The scene asked for.
+        name: String,
+        /// The index file.
+        index: PathBuf,
+    },
+    /// No scene has a ground-truth view at the alphas asked for.
+    #[error("no scene in {} has a ground-truth view at alpha {alphas:?}", data.display())]
+    NothingToEvaluate {
+        /// The data folder.
+        data: PathBuf,
+        /// The alphas asked for.
+        alphas: Vec<f32>,
     },
     /// A folder could not be created.
     #[error("cannot create {role}{}", path.display())]
@@ -31,6 +73,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A sidecar could not be serialised.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
     /// The plot could not be drawn.
     #[error("drawing the plot failed: {0}")]
     Plot(String),

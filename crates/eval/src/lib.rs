@@ -1,8 +1,15 @@
 //! Interaxial evaluation: how well the pipeline does, as a library.
 //!
-//! [`numerics`]: the diffusion schemes' error against run time, the whole pipeline at a few
-//! diffusion settings, and the stiff checkerboard, as a [`Report`] that renders as CSV,
-//! terminal tables and an SVG plot.
+//! - [`scores`]: [`evaluate`] scores the pipeline on a folder in the [`middlebury`] layout
+//!   (`scenes.tsv` and one folder per scene) against the captured views: PSNR and SSIM
+//!   before and after artifact removal, per scene and alpha, as an [`Evaluation`] that
+//!   renders as CSV and Markdown.
+//! - [`figures`]: one picture per scene and alpha (the views, their errors, the confidence
+//!   map and magnified crops of the worst windows) and a JSON sidecar saying where
+//!   everything in it is.
+//! - [`numerics`]: the diffusion schemes' error against run time, the whole pipeline at a
+//!   few diffusion settings, and the stiff checkerboard, as a [`Report`] that renders as CSV,
+//!   terminal tables and an SVG plot.
 //!
 //! Options are plain structs, the measuring functions return values, and separate functions
 //! render or write them (every file atomically). Failures are an [`Error`] that keeps the
@@ -19,13 +26,37 @@
 //! assert!(rows.iter().all(|row| row.psnr.is_some_and(|db| db > 20.0)));
 //! # Ok::<(), interaxial_eval::Error>(())
 //! ```
+//!
+//! An evaluation of a Middlebury folder at alpha 0.5, written as `eval.csv` and `eval.md`
+//! with one figure per scene:
+//!
+//! ```no_run
+//! use std::path::Path;
+//! use interaxial_eval::{EvalOptions, evaluate, figures};
+//!
+//! let options = EvalOptions { alphas: vec![0.5], ..EvalOptions::default() };
+//! let out = Path::new("eval-out");
+//! let mut sidecars = Vec::new();
+//! let evaluation = evaluate(Path::new("data/middlebury"), &options, |scored| {
+//!     let figure = scored.figure(&options.settings());
+//!     figures::write(&out.join("figures"), &figure)?;
+//!     sidecars.push(figure.sidecar);
+//!     Ok(())
+//! })?;
+//! evaluation.write(out, &sidecars)?;
+//! # Ok::<(), interaxial_eval::Error>(())
+//! ```
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 mod error;
+pub mod figures;
+pub mod middlebury;
 pub mod numerics;
 mod output;
+pub mod scores;
 
 pub use error::{Error, Result};
 pub use numerics::Report;
 pub use output::write_atomically;
+pub use scores::{DisparitySource, EvalOptions, Evaluation, Row, Scored, evaluate};

@@ -1,5 +1,6 @@
-//! The figures of `interaxial eval --figures`: one PNG per scene and alpha in the manner of
-//! the paper's Figure 1, and a JSON sidecar that says where everything in it is.
+//! The figures of an evaluation: one picture per scene and alpha in the manner of the paper's
+//! Figure 1 ([`compose`]), and a JSON sidecar that says where everything in it is; [`write`]
+//! saves both (`<scene>_a<alpha>.png` and `.json`, see [`file_stem`]).
 //!
 //! Layout (every panel at full image size, gaps of [`GAP`] px on a dark grey ground):
 //!
@@ -28,8 +29,14 @@
 //! sidecar gives the windows, their summed squared error and PSNR before and after removal,
 //! and every panel's and tile's rectangle in the PNG.
 
+use std::path::Path;
+
 use interaxial_core::{Image, Plane};
+use interaxial_io::{PngDepth, write_png};
 use serde::Serialize;
+
+use crate::error::Result;
+use crate::output::{create_folder, write_atomically};
 
 /// Side of a crop window in image pixels (smaller images get windows as large as they are).
 pub const CROP_SIDE: usize = 64;
@@ -51,7 +58,7 @@ const GROUND: f32 = 0.15;
 pub const CROP_COLOURS: [(&str, [u8; 3]); CROP_COUNT] =
     [("red", [235, 30, 30]), ("green", [30, 215, 40]), ("blue", [40, 110, 255])];
 
-/// What a figure shows where, in words: for `eval --help`, `eval.md` and the sidecar.
+/// What a figure shows where, in words: for help texts, `eval.md` and the sidecar.
 pub fn description() -> String {
     let colours: Vec<&str> = CROP_COLOURS.iter().map(|(name, _)| *name).collect();
     format!(
@@ -507,6 +514,16 @@ pub fn file_stem(scene: &str, alpha: f32) -> String {
     } else {
         format!("{scene}_a{alpha}")
     }
+}
+
+/// Writes `figure` into `folder` (created if needed) as `<stem>.png` (8-bit) and the sidecar
+/// beside it as `<stem>.json` (pretty-printed), the stem from [`file_stem`].
+pub fn write(folder: &Path, figure: &Figure) -> Result<()> {
+    create_folder(folder, "")?;
+    let stem = file_stem(&figure.sidecar.scene, figure.sidecar.alpha);
+    write_png(&folder.join(format!("{stem}.png")), &figure.image, PngDepth::Eight)?;
+    let json = serde_json::to_string_pretty(&figure.sidecar)? + "\n";
+    write_atomically(&folder.join(format!("{stem}.json")), json.as_bytes())
 }
 
 #[cfg(test)]

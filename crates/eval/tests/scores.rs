@@ -1,0 +1,227 @@
+//! The evaluation as a library: on a small Middlebury-layout folder written from the
+//! synthetic scene, and on the shared Middlebury set.
+
+use std::path::{Path, PathBuf};
+
+use interaxial_core::confidence::Detection;
+use interaxial_core::metrics::psnr;
+use interaxial_core::scene::SyntheticScene;
+use interaxial_core::{CoreError, Image, Plane};
+use interaxial_eval::scores::{COLUMNS, with_means};
+use interaxial_eval::{DisparitySource, Error, EvalOptions, Row, Scored, evaluate, figures};
+use interaxial_io::{PngDepth, write_png};
+
+/// What the disparity files of the written scene are divided by.
+const DIVISOR: f32 = 64.0;
+
+/// The synthetic scene at `width × height` as scene `Synthetic` of a Middlebury folder in
+/// `data`: 8-bit views, 16-bit disparities (× [`DIVISOR`]), ground-truth views at 0.25 and 0.5.
+fn write_synthetic_scene(data: &Path, width: usize, height: usize) {
+    let scene = SyntheticScene::new(width, height).unwrap();
+    let folder = data.join("Synthetic");
+    std::fs::create_dir_all(&folder).unwrap();
+    let disparity = |plane: Plane| {
+        let scaled = Plane::from_fn(width, height, |x, y| plane.get(x, y) * DIVISOR / 65535.0);
+        Image::from_planes(vec![scaled]).unwrap()
+    };
+    write_png(&folder.join("left.png"), &scene.left(), PngDepth::Eight).unwrap();
+    write_png(&folder.join("right.png"), &scene.right(), PngDepth::Eight).unwrap();
+    write_png(&folder.join("dl.png"), &disparity(scene.disparity_left()), PngDepth::Sixteen).unwrap();
+    write_png(&folder.join("dr.png"), &disparity(scene.disparity_right()), PngDepth::Sixteen).unwrap();
+    for (alpha, name) in [(0.25, "quarter.png"), (0.5, "middle.png")] {
+        write_png(&folder.join(name), &scene.view(alpha).unwrap(), PngDepth::Eight).unwrap();
+    }
+    let index = format!(
+        "scene\tset\tsize\tWxH\tleft\tright\tdisp_left\tdisp_right\tdivisor\tviews\n\
+         Synthetic\t-\t-\t{width}x{height}\tleft.png\tright.png\tdl.png\tdr.png\t{DIVISOR}\t\
+         quarter.png@0.25,middle.png@0.5\n\
+         NoTruth\t-\t-\t{width}x{height}\tleft.png\tright.png\tdl.png\t-\t{DIVISOR}\tmiddle.png@0.5\n"
+    );
+    std::fs::write(data.join("scenes.tsv"), index).unwrap();
+}
+
+fn synthetic_data() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    write_synthetic_scene(&data, 96, 64);
+    (dir, data)
+}
+
+#[test]
+fn every_alpha_with_a_ground_truth_view_is_scored_and_the_callback_sees_its_images() {
+    let (_dir, data) = synthetic_data();
+    let options = EvalOptions { alphas: vec![0.5, 0.25, 0.75], ..EvalOptions::default() };
+    let mut seen = Vec::new();
+    let evaluation = evaluate(&data, &options, |scored| {
+        // The row's figures are those of the images handed over (up to the last bits of a
+        // parallel sum).
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(scored.row.psnr_before, psnr(scored.truth, scored.view, 1.0).unwrap()));
+        assert!(close(scored.row.psnr_after, psnr(scored.truth, scored.removed, 1.0).unwrap()));
+        assert_eq!(scored.confidence.size(), scored.view.size());
+        seen.push(scored.row.clone());
+        Ok(())
+    })
+    .unwrap();
+    // The scene's own order of views (0.25, then 0.5); 0.75 has no view; one mean per alpha
+    // in the options' order, none for 0.75.
+    let scenes: Vec<(&str, f32)> =
+        evaluation.rows.iter().map(|row| (row.scene.as_str(), row.alpha)).collect();
+    assert_eq!(scenes, [("Synthetic", 0.25), ("Synthetic", 0.5), ("mean (1)", 0.5), ("mean (1)", 0.25)]);
+    assert_eq!(seen, evaluation.rows[..2]);
+    for row in &evaluation.rows[..2] {
+        assert!(row.psnr_before > 25.0, "{row:?}");
+        assert!((0.0..=1.0).contains(&row.changed_fraction) && row.match_ms == 0.0, "{row:?}");
+    }
+    assert_eq!(evaluation.rows[2].psnr_after, evaluation.rows[1].psnr_after);
+    assert_eq!(evaluation.settings, options.settings());
+}
+
+#[test]
+fn the_block_matcher_and_the_paper_mode_give_their_own_scores() {
+    let (_dir, data) = synthetic_data();
+    let score = |options: EvalOptions| evaluate(&data, &options, |_| Ok(())).unwrap().rows[0].clone();
+    let truth = score(EvalOptions { alphas: vec![0.5], ..EvalOptions::default() });
+    let matched = EvalOptions {
+        alphas: vec![0.5],
+        disparity: DisparitySource::Match,
+        max_disp: Some(16),
+        ..EvalOptions::default()
+    };
+    let matched = score(matched);
+    assert!(matched.match_ms > 0.0, "{matched:?}");
+    assert!(matched.psnr_before < truth.psnr_before, "matched {matched:?}, ground truth {truth:?}");
+    let paper = EvalOptions {
+        alphas: vec![0.5],
+        mode: interaxial_core::synthesis::SynthesisMode::Paper,
+        ..EvalOptions::default()
+    };
+    let paper = score(paper);
+    assert!((paper.psnr_before - truth.psnr_before).abs() > 1e-6, "paper {paper:?}, enhanced {truth:?}");
+}
+
+#[test]
+fn the_tables_and_figures_are_written_where_the_markdown_links_them() {
+    let (dir, data) = synthetic_data();
+    let out = dir.path().join("out");
+    let options = EvalOptions { alphas: vec![0.5], ..EvalOptions::default() };
+    let mut sidecars = Vec::new();
+    let evaluation = evaluate(&data, &options, |scored| {
+        let figure = scored.figure(&options.settings());
+        figures::write(&out.join("figures"), &figure)?;
+        sidecars.push(figure.sidecar);
+        Ok(())
+    })
+    .unwrap();
+    let markdown = evaluation.write(&out, &sidecars).unwrap();
+    assert_eq!(std::fs::read_to_string(out.join("eval.md")).unwrap(), markdown);
+    let csv = std::fs::read_to_string(out.join("eval.csv")).unwrap();
+    assert_eq!(csv, evaluation.csv());
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], COLUMNS.join(","));
+    assert!(lines[1].starts_with("Synthetic,0.5,") && lines[2].starts_with("mean (1),0.5,"), "{csv}");
+    assert_eq!(lines.len(), 3);
+    assert!(markdown.starts_with(&format!("{}. PSNR in dB", options.settings())), "{markdown}");
+    assert!(markdown.contains("| Synthetic | 0.5 |"), "{markdown}");
+    assert!(markdown.contains("- [Synthetic_a0.50](figures/Synthetic_a0.50.png)"), "{markdown}");
+    let sidecar: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("figures/Synthetic_a0.50.json")).unwrap())
+            .unwrap();
+    assert_eq!(sidecar["scene"], "Synthetic");
+    assert_eq!(sidecar["settings"], options.settings().as_str());
+    let png = interaxial_io::read_image(&out.join("figures/Synthetic_a0.50.png")).unwrap();
+    assert_eq!(
+        png.size(),
+        (
+            sidecar["figure_width"].as_u64().unwrap() as usize,
+            sidecar["figure_height"].as_u64().unwrap() as usize
+        )
+    );
+    let mut files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["eval.csv", "eval.md", "figures"], "no temporary files left");
+}
+
+#[test]
+fn errors_say_what_failed_and_keep_their_cause() {
+    let (_dir, data) = synthetic_data();
+    let run = |options: EvalOptions| evaluate(&data, &options, |_| Ok(())).unwrap_err();
+    let unknown = run(EvalOptions { scenes: vec!["Atlantis".into()], ..EvalOptions::default() });
+    assert!(matches!(&unknown, Error::UnknownScene { name, .. } if name == "Atlantis"), "{unknown}");
+    let nothing = run(EvalOptions { alphas: vec![0.75], ..EvalOptions::default() });
+    assert!(matches!(nothing, Error::NothingToEvaluate { .. }), "{nothing}");
+    assert!(run(EvalOptions { alphas: vec![1.5], ..EvalOptions::default() }).to_string().contains("`alpha`"));
+    let bad_name = run(EvalOptions { without: vec!["sparkle".into()], ..EvalOptions::default() });
+    assert!(bad_name.to_string().contains("sparkle"), "{bad_name}");
+
+    // A missing view: the scene and its folder, then the file underneath.
+    std::fs::remove_file(data.join("Synthetic/right.png")).unwrap();
+    let missing = run(EvalOptions::default());
+    assert!(missing.to_string().starts_with("scene Synthetic in "), "{missing}");
+    let cause = std::error::Error::source(&missing).expect("the read failure");
+    assert!(cause.to_string().contains("right.png"), "{cause}");
+
+    // An error of the callback ends the run as it is.
+    std::fs::copy(data.join("Synthetic/left.png"), data.join("Synthetic/right.png")).unwrap();
+    let stop = |_: Scored<'_>| Err(CoreError::InvalidImage("stop".into()).into());
+    let stop = evaluate(&data, &EvalOptions::default(), stop).unwrap_err();
+    assert!(matches!(&stop, Error::Core(CoreError::InvalidImage(text)) if text == "stop"), "{stop}");
+}
+
+#[test]
+fn the_mean_rows_average_each_alpha() {
+    let row = |scene: &str, alpha: f32, psnr: f64| Row {
+        scene: scene.into(),
+        alpha,
+        psnr_before: psnr,
+        ..Row::default()
+    };
+    let rows = [row("A", 0.5, 30.0), row("B", 0.5, 34.0), row("A", 0.25, 40.0)];
+    let all = with_means(&rows, &[0.25, 0.5, 0.75]);
+    assert_eq!(all.len(), 5);
+    assert_eq!((all[3].scene.as_str(), all[3].alpha, all[3].psnr_before), ("mean (1)", 0.25, 40.0));
+    assert_eq!((all[4].scene.as_str(), all[4].alpha, all[4].psnr_before), ("mean (2)", 0.5, 32.0));
+    assert_eq!(all[4].fields()[2], "32.000");
+}
+
+/// The shared real-data folder (`../shared/data` beside the workspace), or
+/// `INTERAXIAL_SHARED_DATA` when set; `None` when it is not there.
+fn shared_middlebury() -> Option<PathBuf> {
+    let dir = std::env::var_os("INTERAXIAL_SHARED_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"))
+        .join("middlebury");
+    dir.is_dir().then_some(dir)
+}
+
+#[test]
+fn on_the_shared_middlebury_set_teddy_scores_well_and_the_detection_decides_what_changes() {
+    let Some(data) = shared_middlebury() else {
+        eprintln!("shared Middlebury data not found: skipped");
+        return;
+    };
+    let score = |detection: Detection| {
+        let options = EvalOptions {
+            alphas: vec![0.5],
+            scenes: vec!["Teddy".into()],
+            detection,
+            ..EvalOptions::default()
+        };
+        let evaluation = evaluate(&data, &options, |_| Ok(())).unwrap();
+        assert_eq!(evaluation.rows.len(), 2, "Teddy and its mean");
+        evaluation.rows[0].clone()
+    };
+    // Enhanced mode with ground-truth disparities (README, quality section).
+    let teddy = score(Detection::DEFAULT);
+    assert_eq!(teddy.scene, "Teddy");
+    assert!(teddy.psnr_before > 31.0 && teddy.psnr_after > teddy.psnr_before - 1e-9, "{teddy:?}");
+    assert!(teddy.ssim_before > 0.85, "{teddy:?}");
+    // The paper's detection marks its 5% quota: the same synthesis, more pixels changed.
+    let paper = score(Detection::Paper);
+    // (The same synthesis; the PSNR's parallel sum may differ in its last bits.)
+    assert!((paper.psnr_before - teddy.psnr_before).abs() < 1e-9, "{paper:?} vs {teddy:?}");
+    assert!(paper.changed_fraction > 0.01 && paper.changed_fraction > teddy.changed_fraction, "{paper:?}");
+}
