@@ -3,7 +3,8 @@
 //! `%V` for the view name (`left`, `right`) and `%v` for its initial (`l`, `r`).
 //!
 //! Negative frames keep their sign inside the padded width, as `printf("%04d")` does
-//! (`-001`).
+//! (`-001`). A frame number is padded to at most [`MAX_FRAME_WIDTH`] digits: a wider `%0Nd` or
+//! run of `#` is refused when the pattern is parsed.
 
 use std::fmt;
 
@@ -91,7 +92,8 @@ fn parse_item(item: &str) -> Result<Vec<i64>, String> {
     if last < first {
         return Err(format!("`{span}` ends before it starts"));
     }
-    if (last - first) / step >= MAX_FRAMES {
+    // In i128: the span of two far-apart i64 frames overflows i64.
+    if (i128::from(last) - i128::from(first)) / i128::from(step) >= i128::from(MAX_FRAMES) {
         return Err(format!("`{item}` lists more than {MAX_FRAMES} frames"));
     }
     Ok((first..=last).step_by(step as usize).collect())
@@ -110,6 +112,20 @@ fn split_span(span: &str) -> Result<(i64, i64), String> {
             let frame = number(span)?;
             Ok((frame, frame))
         }
+    }
+}
+
+/// The widest a frame number may be padded (`%032d`, 32 `#`): well past the 20 characters of
+/// the longest 64-bit frame number, and far below what would make a file name too long.
+pub const MAX_FRAME_WIDTH: usize = 32;
+
+/// The padding width `width` of a frame placeholder written `spelled`, unless it is too wide.
+fn frame_width(text: &str, spelled: &str, width: Option<usize>) -> Result<usize, String> {
+    match width {
+        Some(width) if width <= MAX_FRAME_WIDTH => Ok(width),
+        _ => Err(format!(
+            "`{text}`: frame placeholder `{spelled}` is too wide (at most {MAX_FRAME_WIDTH} digits)"
+        )),
     }
 }
 
@@ -166,6 +182,7 @@ impl FramePattern {
                         chars.next();
                         width += 1;
                     }
+                    let width = frame_width(text, &"#".repeat(width), Some(width))?;
                     flush(&mut literal, &mut pieces);
                     pieces.push(Piece::Frame { width });
                 }
@@ -176,7 +193,11 @@ impl FramePattern {
                         chars.next();
                     }
                     let piece = match chars.next() {
-                        Some('d') => Piece::Frame { width: digits.parse().unwrap_or(0) },
+                        Some('d') if digits.is_empty() => Piece::Frame { width: 0 },
+                        Some('d') => {
+                            let spelled = format!("%{digits}d");
+                            Piece::Frame { width: frame_width(text, &spelled, digits.parse().ok())? }
+                        }
                         Some('V') if digits.is_empty() => Piece::ViewName,
                         Some('v') if digits.is_empty() => Piece::ViewInitial,
                         Some('%') if digits.is_empty() => {
@@ -259,6 +280,9 @@ mod tests {
         assert!(FrameRange::parse("a-b").unwrap_err().contains("not a frame number"));
         assert!(FrameRange::parse("1,,2").unwrap_err().contains("empty"));
         assert!(FrameRange::parse("1-100000000").unwrap_err().contains("more than"));
+        let extremes = format!("{}-{}", i64::MIN, i64::MAX);
+        assert!(FrameRange::parse(&extremes).unwrap_err().contains("more than"), "no overflow");
+        assert_eq!(FrameRange::parse(&format!("{0}-{0}", i64::MAX)).unwrap().frames(), &[i64::MAX]);
     }
 
     #[test]
@@ -272,5 +296,20 @@ mod tests {
         assert_eq!(FramePattern::parse("a%d%%.png").unwrap().render(Some(7), None), "a7%.png");
         assert!(!FramePattern::parse("still.png").unwrap().has_frame());
         assert!(FramePattern::parse("bad%x.png").is_err());
+    }
+
+    #[test]
+    fn frame_widths_past_the_limit_are_refused_when_parsed() {
+        let widest = format!("a.%0{MAX_FRAME_WIDTH}d.png");
+        assert_eq!(FramePattern::parse(&widest).unwrap().render(Some(7), None).len(), MAX_FRAME_WIDTH + 6);
+        for text in
+            ["left.%4294967296d.png", "left.%65536d.png", "a.%033d.png", "a.%99999999999999999999999d"]
+        {
+            let err = FramePattern::parse(text).unwrap_err();
+            assert!(err.contains("is too wide (at most 32 digits)"), "{text}: {err}");
+        }
+        let hashes = "#".repeat(MAX_FRAME_WIDTH + 1);
+        let err = FramePattern::parse(&format!("a.{hashes}.exr")).unwrap_err();
+        assert!(err.contains(&format!("`{hashes}` is too wide")), "{err}");
     }
 }
