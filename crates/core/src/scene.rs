@@ -120,10 +120,11 @@ const FINEST_CELL_PX: f64 = 1.5;
 const SUPERSAMPLING: usize = 2;
 
 impl SyntheticScene {
-    /// Valid widths.
-    pub const WIDTH: ParamRange = ParamRange::new("width", 1.0, 16384.0);
-    /// Valid heights.
-    pub const HEIGHT: ParamRange = ParamRange::new("height", 1.0, 16384.0);
+    /// Valid widths: at most 4096, so that the largest scene and the four stages after it
+    /// (about 75 bytes a pixel in all) fit in about 1.2 GiB.
+    pub const WIDTH: ParamRange = ParamRange::new("width", 1.0, 4096.0);
+    /// Valid heights, at most 4096 (see [`Self::WIDTH`]).
+    pub const HEIGHT: ParamRange = ParamRange::new("height", 1.0, 4096.0);
     /// Valid view positions: interpolation between the cameras and some extrapolation.
     pub const ALPHA: ParamRange = ParamRange::new("alpha", -2.0, 3.0);
 
