@@ -1,7 +1,8 @@
 //! Decoding EXR files that may be damaged or hostile, in bounded time and memory.
 //!
 //! Three defences, in order:
-//! 1. the headers are read first and every layer's decoded size is checked against what the
+//! 1. the headers are read first, checked ([`crate::exr_header`]: valid, supported, a display
+//!    window of bounded size), and every layer's decoded size is checked against what the
 //!    file's size can hold under its compression ([`check_plausible_size`]), before any pixel
 //!    buffer is allocated;
 //! 2. the pixels are decoded single-threaded (parallelism comes from rows and frames, and the
@@ -133,12 +134,13 @@ fn catch_panic<T>(work: impl FnOnce() -> T) -> std::result::Result<T, String> {
     })
 }
 
-/// Reads and validates the headers of an EXR file held in memory.
+/// Reads the headers of an EXR file held in memory and validates them as the `exr` writer
+/// would (so that an input the pipeline accepts can be written back).
 pub(crate) fn read_headers(path: &Path, bytes: &[u8]) -> Result<Vec<Header>> {
     catch_decoder_panic(path, || {
         let meta =
             MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(|e| IoError::exr(path, e))?;
-        MetaData::validate(&meta.headers, false).map_err(|e| IoError::exr(path, e))?;
+        MetaData::validate(&meta.headers, true).map_err(|e| IoError::exr(path, e))?;
         Ok(meta.headers.into_vec())
     })
 }
@@ -146,7 +148,7 @@ pub(crate) fn read_headers(path: &Path, bytes: &[u8]) -> Result<Vec<Header>> {
 /// Reads every part and channel (largest resolution level, flat data) of an EXR file with all
 /// attributes, after checking that its headers are plausible for its size.
 pub(crate) fn decode_exr(path: &Path) -> Result<FlatImage> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::io(path, source))?;
+    let bytes = crate::format::read_regular_file(path)?;
     if !bytes.starts_with(&exr::meta::magic_number::BYTES) {
         return Err(IoError::Decode {
             path: path.to_owned(),
@@ -154,6 +156,7 @@ pub(crate) fn decode_exr(path: &Path) -> Result<FlatImage> {
         });
     }
     let headers = read_headers(path, &bytes)?;
+    crate::exr_header::check_headers(path, &bytes, &headers)?;
     check_plausible_size(path, bytes.len() as u64, &headers)?;
     catch_decoder_panic(path, || {
         exr::prelude::read()

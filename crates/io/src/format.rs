@@ -52,9 +52,29 @@ pub struct WriteOptions {
     pub exr: ExrWriteOptions,
 }
 
+/// Errors when `path` exists but is not a regular file once symlinks are followed (a device
+/// such as `/dev/zero`, a FIFO, a folder): such an input could be read without end.
+pub(crate) fn expect_regular_file(path: &Path) -> Result<()> {
+    match std::fs::metadata(path) {
+        Ok(metadata) if !metadata.is_file() => Err(IoError::unsupported(
+            path,
+            "not a regular file (a device, pipe or folder), which is not read as an image",
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The whole of the regular file `path` (see [`expect_regular_file`]).
+pub(crate) fn read_regular_file(path: &Path) -> Result<Vec<u8>> {
+    expect_regular_file(path)?;
+    std::fs::read(path).map_err(|source| IoError::io(path, source))
+}
+
 impl Format {
     /// The format of `path`: from its first bytes when it exists, else from its extension.
+    /// An existing path that is not a regular file is an error.
     pub fn of(path: &Path) -> Result<Self> {
+        expect_regular_file(path)?;
         if let Ok(mut file) = std::fs::File::open(path) {
             let mut magic = [0u8; 8];
             let mut filled = 0;

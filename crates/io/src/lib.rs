@@ -37,6 +37,7 @@ mod atomic;
 mod error;
 mod exr_file;
 mod exr_guard;
+mod exr_header;
 mod format;
 pub mod multiview;
 mod pfm;
@@ -45,6 +46,7 @@ mod stereo;
 
 pub use error::{IoError, Result};
 pub use exr_file::{ChannelInfo, Compression, ExrFile, ExrWriteOptions, SampleType, Window};
+pub use exr_header::{MAX_DISPLAY_PIXELS, MAX_DISPLAY_SIDE};
 pub use format::{
     Format, PngDepth, WriteOptions, check_finite, check_size, read_image, read_map, write_image, write_maps,
 };

@@ -67,7 +67,7 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
 
 /// Reads a PFM file: one plane for `Pf`, three for `PF`, top row first.
 pub fn read_pfm(path: &Path) -> Result<Image> {
-    let bytes = std::fs::read(path).map_err(|source| IoError::io(path, source))?;
+    let bytes = crate::format::read_regular_file(path)?;
     let header = parse_header(path, &bytes)?;
     let samples = header
         .width

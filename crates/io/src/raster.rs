@@ -10,6 +10,7 @@ use crate::error::{IoError, Result};
 use crate::format::{PngDepth, check_finite};
 
 fn decode(path: &Path) -> Result<image::DynamicImage> {
+    crate::format::expect_regular_file(path)?;
     let reader = image::ImageReader::open(path)
         .map_err(|source| IoError::Io { path: path.to_owned(), source })?
         .with_guessed_format()
