@@ -7,6 +7,9 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    // Without it, a run stopped by Ctrl-C or SIGTERM leaves its temporary files for the next
+    // run to clear; failing to install it changes nothing else.
+    let _ = interaxial_io::remove_temporary_files_on_termination();
     let command = match cli::Cli::try_parse() {
         Ok(command) => command,
         Err(err) => {

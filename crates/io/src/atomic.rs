@@ -1,11 +1,17 @@
 //! Atomic output: every file is written to a temporary file in its destination folder and
 //! renamed over the destination only once it is complete, so a failed or killed run never
 //! leaves a half-written frame (and an existing file is never truncated by a failed write).
+//! The temporary file is named `.NAME.RANDOM.partial` and listed in [`crate::temporary`], so
+//! that a stopped process removes it and a later run recognises what a killed one left.
 
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use crate::error::{IoError, Result};
+use crate::temporary::LISTED;
+
+/// How every temporary file's name ends.
+pub(crate) const TEMPORARY_SUFFIX: &str = ".partial";
 
 /// Writes `path` atomically: `write` fills a buffered temporary file in the same folder, which
 /// is flushed, synced and renamed to `path` on success and deleted on any error.
@@ -20,7 +26,7 @@ where
     let file_name = path.file_name().ok_or_else(|| IoError::unsupported(path, "not a file path"))?;
     let prefix = format!(".{}.", file_name.to_string_lossy());
     let mut builder = tempfile::Builder::new();
-    builder.prefix(&prefix).suffix(".partial");
+    builder.prefix(&prefix).suffix(TEMPORARY_SUFFIX);
     // Temporary files are private (0600) by default; an output frame gets the permissions of
     // any new file (0666 less the umask), so that the rest of the team can read it.
     #[cfg(unix)]
@@ -28,14 +34,14 @@ where
         use std::os::unix::fs::PermissionsExt as _;
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    let temporary = builder.tempfile_in(folder).map_err(|source| IoError::io(path, source))?;
+    let temporary = LISTED.create(&builder, folder).map_err(|source| IoError::io(path, source))?;
     {
         let mut buffered = BufWriter::new(temporary.as_file());
         write(&mut buffered)?;
         buffered.flush().map_err(|source| IoError::io(path, source))?;
     }
     temporary.as_file().sync_all().map_err(|source| IoError::io(path, source))?;
-    temporary.persist(path).map_err(|err| IoError::io(path, err.error))?;
+    temporary.persist(path).map_err(|source| IoError::io(path, source))?;
     Ok(())
 }
 

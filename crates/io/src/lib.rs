@@ -12,7 +12,9 @@
 //!   [`StereoFrame::write_with_new_view`] to write the result next to every untouched channel;
 //!   [`write_stereo`] writes a stereo file from two views.
 //!
-//! Every output is written atomically (temporary file in the same folder, then rename). EXR
+//! Every output is written atomically (temporary file in the same folder, then rename); a
+//! program that calls [`remove_temporary_files_on_termination`] removes its temporary files
+//! when SIGINT or SIGTERM stops it. Only regular files are read (not devices or pipes). EXR
 //! files are decoded single-threaded, after their headers are checked against the file's size,
 //! and a decoder panic becomes an error: damaged files give an [`IoError`] naming the file.
 //!
@@ -43,6 +45,7 @@ pub mod multiview;
 mod pfm;
 mod raster;
 mod stereo;
+mod temporary;
 
 pub use error::{IoError, Result};
 pub use exr_file::{ChannelInfo, Compression, ExrFile, ExrWriteOptions, SampleType, Window};
@@ -55,6 +58,9 @@ pub use raster::{read_middlebury_disparity, write_png};
 pub use stereo::{
     Layout, NukeDisparity, StereoFrame, StereoReadOptions, StereoWriteOptions, YAxis, read_nuke_disparity,
     read_stereo_frame, write_stereo,
+};
+pub use temporary::{
+    atomic_write_target, keep_on_termination, remove_on_termination, remove_temporary_files_on_termination,
 };
 
 pub use interaxial_core::{Image, Plane};

@@ -204,7 +204,9 @@ fn staged_name(target: &Path) -> PathBuf {
     target.with_file_name(format!(".{name}.partial-{}.{ext}", std::process::id()))
 }
 
-/// Files a killed run left staged for `target` (see [`staged_name`]), from any process.
+/// Files a killed run left staged for `target` (see [`staged_name`]), from any process: the
+/// staged files, and the temporary files they were being written under
+/// ([`interaxial_io::atomic_write_target`]).
 pub fn staged_leftovers(target: &Path) -> Vec<PathBuf> {
     let (Some(name), Some(folder)) = (target.file_name().and_then(|name| name.to_str()), target.parent())
     else {
@@ -213,16 +215,19 @@ pub fn staged_leftovers(target: &Path) -> Vec<PathBuf> {
     let folder = if folder.as_os_str().is_empty() { Path::new(".") } else { folder };
     let prefix = format!(".{name}.partial-");
     let suffix = format!(".{}", extension(target));
+    let is_staged = |file_name: &str| {
+        file_name
+            .strip_prefix(&prefix)
+            .and_then(|rest| rest.strip_suffix(&suffix))
+            .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+    };
     let Ok(entries) = std::fs::read_dir(folder) else { return Vec::new() };
     entries
         .filter_map(|entry| entry.ok())
         .filter(|entry| {
             let file_name = entry.file_name();
             let Some(file_name) = file_name.to_str() else { return false };
-            file_name
-                .strip_prefix(&prefix)
-                .and_then(|rest| rest.strip_suffix(&suffix))
-                .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+            is_staged(file_name) || interaxial_io::atomic_write_target(file_name).is_some_and(is_staged)
         })
         .map(|entry| folder.join(entry.file_name()))
         .collect()
@@ -385,6 +390,8 @@ impl NodeKind for Write {
         }
         let staged = staged_name(&target);
         let template = template(context.params)?;
+        // A run stopped by SIGINT or SIGTERM removes it (once renamed into place, it is gone).
+        interaxial_io::remove_on_termination(&staged);
         let written = match (template, context.input("image")) {
             (Some(template), Some(_)) => {
                 let template = context.resolve(&template.render(context.frame, None));
@@ -399,6 +406,7 @@ impl NodeKind for Write {
         };
         if let Err(err) = written {
             let _ = std::fs::remove_file(&staged);
+            interaxial_io::keep_on_termination(&staged);
             return Err(err);
         }
         context.staged.push(StagedFile { staged, target });
