@@ -60,8 +60,8 @@ impl BackwardMapParams {
 
     /// Errors naming the first parameter outside its range (NaN included).
     pub fn validate(&self) -> Result<()> {
-        Self::ALPHA.check(f64::from(self.alpha))?;
-        Self::EXPANSION_THRESHOLD.check(f64::from(self.expansion_threshold))
+        Self::ALPHA.check_f32(self.alpha)?;
+        Self::EXPANSION_THRESHOLD.check_f32(self.expansion_threshold)
     }
 }
 

@@ -134,7 +134,7 @@ impl ConfidenceParams {
 
     /// Errors naming the first parameter outside its range (NaN included).
     pub fn validate(&self) -> Result<()> {
-        Self::MAX_FRACTION.check(f64::from(self.max_fraction))
+        Self::MAX_FRACTION.check_f32(self.max_fraction)
     }
 }
 

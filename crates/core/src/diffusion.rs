@@ -113,9 +113,9 @@ impl DiffusionParams {
 
     /// Errors, naming the parameter, unless every parameter is in its range.
     pub fn validate(&self) -> Result<()> {
-        Self::TIME_STEP.check(f64::from(self.time_step))?;
+        Self::TIME_STEP.check_f32(self.time_step)?;
         Self::ITERATIONS.check(f64::from(self.iterations))?;
-        Self::TOLERANCE.check(f64::from(self.tolerance))?;
+        Self::TOLERANCE.check_f32(self.tolerance)?;
         Ok(())
     }
 

@@ -64,7 +64,7 @@ impl MatchParams {
             });
         }
         Self::MAX_DISPARITY.check(self.max_disparity as f64)?;
-        Self::CROSS_CHECK_TOLERANCE.check(f64::from(self.cross_check_tolerance))
+        Self::CROSS_CHECK_TOLERANCE.check_f32(self.cross_check_tolerance)
     }
 
     /// Errors unless the parameters fit an image of `width × height`.

@@ -221,7 +221,7 @@ impl SyntheticScene {
     /// The view at position `alpha` (0 = left camera, 1 = right camera): the exact ground
     /// truth for a view synthesized at that alpha.
     pub fn view(&self, alpha: f32) -> Result<Image> {
-        Self::ALPHA.check(f64::from(alpha))?;
+        Self::ALPHA.check_f32(alpha)?;
         Ok(self.render_view(f64::from(alpha)))
     }
 
@@ -237,7 +237,7 @@ impl SyntheticScene {
 
     /// For each pixel of the view at `alpha`, the disparity of the surface it sees.
     pub fn disparity(&self, alpha: f32) -> Result<Plane> {
-        Self::ALPHA.check(f64::from(alpha))?;
+        Self::ALPHA.check_f32(alpha)?;
         Ok(self.render_disparity(f64::from(alpha)))
     }
 
