@@ -85,17 +85,34 @@ impl fmt::Display for GraphError {
 
 impl std::error::Error for GraphError {}
 
-/// Why one node failed on one frame.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// A boxed error of any crate, kept as the [`NodeError::source`] of a failure.
+pub type BoxedError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// Why one node failed on one frame. A failure caused by another error (the core's, the
+/// file readers', the OpenFX host's) keeps that error as its [`source`](std::error::Error::source);
+/// the message is then that error's own text, or a rewording of it.
+#[derive(Debug)]
 pub struct NodeError {
     /// The reason, naming the file or input at fault.
     pub message: String,
+    source: Option<BoxedError>,
 }
 
 impl NodeError {
-    /// A failure with this message.
+    /// A failure with this message and no underlying error.
     pub fn new(message: impl Into<String>) -> Self {
-        Self { message: message.into() }
+        Self { message: message.into(), source: None }
+    }
+
+    /// A failure caused by `source`, reading as `source` does.
+    pub fn caused_by(source: impl Into<BoxedError>) -> Self {
+        let source = source.into();
+        Self { message: source.to_string(), source: Some(source) }
+    }
+
+    /// A failure caused by `source`, reading as `message`.
+    pub fn with_source(message: impl Into<String>, source: impl Into<BoxedError>) -> Self {
+        Self { message: message.into(), source: Some(source.into()) }
     }
 }
 
@@ -105,17 +122,21 @@ impl fmt::Display for NodeError {
     }
 }
 
-impl std::error::Error for NodeError {}
+impl std::error::Error for NodeError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.source.as_deref().map(|source| source as &(dyn std::error::Error + 'static))
+    }
+}
 
 impl From<interaxial_core::CoreError> for NodeError {
     fn from(err: interaxial_core::CoreError) -> Self {
-        Self::new(err.to_string())
+        Self::caused_by(err)
     }
 }
 
 impl From<interaxial_io::IoError> for NodeError {
     fn from(err: interaxial_io::IoError) -> Self {
-        Self::new(err.to_string())
+        Self::caused_by(err)
     }
 }
 
@@ -140,3 +161,44 @@ impl fmt::Display for FrameError {
 }
 
 impl std::error::Error for FrameError {}
+
+#[cfg(test)]
+mod tests {
+    use std::error::Error as _;
+
+    use interaxial_core::CoreError;
+    use interaxial_io::IoError;
+
+    use super::*;
+
+    fn core_error() -> CoreError {
+        interaxial_core::ParamRange::new("alpha", 0.0, 1.0).check(2.0).unwrap_err()
+    }
+
+    #[test]
+    fn a_core_error_is_the_source_and_the_message() {
+        let err = NodeError::from(core_error());
+        assert_eq!(err.to_string(), core_error().to_string());
+        let source = err.source().expect("keeps its source");
+        let core = source.downcast_ref::<CoreError>().expect("the core error");
+        assert!(matches!(core, CoreError::InvalidParameter { name: "alpha", .. }), "{core:?}");
+    }
+
+    #[test]
+    fn an_io_error_is_the_source_and_the_message() {
+        let missing = std::path::Path::new("no/such/file.exr");
+        let io = interaxial_io::read_image(missing).unwrap_err();
+        let text = io.to_string();
+        let err = NodeError::from(io);
+        assert_eq!(err.to_string(), text);
+        assert!(err.source().and_then(|source| source.downcast_ref::<IoError>()).is_some());
+    }
+
+    #[test]
+    fn a_reworded_failure_keeps_its_source_and_a_plain_one_has_none() {
+        let err = NodeError::with_source("frame 3: alpha is wrong", core_error());
+        assert_eq!(err.to_string(), "frame 3: alpha is wrong");
+        assert!(err.source().and_then(|source| source.downcast_ref::<CoreError>()).is_some());
+        assert!(NodeError::new("input `left` is not connected").source().is_none());
+    }
+}

@@ -160,7 +160,7 @@ impl OfxNode {
         if let Some(instance) = lock(&self.pool).pop() {
             return Ok(instance);
         }
-        Instance::new(&self.plugin, Some(self.context)).map_err(|err| NodeError::new(err.to_string()))
+        Instance::new(&self.plugin, Some(self.context)).map_err(NodeError::caused_by)
     }
 }
 
@@ -388,10 +388,10 @@ fn as_image(port: &str, value: &Value) -> Result<Image, NodeError> {
         Value::Disparity(plane) => {
             let (width, height) = plane.size();
             Image::from_planes(vec![Plane::clone(plane), Plane::zeros(width, height)])
-                .map_err(|err| NodeError::new(err.to_string()))?
+                .map_err(NodeError::caused_by)?
         }
         Value::Confidence(plane) | Value::Mask(plane) => {
-            Image::from_planes(vec![Plane::clone(plane)]).map_err(|err| NodeError::new(err.to_string()))?
+            Image::from_planes(vec![Plane::clone(plane)]).map_err(NodeError::caused_by)?
         }
         other => {
             return Err(NodeError::new(format!(
@@ -448,15 +448,13 @@ impl NodeKind for OfxNode {
         let result = (|| {
             for (name, value) in values {
                 if instance.param(&name).as_ref() != Some(&value) {
-                    instance.set_param(&name, value).map_err(|err| NodeError::new(err.to_string()))?;
+                    instance.set_param(&name, value).map_err(NodeError::caused_by)?;
                 }
             }
             let borrowed: Vec<(&str, &[Image])> =
                 inputs.iter().map(|(clip, views)| (clip.as_str(), views.as_slice())).collect();
             let time = context.frame.unwrap_or(0) as f64;
-            instance
-                .render(&RenderRequest { time, inputs: &borrowed })
-                .map_err(|err| NodeError::new(err.to_string()))
+            instance.render(&RenderRequest { time, inputs: &borrowed }).map_err(NodeError::caused_by)
         })();
         lock(&self.pool).push(instance);
         let mut views = result?.into_iter();
