@@ -11,7 +11,7 @@ use std::fmt;
 use std::path::PathBuf;
 
 use crate::frames::FrameRange;
-use crate::nodes::files::staged_leftovers;
+use crate::nodes::write::staged_leftovers;
 use crate::pipeline::Graph;
 use crate::plan::Plan;
 

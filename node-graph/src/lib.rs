@@ -1,38 +1,62 @@
 //! Interaxial node graph: typed nodes, TOML pipeline files, a demand-driven runner.
 //!
 //! [`declaration`] holds the plain-data description of a node type (typed ports, parameters
-//! with defaults, ranges and docs) and [`registry`] the explicit list of built-in node types;
-//! both are usable from a `cdylib` (no global constructors, no I/O). With the default
-//! `runner` feature the crate also reads pipeline files ([`pipeline`]), plans which nodes a
-//! frame needs ([`plan`]) and runs frame sequences ([`run`]), one render-farm chunk at a time
-//! if need be ([`farm`]). Node types discovered at run time (OpenFX plug-ins) join the built-in
-//! ones in a [`node::Catalog`], with owned declarations.
+//! with defaults, ranges and docs); [`node`] what a node type implements and the [`Catalog`]
+//! of node types a pipeline may use; [`nodes`] the built-in node types, one file each, and
+//! the one list of them, from which [`registry`], [`docs`] and the OpenFX plugin's effects
+//! derive (no global constructors, so a `cdylib` can use them). The crate reads pipeline
+//! files ([`pipeline`]), plans which nodes a frame needs ([`plan`]) and runs frame sequences
+//! ([`run`]), one render-farm chunk at a time if need be ([`farm`]). Node types discovered at
+//! run time (OpenFX plug-ins) join the built-in ones in a [`Catalog`], with owned
+//! declarations.
+//!
+//! A pipeline from TOML text, run on one frame:
+//!
+//! ```
+//! use std::path::Path;
+//!
+//! use interaxial_graph::pipeline::{self, LoadOptions};
+//! use interaxial_graph::run::{self, RunOptions, Silent};
+//! use interaxial_graph::{Catalog, plan, value::Value};
+//!
+//! let text = r#"
+//! [nodes.scene]
+//! type = "scene"
+//! width = 64
+//! height = 32
+//!
+//! [nodes.preview]
+//! type = "side_by_side"
+//! left = "scene.left"
+//! right = "scene.right"
+//! "#;
+//! let catalog = Catalog::builtin();
+//! let options = LoadOptions { catalog: &catalog, overrides: &[], frames: None };
+//! let graph = pipeline::parse(text, "preview.toml", Path::new("."), options)?;
+//! let plan = plan::plan(&graph, &["preview.image".to_owned()], false)?;
+//! let outcome = run::run(&graph, &plan, &RunOptions::default(), &Silent)?;
+//! assert!(outcome.ok());
+//! let Some(Value::Image(preview)) = outcome.outputs.get("preview.image") else { panic!("no preview") };
+//! assert_eq!(preview.size(), (128, 32));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-pub mod declaration;
-pub mod registry;
-
-#[cfg(feature = "runner")]
 pub mod builder;
-#[cfg(feature = "runner")]
+pub mod declaration;
+pub mod docs;
 pub mod error;
-#[cfg(feature = "runner")]
 pub mod farm;
-#[cfg(feature = "runner")]
 pub mod frames;
-#[cfg(feature = "runner")]
 pub mod node;
-#[cfg(feature = "runner")]
 pub mod nodes;
-#[cfg(feature = "runner")]
 pub mod pipeline;
-#[cfg(feature = "runner")]
 pub mod plan;
-#[cfg(feature = "runner")]
+pub mod registry;
 pub mod run;
-#[cfg(feature = "runner")]
 pub mod value;
 
 pub use declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
+pub use node::Catalog;
 pub use registry::{find, registry};

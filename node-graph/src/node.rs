@@ -91,6 +91,18 @@ impl From<interaxial_core::CoreError> for ParamProblem {
     }
 }
 
+impl From<NodeError> for ParamProblem {
+    fn from(err: NodeError) -> Self {
+        Self { param: None, message: err.message }
+    }
+}
+
+impl From<ParamProblem> for NodeError {
+    fn from(problem: ParamProblem) -> Self {
+        Self::new(problem.message)
+    }
+}
+
 /// A file a `write` node prepared: it becomes `target` only when the whole frame succeeded.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StagedFile {
@@ -189,7 +201,8 @@ impl<'a> NodeContext<'a> {
     }
 }
 
-/// A node type: its declaration, its short-cuts, its work.
+/// A node type: its declaration, its short-cuts, its work. (A method added here is also
+/// forwarded by the `impl` for `&'static` node types below.)
 pub trait NodeKind: Send + Sync + fmt::Debug {
     /// The single declaration of this type.
     fn declaration(&self) -> &NodeDeclaration;
@@ -230,6 +243,19 @@ pub trait NodeKind: Send + Sync + fmt::Debug {
         false
     }
 
+    /// Whether every output has the size of the node's image inputs, so that the node can be
+    /// an image-processing effect (the OpenFX plugin offers each such built-in node as one).
+    fn keeps_size(&self) -> bool {
+        false
+    }
+
+    /// How many rows above and below an output row the node reads to compute it, or `None`
+    /// when its result at a pixel may depend on the whole frame (the default). A host that
+    /// renders a window of rows (an OpenFX tile) fetches this margin only.
+    fn vertical_reach(&self) -> Option<usize> {
+        None
+    }
+
     /// Whether the node reads or writes a different file per frame (a frame placeholder).
     fn uses_frames(&self, params: &Params) -> bool {
         let _ = params;
@@ -253,6 +279,49 @@ pub trait NodeKind: Send + Sync + fmt::Debug {
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError>;
 }
 
+/// A node type in a `static` list (the built-in ones) is a node type a [`Catalog`] can share.
+impl<K: NodeKind + ?Sized> NodeKind for &'static K {
+    fn declaration(&self) -> &NodeDeclaration {
+        (**self).declaration()
+    }
+    fn check(&self, connected: &[&str], params: &Params) -> Result<(), String> {
+        (**self).check(connected, params)
+    }
+    fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
+        (**self).check_params(params)
+    }
+    fn facts(&self, input: &PlanInput<'_>) -> Vec<(&'static str, Fact)> {
+        (**self).facts(input)
+    }
+    fn decide(&self, input: &PlanInput<'_>) -> Decision {
+        (**self).decide(input)
+    }
+    fn is_sink(&self) -> bool {
+        (**self).is_sink()
+    }
+    fn writes_files(&self) -> bool {
+        (**self).writes_files()
+    }
+    fn keeps_size(&self) -> bool {
+        (**self).keeps_size()
+    }
+    fn vertical_reach(&self) -> Option<usize> {
+        (**self).vertical_reach()
+    }
+    fn uses_frames(&self, params: &Params) -> bool {
+        (**self).uses_frames(params)
+    }
+    fn describe(&self, params: &Params, frame: Option<i64>, base_dir: &Path) -> Option<String> {
+        (**self).describe(params, frame, base_dir)
+    }
+    fn output_files(&self, params: &Params, frame: Option<i64>, base_dir: &Path) -> Vec<PathBuf> {
+        (**self).output_files(params, frame, base_dir)
+    }
+    fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+        (**self).run(context)
+    }
+}
+
 /// A node type whose concrete kind depends on the node's own settings: `type = "ofx"` with
 /// `plugin = "<identifier>"` becomes the node type of that OpenFX plug-in. The pipeline reader
 /// asks the family to resolve each node of its type before checking the node's keys.
@@ -270,8 +339,9 @@ pub trait NodeFamily: Send + Sync + fmt::Debug {
     ) -> Result<Arc<dyn NodeKind>, String>;
 }
 
-/// The node types a pipeline may use: the built-in ones plus any added at run time (for
-/// example, OpenFX plug-ins found by the host adapter).
+/// The node types a pipeline may use: the built-in ones ([`Catalog::builtin`], in
+/// [`crate::registry`]) plus any added at run time (for example, OpenFX plug-ins found by the
+/// host adapter).
 #[derive(Debug, Clone)]
 pub struct Catalog {
     kinds: Vec<Arc<dyn NodeKind>>,
@@ -279,9 +349,10 @@ pub struct Catalog {
 }
 
 impl Catalog {
-    /// The built-in node types of [`crate::registry::registry`].
-    pub fn builtin() -> Self {
-        Self { kinds: crate::nodes::builtin_kinds(), families: Vec::new() }
+    /// A catalog of the node types of a `static` list, in its order.
+    pub fn of(kinds: &[&'static dyn NodeKind]) -> Self {
+        let kinds = kinds.iter().map(|&kind| Arc::new(kind) as Arc<dyn NodeKind>).collect();
+        Self { kinds, families: Vec::new() }
     }
 
     /// An empty catalog (for tests and embedders that bring their own types).

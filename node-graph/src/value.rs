@@ -10,13 +10,6 @@ use interaxial_core::{Image, Plane};
 
 use crate::declaration::{Channels, PortType};
 use crate::error::NodeError;
-use crate::node::ParamProblem;
-
-impl From<NodeError> for ParamProblem {
-    fn from(err: NodeError) -> Self {
-        Self { param: None, message: err.message }
-    }
-}
 
 /// A value on an edge. Clones share the pixels.
 #[derive(Debug, Clone)]

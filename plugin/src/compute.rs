@@ -14,7 +14,9 @@ use interaxial_core::frame::{Frame, FrameParams};
 use interaxial_core::{Image, Plane};
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType};
 use interaxial_graph::node::{Catalog, NodeContext, ParamProblem};
-use interaxial_graph::nodes::stages::{BackwardMapsNode, Confidence, Diffuse};
+use interaxial_graph::nodes::backward_maps::BackwardMapsNode;
+use interaxial_graph::nodes::confidence::Confidence;
+use interaxial_graph::nodes::diffuse::Diffuse;
 use interaxial_graph::value::{ParamValue, Params, Value};
 
 use crate::error::{Failure, Result};
@@ -273,17 +275,11 @@ impl DerefMut for FrameSlot<'_> {
     }
 }
 
-/// How many rows above and below the render window a stage needs, or `None` when its result
-/// at a pixel depends on the whole frame (the artifact map keeps the top fraction of the
-/// frame; diffusion and the matcher reach across rows).
+/// How many rows above and below the render window the built-in node `type_name` needs, or
+/// `None` when its result at a pixel depends on the whole frame (the node's own
+/// [`NodeKind::vertical_reach`](interaxial_graph::node::NodeKind::vertical_reach)).
 pub fn vertical_reach(type_name: &str) -> Option<usize> {
-    match type_name {
-        // Synthesis works one scanline at a time (Devernay & Ramos Peon, section 3).
-        "synthesize" => Some(0),
-        // Per scanline too, after the enhanced mode's 3×3 foreground growth of the disparities.
-        "backward_maps" => Some(1),
-        _ => None,
-    }
+    catalog().find(type_name).and_then(|kind| kind.vertical_reach())
 }
 
 #[cfg(test)]

@@ -1,14 +1,16 @@
-//! The plugin's effects, generated from the node registry: one per image-processing stage
-//! node, plus the all-in-one Novel View and its packed-stereo variant. Clip names are the
-//! node's port names in CamelCase (`disparity_left` → `DisparityLeft`), parameters are the
-//! node's parameters with their defaults, ranges and docs.
+//! The plugin's effects, generated from the node declarations: one per image-processing stage
+//! node (a node type whose outputs keep the size of its inputs), plus the all-in-one Novel
+//! View and its packed-stereo variant. Clip names are the node's port names in CamelCase
+//! (`disparity_left` → `DisparityLeft`), parameters are the node's parameters with their
+//! defaults, ranges and docs.
 
 use std::borrow::Cow;
 use std::ffi::CString;
 use std::sync::OnceLock;
 
 use interaxial_graph::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
-use interaxial_graph::registry::{self, BACKWARD_MAPS, CONFIDENCE, DIFFUSE, MATCH};
+use interaxial_graph::node::NodeKind;
+use interaxial_graph::nodes::{BUILTIN, backward_maps, confidence, diffuse, matching};
 
 /// What an effect computes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,11 +96,6 @@ fn c(text: &str) -> CString {
     CString::new(text.replace('\0', " ")).expect("NULs removed")
 }
 
-/// The nodes offered as single-stage effects: the paper's four stages and its matcher. Their
-/// outputs have the size of their inputs, which an effect's output clip needs; the other
-/// nodes (files, the synthetic scene, side-by-side viewing, comparison) stay graph-only.
-pub const STAGE_NODES: &[&str] = &["match", "backward_maps", "synthesize", "confidence", "diffuse"];
-
 fn clip_of(port: &PortDeclaration, optional: bool) -> ClipSpec {
     ClipSpec {
         name: clip_name(&port.name),
@@ -159,14 +156,18 @@ fn leak_name(name: &Cow<'static, str>) -> &'static str {
     }
 }
 
+/// The nodes whose parameters the Novel View has.
+const NOVEL_VIEW_NODES: [&NodeDeclaration; 4] =
+    [&backward_maps::DECLARATION, &matching::DECLARATION, &confidence::DECLARATION, &diffuse::DECLARATION];
+
 fn novel_view_params() -> Vec<ParamDeclaration> {
-    merged_params(&[&BACKWARD_MAPS, &MATCH, &CONFIDENCE, &DIFFUSE])
+    merged_params(&NOVEL_VIEW_NODES)
 }
 
 fn novel_view() -> EffectSpec {
     let mut clips: Vec<ClipSpec> =
-        MATCH.inputs.iter().map(|port| clip_of(port, port.name == "right")).collect();
-    clips.extend(BACKWARD_MAPS.inputs.iter().map(|port| clip_of(port, true)));
+        matching::DECLARATION.inputs.iter().map(|port| clip_of(port, port.name == "right")).collect();
+    clips.extend(backward_maps::DECLARATION.inputs.iter().map(|port| clip_of(port, true)));
     EffectSpec {
         kind: Kind::NovelView,
         identifier: c("org.interaxial.NovelView"),
@@ -202,18 +203,31 @@ fn packed_stereo() -> EffectSpec {
     }
 }
 
-/// Every effect, built once on first use (no global constructor runs at library load).
+/// The effects of a plugin built on the node types `kinds`: the Novel View, its packed-stereo
+/// variant, and one single-stage effect per node type whose outputs keep the size of its
+/// inputs ([`NodeKind::keeps_size`], which an effect's output clip needs: the paper's four
+/// stages and its matcher); the other nodes (files, the synthetic scene, side-by-side
+/// viewing, comparison) stay graph-only.
+pub fn describe(kinds: &[&'static dyn NodeKind]) -> Vec<EffectSpec> {
+    let mut effects: Vec<EffectSpec> = vec![novel_view(), packed_stereo()];
+    effects
+        .extend(kinds.iter().copied().filter(|kind| kind.keeps_size()).map(|kind| stage(kind.declaration())));
+    effects
+}
+
+/// Every effect of the built-in node types, built once on first use (no global constructor
+/// runs at library load).
 pub fn effects() -> &'static [EffectSpec] {
     static EFFECTS: OnceLock<Vec<EffectSpec>> = OnceLock::new();
-    EFFECTS.get_or_init(|| {
-        let mut effects: Vec<EffectSpec> = vec![novel_view(), packed_stereo()];
-        effects.extend(STAGE_NODES.iter().filter_map(|name| registry::find(name)).map(stage));
-        effects
-    })
+    EFFECTS.get_or_init(|| describe(BUILTIN))
 }
 
 #[cfg(test)]
 mod tests {
+    use interaxial_graph::declaration::{Channels, ParamType};
+    use interaxial_graph::error::NodeError;
+    use interaxial_graph::node::NodeContext;
+
     use super::*;
 
     #[test]
@@ -253,7 +267,7 @@ mod tests {
                 .filter(|clip| clip.name.to_str().unwrap().starts_with("Disparity"))
                 .all(|clip| clip.optional)
         );
-        for node in [&BACKWARD_MAPS, &MATCH, &CONFIDENCE, &DIFFUSE] {
+        for node in NOVEL_VIEW_NODES {
             for param in node.params.iter() {
                 assert_eq!(
                     effect.params.iter().filter(|p| p.name == param.name).count(),
@@ -263,6 +277,49 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A node type only this test knows, whose output keeps the size of its input.
+    #[derive(Debug)]
+    struct Sharpen;
+
+    static SHARPEN: NodeDeclaration = NodeDeclaration {
+        type_name: Cow::Borrowed("sharpen"),
+        label: Cow::Borrowed("Sharpen"),
+        doc: Cow::Borrowed("a test node"),
+        inputs: Cow::Borrowed(&[PortDeclaration::required("image", PortType::Image(Channels::Any), "in")]),
+        outputs: Cow::Borrowed(&[
+            PortDeclaration::required("image", PortType::Image(Channels::Any), "out"),
+            PortDeclaration::required("edges", PortType::Mask, "where it sharpened"),
+        ]),
+        params: Cow::Borrowed(&[]),
+    };
+
+    impl NodeKind for Sharpen {
+        fn declaration(&self) -> &NodeDeclaration {
+            &SHARPEN
+        }
+        fn keeps_size(&self) -> bool {
+            true
+        }
+        fn run(&self, _context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn an_added_node_that_keeps_its_size_is_described_as_an_effect() {
+        let kinds: Vec<&'static dyn NodeKind> = BUILTIN.iter().copied().chain([&Sharpen as _]).collect();
+        let described = describe(&kinds);
+        assert_eq!(described.len(), effects().len() + 1);
+        let effect = described.last().unwrap();
+        assert_eq!(effect.kind, Kind::Stage(&SHARPEN));
+        assert_eq!(effect.identifier.to_str().unwrap(), "org.interaxial.sharpen");
+        assert_eq!(effect.label.to_str().unwrap(), "Sharpen (Interaxial)");
+        let clips: Vec<&str> = effect.clips.iter().map(|clip| clip.name.to_str().unwrap()).collect();
+        assert_eq!(clips, ["Image"]);
+        let output = effect.params.iter().find(|param| param.name == OUTPUT_PARAM).expect("two outputs");
+        assert_eq!(output.param_type, ParamType::Choice(Cow::Owned(vec!["image", "edges"])));
     }
 
     #[test]

@@ -196,10 +196,10 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
         .with_clip("DisparityLeft", |clip| assert_eq!(clip.props.ints("OfxImageClipPropOptional"), [1]));
     session.described.with_clip("Left", |clip| assert_eq!(clip.props.ints("OfxImageClipPropOptional"), [0]));
     let declared = [
-        &interaxial_graph::registry::BACKWARD_MAPS,
-        &interaxial_graph::registry::MATCH,
-        &interaxial_graph::registry::CONFIDENCE,
-        &interaxial_graph::registry::DIFFUSE,
+        &interaxial_graph::nodes::backward_maps::DECLARATION,
+        &interaxial_graph::nodes::matching::DECLARATION,
+        &interaxial_graph::nodes::confidence::DECLARATION,
+        &interaxial_graph::nodes::diffuse::DECLARATION,
     ];
     for node in declared {
         for param in node.params.iter() {

@@ -37,7 +37,7 @@ pub fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
         let _ = writeln!(out, "plugin = \"{}\"  ({})", plugin.info.identifier, plugin.info.binary.display());
         for context in &plugin.info.contexts {
             match OfxNode::new(plugin, Some(context.context)) {
-                Ok(node) => super::nodes::text(&mut out, node.declaration()),
+                Ok(node) => interaxial_graph::docs::write_text(&mut out, node.declaration()),
                 Err(why) => {
                     let _ = writeln!(out, "  {}: {why}\n", context.context.short_name());
                 }

@@ -3,12 +3,29 @@
 
 use interaxial_core::metrics::{psnr, ssim};
 
-use crate::declaration::NodeDeclaration;
+use super::{IMAGE, image};
+use crate::declaration::{NodeDeclaration, PortDeclaration, PortType};
 use crate::error::NodeError;
 use crate::node::{NodeContext, NodeKind};
-use crate::nodes::stages::image;
-use crate::registry;
 use crate::value::Value;
+
+/// The declaration of `compare`.
+pub static DECLARATION: NodeDeclaration = node!(
+    "compare",
+    "Compare",
+    "PSNR, SSIM and largest absolute difference of `image` against `reference`, written to the \
+     run report (every compare node is an output of the graph).",
+    &[
+        PortDeclaration::required("image", IMAGE, "the image under test"),
+        PortDeclaration::required("reference", IMAGE, "the ground truth"),
+    ],
+    &[
+        PortDeclaration::required("psnr", PortType::Scalar, "PSNR in dB, peak 1"),
+        PortDeclaration::required("ssim", PortType::Scalar, "mean SSIM"),
+        PortDeclaration::required("max_error", PortType::Scalar, "largest absolute difference"),
+    ],
+    &[],
+);
 
 /// `compare`.
 #[derive(Debug)]
@@ -16,7 +33,7 @@ pub struct Compare;
 
 impl NodeKind for Compare {
     fn declaration(&self) -> &NodeDeclaration {
-        &registry::COMPARE
+        &DECLARATION
     }
 
     fn is_sink(&self) -> bool {

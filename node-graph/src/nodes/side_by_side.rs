@@ -4,12 +4,25 @@ use std::sync::Arc;
 
 use interaxial_core::{Image, Plane};
 
-use crate::declaration::NodeDeclaration;
+use super::{IMAGE, image};
+use crate::declaration::{NodeDeclaration, PortDeclaration};
 use crate::error::NodeError;
 use crate::node::{NodeContext, NodeKind};
-use crate::nodes::stages::image;
-use crate::registry;
 use crate::value::Value;
+
+/// The declaration of `side_by_side`.
+pub static DECLARATION: NodeDeclaration = node!(
+    "side_by_side",
+    "Side by side",
+    "Places `left` and `right` next to each other (a stereo preview); grey inputs are repeated \
+     to match a colour one.",
+    &[
+        PortDeclaration::required("left", IMAGE, "shown on the left"),
+        PortDeclaration::required("right", IMAGE, "shown on the right (same height)"),
+    ],
+    &[PortDeclaration::required("image", IMAGE, "both views, side by side")],
+    &[],
+);
 
 /// `side_by_side`.
 #[derive(Debug)]
@@ -17,7 +30,7 @@ pub struct SideBySide;
 
 impl NodeKind for SideBySide {
     fn declaration(&self) -> &NodeDeclaration {
-        &registry::SIDE_BY_SIDE
+        &DECLARATION
     }
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
