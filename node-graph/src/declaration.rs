@@ -324,6 +324,12 @@ pub fn list_names<'a>(items: impl IntoIterator<Item = &'a str>) -> String {
     items.into_iter().map(|name| format!("`{name}`")).collect::<Vec<_>>().join(", ")
 }
 
+/// `noun` after its indefinite article: "a string", "an integer", "an array".
+pub fn with_article(noun: &str) -> String {
+    let vowel = noun.starts_with(['a', 'e', 'i', 'o', 'u']);
+    format!("{} {noun}", if vowel { "an" } else { "a" })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -335,6 +341,14 @@ mod tests {
         assert_eq!(format_number(1e-12), "1e-12");
         assert_eq!(format_number(20.0), "20");
         assert_eq!(format_number(0.1), "0.1");
+    }
+
+    #[test]
+    fn nouns_take_a_or_an() {
+        assert_eq!(with_article("integer"), "an integer");
+        assert_eq!(with_article("array"), "an array");
+        assert_eq!(with_article("string"), "a string");
+        assert_eq!(with_article("float"), "a float");
     }
 
     #[test]

@@ -667,7 +667,8 @@ fn toml_param(param: &ParamDeclaration, value: &DeValue<'_>) -> Result<ParamValu
             Ok(ParamValue::Text(text.to_string()))
         }
         (wanted, found) => {
-            Err(format!("parameter `{name}` must be {}, not a {}", describe(wanted), found.type_str()))
+            let found = crate::declaration::with_article(found.type_str());
+            Err(format!("parameter `{name}` must be {}, not {found}", describe(wanted)))
         }
     }
 }
