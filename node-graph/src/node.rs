@@ -474,4 +474,79 @@ mod tests {
             .to_string();
         assert!(err.contains("`variant` is not set"), "{err}");
     }
+
+    /// A node type whose every answer differs from the trait's defaults.
+    #[derive(Debug)]
+    struct Unusual;
+
+    static UNUSUAL: NodeDeclaration = NodeDeclaration {
+        type_name: Cow::Borrowed("unusual"),
+        label: Cow::Borrowed("Unusual"),
+        doc: Cow::Borrowed("test"),
+        inputs: Cow::Borrowed(&[]),
+        outputs: Cow::Borrowed(&[]),
+        params: Cow::Borrowed(&[]),
+    };
+
+    impl NodeKind for Unusual {
+        fn declaration(&self) -> &NodeDeclaration {
+            &UNUSUAL
+        }
+        fn check(&self, _connected: &[&str], _params: &Params) -> Result<(), String> {
+            Err("check".into())
+        }
+        fn check_params(&self, _params: &Params) -> Result<(), ParamProblem> {
+            Err(ParamProblem { param: None, message: "check_params".into() })
+        }
+        fn facts(&self, _input: &PlanInput<'_>) -> Vec<(&'static str, Fact)> {
+            vec![("out", Fact { alpha: Some(0.5), all_zero: true })]
+        }
+        fn decide(&self, _input: &PlanInput<'_>) -> Decision {
+            Decision::Shortcut { needs: vec!["in"], outputs: Vec::new(), reason: "decide".into() }
+        }
+        fn is_sink(&self) -> bool {
+            true
+        }
+        fn writes_files(&self) -> bool {
+            true
+        }
+        fn keeps_size(&self) -> bool {
+            true
+        }
+        fn vertical_reach(&self) -> Option<usize> {
+            Some(7)
+        }
+        fn uses_frames(&self, _params: &Params) -> bool {
+            true
+        }
+        fn describe(&self, _params: &Params, _frame: Option<i64>, _base_dir: &Path) -> Option<String> {
+            Some("describe".into())
+        }
+        fn output_files(&self, _params: &Params, _frame: Option<i64>, base_dir: &Path) -> Vec<PathBuf> {
+            vec![base_dir.join("out.exr")]
+        }
+        fn run(&self, _context: &mut NodeContext<'_>) -> Result<(), NodeError> {
+            Err(NodeError::new("run"))
+        }
+    }
+
+    #[test]
+    fn a_node_type_of_a_static_list_answers_as_itself() {
+        let catalog = Catalog::of(&[&Unusual]);
+        let kind = catalog.find("unusual").expect("listed");
+        let (params, facts) = (Params::default(), BTreeMap::new());
+        let input = PlanInput { params: &params, facts: &facts };
+        let base = Path::new("base");
+        assert!(std::ptr::eq(kind.declaration(), &UNUSUAL));
+        assert_eq!(kind.check(&[], &params), Unusual.check(&[], &params));
+        assert_eq!(kind.check_params(&params), Unusual.check_params(&params));
+        assert_eq!(kind.facts(&input), Unusual.facts(&input));
+        assert_eq!(kind.decide(&input), Unusual.decide(&input));
+        assert!(kind.is_sink() && kind.writes_files() && kind.keeps_size() && kind.uses_frames(&params));
+        assert_eq!(kind.vertical_reach(), Some(7));
+        assert_eq!(kind.describe(&params, None, base).as_deref(), Some("describe"));
+        assert_eq!(kind.output_files(&params, None, base), [base.join("out.exr")]);
+        let mut context = NodeContext::new("u", None, &params, base, &[], BTreeMap::new());
+        assert_eq!(kind.run(&mut context).unwrap_err().to_string(), "run");
+    }
 }
