@@ -51,6 +51,68 @@ fn usage_errors_exit_with_2() {
 }
 
 #[test]
+fn a_bad_value_on_the_command_line_is_reported_against_its_option() {
+    let dir = tempfile::tempdir().unwrap();
+    let (left, right, _) = pair(dir.path());
+    let (left, right) = (left.to_str().unwrap(), right.to_str().unwrap());
+    let synth = |args: &[&'static str]| {
+        let views = ["synth", "--left", left, "--right", right, "--out", "o.exr"].map(str::to_owned);
+        views.into_iter().chain(args.iter().map(|arg| (*arg).to_owned())).collect::<Vec<_>>()
+    };
+    let given = |args: &[&str]| {
+        let mut all = synth(&[]);
+        all.extend(["--disp-left", left, "--disp-right", right].map(str::to_owned));
+        all.extend(args.iter().map(|arg| (*arg).to_owned()));
+        all
+    };
+    let demo = |args: &[&str]| {
+        ["demo", "--size", "48x32"].iter().chain(args).map(|arg| (*arg).to_owned()).collect::<Vec<_>>()
+    };
+    for (args, message) in [
+        (synth(&["--match", "--alpha", "1.5"]), "--alpha: 1.5 is outside [0, 1]"),
+        (synth(&["--match", "--alpha", "-1"]), "--alpha: -1 is outside [0, 1]"),
+        (synth(&["--match", "--alpha", "NaN"]), "--alpha: NaN is outside [0, 1]"),
+        (
+            synth(&["--match", "--max-disp", "5000", "--alpha", "0.5"]),
+            "--max-disp: 5000 is outside [0, 2047]",
+        ),
+        (synth(&["--match", "--max-disp", "-3", "--alpha", "0.5"]), "--max-disp: -3 is outside [0, 2047]"),
+        (given(&["--disp-scale", "0", "--alpha", "0.5"]), "--disp-scale: 0 is outside [1e-6, 1000000]"),
+        (demo(&["--alpha", "2"]), "--alpha: 2 is outside [0, 1]"),
+        (demo(&["--alpha", "-1"]), "--alpha: -1 is outside [0, 1]"),
+    ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let output = interaxial(&args, dir.path());
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {}", stderr(&output));
+        assert_eq!(stderr(&output), format!("error: {message}\n"), "{args:?}");
+    }
+    assert!(!dir.path().join("o.exr").exists() && !dir.path().join("interaxial-demo").exists());
+}
+
+#[test]
+fn thread_counts_have_one_limit_on_the_command_line_and_in_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let graph = "[nodes.s]\ntype = \"scene\"\nwidth = 8\nheight = 8\n[nodes.c]\ntype = \"compare\"\nimage = \"s.left\"\nreference = \"s.view\"\n";
+    std::fs::write(dir.path().join("g.toml"), graph).unwrap();
+    std::fs::write(dir.path().join("many.toml"), format!("threads = 99999\n{graph}")).unwrap();
+    for threads in ["99999", "1025", "-1"] {
+        let output = interaxial(&["run", "g.toml", "--threads", threads], dir.path());
+        assert_eq!(output.status.code(), Some(2), "--threads {threads}: {}", stderr(&output));
+        let message = stderr(&output);
+        assert!(message.contains("--threads") && message.contains("0..=1024"), "{message}");
+    }
+    let file = interaxial(&["run", "many.toml"], dir.path());
+    assert_eq!(file.status.code(), Some(2));
+    assert!(
+        stderr(&file).contains("many.toml:1:11: `threads` must be a whole number in [0, 1024]"),
+        "{}",
+        stderr(&file)
+    );
+    let most = interaxial(&["run", "g.toml", "--threads", "1024", "--explain"], dir.path());
+    assert_eq!(most.status.code(), Some(0), "{}", stderr(&most));
+}
+
+#[test]
 fn nodes_documents_every_declared_type() {
     let dir = tempfile::tempdir().unwrap();
     let output = interaxial(&["nodes"], dir.path());

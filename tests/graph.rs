@@ -10,6 +10,7 @@ use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
+use interaxial_graph::builder::GraphBuilder;
 use interaxial_graph::error::{ErrorKind, GraphError, Origin};
 use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::{self, Graph, LoadOptions, Override};
@@ -204,6 +205,85 @@ fn overrides_apply_and_are_checked() {
     assert!(Override::parse("alpha=0.3").is_err());
 }
 
+/// [`CHAIN`], built in code.
+fn chain() -> GraphBuilder {
+    chain_from("scene")
+}
+
+/// [`CHAIN`] with its disparities from node `disparities`.
+fn chain_from(disparities: &str) -> GraphBuilder {
+    let mut builder = Graph::builder("chain");
+    builder.node("scene", "scene").param("width", 48).param("height", 32);
+    builder
+        .node("maps", "backward_maps")
+        .connect("disparity_left", &format!("{disparities}.disparity_left"))
+        .connect("disparity_right", &format!("{disparities}.disparity_right"))
+        .param("alpha", 0.5);
+    builder.node("view", "synthesize").connect("left", "scene.left").connect("right", "scene.right");
+    builder.connect("maps", "maps.maps");
+    builder
+        .node("conf", "confidence")
+        .connect("image", "view.image")
+        .connect("left", "scene.left")
+        .connect("right", "scene.right")
+        .connect("maps", "maps.maps");
+    builder.node("clean", "diffuse").connect("image", "view.image").connect("confidence", "conf.confidence");
+    builder.node("check", "compare").connect("image", "clean.image").connect("reference", "scene.view");
+    builder
+}
+
+#[test]
+fn a_built_graph_is_the_graph_its_pipeline_file_describes() {
+    let built = chain().build(&Catalog::builtin()).unwrap_or_else(|err| panic!("{err}"));
+    let parsed = parse(CHAIN);
+    assert_eq!(built.nodes.len(), parsed.nodes.len());
+    for (built, parsed) in built.nodes.iter().zip(&parsed.nodes) {
+        assert_eq!(built.name, parsed.name);
+        assert_eq!(built.declaration().type_name, parsed.declaration().type_name);
+        assert_eq!(built.params, parsed.params, "{}", built.name);
+        assert_eq!(built.inputs, parsed.inputs, "{}", built.name);
+    }
+}
+
+#[test]
+fn a_built_graph_reports_every_problem_against_its_origin() {
+    let mut builder = chain();
+    builder.node("maps_far", "backward_maps").connect("disparity_left", "scene.disparity_left");
+    builder.connect("disparity_right", "scene.disparity_right").param("alpha", 1.5).from_option("--alpha");
+    builder.node("maps_near", "backward_maps").connect("disparity_left", "scene.disparity_left");
+    builder.connect("disparity_right", "scene.nothing").param("alpha", 1.5).from_option("--alpha");
+    builder.overrides(&[Override::parse("clean.iterations=-2").unwrap()]);
+    let err = builder.build(&Catalog::builtin()).unwrap_err();
+    let found: Vec<(ErrorKind, String)> =
+        err.to_string().lines().zip(&err.diagnostics).map(|(line, d)| (d.kind, line.to_owned())).collect();
+    assert_eq!(
+        found[..2],
+        [
+            (ErrorKind::OutOfRange, "--alpha: 1.5 is outside [0, 1]".to_owned()),
+            (
+                ErrorKind::OutOfRange,
+                "--set clean.iterations=-2: node `clean`: parameter `iterations` = -2 is out of range [0, 1000]"
+                    .to_owned()
+            ),
+        ],
+        "one problem per value, however many nodes it went to: {err}"
+    );
+    assert_eq!(found.len(), 3, "{err}");
+    assert_eq!(found[2].0, ErrorKind::MissingPort);
+    assert!(found[2].1.starts_with("chain: node `maps_near`: input `disparity_right`"), "{err}");
+}
+
+#[test]
+fn a_built_connection_names_an_input_and_a_parameter_names_a_parameter() {
+    let mut builder = Graph::builder("roles");
+    builder.node("scene", "scene").connect("width", "a.b");
+    builder.node("maps", "backward_maps").param("disparity_left", "scene.disparity_left");
+    let err = builder.build(&Catalog::builtin()).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("node `scene` (scene) has no input `width` (inputs: none)"), "{text}");
+    assert!(text.contains("node `maps` (backward_maps) has no parameter `disparity_left`"), "{text}");
+}
+
 #[test]
 fn bad_frame_ranges_are_located() {
     let (kind, line, column, message) = single_error(&format!("frames = \"10-1\"\n{CHAIN}"));
@@ -285,16 +365,12 @@ fn image_output<'a>(
 
 #[test]
 fn a_graph_run_equals_the_core_functions_bit_for_bit() {
-    let text = format!(
-        "{}\n[nodes.disp]\ntype = \"match\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmax_disparity = 12\n",
-        CHAIN.replace(
-            "scene.disparity_left\"\ndisparity_right = \"scene.disparity_right",
-            "disp.disparity_left\"\ndisparity_right = \"disp.disparity_right"
-        )
-    );
+    let mut builder = chain_from("disp");
+    builder.node("disp", "match").connect("left", "scene.left").connect("right", "scene.right");
+    builder.param("max_disparity", 12);
     // The paper's detection always keeps its 5%, so the diffusion has work to compare.
-    let text = text.replace("type = \"confidence\"\n", "type = \"confidence\"\ndetection = \"paper\"\n");
-    let graph = parse(&text);
+    builder.overrides(&[Override::parse("conf.detection=paper").unwrap()]);
+    let graph = builder.build(&Catalog::builtin()).unwrap_or_else(|err| panic!("{err}"));
     let options = RunOptions { threads: Some(2), keep_going: false };
     let outcome = run::run(&graph, &plan_for(&graph, "clean.image"), &options, &Silent).unwrap();
     assert!(outcome.ok(), "{:?}", outcome.first_error);

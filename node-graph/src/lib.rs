@@ -16,6 +16,8 @@ pub mod registry;
 #[cfg(feature = "runner")]
 pub mod builder;
 #[cfg(feature = "runner")]
+pub mod check;
+#[cfg(feature = "runner")]
 pub mod error;
 #[cfg(feature = "runner")]
 pub mod farm;

@@ -22,6 +22,9 @@ use crate::pipeline::Graph;
 use crate::plan::{Action, Plan};
 use crate::value::Value;
 
+/// The most worker threads a run may ask for (a pipeline file's `threads`, `--threads`).
+pub const MAX_THREADS: usize = 1024;
+
 /// How to run.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {

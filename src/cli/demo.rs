@@ -2,18 +2,18 @@
 //! pipeline. Runs it twice over — with the scene's exact disparities and with the block
 //! matcher's — and compares both results with the exact view, before and after artifact removal.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
 use interaxial_core::scene::{self, SyntheticScene};
-use interaxial_graph::builder::PipelineText;
+use interaxial_graph::builder::GraphBuilder;
 use interaxial_graph::node::Catalog;
-use interaxial_graph::pipeline::{self, LoadOptions};
+use interaxial_graph::pipeline::Graph;
 
 use super::UsageError;
 use super::run::{Job, execute, finish, graph_error, parse_overrides};
-use super::synth::metric;
+use super::synth::{add_write, metric};
 
 /// Arguments of `interaxial demo`.
 #[derive(Debug, Args)]
@@ -25,7 +25,7 @@ pub struct DemoArgs {
     #[arg(long, value_name = "WxH")]
     size: Option<String>,
     /// Position of the new view.
-    #[arg(long, value_name = "A")]
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
     alpha: Option<f64>,
     /// Override a parameter of the built-in pipeline (repeatable).
     #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
@@ -48,58 +48,70 @@ fn parse_size(text: &str) -> anyhow::Result<(usize, usize)> {
 }
 
 /// The two chains (exact and matched disparities) from the scene to the cleaned view.
-fn pipeline_text(
+fn pipeline(
     width: usize,
     height: usize,
     alpha: Option<f64>,
     max_disparity: usize,
-    out: &std::path::Path,
-) -> PipelineText {
-    let file = |name: &str| out.join(name).display().to_string();
-    let mut text = PipelineText::new();
-    text.node("scene", "scene").integer("width", width as i64).integer("height", height as i64);
+    out: &Path,
+) -> GraphBuilder {
+    let mut builder = Graph::builder("interaxial demo");
+    builder.node("scene", "scene").param("width", width).param("height", height);
     if let Some(alpha) = alpha {
-        text.number("alpha", alpha);
+        builder.param("alpha", alpha).from_option("--alpha");
     }
-    text.node("match", "match")
-        .input("left", "scene.left")
-        .input("right", "scene.right")
-        .integer("max_disparity", max_disparity as i64);
+    builder
+        .node("match", "match")
+        .connect("left", "scene.left")
+        .connect("right", "scene.right")
+        .param("max_disparity", max_disparity);
     for (suffix, source) in [("", "match"), ("_gt", "scene")] {
         let node = |name: &str| format!("{name}{suffix}");
-        text.node(&node("backward_maps"), "backward_maps")
-            .input("disparity_left", &format!("{source}.disparity_left"))
-            .input("disparity_right", &format!("{source}.disparity_right"));
+        builder
+            .node(&node("backward_maps"), "backward_maps")
+            .connect("disparity_left", &format!("{source}.disparity_left"))
+            .connect("disparity_right", &format!("{source}.disparity_right"));
         if let Some(alpha) = alpha {
-            text.number("alpha", alpha);
+            builder.param("alpha", alpha).from_option("--alpha");
         }
         let maps = format!("{}.maps", node("backward_maps"));
-        text.node(&node("synthesize"), "synthesize")
-            .input("left", "scene.left")
-            .input("right", "scene.right")
-            .input("maps", &maps);
+        builder
+            .node(&node("synthesize"), "synthesize")
+            .connect("left", "scene.left")
+            .connect("right", "scene.right")
+            .connect("maps", &maps);
         let raw = format!("{}.image", node("synthesize"));
-        text.node(&node("confidence"), "confidence")
-            .input("image", &raw)
-            .input("left", "scene.left")
-            .input("right", "scene.right")
-            .input("maps", &maps);
-        text.node(&node("diffuse"), "diffuse")
-            .input("image", &raw)
-            .input("confidence", &format!("{}.confidence", node("confidence")));
+        builder
+            .node(&node("confidence"), "confidence")
+            .connect("image", &raw)
+            .connect("left", "scene.left")
+            .connect("right", "scene.right")
+            .connect("maps", &maps);
+        builder
+            .node(&node("diffuse"), "diffuse")
+            .connect("image", &raw)
+            .connect("confidence", &format!("{}.confidence", node("confidence")));
         let clean = format!("{}.image", node("diffuse"));
-        text.node(&node("compare_before"), "compare").input("image", &raw).input("reference", "scene.view");
-        text.node(&node("compare_after"), "compare").input("image", &clean).input("reference", "scene.view");
+        builder
+            .node(&node("compare_before"), "compare")
+            .connect("image", &raw)
+            .connect("reference", "scene.view");
+        builder
+            .node(&node("compare_after"), "compare")
+            .connect("image", &clean)
+            .connect("reference", "scene.view");
     }
-    text.node("write_left", "write").input("image", "scene.left").text("path", &file("left.exr"));
-    text.node("write_raw", "write").input("image", "synthesize.image").text("path", &file("right_raw.exr"));
-    text.node("write_clean", "write").input("image", "diffuse.image").text("path", &file("right_clean.exr"));
-    text.node("write_confidence", "write")
-        .input("image", "confidence.confidence")
-        .text("path", &file("confidence.exr"));
-    text.node("preview", "side_by_side").input("left", "scene.left").input("right", "diffuse.image");
-    text.node("write_preview", "write").input("image", "preview.image").text("path", &file("preview.png"));
-    text
+    for (name, image, file_name) in [
+        ("write_left", "scene.left", "left.exr"),
+        ("write_raw", "synthesize.image", "right_raw.exr"),
+        ("write_clean", "diffuse.image", "right_clean.exr"),
+        ("write_confidence", "confidence.confidence", "confidence.exr"),
+    ] {
+        add_write(&mut builder, name, image, &out.join(file_name), "--out");
+    }
+    builder.node("preview", "side_by_side").connect("left", "scene.left").connect("right", "diffuse.image");
+    add_write(&mut builder, "write_preview", "preview.image", &out.join("preview.png"), "--out");
+    builder
 }
 
 pub fn main(args: DemoArgs) -> anyhow::Result<ExitCode> {
@@ -110,11 +122,12 @@ pub fn main(args: DemoArgs) -> anyhow::Result<ExitCode> {
     let layout = SyntheticScene::new(width, height).map_err(|err| UsageError(format!("--size: {err}")))?;
     let max_disparity = layout.disparity_max().max(0.0).ceil() as usize + 1;
     let overrides = parse_overrides(&args.set)?;
-    let catalog = Catalog::builtin();
-    let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
     let cwd = std::env::current_dir()?;
-    let text = pipeline_text(width, height, args.alpha, max_disparity, &args.out);
-    let graph = pipeline::parse(text.as_str(), "interaxial demo", &cwd, options).map_err(graph_error)?;
+    let graph = pipeline(width, height, args.alpha, max_disparity, &args.out)
+        .base_dir(&cwd)
+        .overrides(&overrides)
+        .build(&Catalog::builtin())
+        .map_err(graph_error)?;
     let job = Job { explain: args.explain, report: args.report.clone(), quiet: true, ..Job::default() };
     let Some(outcome) = execute(&graph, &job)? else { return Ok(ExitCode::SUCCESS) };
     if outcome.ok() {

@@ -25,9 +25,8 @@ use interaxial_core::metrics::{psnr, ssim};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
-use interaxial_graph::builder::PipelineText;
 use interaxial_graph::node::Catalog;
-use interaxial_graph::pipeline::{self, LoadOptions};
+use interaxial_graph::pipeline::Graph;
 use interaxial_graph::value::Value;
 
 use super::UsageError;
@@ -198,17 +197,15 @@ fn frame_name(frame: &FrameArgs<false>) -> String {
 /// Reads a given frame (and `gt`) through the same `read`/`match` nodes as `synth`, then
 /// checks that everything shares the left view's pixel grid, naming the file that does not.
 fn read_frame(frame: &FrameArgs<false>, gt: Option<&Path>, alpha: f32) -> anyhow::Result<Stereo> {
-    let mut text = PipelineText::new();
-    let ports = frame.add_inputs(&mut text);
+    let mut builder = Graph::builder("interaxial report");
+    let ports = frame.add_inputs(&mut builder);
     let mut requested = vec![ports.left, ports.right, ports.disparity_left, ports.disparity_right];
     if let Some(gt) = gt {
-        text.node("read_gt", "read").text("path", &gt.display().to_string());
+        builder.node("read_gt", "read").param("path", gt).from_option("--gt");
         requested.push("read_gt.image");
     }
-    let catalog = Catalog::builtin();
-    let options = LoadOptions { catalog: &catalog, overrides: &[], frames: None };
     let cwd = std::env::current_dir()?;
-    let graph = pipeline::parse(text.as_str(), "interaxial report", &cwd, options).map_err(graph_error)?;
+    let graph = builder.base_dir(&cwd).build(&Catalog::builtin()).map_err(graph_error)?;
     let job = Job {
         requested: requested.iter().map(|&port| port.to_owned()).collect(),
         quiet: true,

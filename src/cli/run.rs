@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use interaxial_graph::error::{GraphError, Origin};
 use interaxial_graph::pipeline::{self, Graph, LoadOptions, Override};
 use interaxial_graph::plan::{self, Plan};
-use interaxial_graph::run::{self, FrameReport, Progress, RunOptions, RunOutcome};
+use interaxial_graph::run::{self, FrameReport, MAX_THREADS, Progress, RunOptions, RunOutcome};
 
 use super::UsageError;
 use super::run_farm::{self, FarmArgs, TaskReport, report_json};
@@ -39,9 +39,10 @@ pub struct RunArgs {
     #[arg(long, value_name = "REPORT.json")]
     report: Option<PathBuf>,
     /// Worker threads; replaces the file's `threads`. 0 = automatic: RAYON_NUM_THREADS, else
-    /// CUE_THREADS (a farm's booking), else one per core.
-    #[arg(long, value_name = "N")]
-    threads: Option<usize>,
+    /// CUE_THREADS (a farm's booking), else one per core. At most 1024, like the file's.
+    #[arg(long, value_name = "N", allow_negative_numbers = true,
+          value_parser = clap::value_parser!(i64).range(0..=MAX_THREADS as i64))]
+    threads: Option<i64>,
     /// Record a failing frame in the report and go on with the others.
     #[arg(long)]
     keep_going: bool,
@@ -56,7 +57,8 @@ pub fn main(args: RunArgs) -> anyhow::Result<ExitCode> {
     // A pipeline that cannot be read or checked is a usage error (2), like a bad option: a farm
     // retries a task that exits 1 (a failed frame), never one that exits 2.
     let mut graph = pipeline::load(&args.graph, options).map_err(|err| UsageError(err.to_string()))?;
-    let task = run_farm::prepare(&mut graph, &args.farm, args.threads, &args.outputs, args.explain)?;
+    let threads = args.threads.map(|threads| threads as usize);
+    let task = run_farm::prepare(&mut graph, &args.farm, threads, &args.outputs, args.explain)?;
     let job = Job {
         requested: args.outputs,
         with_sinks: false,

@@ -1,16 +1,17 @@
 //! `interaxial stage TYPE --in PORT=FILE… --set PARAM=VALUE… --out PORT=FILE…`: one node on
 //! files, as a three-layer pipeline (read nodes → the node → write nodes).
 
+use std::path::Path;
 use std::process::ExitCode;
 
 use clap::Args;
-use interaxial_graph::builder::PipelineText;
 use interaxial_graph::declaration::{PortType, list_names};
 use interaxial_graph::node::Catalog;
-use interaxial_graph::pipeline::{self, LoadOptions, Override};
+use interaxial_graph::pipeline::{Graph, Override};
 
 use super::UsageError;
 use super::run::{Job, execute, finish, graph_error, parse_overrides};
+use super::synth::add_write;
 
 /// Arguments of `interaxial stage`.
 #[derive(Debug, Args)]
@@ -62,7 +63,7 @@ pub fn main(args: StageArgs) -> anyhow::Result<ExitCode> {
         ))
     })?;
     let declaration = kind.declaration();
-    let mut text = PipelineText::new();
+    let mut builder = Graph::builder(&format!("interaxial stage {}", declaration.type_name));
     let mut connections = Vec::new();
     for item in &args.inputs {
         let (port, file) = port_file("--in", item)?;
@@ -80,7 +81,7 @@ pub fn main(args: StageArgs) -> anyhow::Result<ExitCode> {
             ))
         })?;
         let reader = format!("in_{port}");
-        text.node(&reader, "read").text("path", file);
+        builder.node(&reader, "read").param("path", file).from_option(&format!("--in {item}"));
         connections.push((port.to_owned(), format!("{reader}.{from}")));
     }
     for port in declaration.inputs.iter().filter(|port| port.required) {
@@ -92,9 +93,9 @@ pub fn main(args: StageArgs) -> anyhow::Result<ExitCode> {
             .into());
         }
     }
-    text.node(NODE, &declaration.type_name);
+    builder.node(NODE, &declaration.type_name);
     for (port, source) in &connections {
-        text.input(port, source);
+        builder.connect(port, source);
     }
     if args.outputs.is_empty() && !kind.is_sink() {
         return Err(UsageError("nothing to do: give at least one --out PORT=FILE".into()).into());
@@ -115,16 +116,13 @@ pub fn main(args: StageArgs) -> anyhow::Result<ExitCode> {
             ))
             .into());
         }
-        text.node(&format!("out_{port}"), "write")
-            .input("image", &format!("{NODE}.{port}"))
-            .text("path", file);
+        let (name, image) = (format!("out_{port}"), format!("{NODE}.{port}"));
+        add_write(&mut builder, &name, &image, Path::new(file), &format!("--out {item}"));
     }
     let overrides: Vec<Override> =
         parse_overrides(&args.set.iter().map(|item| format!("{NODE}.{item}")).collect::<Vec<_>>())?;
-    let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
     let cwd = std::env::current_dir()?;
-    let name = format!("interaxial stage {}", declaration.type_name);
-    let graph = pipeline::parse(text.as_str(), &name, &cwd, options).map_err(graph_error)?;
+    let graph = builder.base_dir(&cwd).overrides(&overrides).build(&catalog).map_err(graph_error)?;
     let job = Job { explain: args.explain, quiet: true, ..Job::default() };
     let Some(outcome) = execute(&graph, &job)? else { return Ok(ExitCode::SUCCESS) };
     for frame in &outcome.report.frames {

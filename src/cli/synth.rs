@@ -8,9 +8,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use interaxial_graph::builder::PipelineText;
+use interaxial_graph::builder::GraphBuilder;
 use interaxial_graph::node::Catalog;
-use interaxial_graph::pipeline::{self, LoadOptions};
+use interaxial_graph::pipeline::Graph;
 use interaxial_graph::run::RunReport;
 use interaxial_graph::value::Value;
 use serde::Serialize;
@@ -50,14 +50,14 @@ pub struct FrameArgs<const REQUIRED: bool> {
     #[arg(long, value_name = "DR", requires = "disp_left")]
     pub disp_right: Option<PathBuf>,
     /// Divisor of 8/16-bit disparity PNGs (Middlebury: 1 for full size, 4 for quarter size…).
-    #[arg(long, value_name = "S", requires = "disp_left")]
+    #[arg(long, value_name = "S", requires = "disp_left", allow_negative_numbers = true)]
     pub disp_scale: Option<f64>,
     /// Compute the disparities with the block matcher instead of reading them.
     #[arg(long = "match", conflicts_with_all = ["disp_left", "disp_right"])]
     pub match_disparities: bool,
     /// Largest disparity the matcher searches, pixels.
-    #[arg(long, value_name = "N", requires = "match_disparities")]
-    pub max_disp: Option<usize>,
+    #[arg(long, value_name = "N", requires = "match_disparities", allow_negative_numbers = true)]
+    pub max_disp: Option<i64>,
 }
 
 /// The pipeline outputs (`node.port`) of the inputs [`FrameArgs::add_inputs`] declares.
@@ -82,16 +82,16 @@ impl<const REQUIRED: bool> FrameArgs<REQUIRED> {
     }
 
     /// Adds the nodes that read both views and read (or match) both disparity maps.
-    pub fn add_inputs(&self, text: &mut PipelineText) -> FramePorts {
+    pub fn add_inputs(&self, builder: &mut GraphBuilder) -> FramePorts {
         let (left, right) = match &self.input {
             Some(input) => {
-                text.node("read_input", "read").text("path", &path_text(input));
+                builder.node("read_input", "read").param("path", input).from_option("--input");
                 ("read_input.left", "read_input.right")
             }
             None => {
                 let (left, right) = self.view_files();
-                text.node("read_left", "read").text("path", &path_text(left));
-                text.node("read_right", "read").text("path", &path_text(right));
+                builder.node("read_left", "read").param("path", left).from_option("--left");
+                builder.node("read_right", "read").param("path", right).from_option("--right");
                 ("read_left.image", "read_right.image")
             }
         };
@@ -100,18 +100,21 @@ impl<const REQUIRED: bool> FrameArgs<REQUIRED> {
                 ("read_input.disparity_left", "read_input.disparity_right")
             }
             (Some(left), Some(right)) => {
-                for (name, path) in [("read_disparity_left", left), ("read_disparity_right", right)] {
-                    text.node(name, "read").text("path", &path_text(path));
+                for (name, path, option) in [
+                    ("read_disparity_left", left, "--disp-left"),
+                    ("read_disparity_right", right, "--disp-right"),
+                ] {
+                    builder.node(name, "read").param("path", path).from_option(option);
                     if let Some(scale) = self.disp_scale {
-                        text.number("disparity_scale", scale);
+                        builder.param("disparity_scale", scale).from_option("--disp-scale");
                     }
                 }
                 ("read_disparity_left.disparity", "read_disparity_right.disparity")
             }
             _ => {
-                text.node("match", "match").input("left", left).input("right", right);
+                builder.node("match", "match").connect("left", left).connect("right", right);
                 if let Some(max) = self.max_disp {
-                    text.integer("max_disparity", max as i64);
+                    builder.param("max_disparity", max).from_option("--max-disp");
                 }
                 ("match.disparity_left", "match.disparity_right")
             }
@@ -126,7 +129,7 @@ pub struct SynthArgs {
     #[command(flatten)]
     frame: FrameArgs<true>,
     /// Position of the new view: 0 = left camera, 1 = right camera.
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    #[arg(long, value_name = "A", allow_negative_numbers = true)]
     alpha: f64,
     /// The new view after artifact removal.
     #[arg(long, value_name = "OUT")]
@@ -175,52 +178,64 @@ pub struct BeforeAfter {
     pub after: Option<f64>,
 }
 
-fn path_text(path: &std::path::Path) -> String {
-    path.display().to_string()
-}
-
 /// The built-in pipeline of `synth`.
-fn pipeline_text(args: &SynthArgs) -> PipelineText {
-    let mut text = PipelineText::new();
-    let FramePorts { left, right, disparity_left, disparity_right } = args.frame.add_inputs(&mut text);
-    text.node("backward_maps", "backward_maps")
-        .input("disparity_left", disparity_left)
-        .input("disparity_right", disparity_right)
-        .number("alpha", args.alpha);
-    text.node("synthesize", "synthesize")
-        .input("left", left)
-        .input("right", right)
-        .input("maps", "backward_maps.maps");
-    text.node("confidence", "confidence")
-        .input("image", "synthesize.image")
-        .input("left", left)
-        .input("right", right)
-        .input("maps", "backward_maps.maps");
-    text.node("diffuse", "diffuse")
-        .input("image", "synthesize.image")
-        .input("confidence", "confidence.confidence");
-    text.node("write_out", "write").input("image", "diffuse.image").text("path", &path_text(&args.out));
+fn pipeline(args: &SynthArgs) -> GraphBuilder {
+    let mut builder = Graph::builder("interaxial synth");
+    let FramePorts { left, right, disparity_left, disparity_right } = args.frame.add_inputs(&mut builder);
+    builder
+        .node("backward_maps", "backward_maps")
+        .connect("disparity_left", disparity_left)
+        .connect("disparity_right", disparity_right)
+        .param("alpha", args.alpha)
+        .from_option("--alpha");
+    builder
+        .node("synthesize", "synthesize")
+        .connect("left", left)
+        .connect("right", right)
+        .connect("maps", "backward_maps.maps");
+    builder
+        .node("confidence", "confidence")
+        .connect("image", "synthesize.image")
+        .connect("left", left)
+        .connect("right", right)
+        .connect("maps", "backward_maps.maps");
+    builder
+        .node("diffuse", "diffuse")
+        .connect("image", "synthesize.image")
+        .connect("confidence", "confidence.confidence");
+    add_write(&mut builder, "write_out", "diffuse.image", &args.out, "--out");
     if let Some(input) = &args.frame.input {
-        text.text(interaxial_graph::registry::WRITE_TEMPLATE, &path_text(input));
+        builder.param(interaxial_graph::registry::WRITE_TEMPLATE, input).from_option("--input");
     }
     if let Some(raw) = &args.raw {
-        text.node("write_raw", "write").input("image", "synthesize.image").text("path", &path_text(raw));
+        add_write(&mut builder, "write_raw", "synthesize.image", raw, "--raw");
     }
     if let Some(confidence) = &args.confidence {
-        text.node("write_confidence", "write")
-            .input("image", "confidence.confidence")
-            .text("path", &path_text(confidence));
+        add_write(&mut builder, "write_confidence", "confidence.confidence", confidence, "--confidence");
     }
     if let Some(gt) = &args.gt {
-        text.node("read_gt", "read").text("path", &path_text(gt));
-        text.node("compare_before", "compare")
-            .input("image", "synthesize.image")
-            .input("reference", "read_gt.image");
-        text.node("compare_after", "compare")
-            .input("image", "diffuse.image")
-            .input("reference", "read_gt.image");
+        builder.node("read_gt", "read").param("path", gt).from_option("--gt");
+        builder
+            .node("compare_before", "compare")
+            .connect("image", "synthesize.image")
+            .connect("reference", "read_gt.image");
+        builder
+            .node("compare_after", "compare")
+            .connect("image", "diffuse.image")
+            .connect("reference", "read_gt.image");
     }
-    text
+    builder
+}
+
+/// Adds `write` node `name` of `image` (`"node.port"`) to `path`, which command-line `option` gave.
+pub fn add_write<'b>(
+    builder: &'b mut GraphBuilder,
+    name: &str,
+    image: &str,
+    path: &Path,
+    option: &str,
+) -> &'b mut GraphBuilder {
+    builder.node(name, "write").connect("image", image).param("path", path).from_option(option)
 }
 
 /// Milliseconds per stage: the stage nodes by type, `read` and `write` summed.
@@ -253,10 +268,11 @@ pub fn metric(report: &RunReport, node: &str, name: &str) -> Option<f64> {
 
 pub fn main(args: SynthArgs) -> anyhow::Result<ExitCode> {
     let overrides = parse_overrides(&args.set)?;
-    let catalog = Catalog::builtin();
-    let options = LoadOptions { catalog: &catalog, overrides: &overrides, frames: None };
     let cwd = std::env::current_dir()?;
-    let graph = pipeline::parse(pipeline_text(&args).as_str(), "interaxial synth", &cwd, options)
+    let graph = pipeline(&args)
+        .base_dir(&cwd)
+        .overrides(&overrides)
+        .build(&Catalog::builtin())
         .map_err(graph_error)?;
     let job = Job {
         requested: vec!["confidence.confidence".into()],

@@ -1,0 +1,551 @@
+//! The one checker of graph descriptions, whether read from a pipeline file or built in code:
+//! unknown node types, parameters or inputs, values of the wrong type or out of range,
+//! references to missing nodes or ports, type mismatches, cycles, required inputs left
+//! unconnected. Every problem is reported at once, at the origin of the value at fault: a
+//! value a command-line option gave (`--alpha`) in the option's own words
+//! (`--alpha: 1.5 is outside [0, 1]`).
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use crate::builder::{Entry, GraphDescription, NodeDescription, NodeType, Provenance, Role, Written};
+use crate::declaration::{DefaultValue, ParamDeclaration, ParamType, list_names};
+use crate::error::{Diagnostic, ErrorKind, GraphError, Origin};
+use crate::frames::FrameRange;
+use crate::node::{Catalog, NodeKind};
+use crate::pipeline::{Graph, GraphNode, Source};
+use crate::run::MAX_THREADS;
+use crate::value::{ParamValue, Params};
+
+/// Checks `description` against the node types of `catalog`.
+pub fn check(description: &GraphDescription, catalog: &Catalog) -> Result<Graph, GraphError> {
+    let mut checker = Checker { catalog, description, diagnostics: description.problems.clone() };
+    let graph = checker.graph();
+    if checker.diagnostics.is_empty() {
+        return Ok(graph);
+    }
+    let mut diagnostics: Vec<Diagnostic> = Vec::with_capacity(checker.diagnostics.len());
+    for diagnostic in checker.diagnostics {
+        // A value given once to several nodes (`--alpha`) is one problem.
+        if !diagnostics.contains(&diagnostic) {
+            diagnostics.push(diagnostic);
+        }
+    }
+    // File order first, then the command line's problems as they were found.
+    diagnostics.sort_by_key(|diagnostic| match diagnostic.origin {
+        Origin::File { line, column } => (0, line, column),
+        _ => (1, 0, 0),
+    });
+    Err(GraphError { file: description.name.clone(), diagnostics })
+}
+
+/// A reference `"node.port"` of one input.
+struct Reference {
+    input: String,
+    node: String,
+    port: String,
+    at: Origin,
+}
+
+/// A node with its type resolved and its entries read, before references are resolved.
+struct Read {
+    name: String,
+    origin: Origin,
+    kind: Option<Arc<dyn NodeKind>>,
+    params: Params,
+    references: Vec<Reference>,
+    /// Where each parameter's value came from.
+    param_origins: BTreeMap<String, Origin>,
+}
+
+/// Why a parameter value is refused, in a pipeline's words and in a command-line option's.
+struct Refusal {
+    kind: ErrorKind,
+    /// `parameter `alpha` = 1.5 is out of range [0, 1]`.
+    message: String,
+    /// `1.5 is outside [0, 1]`.
+    short: String,
+}
+
+impl Refusal {
+    fn new(kind: ErrorKind, message: String) -> Self {
+        Self { kind, short: message.clone(), message }
+    }
+}
+
+struct Checker<'a> {
+    catalog: &'a Catalog,
+    description: &'a GraphDescription,
+    diagnostics: Vec<Diagnostic>,
+}
+
+impl Checker<'_> {
+    fn error(&mut self, kind: ErrorKind, origin: Origin, message: String) {
+        self.diagnostics.push(Diagnostic { kind, origin, message });
+    }
+
+    fn graph(&mut self) -> Graph {
+        let description = self.description;
+        let mut graph = Graph {
+            file: description.name.clone(),
+            base_dir: description.base_dir.clone(),
+            frames: None,
+            threads: None,
+            nodes: Vec::new(),
+        };
+        for (value, at) in &description.frames {
+            graph.frames = self.frames_setting(value, at).or(graph.frames);
+        }
+        for (value, at) in &description.threads {
+            graph.threads = self.threads_setting(value, at).or(graph.threads);
+        }
+        let mut read: Vec<Read> = description.nodes.iter().map(|node| self.node(node)).collect();
+        self.apply_overrides(&mut read);
+        self.fill_defaults(&mut read);
+        graph.nodes = self.resolve(&read);
+        if self.diagnostics.is_empty() {
+            self.find_cycles(&graph);
+        }
+        graph
+    }
+
+    fn frames_setting(&mut self, value: &Written, at: &Provenance) -> Option<FrameRange> {
+        let parsed = match value {
+            Written::Text(text) => FrameRange::parse(text),
+            Written::Integer(integer) => {
+                integer.map(FrameRange::single).ok_or_else(|| "frame number too large".into())
+            }
+            _ => Err("`frames` must be a string such as \"1001-1100\" or a frame number".into()),
+        };
+        parsed.map_err(|why| self.error(ErrorKind::BadSetting, at.origin(), why)).ok()
+    }
+
+    fn threads_setting(&mut self, value: &Written, at: &Provenance) -> Option<usize> {
+        let threads = match value {
+            Written::Integer(Some(integer)) => usize::try_from(*integer).ok().filter(|n| *n <= MAX_THREADS),
+            _ => None,
+        };
+        if threads.is_none() {
+            self.error(
+                ErrorKind::BadSetting,
+                at.origin(),
+                format!("`threads` must be a whole number in [0, {MAX_THREADS}] (0 = one per core)"),
+            );
+        }
+        threads
+    }
+
+    /// Resolves the node's type (asking a family, if its type is one) and reads its entries.
+    fn node(&mut self, node: &NodeDescription) -> Read {
+        let mut read = Read {
+            name: node.name.clone(),
+            origin: node.at.origin(),
+            kind: None,
+            params: Params::default(),
+            references: Vec::new(),
+            param_origins: BTreeMap::new(),
+        };
+        let (type_name, type_at) = match &node.node_type {
+            NodeType::Named(type_name, at) => (type_name, at),
+            NodeType::Missing => {
+                let message = format!(
+                    "node `{}` has no `type` (one of {})",
+                    node.name,
+                    list_names(self.catalog.type_names())
+                );
+                self.error(ErrorKind::Unconnected, read.origin.clone(), message);
+                return read;
+            }
+            NodeType::Unreadable => return read,
+        };
+        let family = self.catalog.find_family(type_name).map(|family| {
+            let setting = |key: &str| {
+                node.entries.iter().find(|entry| entry.key == key).and_then(|entry| match &entry.value {
+                    Written::Text(text) => Some(text.clone()),
+                    _ => None,
+                })
+            };
+            family.resolve(&setting, &self.description.base_dir)
+        });
+        let kind = match family {
+            Some(Ok(kind)) => Some(kind),
+            Some(Err(why)) => {
+                self.error(
+                    ErrorKind::UnknownNodeType,
+                    type_at.origin(),
+                    format!("node `{}`: {why}", node.name),
+                );
+                return read;
+            }
+            None => self.catalog.find(type_name).cloned(),
+        };
+        let Some(kind) = kind else {
+            self.error(
+                ErrorKind::UnknownNodeType,
+                type_at.origin(),
+                format!(
+                    "node `{}`: unknown node type `{type_name}` (known types: {})",
+                    node.name,
+                    list_names(self.catalog.type_names())
+                ),
+            );
+            return read;
+        };
+        for entry in &node.entries {
+            self.entry(&mut read, kind.as_ref(), entry);
+        }
+        read.kind = Some(kind);
+        read
+    }
+
+    /// Reads one entry of a node of type `kind`: a reference, or a checked parameter value.
+    fn entry(&mut self, read: &mut Read, kind: &dyn NodeKind, entry: &Entry) {
+        let declaration = kind.declaration();
+        let key = entry.key.as_str();
+        let input = declaration.input(key).filter(|_| entry.role != Role::Param);
+        let param = declaration.param(key).filter(|_| entry.role != Role::Input);
+        if input.is_some() {
+            let reference = match &entry.value {
+                Written::Text(text) => text.split_once('.'),
+                _ => None,
+            };
+            if let Some((node, port)) = reference.filter(|(node, port)| !node.is_empty() && !port.is_empty())
+            {
+                read.references.push(Reference {
+                    input: key.to_owned(),
+                    node: node.to_owned(),
+                    port: port.to_owned(),
+                    at: entry.value_at.origin(),
+                });
+                return;
+            }
+            self.error(
+                ErrorKind::BadParameter,
+                entry.value_at.origin(),
+                format!("node `{}`: input `{key}` must be a reference \"<node>.<port>\"", read.name),
+            );
+        } else if let Some(param) = param {
+            match param_value(param, &entry.value) {
+                Ok(value) => {
+                    read.params.insert(key, value);
+                    read.param_origins.insert(key.to_owned(), entry.value_at.origin());
+                }
+                Err(refusal) => {
+                    let message = match &entry.value_at {
+                        Provenance::Option(_) => refusal.short,
+                        _ => format!("node `{}`: {}", read.name, refusal.message),
+                    };
+                    self.error(refusal.kind, entry.value_at.origin(), message);
+                }
+            }
+        } else {
+            let names = |items: &[crate::declaration::PortDeclaration]| {
+                or_none(list_names(items.iter().map(|port| port.name.as_ref())))
+            };
+            let params = or_none(list_names(declaration.params.iter().map(|param| param.name.as_ref())));
+            let (what, known) = match entry.role {
+                Role::Either => (
+                    "parameter or input",
+                    format!("parameters: {params}; inputs: {}", names(&declaration.inputs)),
+                ),
+                Role::Param => ("parameter", format!("parameters: {params}")),
+                Role::Input => ("input", format!("inputs: {}", names(&declaration.inputs))),
+            };
+            self.error(
+                ErrorKind::UnknownParameter,
+                entry.key_at.origin(),
+                format!("node `{}` ({}) has no {what} `{key}` ({known})", read.name, declaration.type_name),
+            );
+        }
+    }
+
+    fn apply_overrides(&mut self, read: &mut [Read]) {
+        for item in &self.description.overrides {
+            let entry = item.entry();
+            let Some(node) = read.iter_mut().find(|node| node.name == item.node) else {
+                let names = list_names(read.iter().map(|node| node.name.as_str()));
+                self.error(
+                    ErrorKind::MissingNode,
+                    entry.value_at.origin(),
+                    format!("no node `{}` (nodes: {names})", item.node),
+                );
+                continue;
+            };
+            let Some(kind) = node.kind.clone() else { continue };
+            self.entry(node, kind.as_ref(), &entry);
+        }
+    }
+
+    fn fill_defaults(&mut self, read: &mut [Read]) {
+        for node in read.iter_mut() {
+            let Some(kind) = node.kind.clone() else { continue };
+            for param in kind.declaration().params.iter() {
+                if node.params.get(&param.name).is_some() {
+                    continue;
+                }
+                let value = match &param.default {
+                    DefaultValue::Required => {
+                        self.error(
+                            ErrorKind::Unconnected,
+                            node.origin.clone(),
+                            format!(
+                                "node `{}` ({}): required parameter `{}` is not set ({})",
+                                node.name,
+                                kind.declaration().type_name,
+                                param.name,
+                                param.doc
+                            ),
+                        );
+                        continue;
+                    }
+                    DefaultValue::Number(value) => ParamValue::Number(*value),
+                    DefaultValue::Bool(value) => ParamValue::Bool(*value),
+                    DefaultValue::Text(value) => ParamValue::Text(value.to_string()),
+                };
+                node.params.insert(param.name.to_string(), value);
+            }
+        }
+    }
+
+    fn resolve(&mut self, read: &[Read]) -> Vec<GraphNode> {
+        let names: Vec<&str> = read.iter().map(|node| node.name.as_str()).collect();
+        let mut nodes = Vec::new();
+        for node in read {
+            let Some(kind) = node.kind.clone() else { continue };
+            let declaration = kind.declaration();
+            let mut inputs = BTreeMap::new();
+            for Reference { input, node: source_node, port: source_port, at } in &node.references {
+                let Some(source_index) = names.iter().position(|name| name == source_node) else {
+                    self.error(
+                        ErrorKind::MissingNode,
+                        at.clone(),
+                        format!(
+                            "node `{}`: input `{input}` refers to a missing node `{source_node}` (nodes: {})",
+                            node.name,
+                            list_names(names.iter().copied())
+                        ),
+                    );
+                    continue;
+                };
+                let Some(source_kind) = read[source_index].kind.as_ref() else { continue };
+                let source_declaration = source_kind.declaration();
+                let Some(output) = source_declaration.output(source_port) else {
+                    self.error(
+                        ErrorKind::MissingPort,
+                        at.clone(),
+                        format!(
+                            "node `{}`: input `{input}` refers to `{source_node}.{source_port}`, but `{source_node}` ({}) has no output `{source_port}` (outputs: {})",
+                            node.name,
+                            source_declaration.type_name,
+                            or_none(list_names(source_declaration.outputs.iter().map(|p| p.name.as_ref())))
+                        ),
+                    );
+                    continue;
+                };
+                let wanted = declaration.input(input).map(|port| port.port_type);
+                if let Some(wanted) = wanted.filter(|wanted| !output.port_type.fits(*wanted)) {
+                    self.error(
+                        ErrorKind::TypeMismatch,
+                        at.clone(),
+                        format!(
+                            "node `{}`: input `{input}` takes {wanted}, but `{source_node}.{source_port}` is {}",
+                            node.name, output.port_type
+                        ),
+                    );
+                    continue;
+                }
+                inputs.insert(input.clone(), Source { node: source_index, port: source_port.clone() });
+            }
+            for port in declaration.inputs.iter().filter(|port| port.required) {
+                if !node.references.iter().any(|reference| reference.input == port.name) {
+                    self.error(
+                        ErrorKind::Unconnected,
+                        node.origin.clone(),
+                        format!(
+                            "node `{}` ({}): required input `{}` ({}) is not connected",
+                            node.name, declaration.type_name, port.name, port.port_type
+                        ),
+                    );
+                }
+            }
+            let connected: Vec<&str> =
+                node.references.iter().map(|reference| reference.input.as_str()).collect();
+            if let Err(why) = kind.check(&connected, &node.params) {
+                self.error(
+                    ErrorKind::Unconnected,
+                    node.origin.clone(),
+                    format!("node `{}` ({}): {why}", node.name, declaration.type_name),
+                );
+            }
+            if let Err(problem) = kind.check_params(&node.params) {
+                let origin = problem.param.as_ref().and_then(|param| node.param_origins.get(param));
+                self.error(
+                    ErrorKind::BadParameter,
+                    origin.unwrap_or(&node.origin).clone(),
+                    format!("node `{}` ({}): {}", node.name, declaration.type_name, problem.message),
+                );
+            }
+            nodes.push(GraphNode {
+                name: node.name.clone(),
+                kind,
+                params: node.params.clone(),
+                inputs,
+                origin: node.origin.clone(),
+            });
+        }
+        nodes
+    }
+
+    /// Reports every cycle once, naming its nodes in order.
+    fn find_cycles(&mut self, graph: &Graph) {
+        #[derive(Clone, Copy, PartialEq)]
+        enum Mark {
+            New,
+            Open,
+            Done,
+        }
+        fn visit(
+            graph: &Graph,
+            index: usize,
+            marks: &mut [Mark],
+            stack: &mut Vec<usize>,
+            cycles: &mut Vec<Vec<usize>>,
+        ) {
+            marks[index] = Mark::Open;
+            stack.push(index);
+            for source in graph.nodes[index].inputs.values() {
+                match marks[source.node] {
+                    Mark::New => visit(graph, source.node, marks, stack, cycles),
+                    Mark::Open => {
+                        let start = stack.iter().position(|&i| i == source.node).unwrap_or(0);
+                        cycles.push(stack[start..].to_vec());
+                    }
+                    Mark::Done => {}
+                }
+            }
+            stack.pop();
+            marks[index] = Mark::Done;
+        }
+        let mut marks = vec![Mark::New; graph.nodes.len()];
+        let mut cycles = Vec::new();
+        for index in 0..graph.nodes.len() {
+            if marks[index] == Mark::New {
+                visit(graph, index, &mut marks, &mut Vec::new(), &mut cycles);
+            }
+        }
+        for cycle in cycles {
+            // The stack runs consumer → producer; show the data flow producer → consumer.
+            let mut names: Vec<&str> = cycle.iter().rev().map(|&i| graph.nodes[i].name.as_str()).collect();
+            names.push(names[0]);
+            let first = &graph.nodes[*cycle.last().unwrap_or(&0)];
+            self.error(
+                ErrorKind::Cycle,
+                first.origin.clone(),
+                format!("cycle: {}", names.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(" → ")),
+            );
+        }
+    }
+}
+
+fn or_none(names: String) -> String {
+    if names.is_empty() { "none".into() } else { names }
+}
+
+/// A written value as a parameter of the declared type, range and choices checked.
+fn param_value(param: &ParamDeclaration, value: &Written) -> Result<ParamValue, Refusal> {
+    let typed = typed_value(param, value).map_err(|why| Refusal::new(ErrorKind::BadParameter, why))?;
+    check_value(param, &typed)?;
+    Ok(typed)
+}
+
+/// A written value read as the declared type.
+fn typed_value(param: &ParamDeclaration, value: &Written) -> Result<ParamValue, String> {
+    let name = &param.name;
+    match (&param.param_type, value) {
+        (_, Written::Untyped(text)) => untyped_value(param, text),
+        (ParamType::Float, Written::Float { value, text }) => value
+            .map(ParamValue::Number)
+            .ok_or_else(|| format!("parameter `{name}`: `{text}` is not a number")),
+        (ParamType::Float | ParamType::Int, Written::Integer(integer)) => integer
+            .map(|value| ParamValue::Number(value as f64))
+            .ok_or_else(|| format!("parameter `{name}`: integer too large")),
+        (ParamType::Int, Written::Float { text, .. }) => {
+            Err(format!("parameter `{name}` must be a whole number, not {text}"))
+        }
+        (ParamType::Bool, Written::Bool(value)) => Ok(ParamValue::Bool(*value)),
+        (ParamType::Text | ParamType::Path | ParamType::Choice(_), Written::Text(text)) => {
+            Ok(ParamValue::Text(text.clone()))
+        }
+        (wanted, found) => {
+            Err(format!("parameter `{name}` must be {}, not a {}", describe(wanted), found.type_name()))
+        }
+    }
+}
+
+/// Command-line text (`--set`) read as the declared type.
+fn untyped_value(param: &ParamDeclaration, text: &str) -> Result<ParamValue, String> {
+    let name = &param.name;
+    match &param.param_type {
+        ParamType::Float => text
+            .parse::<f64>()
+            .map(ParamValue::Number)
+            .map_err(|_| format!("parameter `{name}`: `{text}` is not a number")),
+        ParamType::Int => text
+            .parse::<i64>()
+            .map(|value| ParamValue::Number(value as f64))
+            .map_err(|_| format!("parameter `{name}`: `{text}` is not a whole number")),
+        ParamType::Bool => text
+            .parse::<bool>()
+            .map(ParamValue::Bool)
+            .map_err(|_| format!("parameter `{name}`: `{text}` is not `true` or `false`")),
+        ParamType::Text | ParamType::Path | ParamType::Choice(_) => Ok(ParamValue::Text(text.to_owned())),
+    }
+}
+
+fn describe(param_type: &ParamType) -> String {
+    match param_type {
+        ParamType::Float => "a number".into(),
+        ParamType::Int => "a whole number".into(),
+        ParamType::Bool => "`true` or `false`".into(),
+        ParamType::Text | ParamType::Path => "a string".into(),
+        ParamType::Choice(choices) => format!("one of {}", list_names(choices.iter().copied())),
+    }
+}
+
+/// Range and choice checks of a typed value.
+fn check_value(param: &ParamDeclaration, value: &ParamValue) -> Result<(), Refusal> {
+    let name = &param.name;
+    match (value, &param.param_type) {
+        (ParamValue::Number(number), _) => {
+            if let Some(range) = param.range.filter(|range| !range.contains(*number)) {
+                return Err(Refusal {
+                    kind: ErrorKind::OutOfRange,
+                    message: format!("parameter `{name}` = {number} is out of range {range}"),
+                    short: format!("{number} is outside {range}"),
+                });
+            }
+            if !number.is_finite() {
+                return Err(Refusal {
+                    kind: ErrorKind::OutOfRange,
+                    message: format!("parameter `{name}` = {number} is not finite"),
+                    short: format!("{number} is not finite"),
+                });
+            }
+            Ok(())
+        }
+        (ParamValue::Text(text), ParamType::Choice(choices)) if !choices.contains(&text.as_str()) => {
+            let choices = list_names(choices.iter().copied());
+            Err(Refusal {
+                kind: ErrorKind::BadParameter,
+                message: format!("parameter `{name}` = {text:?} is not one of {choices}"),
+                short: format!("{text:?} is not one of {choices}"),
+            })
+        }
+        (ParamValue::Text(text), ParamType::Path) if text.is_empty() => Err(Refusal {
+            kind: ErrorKind::BadParameter,
+            message: format!("parameter `{name}` is empty"),
+            short: "the path is empty".into(),
+        }),
+        _ => Ok(()),
+    }
+}
