@@ -177,6 +177,14 @@ fn unconnected_required_input_is_located_at_the_node() {
 }
 
 #[test]
+fn a_missing_required_parameter_is_one_problem_not_a_cascade() {
+    let text = "[nodes.s]\ntype = \"scene\"\n[nodes.w]\ntype = \"write\"\nimage = \"s.left\"\n";
+    let (kind, line, column, message) = single_error(text);
+    assert_eq!((kind, line, column), (ErrorKind::Unconnected, 3, 8));
+    assert!(message.contains("required parameter `path` is not set"), "{message}");
+}
+
+#[test]
 fn every_problem_is_reported_at_once() {
     let text = CHAIN.replace("alpha = 0.5", "alpha = 7").replace("type = \"compare\"", "type = \"compar\"");
     let err = parse_with(&text, &[]).unwrap_err();

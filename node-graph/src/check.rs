@@ -56,6 +56,8 @@ struct Read {
     references: Vec<Reference>,
     /// Where each parameter's value came from.
     param_origins: BTreeMap<String, Origin>,
+    /// Whether a required parameter is missing (its node's own checks are then left out).
+    missing_param: bool,
 }
 
 /// Why a parameter value is refused, in a pipeline's words and in a command-line option's.
@@ -144,6 +146,7 @@ impl Checker<'_> {
             params: Params::default(),
             references: Vec::new(),
             param_origins: BTreeMap::new(),
+            missing_param: false,
         };
         let (type_name, type_at) = match &node.node_type {
             NodeType::Named(type_name, at) => (type_name, at),
@@ -285,6 +288,7 @@ impl Checker<'_> {
                 }
                 let value = match &param.default {
                     DefaultValue::Required => {
+                        node.missing_param = true;
                         self.error(
                             ErrorKind::Unconnected,
                             node.origin.clone(),
@@ -370,14 +374,17 @@ impl Checker<'_> {
             }
             let connected: Vec<&str> =
                 node.references.iter().map(|reference| reference.input.as_str()).collect();
-            if let Err(why) = kind.check(&connected, &node.params) {
+            // A node's own checks read its parameters: not when a required one is missing.
+            let checked = if node.missing_param { Ok(()) } else { kind.check(&connected, &node.params) };
+            if let Err(why) = checked {
                 self.error(
                     ErrorKind::Unconnected,
                     node.origin.clone(),
                     format!("node `{}` ({}): {why}", node.name, declaration.type_name),
                 );
             }
-            if let Err(problem) = kind.check_params(&node.params) {
+            let checked = if node.missing_param { Ok(()) } else { kind.check_params(&node.params) };
+            if let Err(problem) = checked {
                 let origin = problem.param.as_ref().and_then(|param| node.param_origins.get(param));
                 self.error(
                     ErrorKind::BadParameter,

@@ -3,7 +3,8 @@
 //! [`declaration`] holds the plain-data description of a node type (typed ports, parameters
 //! with defaults, ranges and docs) and [`registry`] the explicit list of built-in node types;
 //! both are usable from a `cdylib` (no global constructors, no I/O). With the default
-//! `runner` feature the crate also reads pipeline files ([`pipeline`]), plans which nodes a
+//! `runner` feature the crate also reads pipeline files ([`pipeline`]) or builds graphs in code
+//! ([`builder`]), checks either the same way ([`check`]), plans which nodes a
 //! frame needs ([`plan`]) and runs frame sequences ([`run`]), one render-farm chunk at a time
 //! if need be ([`farm`]). Node types discovered at run time (OpenFX plug-ins) join the built-in
 //! ones in a [`node::Catalog`], with owned declarations.

@@ -73,7 +73,7 @@ impl GraphNode {
 /// A checked pipeline: every reference resolved, every type matched, no cycle.
 #[derive(Debug, Clone)]
 pub struct Graph {
-    /// The pipeline file as the user named it (for messages).
+    /// The pipeline file as the user named it, or the command that built the graph (for messages).
     pub file: String,
     /// Relative paths in parameters are relative to this folder.
     pub base_dir: PathBuf,
