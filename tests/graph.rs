@@ -282,6 +282,14 @@ fn a_built_graph_reports_every_problem_against_its_origin() {
 }
 
 #[test]
+fn a_built_graph_names_each_node_once() {
+    let mut builder = chain();
+    builder.node("maps", "backward_maps");
+    let err = builder.build(&Catalog::builtin()).unwrap_err();
+    assert!(err.to_string().contains("chain: node `maps` is declared twice"), "{err}");
+}
+
+#[test]
 fn a_built_connection_names_an_input_and_a_parameter_names_a_parameter() {
     let mut builder = Graph::builder("roles");
     builder.node("scene", "scene").connect("width", "a.b");

@@ -9,7 +9,9 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use crate::builder::{Entry, GraphDescription, NodeDescription, NodeType, Provenance, Role, Written};
-use crate::declaration::{DefaultValue, ParamDeclaration, ParamType, list_names};
+use crate::declaration::{
+    DefaultValue, NodeDeclaration, ParamDeclaration, ParamType, PortDeclaration, list_names,
+};
 use crate::error::{Diagnostic, ErrorKind, GraphError, Origin};
 use crate::frames::FrameRange;
 use crate::node::{Catalog, NodeKind};
@@ -100,6 +102,12 @@ impl Checker<'_> {
         }
         for (value, at) in &description.threads {
             graph.threads = self.threads_setting(value, at).or(graph.threads);
+        }
+        for (index, node) in description.nodes.iter().enumerate() {
+            if description.nodes[..index].iter().any(|earlier| earlier.name == node.name) {
+                let message = format!("node `{}` is declared twice", node.name);
+                self.error(ErrorKind::BadSetting, node.at.origin(), message);
+            }
         }
         let mut read: Vec<Read> = description.nodes.iter().map(|node| self.node(node)).collect();
         self.apply_overrides(&mut read);
@@ -204,62 +212,74 @@ impl Checker<'_> {
     /// Reads one entry of a node of type `kind`: a reference, or a checked parameter value.
     fn entry(&mut self, read: &mut Read, kind: &dyn NodeKind, entry: &Entry) {
         let declaration = kind.declaration();
-        let key = entry.key.as_str();
-        let input = declaration.input(key).filter(|_| entry.role != Role::Param);
-        let param = declaration.param(key).filter(|_| entry.role != Role::Input);
-        if input.is_some() {
-            let reference = match &entry.value {
-                Written::Text(text) => text.split_once('.'),
-                _ => None,
-            };
-            if let Some((node, port)) = reference.filter(|(node, port)| !node.is_empty() && !port.is_empty())
-            {
-                read.references.push(Reference {
-                    input: key.to_owned(),
-                    node: node.to_owned(),
-                    port: port.to_owned(),
-                    at: entry.value_at.origin(),
-                });
-                return;
-            }
-            self.error(
+        let is_input = entry.role != Role::Param && declaration.input(&entry.key).is_some();
+        let param = declaration.param(&entry.key).filter(|_| entry.role != Role::Input);
+        if is_input {
+            self.reference(read, entry);
+        } else if let Some(param) = param {
+            self.param(read, param, entry);
+        } else {
+            self.unknown_key(read, declaration, entry);
+        }
+    }
+
+    fn reference(&mut self, read: &mut Read, entry: &Entry) {
+        let reference = match &entry.value {
+            Written::Text(text) => text.split_once('.'),
+            _ => None,
+        };
+        match reference {
+            Some((node, port)) if !node.is_empty() && !port.is_empty() => read.references.push(Reference {
+                input: entry.key.clone(),
+                node: node.to_owned(),
+                port: port.to_owned(),
+                at: entry.value_at.origin(),
+            }),
+            _ => self.error(
                 ErrorKind::BadParameter,
                 entry.value_at.origin(),
-                format!("node `{}`: input `{key}` must be a reference \"<node>.<port>\"", read.name),
-            );
-        } else if let Some(param) = param {
-            match param_value(param, &entry.value) {
-                Ok(value) => {
-                    read.params.insert(key, value);
-                    read.param_origins.insert(key.to_owned(), entry.value_at.origin());
-                }
-                Err(refusal) => {
-                    let message = match &entry.value_at {
-                        Provenance::Option(_) => refusal.short,
-                        _ => format!("node `{}`: {}", read.name, refusal.message),
-                    };
-                    self.error(refusal.kind, entry.value_at.origin(), message);
-                }
-            }
-        } else {
-            let names = |items: &[crate::declaration::PortDeclaration]| {
-                or_none(list_names(items.iter().map(|port| port.name.as_ref())))
-            };
-            let params = or_none(list_names(declaration.params.iter().map(|param| param.name.as_ref())));
-            let (what, known) = match entry.role {
-                Role::Either => (
-                    "parameter or input",
-                    format!("parameters: {params}; inputs: {}", names(&declaration.inputs)),
-                ),
-                Role::Param => ("parameter", format!("parameters: {params}")),
-                Role::Input => ("input", format!("inputs: {}", names(&declaration.inputs))),
-            };
-            self.error(
-                ErrorKind::UnknownParameter,
-                entry.key_at.origin(),
-                format!("node `{}` ({}) has no {what} `{key}` ({known})", read.name, declaration.type_name),
-            );
+                format!("node `{}`: input `{}` must be a reference \"<node>.<port>\"", read.name, entry.key),
+            ),
         }
+    }
+
+    /// A parameter's value; a refused one is reported in the words of where it came from.
+    fn param(&mut self, read: &mut Read, param: &ParamDeclaration, entry: &Entry) {
+        match param_value(param, &entry.value) {
+            Ok(value) => {
+                read.params.insert(entry.key.as_str(), value);
+                read.param_origins.insert(entry.key.clone(), entry.value_at.origin());
+            }
+            Err(refusal) => {
+                let message = match &entry.value_at {
+                    Provenance::Option(_) => refusal.short,
+                    _ => format!("node `{}`: {}", read.name, refusal.message),
+                };
+                self.error(refusal.kind, entry.value_at.origin(), message);
+            }
+        }
+    }
+
+    fn unknown_key(&mut self, read: &Read, declaration: &NodeDeclaration, entry: &Entry) {
+        let names =
+            |items: &[PortDeclaration]| or_none(list_names(items.iter().map(|port| port.name.as_ref())));
+        let params = or_none(list_names(declaration.params.iter().map(|param| param.name.as_ref())));
+        let (what, known) = match entry.role {
+            Role::Either => (
+                "parameter or input",
+                format!("parameters: {params}; inputs: {}", names(&declaration.inputs)),
+            ),
+            Role::Param => ("parameter", format!("parameters: {params}")),
+            Role::Input => ("input", format!("inputs: {}", names(&declaration.inputs))),
+        };
+        self.error(
+            ErrorKind::UnknownParameter,
+            entry.key_at.origin(),
+            format!(
+                "node `{}` ({}) has no {what} `{}` ({known})",
+                read.name, declaration.type_name, entry.key
+            ),
+        );
     }
 
     fn apply_overrides(&mut self, read: &mut [Read]) {
@@ -312,54 +332,15 @@ impl Checker<'_> {
     }
 
     fn resolve(&mut self, read: &[Read]) -> Vec<GraphNode> {
-        let names: Vec<&str> = read.iter().map(|node| node.name.as_str()).collect();
         let mut nodes = Vec::new();
         for node in read {
             let Some(kind) = node.kind.clone() else { continue };
             let declaration = kind.declaration();
-            let mut inputs = BTreeMap::new();
-            for Reference { input, node: source_node, port: source_port, at } in &node.references {
-                let Some(source_index) = names.iter().position(|name| name == source_node) else {
-                    self.error(
-                        ErrorKind::MissingNode,
-                        at.clone(),
-                        format!(
-                            "node `{}`: input `{input}` refers to a missing node `{source_node}` (nodes: {})",
-                            node.name,
-                            list_names(names.iter().copied())
-                        ),
-                    );
-                    continue;
-                };
-                let Some(source_kind) = read[source_index].kind.as_ref() else { continue };
-                let source_declaration = source_kind.declaration();
-                let Some(output) = source_declaration.output(source_port) else {
-                    self.error(
-                        ErrorKind::MissingPort,
-                        at.clone(),
-                        format!(
-                            "node `{}`: input `{input}` refers to `{source_node}.{source_port}`, but `{source_node}` ({}) has no output `{source_port}` (outputs: {})",
-                            node.name,
-                            source_declaration.type_name,
-                            or_none(list_names(source_declaration.outputs.iter().map(|p| p.name.as_ref())))
-                        ),
-                    );
-                    continue;
-                };
-                let wanted = declaration.input(input).map(|port| port.port_type);
-                if let Some(wanted) = wanted.filter(|wanted| !output.port_type.fits(*wanted)) {
-                    self.error(
-                        ErrorKind::TypeMismatch,
-                        at.clone(),
-                        format!(
-                            "node `{}`: input `{input}` takes {wanted}, but `{source_node}.{source_port}` is {}",
-                            node.name, output.port_type
-                        ),
-                    );
-                    continue;
-                }
-                inputs.insert(input.clone(), Source { node: source_index, port: source_port.clone() });
-            }
+            let inputs: BTreeMap<String, Source> = node
+                .references
+                .iter()
+                .filter_map(|reference| Some((reference.input.clone(), self.source(read, node, reference)?)))
+                .collect();
             for port in declaration.inputs.iter().filter(|port| port.required) {
                 if !node.references.iter().any(|reference| reference.input == port.name) {
                     self.error(
@@ -401,6 +382,50 @@ impl Checker<'_> {
             });
         }
         nodes
+    }
+
+    /// The output `reference` of `node` names, when it exists and has the input's type.
+    fn source(&mut self, read: &[Read], node: &Read, reference: &Reference) -> Option<Source> {
+        let Reference { input, node: source_node, port: source_port, at } = reference;
+        let Some(source_index) = read.iter().position(|other| other.name == *source_node) else {
+            self.error(
+                ErrorKind::MissingNode,
+                at.clone(),
+                format!(
+                    "node `{}`: input `{input}` refers to a missing node `{source_node}` (nodes: {})",
+                    node.name,
+                    list_names(read.iter().map(|other| other.name.as_str()))
+                ),
+            );
+            return None;
+        };
+        let source_declaration = read[source_index].kind.as_ref()?.declaration();
+        let Some(output) = source_declaration.output(source_port) else {
+            self.error(
+                ErrorKind::MissingPort,
+                at.clone(),
+                format!(
+                    "node `{}`: input `{input}` refers to `{source_node}.{source_port}`, but `{source_node}` ({}) has no output `{source_port}` (outputs: {})",
+                    node.name,
+                    source_declaration.type_name,
+                    or_none(list_names(source_declaration.outputs.iter().map(|p| p.name.as_ref())))
+                ),
+            );
+            return None;
+        };
+        let wanted = node.kind.as_ref()?.declaration().input(input).map(|port| port.port_type);
+        if let Some(wanted) = wanted.filter(|wanted| !output.port_type.fits(*wanted)) {
+            self.error(
+                ErrorKind::TypeMismatch,
+                at.clone(),
+                format!(
+                    "node `{}`: input `{input}` takes {wanted}, but `{source_node}.{source_port}` is {}",
+                    node.name, output.port_type
+                ),
+            );
+            return None;
+        }
+        Some(Source { node: source_index, port: source_port.clone() })
     }
 
     /// Reports every cycle once, naming its nodes in order.
