@@ -656,13 +656,17 @@ fn frame_patterns_need_frames() {
 #[test]
 fn a_repeated_node_runs_once_per_frame() {
     // Two chains that each match the same pair with the same parameters.
-    let text = format!(
-        "{CHAIN}\n[nodes.disp_a]\ntype = \"match\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmax_disparity = 10\n\
-         [nodes.disp_b]\ntype = \"match\"\nleft = \"scene.left\"\nright = \"scene.right\"\nmax_disparity = 10\n\
-         [nodes.maps_a]\ntype = \"backward_maps\"\ndisparity_left = \"disp_a.disparity_left\"\ndisparity_right = \"disp_a.disparity_right\"\n\
-         [nodes.maps_b]\ntype = \"backward_maps\"\ndisparity_left = \"disp_b.disparity_left\"\ndisparity_right = \"disp_b.disparity_right\"\nalpha = 0.25\n"
-    );
-    let graph = parse(&text);
+    let mut builder = chain();
+    for (suffix, alpha) in [("a", 0.5), ("b", 0.25)] {
+        builder.node(&format!("disp_{suffix}"), "match").connect("left", "scene.left");
+        builder.connect("right", "scene.right").param("max_disparity", 10);
+        builder
+            .node(&format!("maps_{suffix}"), "backward_maps")
+            .connect("disparity_left", &format!("disp_{suffix}.disparity_left"))
+            .connect("disparity_right", &format!("disp_{suffix}.disparity_right"))
+            .param("alpha", alpha);
+    }
+    let graph = builder.build(&Catalog::builtin()).unwrap_or_else(|err| panic!("{err}"));
     let requested = ["maps_a.maps".to_owned(), "maps_b.maps".to_owned(), "disp_b.disparity_left".to_owned()];
     let plan = plan::plan(&graph, &requested, false).unwrap();
     let Action::Skip { reason } = step(&graph, &plan, "disp_b") else { panic!("{:?}", plan.steps) };
