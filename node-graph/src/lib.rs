@@ -5,7 +5,8 @@
 //! of node types a pipeline may use; [`nodes`] the built-in node types, one file each, and
 //! the one list of them, from which [`registry`], [`docs`] and the OpenFX plugin's effects
 //! derive (no global constructors, so a `cdylib` can use them). The crate reads pipeline
-//! files ([`pipeline`]), plans which nodes a frame needs ([`plan`]) and runs frame sequences
+//! files ([`pipeline`]) or builds graphs in code ([`builder`]), checks either the same way
+//! ([`check`]), plans which nodes a frame needs ([`plan`]) and runs frame sequences
 //! ([`run`]), one render-farm chunk at a time if need be ([`farm`]). Node types discovered at
 //! run time (OpenFX plug-ins) join the built-in ones in a [`Catalog`], with owned
 //! declarations.
@@ -44,6 +45,7 @@
 #![warn(missing_docs)]
 
 pub mod builder;
+pub mod check;
 pub mod declaration;
 pub mod docs;
 pub mod error;
