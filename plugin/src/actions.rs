@@ -1,5 +1,5 @@
 //! The OpenFX actions: describe, describe-in-context, instances, clip preferences, regions,
-//! identity, frame views and render. Each takes the safe wrappers of [`crate::host`].
+//! identity, frame views and render. Each takes the safe wrappers of [`crate::host_suites`].
 
 use std::ffi::{CStr, CString, c_void};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -13,7 +13,7 @@ use std::sync::Arc;
 use crate::compute::{self, FrameSlot, FrameStore, Inputs, Setting, Settings};
 use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
 use crate::error::{Failure, Result};
-use crate::host::{self, Clip, Effect, HostImage, ParamValue, Props, ValueKind};
+use crate::host_suites::{self, Clip, Effect, HostImage, ParamValue, Props, ValueKind};
 use crate::pixels::{self, intersect, rect_size};
 
 /// How many effects of this library are loaded; the suites are dropped when the last unloads.
@@ -47,13 +47,13 @@ pub fn dispatch(
     let action = action.to_bytes();
     let is = |name: &CStr| action == name.to_bytes();
     if is(kOfxActionLoad) {
-        host::load()?;
+        host_suites::load()?;
         LOADED.fetch_add(1, Ordering::SeqCst);
         return Ok(kOfxStatOK);
     }
     if is(kOfxActionUnload) {
         if LOADED.fetch_sub(1, Ordering::SeqCst) == 1 {
-            host::unload();
+            host_suites::unload();
         }
         return Ok(kOfxStatOK);
     }
@@ -203,7 +203,7 @@ fn tidy(value: f64) -> f64 {
 }
 
 /// Defines one parameter from its declaration: type, label, hint, default, range.
-fn define_param(params: &host::ParamSet, param: &ParamDeclaration) -> Result<()> {
+fn define_param(params: &host_suites::ParamSet, param: &ParamDeclaration) -> Result<()> {
     let name = cstring(&param.name);
     let param_type = match param.param_type {
         ParamType::Float => kOfxParamTypeDouble,

@@ -6,14 +6,14 @@
 //! catches panics and turns them into `kOfxStatFailed` with a message through the host's
 //! message suite; actions the plugin does not handle return `kOfxStatReplyDefault`.
 //!
-//! `unsafe` lives in [`host`] (the host's suites and images) and in the two exports here.
+//! `unsafe` lives in [`host_suites`] (the host's suites and images) and in the two exports here.
 #![deny(unsafe_code)]
 
 mod actions;
 mod compute;
 mod effects;
 mod error;
-mod host;
+mod host_suites;
 mod pixels;
 
 use std::ffi::{CStr, c_char, c_int, c_void};
@@ -66,7 +66,7 @@ fn guarded(handle: *const c_void, body: impl FnOnce() -> error::Result<OfxStatus
     match catch_unwind(AssertUnwindSafe(body)) {
         Ok(Ok(status)) => status,
         Ok(Err(failure)) => {
-            let _ = catch_unwind(AssertUnwindSafe(|| host::post_error(handle, &failure.message)));
+            let _ = catch_unwind(AssertUnwindSafe(|| host_suites::post_error(handle, &failure.message)));
             failure.status
         }
         Err(panic) => {
@@ -76,7 +76,7 @@ fn guarded(handle: *const c_void, body: impl FnOnce() -> error::Result<OfxStatus
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".to_owned());
             let _ = catch_unwind(AssertUnwindSafe(|| {
-                host::post_error(handle, &format!("Interaxial internal error: {text}"))
+                host_suites::post_error(handle, &format!("Interaxial internal error: {text}"))
             }));
             kOfxStatFailed
         }
@@ -84,7 +84,7 @@ fn guarded(handle: *const c_void, body: impl FnOnce() -> error::Result<OfxStatus
 }
 
 extern "C" fn set_host(host: *mut OfxHost) {
-    let _ = catch_unwind(|| host::set_host(host));
+    let _ = catch_unwind(|| host_suites::set_host(host));
 }
 
 /// The `OfxPlugin` structs, built on first use from the effect table.

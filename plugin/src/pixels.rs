@@ -9,7 +9,7 @@ use interaxial_core::synthesis::SynthesisMode;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::OfxRectI;
 
-use crate::host::{Depth, HostImage};
+use crate::host_suites::{Depth, HostImage};
 use interaxial_graph::value::Value;
 
 /// Width and height of a rectangle (0 when empty or inverted).

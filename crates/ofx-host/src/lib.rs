@@ -13,9 +13,9 @@
 
 pub mod discovery;
 mod effect;
+mod environment;
 mod error;
 mod handles;
-mod host;
 mod instance;
 pub mod node;
 pub mod pixels;
@@ -28,8 +28,8 @@ pub mod testing;
 mod variadic;
 
 pub use effect::{ParamValue, ValueShape, value_shape};
+pub use environment::HOST_NAME;
 pub use error::{HostError, Result};
-pub use host::HOST_NAME;
 pub use instance::{Instance, RenderRequest, STEREO_VIEW_NAMES};
 pub use plugin::{
     ClipInfo, Context, ContextInfo, ParamInfo, Plugin, PluginInfo, Problem, Scan, load_bundle, scan,

@@ -295,7 +295,7 @@ pub fn load_bundle(bundle: &Bundle) -> (Vec<Arc<Plugin>>, Vec<Problem>) {
     // SAFETY: optional OFX 1.5 export with this signature, looked up by name.
     if let Ok(set_host) = unsafe { library.get::<OfxSetHostExportFn>("OfxSetHost") } {
         // SAFETY: the host struct lives for the whole process.
-        let status = unsafe { set_host(crate::host::ofx_host()) };
+        let status = unsafe { set_host(crate::environment::ofx_host()) };
         if status != kOfxStatOK {
             return (
                 Vec::new(),
@@ -393,7 +393,7 @@ fn load_plugin(
         problem(path, Some(id), format!("{} returned {}{message}", name(action), status_name(status)))
     };
     // SAFETY: non-null `setHost` of the plugin; the host struct lives for the whole process.
-    unsafe { (entry.set_host)(crate::host::ofx_host()) };
+    unsafe { (entry.set_host)(crate::environment::ofx_host()) };
     let status = call(entry.main, kOfxActionLoad, std::ptr::null(), None, None);
     if !succeeded(status) {
         return Err(fail(kOfxActionLoad, status, None));

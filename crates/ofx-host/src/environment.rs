@@ -1,4 +1,5 @@
-//! The host description and `fetchSuite`: one process-wide [`OfxHost`] handed to every plugin.
+//! The host environment: its description (`OfxPropName`, what it supports) and `fetchSuite`, one
+//! process-wide [`OfxHost`] handed to every plugin.
 
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::sync::OnceLock;
