@@ -6,6 +6,7 @@ use std::ffi::{CStr, CString, c_char, c_double, c_int, c_void};
 use std::ptr;
 use std::sync::RwLock;
 
+use interaxial_ofx_abi::pixels::{BitDepth, Components, PixelFormat, Rows, RowsMut};
 use interaxial_ofx_abi::*;
 
 use crate::error::{Failure, Result};
@@ -458,24 +459,6 @@ impl Clip {
     }
 }
 
-/// Pixel depth of an image.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Depth {
-    Byte,
-    Short,
-    Float,
-}
-
-impl Depth {
-    pub fn bytes(self) -> usize {
-        match self {
-            Depth::Byte => 1,
-            Depth::Short => 2,
-            Depth::Float => 4,
-        }
-    }
-}
-
 /// An image fetched from the host, released when dropped.
 #[derive(Debug)]
 pub struct HostImage {
@@ -484,8 +467,7 @@ pub struct HostImage {
     data: *mut u8,
     pub bounds: OfxRectI,
     row_bytes: isize,
-    pub depth: Depth,
-    pub components: usize,
+    format: PixelFormat,
 }
 
 impl HostImage {
@@ -499,37 +481,23 @@ impl HostImage {
             data: ptr::null_mut(),
             bounds: OfxRectI::default(),
             row_bytes: 0,
-            depth: Depth::Float,
-            components: 4,
+            format: PixelFormat { depth: BitDepth::Float, components: Components::Rgba },
         };
         image.data = props.pointer(kOfxImagePropData)?.cast();
         let [x1, y1, x2, y2] = props.ints::<4>(kOfxImagePropBounds)?;
         image.bounds = OfxRectI { x1, y1, x2, y2 };
         image.row_bytes = props.int(kOfxImagePropRowBytes, 0)? as isize;
         let depth = props.string(kOfxImageEffectPropPixelDepth, 0)?;
-        image.depth = match depth.as_bytes() {
-            b"OfxBitDepthByte" => Depth::Byte,
-            b"OfxBitDepthShort" => Depth::Short,
-            b"OfxBitDepthFloat" => Depth::Float,
-            _ => {
-                return Err(Failure::new(
-                    kOfxStatErrUnsupported,
-                    format!("unsupported pixel depth {depth:?}"),
-                ));
-            }
-        };
+        // Half floats are not among the depths the effects declare.
+        let depth =
+            BitDepth::from_ofx_name(&depth).filter(|depth| *depth != BitDepth::Half).ok_or_else(|| {
+                Failure::new(kOfxStatErrUnsupported, format!("unsupported pixel depth {depth:?}"))
+            })?;
         let components = props.string(kOfxImageEffectPropComponents, 0)?;
-        image.components = match components.as_bytes() {
-            b"OfxImageComponentRGBA" => 4,
-            b"OfxImageComponentRGB" => 3,
-            b"OfxImageComponentAlpha" => 1,
-            _ => {
-                return Err(Failure::new(
-                    kOfxStatErrUnsupported,
-                    format!("unsupported components {components:?}"),
-                ));
-            }
-        };
+        let components = Components::from_ofx_name(&components).ok_or_else(|| {
+            Failure::new(kOfxStatErrUnsupported, format!("unsupported components {components:?}"))
+        })?;
+        image.format = PixelFormat { depth, components };
         let width = (x2 - x1).max(0) as usize;
         if x2 < x1 || y2 < y1 {
             return Err(Failure::new(
@@ -540,7 +508,7 @@ impl HostImage {
         if image.data.is_null() && width > 0 && y2 > y1 {
             return Err(Failure::new(kOfxStatErrBadHandle, "image has null data"));
         }
-        if (image.row_bytes.unsigned_abs()) < width * image.components * image.depth.bytes() {
+        if (image.row_bytes.unsigned_abs()) < width * image.format.pixel_bytes() {
             return Err(Failure::new(
                 kOfxStatErrValue,
                 format!("row bytes {} too small for {width} pixels", image.row_bytes),
@@ -555,22 +523,37 @@ impl HostImage {
     }
 
     fn row_len(&self) -> usize {
-        self.size().0 * self.components * self.depth.bytes()
+        self.size().0 * self.format.pixel_bytes()
+    }
+}
+
+/// Rows in buffer coordinates: row 0 is the bottom row of the bounds, `y1`.
+impl Rows for HostImage {
+    fn format(&self) -> PixelFormat {
+        self.format
     }
 
-    /// The bytes of row `y` (absolute pixel coordinate, inside the bounds).
-    pub fn row(&self, y: i32) -> &[u8] {
-        assert!(y >= self.bounds.y1 && y < self.bounds.y2, "row {y} outside the image");
-        let offset = (y - self.bounds.y1) as isize * self.row_bytes;
-        // SAFETY: the host guarantees `data + (y − y1)·rowBytes` starts a row of at least
+    fn width(&self) -> usize {
+        self.size().0
+    }
+
+    fn height(&self) -> usize {
+        self.size().1
+    }
+
+    fn row(&self, row: usize) -> &[u8] {
+        assert!(row < self.size().1, "row {row} outside the image");
+        let offset = row as isize * self.row_bytes;
+        // SAFETY: the host guarantees `data + row·rowBytes` starts a row of at least
         // width·components·depth bytes for every row inside the bounds (checked in `read`).
         unsafe { std::slice::from_raw_parts(self.data.offset(offset), self.row_len()) }
     }
+}
 
-    /// The bytes of row `y`, writable (output images).
-    pub fn row_mut(&mut self, y: i32) -> &mut [u8] {
-        assert!(y >= self.bounds.y1 && y < self.bounds.y2, "row {y} outside the image");
-        let offset = (y - self.bounds.y1) as isize * self.row_bytes;
+impl RowsMut for HostImage {
+    fn row_mut(&mut self, row: usize) -> &mut [u8] {
+        assert!(row < self.size().1, "row {row} outside the image");
+        let offset = row as isize * self.row_bytes;
         // SAFETY: as in `row`; the host hands the plugin exclusive write access to output
         // images during render, and `&mut self` makes the row slice unique here.
         unsafe { std::slice::from_raw_parts_mut(self.data.offset(offset), self.row_len()) }

@@ -1,5 +1,7 @@
-//! Pixel conversion between host images (byte, short or float; RGBA, RGB or Alpha; rows
-//! bottom-up with any row stride) and core images (planar `f32`, rows top-down).
+//! The effects' inputs and outputs over host images, in absolute pixel coordinates. Samples are
+//! read and written by the shared conversion ([`interaxial_ofx_abi::pixels`]); what is here is
+//! the plugin's own part: regions of the host's coordinate space, the maps and planes its
+//! clips carry, and how each kind of graph value fills the components of the Output clip.
 //!
 //! A *region* is the rectangle of absolute pixel coordinates a core image covers: core pixel
 //! `(x, y)` is host pixel `(region.x1 + x, region.y2 − 1 − y)`.
@@ -8,8 +10,9 @@ use interaxial_core::backward_map::BackwardMaps;
 use interaxial_core::synthesis::SynthesisMode;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::OfxRectI;
+use interaxial_ofx_abi::pixels::{self, Rows, Window};
 
-use crate::host_suites::{Depth, HostImage};
+use crate::host_suites::HostImage;
 use interaxial_graph::value::Value;
 
 /// Width and height of a rectangle (0 when empty or inverted).
@@ -22,41 +25,23 @@ pub fn intersect(a: OfxRectI, b: OfxRectI) -> OfxRectI {
     OfxRectI { x1: a.x1.max(b.x1), y1: a.y1.max(b.y1), x2: a.x2.min(b.x2), y2: a.y2.min(b.y2) }
 }
 
-fn decode(depth: Depth, bytes: &[u8]) -> f32 {
-    match depth {
-        Depth::Byte => f32::from(bytes[0]) / 255.0,
-        Depth::Short => f32::from(u16::from_ne_bytes([bytes[0], bytes[1]])) / 65535.0,
-        Depth::Float => f32::from_ne_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
-    }
-}
-
-fn encode(depth: Depth, value: f32, out: &mut [u8]) {
-    match depth {
-        Depth::Byte => out[0] = (value.clamp(0.0, 1.0) * 255.0).round() as u8,
-        Depth::Short => {
-            out[..2].copy_from_slice(&((value.clamp(0.0, 1.0) * 65535.0).round() as u16).to_ne_bytes())
-        }
-        Depth::Float => out[..4].copy_from_slice(&value.to_ne_bytes()),
-    }
-}
-
 /// Sample `channel` of the host pixel at absolute `(x, y)`, or `None` outside the bounds.
 fn sample(image: &HostImage, channel: usize, x: i32, y: i32) -> Option<f32> {
     let bounds = image.bounds;
-    if x < bounds.x1 || x >= bounds.x2 || y < bounds.y1 || y >= bounds.y2 {
-        return None;
-    }
-    let size = image.depth.bytes();
-    let start = ((x - bounds.x1) as usize * image.components + channel) * size;
-    Some(decode(image.depth, &image.row(y)[start..start + size]))
+    pixels::sample(image, (x - bounds.x1) as isize, (y - bounds.y1) as isize, channel)
 }
 
 /// All channels of a host image over `region` (0 outside its bounds).
 pub fn read_image(image: &HostImage, region: OfxRectI) -> Image {
     let (width, height) = rect_size(region);
-    Image::from_fn(width, height, image.components, |c, x, y| {
-        sample(image, c, region.x1 + x as i32, region.y2 - 1 - y as i32).unwrap_or(0.0)
-    })
+    let bounds = image.bounds;
+    let window = Window {
+        x: (region.x1 - bounds.x1) as isize,
+        bottom: (region.y1 - bounds.y1) as isize,
+        width,
+        height,
+    };
+    pixels::read_window(image, window, 0.0)
 }
 
 /// One map from a host image over `region`: R (or A of an Alpha image) times `scale`; NaN
@@ -76,7 +61,8 @@ pub fn read_maps(image: &HostImage, region: OfxRectI, alpha: f32, mode: Synthesi
     let offset = region.x1 as f32;
     let channel = |c: usize| {
         Plane::from_fn(width, height, |x, y| {
-            sample(image, c.min(image.components - 1), region.x1 + x as i32, region.y2 - 1 - y as i32)
+            let last = image.format().components.count() - 1;
+            sample(image, c.min(last), region.x1 + x as i32, region.y2 - 1 - y as i32)
                 .map_or(f32::NAN, |value| value - offset)
         })
     };
@@ -131,13 +117,10 @@ fn output_sample(value: &Value, c: usize, components: usize, x: usize, y: usize,
 /// window outside `region` become 0.
 pub fn write_output(output: &mut HostImage, window: OfxRectI, region: OfxRectI, value: &Value) {
     let target = intersect(window, output.bounds);
-    let components = output.components;
-    let depth = output.depth;
-    let size = depth.bytes();
+    let components = output.format().components.count();
     let x_offset = region.x1 as f32;
+    let bounds = output.bounds;
     for y in target.y1..target.y2 {
-        let bounds_x1 = output.bounds.x1;
-        let row = output.row_mut(y);
         for x in target.x1..target.x2 {
             let inside = x >= region.x1 && x < region.x2 && y >= region.y1 && y < region.y2;
             for c in 0..components {
@@ -153,8 +136,7 @@ pub fn write_output(output: &mut HostImage, window: OfxRectI, region: OfxRectI, 
                 } else {
                     0.0
                 };
-                let start = ((x - bounds_x1) as usize * components + c) * size;
-                encode(depth, sample, &mut row[start..start + size]);
+                pixels::set_sample(output, (x - bounds.x1) as usize, (y - bounds.y1) as usize, c, sample);
             }
         }
     }
@@ -163,24 +145,6 @@ pub fn write_output(output: &mut HostImage, window: OfxRectI, region: OfxRectI, 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn byte_and_short_round_trip_through_float() {
-        for depth in [Depth::Byte, Depth::Short] {
-            let mut bytes = [0u8; 4];
-            for value in [0.0, 0.2, 0.5, 1.0] {
-                encode(depth, value, &mut bytes);
-                let back = decode(depth, &bytes);
-                let step = if depth == Depth::Byte { 1.0 / 255.0 } else { 1.0 / 65535.0 };
-                assert!((back - value).abs() <= step / 2.0 + 1e-7, "{depth:?} {value} → {back}");
-            }
-        }
-        let mut bytes = [0u8; 4];
-        encode(Depth::Byte, 7.0, &mut bytes);
-        assert_eq!(bytes[0], 255, "out-of-range values clamp");
-        encode(Depth::Float, -0.25, &mut bytes);
-        assert_eq!(decode(Depth::Float, &bytes), -0.25, "float keeps the value as is");
-    }
 
     #[test]
     fn intersection_of_disjoint_rectangles_is_empty() {

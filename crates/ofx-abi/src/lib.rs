@@ -1,9 +1,10 @@
 //! The OpenFX C ABI, written by hand as `#[repr(C)]` Rust: the core structs ([`OfxHost`],
 //! [`OfxPlugin`]), the suites a host provides ([`suites`]), and every property, action,
-//! status, context, depth and component string the project uses ([`strings`], [`status`]).
+//! status, context, depth and component string the project uses ([`strings`], [`status`]),
+//! and the conversion between OpenFX pixel buffers and the core's images ([`pixels`]).
 //!
-//! Shared by the plugin (`interaxial-ofx`) and the host adapter. It declares only; it calls
-//! nothing, so it needs no `unsafe`. Names keep their C spelling (`kOfxActionLoad`,
+//! Shared by the plugin (`interaxial-ofx`) and the host adapter. It declares and converts; it
+//! calls nothing, so it needs no `unsafe`. Names keep their C spelling (`kOfxActionLoad`,
 //! `OfxPropertySuiteV1`) so that code reads like the OpenFX documentation.
 //!
 //! Source of the facts: the OpenFX 1.4–1.5 headers (Academy Software Foundation) and the Nuke
@@ -13,6 +14,7 @@
 #![warn(missing_docs)]
 #![allow(non_upper_case_globals, non_snake_case, non_camel_case_types)]
 
+pub mod pixels;
 pub mod status;
 pub mod strings;
 pub mod suites;
