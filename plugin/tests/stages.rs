@@ -1,18 +1,20 @@
 //! The per-node effects and the packed-stereo variant, against the core functions.
 
-use std::sync::Arc;
-
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
+use interaxial_ofx_abi::pixels::BitDepth;
 use interaxial_ofx_abi::*;
+use interaxial_ofx_host::Context;
+use interaxial_ofx_host::testing::Args;
 
-use crate::host::{self, Pixels, Prop, PropSet, ViewSuite};
-use crate::load_sequence::{
-    HEIGHT, Session, WIDTH, core_novel_view, from_host, plane_to_host, rect, rgba, scene, to_host,
-};
+use crate::load_sequence::{HEIGHT, MONO, Session, WIDTH, core_novel_view, doubles, rect, rgba, scene};
+
+fn grey(plane: &Plane) -> [Image; 1] {
+    [Image::from_planes(vec![plane.clone()]).unwrap()]
+}
 
 /// Equal, counting NaN as equal to NaN (unknown map entries).
 fn same(a: f32, b: f32) -> bool {
@@ -21,25 +23,24 @@ fn same(a: f32, b: f32) -> bool {
 
 #[test]
 fn backward_maps_effect_equals_the_core_and_reads_only_the_rows_it_needs() {
-    let _lock = host::lock();
-    let session =
-        Session::start_effect("org.interaxial.backward_maps", kOfxImageEffectContextGeneral, ViewSuite::None);
+    let _lock = crate::lock();
+    let session = Session::start_effect("org.interaxial.backward_maps", Context::General, MONO);
     let scene = scene(WIDTH, HEIGHT);
     let (dl, dr) = (scene.disparity_left(), scene.disparity_right());
-    session.instance.connect("DisparityLeft", vec![(0, plane_to_host(&dl, false))]);
-    session.instance.connect("DisparityRight", vec![(0, plane_to_host(&dr, true))]);
+    session.connect("DisparityLeft", &grey(&dl), BitDepth::Float, false);
+    session.connect("DisparityRight", &grey(&dr), BitDepth::Float, true);
     assert_eq!(
-        session.descriptor.props.ints("OfxImageEffectPropSupportsTiles"),
+        session.plugin.describe_props().ints("OfxImageEffectPropSupportsTiles"),
         [1],
         "per-scanline: tiles welcome"
     );
 
     // Full rows, the window's rows plus the one-row stencil of the enhanced mode.
-    let roi_in = PropSet::default();
-    roi_in.set(kOfxPropTime, Prop::Double(vec![1.0]));
-    roi_in.set(kOfxImageEffectPropRegionOfInterest, Prop::Double(vec![10.0, 5.0, 20.0, 9.0]));
-    roi_in.set(kOfxImageEffectPropRenderScale, Prop::Double(vec![1.0, 1.0]));
-    let roi_out = PropSet::default();
+    let roi_in = Args::new()
+        .with(kOfxPropTime, doubles(&[1.0]))
+        .with(kOfxImageEffectPropRegionOfInterest, doubles(&[10.0, 5.0, 20.0, 9.0]))
+        .with(kOfxImageEffectPropRenderScale, doubles(&[1.0, 1.0]));
+    let roi_out = Args::new();
     assert_eq!(
         session.action(kOfxImageEffectActionGetRegionsOfInterest, Some(&roi_in), Some(&roi_out)),
         kOfxStatOK
@@ -47,9 +48,9 @@ fn backward_maps_effect_equals_the_core_and_reads_only_the_rows_it_needs() {
     assert_eq!(roi_out.doubles("OfxImageClipPropRoI_DisparityLeft"), [0.0, 4.0, WIDTH as f64, 10.0]);
 
     let (status, full) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
-    assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
+    assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
     let maps = backward_maps(&dl, &dr, &BackwardMapParams::DEFAULT).unwrap();
-    let full_image = from_host(&full, WIDTH, HEIGHT);
+    let full_image = full.unwrap();
     for y in 0..HEIGHT {
         for x in 0..WIDTH {
             let want = |map: &Option<Plane>| map.as_ref().map_or(f32::NAN, |map| map.get(x, y));
@@ -63,10 +64,13 @@ fn backward_maps_effect_equals_the_core_and_reads_only_the_rows_it_needs() {
     let window = OfxRectI { x1: 0, y1: 5, x2: WIDTH as i32, y2: 9 };
     let (status, part) = session.render(window, 1.0, (WIDTH, HEIGHT), None);
     assert_eq!(status, kOfxStatOK);
-    for y in 5..9 {
-        for x in 0..WIDTH as i32 {
+    let part = part.unwrap();
+    for host_y in 5..9 {
+        let y = HEIGHT - 1 - host_y;
+        for x in 0..WIDTH {
             for c in 0..4 {
-                assert!(same(part.get(x, y, c), full.get(x, y, c)), "pixel {x},{y} channel {c}");
+                let (got, want) = (part.plane(c).get(x, y), full_image.plane(c).get(x, y));
+                assert!(same(got, want), "pixel {x},{host_y} channel {c}");
             }
         }
     }
@@ -75,7 +79,7 @@ fn backward_maps_effect_equals_the_core_and_reads_only_the_rows_it_needs() {
 
 #[test]
 fn synthesize_effect_reads_maps_from_a_clip_and_offers_both_outputs() {
-    let _lock = host::lock();
+    let _lock = crate::lock();
     let scene = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(scene.left()), rgba(scene.right()));
     let maps = backward_maps(&scene.disparity_left(), &scene.disparity_right(), &BackwardMapParams::DEFAULT)
@@ -93,27 +97,26 @@ fn synthesize_effect_reads_maps_from_a_clip_and_offers_both_outputs() {
     ])
     .unwrap();
 
-    let session =
-        Session::start_effect("org.interaxial.synthesize", kOfxImageEffectContextGeneral, ViewSuite::None);
-    session.instance.connect("Left", vec![(0, to_host(&left, kOfxBitDepthFloat, false))]);
-    session.instance.connect("Right", vec![(0, to_host(&right, kOfxBitDepthFloat, false))]);
-    session.instance.connect("Maps", vec![(0, to_host(&maps_image, kOfxBitDepthFloat, false))]);
+    let session = Session::start_effect("org.interaxial.synthesize", Context::General, MONO);
+    session.connect("Left", std::slice::from_ref(&left), BitDepth::Float, false);
+    session.connect("Right", std::slice::from_ref(&right), BitDepth::Float, false);
+    session.connect("Maps", &[maps_image], BitDepth::Float, false);
     let expected = synthesize(&left, &right, &maps).unwrap();
 
     let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
-    assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
-    assert_eq!(from_host(&output, WIDTH, HEIGHT), expected.image);
+    assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
+    assert_eq!(output.unwrap(), expected.image);
 
-    session.instance.set_param("output", 1.0);
+    session.set_param("output", 1.0);
     let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
     assert_eq!(status, kOfxStatOK);
-    assert_eq!(from_host(&output, WIDTH, HEIGHT).plane(0), &expected.mask);
+    assert_eq!(output.unwrap().plane(0), &expected.mask);
     session.finish();
 }
 
 #[test]
 fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half() {
-    let _lock = host::lock();
+    let _lock = crate::lock();
     let scene = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(scene.left()), rgba(scene.right()));
     let max_disparity = scene.disparity_max().ceil() as usize + 2;
@@ -121,14 +124,10 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
     let pair = refine_pair(&left, &right, pair, Refinement::DEFAULT).unwrap();
     let new_view = core_novel_view(&left, &right, &pair.left, &pair.right);
 
-    let session = Session::start_effect(
-        "org.interaxial.NovelViewPacked",
-        kOfxImageEffectContextFilter,
-        ViewSuite::None,
-    );
-    session.instance.set_param("max_disparity", max_disparity as f64);
+    let session = Session::start_effect("org.interaxial.NovelViewPacked", Context::Filter, MONO);
+    session.set_param("max_disparity", max_disparity as f64);
     for (packing, side_by_side) in [(0.0, true), (1.0, false)] {
-        session.instance.set_param("packing", packing);
+        session.set_param("packing", packing);
         let (width, height) = if side_by_side { (2 * WIDTH, HEIGHT) } else { (WIDTH, 2 * HEIGHT) };
         let pack = |first: &Image, second: &Image| {
             Image::from_fn(width, height, 4, |c, x, y| match (side_by_side, x < WIDTH, y < HEIGHT) {
@@ -137,21 +136,18 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
                 (false, _, false) => second.plane(c).get(x, y - HEIGHT),
             })
         };
-        session
-            .instance
-            .connect("Source", vec![(0, to_host(&pack(&left, &right), kOfxBitDepthFloat, false))]);
+        session.connect("Source", &[pack(&left, &right)], BitDepth::Float, false);
         let (status, output) = session.render(rect((width, height)), 1.0, (width, height), None);
-        assert_eq!(status, kOfxStatOK, "{:?}", host::MESSAGES.lock().unwrap());
-        assert_eq!(from_host(&output, width, height), pack(&left, &new_view), "side by side: {side_by_side}");
+        assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
+        assert_eq!(output.unwrap(), pack(&left, &new_view), "side by side: {side_by_side}");
     }
 
     // An odd width cannot be split in two views.
-    session.instance.set_param("packing", 0.0);
-    let odd = Arc::new(Pixels::new(rect((2 * WIDTH + 1, HEIGHT)), kOfxBitDepthFloat, 4, false));
-    session.instance.connect("Source", vec![(0, odd)]);
-    host::MESSAGES.lock().unwrap().clear();
+    session.set_param("packing", 0.0);
+    session.connect("Source", &[Image::zeros(2 * WIDTH + 1, HEIGHT, 4)], BitDepth::Float, false);
+    session.instance.clear_messages();
     let (status, _) = session.render(rect((2 * WIDTH + 1, HEIGHT)), 1.0, (2 * WIDTH + 1, HEIGHT), None);
     assert_eq!(status, kOfxStatFailed);
-    assert!(host::MESSAGES.lock().unwrap().iter().any(|m| m.contains("even")));
+    assert!(session.messages().iter().any(|m| m.contains("even")), "{:?}", session.messages());
     session.finish();
 }

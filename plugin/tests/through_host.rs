@@ -2,7 +2,7 @@
 //! compositing host would: every effect renders, and a graph using the `ofx` node for Novel
 //! View gives the same image as the built-in nodes, bit for bit.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use interaxial_core::scene::SyntheticScene;
@@ -12,22 +12,11 @@ use interaxial_graph::pipeline::{self, LoadOptions};
 use interaxial_graph::plan;
 use interaxial_graph::run::{self, RunOptions, Silent};
 use interaxial_graph::value::Value;
-use interaxial_ofx_host::discovery::ARCH_DIR;
 use interaxial_ofx_host::node::OfxFamily;
 use interaxial_ofx_host::{Context, Instance, ParamValue, RenderRequest, Scan, scan};
 
-/// A bundle holding the built library, in a temporary folder.
-fn bundle() -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    let arch = dir.path().join("Interaxial.ofx.bundle").join("Contents").join(ARCH_DIR);
-    std::fs::create_dir_all(&arch).unwrap();
-    std::fs::copy(crate::host::library_path(), arch.join("Interaxial.ofx")).unwrap();
-    let root = dir.path().to_path_buf();
-    (dir, root)
-}
-
 fn scanned() -> (tempfile::TempDir, Scan) {
-    let (dir, root) = bundle();
+    let (dir, root) = crate::bundle();
     let scan = scan(&[root]);
     assert!(scan.problems.is_empty(), "{:?}", scan.problems);
     (dir, scan)
@@ -53,6 +42,7 @@ fn render(scan: &Scan, identifier: &str, context: Context, inputs: &[(&str, &[Im
 
 #[test]
 fn every_effect_renders_through_the_host_adapter() {
+    let _lock = crate::lock();
     let (_dir, scan) = scanned();
     let mut ids: Vec<&str> = scan.plugins.iter().map(|p| p.info.identifier.as_str()).collect();
     ids.sort_unstable();
@@ -215,7 +205,8 @@ fn assert_same_image(plugin: &Image, built_in: &Image, what: &str) {
 
 #[test]
 fn the_ofx_novel_view_node_equals_the_built_in_nodes_bit_for_bit() {
-    let (_dir, root) = bundle();
+    let _lock = crate::lock();
+    let (_dir, root) = crate::bundle();
     interaxial_ofx_host::testing::build_plugin("to_rgba", "ToRgba", &[], &root)
         .unwrap_or_else(|err| panic!("{err}"));
     let outputs = run_outputs(&root, BUILT_IN, &["clean.image", "novel.Output"]);

@@ -5,7 +5,7 @@
 //! OpenFX images are interleaved (`RGBA RGBA …`), of one of four depths ([`BitDepth`]), with
 //! their origin at the bottom-left: row 0 is the image's *bottom* row, and the stride from one
 //! row to the next may be negative. Core images are planar `f32` and top-down. Everything here
-//! is safe code over rows of bytes ([`Rows`]): a [`PixelBuffer`] checks a slice against its
+//! is safe code over rows of bytes ([`Rows`]): a [`PixelBuffer`] checks bytes against their
 //! [`BufferLayout`] once; the plugin's host images give their rows from the host's memory.
 //!
 //! Samples are encoded one way everywhere ([`BitDepth::encode`], [`BitDepth::decode`]). How the
@@ -291,42 +291,28 @@ impl std::fmt::Display for LayoutError {
 
 impl std::error::Error for LayoutError {}
 
-/// A byte slice checked to hold every row of its layout.
+/// Bytes (a slice, a mutable slice, a vector) checked to hold every row of their layout.
 #[derive(Debug, Clone, Copy)]
-pub struct PixelBuffer<'a> {
-    data: &'a [u8],
+pub struct PixelBuffer<D> {
+    data: D,
     layout: BufferLayout,
 }
 
-impl<'a> PixelBuffer<'a> {
+impl<D: AsRef<[u8]>> PixelBuffer<D> {
     /// Checks that every row of `layout` lies inside `data`.
-    pub fn new(data: &'a [u8], layout: BufferLayout) -> Result<Self, LayoutError> {
-        layout.check(data.len())?;
+    pub fn new(data: D, layout: BufferLayout) -> Result<Self, LayoutError> {
+        layout.check(data.as_ref().len())?;
         Ok(Self { data, layout })
+    }
+
+    fn row_range(&self, row: usize) -> std::ops::Range<usize> {
+        let start =
+            self.layout.row_start(row, self.data.as_ref().len()).expect("rows were checked against the data");
+        start..start + self.layout.row_len()
     }
 }
 
-/// A writable byte slice checked to hold every row of its layout.
-#[derive(Debug)]
-pub struct PixelBufferMut<'a> {
-    data: &'a mut [u8],
-    layout: BufferLayout,
-}
-
-impl<'a> PixelBufferMut<'a> {
-    /// Checks that every row of `layout` lies inside `data`.
-    pub fn new(data: &'a mut [u8], layout: BufferLayout) -> Result<Self, LayoutError> {
-        layout.check(data.len())?;
-        Ok(Self { data, layout })
-    }
-}
-
-fn checked_row(data: &[u8], layout: &BufferLayout, row: usize) -> std::ops::Range<usize> {
-    let start = layout.row_start(row, data.len()).expect("rows were checked against the slice");
-    start..start + layout.row_len()
-}
-
-impl Rows for PixelBuffer<'_> {
+impl<D: AsRef<[u8]>> Rows for PixelBuffer<D> {
     fn format(&self) -> PixelFormat {
         self.layout.format
     }
@@ -337,29 +323,14 @@ impl Rows for PixelBuffer<'_> {
         self.layout.height
     }
     fn row(&self, row: usize) -> &[u8] {
-        &self.data[checked_row(self.data, &self.layout, row)]
+        &self.data.as_ref()[self.row_range(row)]
     }
 }
 
-impl Rows for PixelBufferMut<'_> {
-    fn format(&self) -> PixelFormat {
-        self.layout.format
-    }
-    fn width(&self) -> usize {
-        self.layout.width
-    }
-    fn height(&self) -> usize {
-        self.layout.height
-    }
-    fn row(&self, row: usize) -> &[u8] {
-        &self.data[checked_row(self.data, &self.layout, row)]
-    }
-}
-
-impl RowsMut for PixelBufferMut<'_> {
+impl<D: AsRef<[u8]> + AsMut<[u8]>> RowsMut for PixelBuffer<D> {
     fn row_mut(&mut self, row: usize) -> &mut [u8] {
-        let range = checked_row(self.data, &self.layout, row);
-        &mut self.data[range]
+        let range = self.row_range(row);
+        &mut self.data.as_mut()[range]
     }
 }
 
@@ -408,7 +379,7 @@ pub fn interleave(image: &Image, format: PixelFormat) -> Vec<u8> {
     let (width, height) = image.size();
     let layout = BufferLayout::packed(width, height, format, false);
     let mut buffer = vec![0u8; layout.packed_len()];
-    if let Ok(mut rows) = PixelBufferMut::new(&mut buffer, layout) {
+    if let Ok(mut rows) = PixelBuffer::new(&mut buffer[..], layout) {
         write_image(image, &mut rows);
     }
     buffer
@@ -504,7 +475,7 @@ mod tests {
         assert_eq!(flipped.bottom_row_offset, 2 * row_len);
         assert_eq!(deinterleave(&top_down, flipped).unwrap(), image);
         let mut written = vec![0u8; flipped.packed_len()];
-        write_image(&image, &mut PixelBufferMut::new(&mut written, flipped).unwrap());
+        write_image(&image, &mut PixelBuffer::new(&mut written[..], flipped).unwrap());
         assert_eq!(written, top_down);
     }
 

@@ -10,7 +10,7 @@ use interaxial_core::Image;
 use interaxial_ofx_abi as abi;
 
 use crate::handles::{Kind, Owned, Target};
-use crate::pixels::{Components, PixelFormat};
+use crate::pixels::{BufferLayout, Components, PixelBuffer, PixelFormat};
 use crate::props::{Openness, PropValues, PropertySet, c_string};
 
 impl Target for PropertySet {
@@ -219,19 +219,48 @@ pub(crate) struct ClipFeed {
     pub is_output: bool,
     /// The view `clipGetImage` returns.
     pub current_view: usize,
+    /// Whether buffers hold the top row first, with a negative row stride (as some hosts do).
+    pub top_down: bool,
 }
 
 impl ClipFeed {
+    /// A feed of bottom-up buffers: the input `views`, or (none) an output of `width × height`.
+    pub(crate) fn new(
+        time: f64,
+        format: PixelFormat,
+        (width, height): (usize, usize),
+        views: Vec<Image>,
+    ) -> Self {
+        let is_output = views.is_empty();
+        Self {
+            time,
+            format,
+            width,
+            height,
+            views,
+            buffers: HashMap::new(),
+            is_output,
+            current_view: 0,
+            top_down: false,
+        }
+    }
+
+    /// Where the rows lie in each buffer.
+    pub(crate) fn layout(&self) -> BufferLayout {
+        BufferLayout::packed(self.width, self.height, self.format, self.top_down)
+    }
+
     /// The interleaved buffer of `view`, converting it on first use.
     pub(crate) fn buffer(&mut self, view: usize) -> Option<&mut [u8]> {
         if !self.buffers.contains_key(&view) {
-            let data = if self.is_output {
-                vec![0u8; self.width * self.height * self.format.pixel_bytes()]
-            } else {
+            let layout = self.layout();
+            let mut data = vec![0u8; layout.packed_len()];
+            if !self.is_output {
                 // A mono input serves every view; a stereo one only its own.
                 let image = if self.views.len() == 1 { self.views.first() } else { self.views.get(view) }?;
-                crate::pixels::interleave(image, self.format)
-            };
+                let mut rows = PixelBuffer::new(&mut data[..], layout).ok()?;
+                crate::pixels::write_image(image, &mut rows);
+            }
             self.buffers.insert(view, data.into_boxed_slice());
         }
         self.buffers.get_mut(&view).map(|b| &mut b[..])

@@ -1,12 +1,12 @@
-//! The host environment: its description (`OfxPropName`, what it supports) and `fetchSuite`, one
-//! process-wide [`OfxHost`] handed to every plugin.
+//! The host environment: its description (`OfxPropName`, what it supports) and `fetchSuite`.
+//! One [`OfxHost`] per set of offered suites ([`HostSuites`]), kept for the whole process.
 
 use std::ffi::{CStr, c_char, c_int, c_void};
-use std::sync::OnceLock;
+use std::sync::{LazyLock, Mutex};
 
 use interaxial_ofx_abi::*;
 
-use crate::effect::{name, strings};
+use crate::effect::{lock, name, strings};
 use crate::handles::Owned;
 use crate::pixels::{BitDepth, Components};
 use crate::props::{Openness, PropValues, PropertySet};
@@ -15,31 +15,74 @@ use crate::suites::{guarded, misc, stereo, text};
 /// Name this host gives itself in `OfxPropName`.
 pub const HOST_NAME: &str = "org.interaxial.host";
 
+/// The optional suites a host offers. Hosts differ: a mono host has neither stereo suite, Nuke
+/// only its plane suite, Vegas only its stereoscopic suite, and some hosts have no memory or
+/// multithread suite. The property, image-effect, parameter, message, progress and timeline
+/// suites are always offered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct HostSuites {
+    /// Nuke's `FnOfxImageEffectPlaneSuite` v1 and v2.
+    pub nuke_planes: bool,
+    /// Sony Vegas's `OfxVegasStereoscopicImageEffectSuite`.
+    pub vegas_stereo: bool,
+    /// `OfxMemorySuite`.
+    pub memory: bool,
+    /// `OfxMultiThreadSuite`.
+    pub multithread: bool,
+}
+
+impl HostSuites {
+    /// Every suite this host has.
+    pub const ALL: HostSuites =
+        HostSuites { nuke_planes: true, vegas_stereo: true, memory: true, multithread: true };
+}
+
+impl Default for HostSuites {
+    fn default() -> Self {
+        Self::ALL
+    }
+}
+
 struct HostDescription {
-    #[cfg_attr(not(test), allow(dead_code, reason = "kept alive: plugins hold its handle"))]
+    suites: HostSuites,
     props: Owned<PropertySet>,
     /// The `OfxHost` struct plugins keep a pointer to; its address is stable for the process.
     ofx_host: usize,
 }
 
-fn description() -> &'static HostDescription {
-    static HOST: OnceLock<HostDescription> = OnceLock::new();
-    HOST.get_or_init(|| {
-        let props = Owned::new(host_properties());
-        let ofx_host = Box::leak(Box::new(OfxHost { host: props.handle(), fetchSuite: Some(fetch_suite) }));
-        HostDescription { props, ofx_host: std::ptr::from_mut(ofx_host) as usize }
-    })
+/// Every host description made so far, one per set of suites (at most 16); never freed, as
+/// plugins keep the pointers.
+static HOSTS: LazyLock<Mutex<Vec<&'static HostDescription>>> = LazyLock::new(Default::default);
+
+fn description(suites: HostSuites) -> &'static HostDescription {
+    let mut hosts = lock(&HOSTS);
+    if let Some(found) = hosts.iter().find(|host| host.suites == suites) {
+        return found;
+    }
+    let props = Owned::new(host_properties());
+    let ofx_host = Box::leak(Box::new(OfxHost { host: props.handle(), fetchSuite: Some(fetch_suite) }));
+    let ofx_host = std::ptr::from_mut(ofx_host) as usize;
+    let made: &'static HostDescription = Box::leak(Box::new(HostDescription { suites, props, ofx_host }));
+    hosts.push(made);
+    made
 }
 
-/// The `OfxHost` to pass to `setHost` / `OfxSetHost`.
-pub(crate) fn ofx_host() -> *mut OfxHost {
-    description().ofx_host as *mut OfxHost
+/// The suites of the host whose description is `host` (every suite for an unknown handle).
+fn suites_of(host: OfxPropertySetHandle) -> HostSuites {
+    let hosts = lock(&HOSTS);
+    let found = hosts.iter().find(|known| known.props.handle::<c_void>() == host.cast());
+    found.map_or(HostSuites::ALL, |known| known.suites)
+}
+
+/// The `OfxHost` offering `suites`, to pass to `setHost` / `OfxSetHost`.
+pub(crate) fn ofx_host(suites: HostSuites) -> *mut OfxHost {
+    description(suites).ofx_host as *mut OfxHost
 }
 
 /// The host property set.
 #[cfg(test)]
 pub(crate) fn host_props() -> &'static PropertySet {
-    &description().props
+    &description(HostSuites::ALL).props
 }
 
 fn host_properties() -> PropertySet {
@@ -89,8 +132,8 @@ fn host_properties() -> PropertySet {
     props
 }
 
-/// The suite table for `name` at `version`, or null.
-fn suite(suite_name: &str, version: c_int) -> *const c_void {
+/// The suite table for `name` at `version` among `offered`, or null.
+fn suite(suite_name: &str, version: c_int, offered: HostSuites) -> *const c_void {
     fn ptr<T>(suite: &'static T) -> *const c_void {
         std::ptr::from_ref(suite).cast()
     }
@@ -99,22 +142,22 @@ fn suite(suite_name: &str, version: c_int) -> *const c_void {
         1 if is(kOfxPropertySuite) => ptr(&crate::suites::property::SUITE),
         1 if is(kOfxImageEffectSuite) => ptr(&crate::suites::image_effect::SUITE),
         1 if is(kOfxParameterSuite) => ptr(crate::suites::param::suite()),
-        1 if is(kOfxMemorySuite) => ptr(&misc::MEMORY),
-        1 if is(kOfxMultiThreadSuite) => ptr(&misc::MULTI_THREAD),
+        1 if is(kOfxMemorySuite) && offered.memory => ptr(&misc::MEMORY),
+        1 if is(kOfxMultiThreadSuite) && offered.multithread => ptr(&misc::MULTI_THREAD),
         1 if is(kOfxMessageSuite) => ptr(misc::message_v1()),
         2 if is(kOfxMessageSuite) => ptr(misc::message_v2()),
         1 if is(kOfxProgressSuite) => ptr(&misc::PROGRESS_V1),
         2 if is(kOfxProgressSuite) => ptr(&misc::PROGRESS_V2),
         1 if is(kOfxTimeLineSuite) => ptr(&misc::TIME_LINE),
-        1 if is(kFnOfxImageEffectPlaneSuite) => ptr(&stereo::PLANE_V1),
-        2 if is(kFnOfxImageEffectPlaneSuite) => ptr(&stereo::PLANE_V2),
-        1 if is(kOfxVegasStereoscopicImageEffectSuite) => ptr(&stereo::VEGAS_STEREO),
+        1 if is(kFnOfxImageEffectPlaneSuite) && offered.nuke_planes => ptr(&stereo::PLANE_V1),
+        2 if is(kFnOfxImageEffectPlaneSuite) && offered.nuke_planes => ptr(&stereo::PLANE_V2),
+        1 if is(kOfxVegasStereoscopicImageEffectSuite) && offered.vegas_stereo => ptr(&stereo::VEGAS_STEREO),
         _ => std::ptr::null(),
     }
 }
 
 unsafe extern "C" fn fetch_suite(
-    _host: OfxPropertySetHandle,
+    host: OfxPropertySetHandle,
     suite_name: *const c_char,
     version: c_int,
 ) -> *const c_void {
@@ -122,7 +165,7 @@ unsafe extern "C" fn fetch_suite(
     guarded(|| {
         // SAFETY: the plugin passes a C string per the API.
         if let Some(suite_name) = unsafe { text(suite_name) } {
-            found = suite(suite_name, version);
+            found = suite(suite_name, version, suites_of(host));
             if found.is_null() {
                 crate::report::note(format!("fetchSuite: no suite {suite_name} version {version}"));
             }
@@ -152,10 +195,33 @@ mod tests {
             (kFnOfxImageEffectPlaneSuite, 2),
             (kOfxVegasStereoscopicImageEffectSuite, 1),
         ] {
-            assert!(!suite(name(suite_name), version).is_null(), "{suite_name:?} v{version}");
+            assert!(
+                !suite(name(suite_name), version, HostSuites::ALL).is_null(),
+                "{suite_name:?} v{version}"
+            );
         }
-        assert!(suite("OfxInteractSuite", 1).is_null());
-        assert!(suite(name(kOfxPropertySuite), 2).is_null());
+        assert!(suite("OfxInteractSuite", 1, HostSuites::ALL).is_null());
+        assert!(suite(name(kOfxPropertySuite), 2, HostSuites::ALL).is_null());
+    }
+
+    #[test]
+    fn a_host_without_optional_suites_serves_only_the_others() {
+        let mono = HostSuites { nuke_planes: false, vegas_stereo: false, memory: false, multithread: false };
+        for (suite_name, version) in [
+            (kOfxMemorySuite, 1),
+            (kOfxMultiThreadSuite, 1),
+            (kFnOfxImageEffectPlaneSuite, 2),
+            (kOfxVegasStereoscopicImageEffectSuite, 1),
+        ] {
+            assert!(suite(name(suite_name), version, mono).is_null(), "{suite_name:?} v{version}");
+        }
+        assert!(!suite(name(kOfxPropertySuite), 1, mono).is_null());
+        let host = ofx_host(mono);
+        // SAFETY: the host struct is leaked for the process; reading its description handle.
+        let props = unsafe { (*host).host };
+        assert_eq!(suites_of(props), mono);
+        assert_eq!(ofx_host(mono), host, "one description per set of suites");
+        assert_ne!(ofx_host(HostSuites::ALL), host);
     }
 
     #[test]

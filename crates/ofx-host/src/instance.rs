@@ -4,6 +4,7 @@
 
 use std::collections::HashMap;
 use std::ffi::CStr;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use interaxial_core::Image;
@@ -32,11 +33,13 @@ pub struct RenderRequest<'a> {
 /// A live plugin instance.
 #[derive(Debug)]
 pub struct Instance {
-    plugin: Arc<Plugin>,
+    pub(crate) plugin: Arc<Plugin>,
     context: Context,
-    effect: Owned<Effect>,
+    pub(crate) effect: Owned<Effect>,
     /// Serialises renders of this instance (clip feeds are per instance).
     render_lock: Mutex<()>,
+    /// Set once `OfxActionDestroyInstance` ran (the test driver runs it itself).
+    pub(crate) destroyed: AtomicBool,
 }
 
 impl Instance {
@@ -55,8 +58,13 @@ impl Instance {
             ),
         })?;
         let effect = Owned::new(Effect::instance(descriptor, context.ofx_name()));
-        let instance =
-            Self { plugin: Arc::clone(plugin), context: *context, effect, render_lock: Mutex::new(()) };
+        let instance = Self {
+            plugin: Arc::clone(plugin),
+            context: *context,
+            effect,
+            render_lock: Mutex::new(()),
+            destroyed: AtomicBool::new(false),
+        };
         instance.action(kOfxActionCreateInstance, None, None, true)?;
         Ok(instance)
     }
@@ -312,7 +320,7 @@ impl Instance {
         Ok((chosen, graph_components))
     }
 
-    fn set_project(&self, width: usize, height: usize, view_count: usize) {
+    pub(crate) fn set_project(&self, width: usize, height: usize, view_count: usize) {
         let size = PropValues::Double(vec![width as f64, height as f64]);
         self.effect.props.set_all(name(kOfxImageEffectPropProjectSize), size.clone());
         self.effect.props.set_all(name(kOfxImageEffectPropProjectExtent), size);
@@ -338,26 +346,12 @@ impl Instance {
             let connected = input.is_some() || clip.name == output_name;
             clip.set_connected(connected, time);
             let feed = match (input, formats.get(&clip.name)) {
-                (Some((_, views)), Some(format)) => Some(ClipFeed {
-                    time,
-                    format: *format,
-                    width: views[0].width(),
-                    height: views[0].height(),
-                    views: views.to_vec(),
-                    buffers: HashMap::new(),
-                    is_output: false,
-                    current_view: 0,
-                }),
-                (None, Some(format)) if clip.name == output_name => Some(ClipFeed {
-                    time,
-                    format: *format,
-                    width,
-                    height,
-                    views: Vec::new(),
-                    buffers: HashMap::new(),
-                    is_output: true,
-                    current_view: 0,
-                }),
+                (Some((_, views)), Some(format)) => {
+                    Some(ClipFeed::new(time, *format, views[0].size(), views.to_vec()))
+                }
+                (None, Some(format)) if clip.name == output_name => {
+                    Some(ClipFeed::new(time, *format, (width, height), Vec::new()))
+                }
                 _ => None,
             };
             *lock(&clip.feed) = feed;
@@ -410,15 +404,7 @@ impl Instance {
         height: usize,
         output_format: PixelFormat,
     ) -> Result<Image> {
-        for clip in lock(&self.effect.clips).iter() {
-            if let Some(feed) = lock(&clip.feed).as_mut() {
-                feed.current_view = view;
-                if feed.is_output {
-                    feed.buffers.clear();
-                }
-            }
-        }
-        lock(&self.effect.views).current = view;
+        self.select_view(view);
         let args = self.render_args(time, view, view_count, width, height);
 
         let identity_out = Owned::new(PropertySet::new("is-identity results", Openness::Open));
@@ -436,6 +422,20 @@ impl Instance {
         rendered?;
         ended?;
         self.read_output(view)
+    }
+
+    /// Makes `view` the one being rendered: `clipGetImage` serves it, and the Output buffers
+    /// start afresh.
+    pub(crate) fn select_view(&self, view: usize) {
+        for clip in lock(&self.effect.clips).iter() {
+            if let Some(feed) = lock(&clip.feed).as_mut() {
+                feed.current_view = view;
+                if feed.is_output {
+                    feed.buffers.clear();
+                }
+            }
+        }
+        lock(&self.effect.views).current = view;
     }
 
     /// The image of `clip` for `view`, as the plugin would have seen it, for an identity answer.
@@ -456,8 +456,7 @@ impl Instance {
         // Round-trip through the output format, so identity and rendered frames match in kind.
         let (width, height) = image.size();
         let buffer = interleave(&image, output_format);
-        let row_bytes = (width * output_format.pixel_bytes()) as isize;
-        let layout = BufferLayout { bottom_row_offset: 0, row_bytes, width, height, format: output_format };
+        let layout = BufferLayout::packed(width, height, output_format, false);
         deinterleave(&buffer, layout).map_err(|err| self.clip_error(clip, err.to_string()))
     }
 
@@ -466,11 +465,9 @@ impl Instance {
         let read = self.effect.with_clip(output_name, |clip| {
             let mut feed = lock(&clip.feed);
             let feed = feed.as_mut()?;
-            let (width, height, format) = (feed.width, feed.height, feed.format);
+            let layout = feed.layout();
             let fetched = feed.buffers.contains_key(&view);
             let buffer = feed.buffer(view)?;
-            let row_bytes = (width * format.pixel_bytes()) as isize;
-            let layout = BufferLayout { bottom_row_offset: 0, row_bytes, width, height, format };
             Some((fetched, deinterleave(buffer, layout)))
         });
         match read.flatten() {
@@ -490,6 +487,9 @@ impl Instance {
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        if self.destroyed.load(Ordering::SeqCst) {
+            return;
+        }
         if let Err(err) = self.action(kOfxActionDestroyInstance, None, None, true) {
             crate::report::note(err.to_string());
         }

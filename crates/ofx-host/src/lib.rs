@@ -23,16 +23,17 @@ mod plugin;
 mod props;
 mod report;
 mod suites;
-#[doc(hidden)]
+#[cfg(feature = "testing")]
 pub mod testing;
 mod variadic;
 
 pub use effect::{ParamValue, ValueShape, value_shape};
-pub use environment::HOST_NAME;
+pub use environment::{HOST_NAME, HostSuites};
 pub use error::{HostError, Result};
 pub use instance::{Instance, RenderRequest, STEREO_VIEW_NAMES};
 pub use plugin::{
     ClipInfo, Context, ContextInfo, ParamInfo, Plugin, PluginInfo, Problem, Scan, load_bundle, scan,
+    scan_offering,
 };
 pub use report::take_diagnostics;
 

@@ -11,6 +11,7 @@ use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
 
 use crate::discovery::{Bundle, find_bundles};
 use crate::effect::{Effect, ParamValue, ValueShape, default_value, lock, name};
+use crate::environment::HostSuites;
 use crate::error::{HostError, Result};
 use crate::handles::Owned;
 use crate::pixels::{BitDepth, Components};
@@ -92,8 +93,14 @@ impl Scan {
     }
 }
 
-/// Scans `roots` (see [`crate::discovery`]) and loads every plugin found.
+/// Scans `roots` (see [`crate::discovery`]) and loads every plugin found, offering every suite.
 pub fn scan(roots: &[PathBuf]) -> Scan {
+    scan_offering(roots, HostSuites::ALL)
+}
+
+/// [`scan`] as a host offering only `suites`: the plugins see that host for as long as they are
+/// loaded (a plugin library keeps the host it was last given).
+pub fn scan_offering(roots: &[PathBuf], suites: HostSuites) -> Scan {
     let (bundles, scan_problems) = find_bundles(roots);
     let mut scan = Scan { roots: roots.to_vec(), ..Scan::default() };
     scan.problems.extend(scan_problems.into_iter().map(|p| Problem {
@@ -102,7 +109,7 @@ pub fn scan(roots: &[PathBuf]) -> Scan {
         reason: p.reason,
     }));
     for bundle in bundles {
-        let (plugins, problems) = load_bundle(&bundle);
+        let (plugins, problems) = load_bundle_offering(&bundle, suites);
         scan.plugins.extend(plugins);
         scan.problems.extend(problems);
     }
@@ -224,7 +231,12 @@ pub struct Plugin {
     pub(crate) descriptors: Vec<(Context, Owned<Effect>)>,
     /// Serialises renders of plugins that are not fully thread safe.
     pub(crate) render_lock: Mutex<()>,
-    _describe: Owned<Effect>,
+    /// The descriptor of describe (before any context).
+    #[cfg_attr(
+        not(feature = "testing"),
+        allow(dead_code, reason = "kept alive: the plugin may hold its handle")
+    )]
+    pub(crate) describe: Owned<Effect>,
     // Declared last: the library stays open until the descriptors above are gone.
     _binary: Arc<Binary>,
 }
@@ -250,12 +262,24 @@ pub(crate) fn call(
     in_args: Option<&Owned<PropertySet>>,
     out_args: Option<&Owned<PropertySet>>,
 ) -> OfxStatus {
+    call_raw(entry, action.as_ptr(), handle, in_args, out_args)
+}
+
+/// [`call`] with the action as a pointer (the test driver also passes null, which a plugin
+/// must refuse with a status).
+pub(crate) fn call_raw(
+    entry: OfxPluginEntryPoint,
+    action: *const std::ffi::c_char,
+    handle: *const c_void,
+    in_args: Option<&Owned<PropertySet>>,
+    out_args: Option<&Owned<PropertySet>>,
+) -> OfxStatus {
     let in_args = in_args.map_or(std::ptr::null_mut(), |p| p.handle());
     let out_args = out_args.map_or(std::ptr::null_mut(), |p| p.handle());
     // SAFETY: `entry` is the plugin's non-null main entry, from a library kept open while the
-    // plugin exists; the action is a NUL-terminated constant and the handles are live objects
-    // registered for the plugin to pass back.
-    unsafe { entry(action.as_ptr(), handle, in_args, out_args) }
+    // plugin exists; the action is a NUL-terminated constant (or null, which the API lets a
+    // plugin refuse) and the handles are null or live objects registered for the plugin.
+    unsafe { entry(action, handle, in_args, out_args) }
 }
 
 /// OK, or "do the default": the two answers that mean an action went well.
@@ -267,8 +291,12 @@ fn problem(path: &Path, plugin: Option<&str>, reason: impl Into<String>) -> Prob
     Problem { path: path.to_path_buf(), plugin: plugin.map(str::to_owned), reason: reason.into() }
 }
 
-/// Opens a bundle's binary and loads each plugin in it.
+/// Opens a bundle's binary and loads each plugin in it, offering every suite.
 pub fn load_bundle(bundle: &Bundle) -> (Vec<Arc<Plugin>>, Vec<Problem>) {
+    load_bundle_offering(bundle, HostSuites::ALL)
+}
+
+fn load_bundle_offering(bundle: &Bundle, suites: HostSuites) -> (Vec<Arc<Plugin>>, Vec<Problem>) {
     let path = &bundle.binary;
     // SAFETY: opening a plugin runs its initialisers; installing a plugin is trusting it, as in
     // every OpenFX host. RTLD_NOW makes unresolved symbols fail here rather than mid-render.
@@ -295,7 +323,7 @@ pub fn load_bundle(bundle: &Bundle) -> (Vec<Arc<Plugin>>, Vec<Problem>) {
     // SAFETY: optional OFX 1.5 export with this signature, looked up by name.
     if let Ok(set_host) = unsafe { library.get::<OfxSetHostExportFn>("OfxSetHost") } {
         // SAFETY: the host struct lives for the whole process.
-        let status = unsafe { set_host(crate::environment::ofx_host()) };
+        let status = unsafe { set_host(crate::environment::ofx_host(suites)) };
         if status != kOfxStatOK {
             return (
                 Vec::new(),
@@ -312,7 +340,7 @@ pub fn load_bundle(bundle: &Bundle) -> (Vec<Arc<Plugin>>, Vec<Problem>) {
     let mut plugins = Vec::new();
     let mut problems = Vec::new();
     for index in 0..count {
-        match load_plugin(&binary, path, get_fn, index) {
+        match load_plugin(&binary, path, get_fn, index, suites) {
             Ok(plugin) => plugins.push(Arc::new(plugin)),
             Err(p) => problems.push(p),
         }
@@ -384,6 +412,7 @@ fn load_plugin(
     path: &Path,
     get_fn: OfxGetPluginFn,
     index: i32,
+    suites: HostSuites,
 ) -> Result<Plugin, Problem> {
     let entry = read_entry(path, get_fn, index)?;
     let id = entry.identifier.as_str();
@@ -393,7 +422,7 @@ fn load_plugin(
         problem(path, Some(id), format!("{} returned {}{message}", name(action), status_name(status)))
     };
     // SAFETY: non-null `setHost` of the plugin; the host struct lives for the whole process.
-    unsafe { (entry.set_host)(crate::environment::ofx_host()) };
+    unsafe { (entry.set_host)(crate::environment::ofx_host(suites)) };
     let status = call(entry.main, kOfxActionLoad, std::ptr::null(), None, None);
     if !succeeded(status) {
         return Err(fail(kOfxActionLoad, status, None));
@@ -415,22 +444,7 @@ fn load_plugin(
         if !supported.iter().any(|c| c == name(context.ofx_name())) {
             continue;
         }
-        let descriptor = Owned::new(Effect::context_descriptor(&describe, context.ofx_name()));
-        let in_args =
-            Owned::new(PropertySet::new("describe-in-context arguments", crate::props::Openness::Closed));
-        in_args.define(
-            name(kOfxImageEffectPropContext),
-            crate::effect::strings(&[context.ofx_name()]),
-            true,
-            false,
-        );
-        let status = call(
-            entry.main,
-            kOfxImageEffectActionDescribeInContext,
-            descriptor.handle(),
-            Some(&in_args),
-            None,
-        );
+        let (status, descriptor) = describe_in_context(entry.main, &describe, context.ofx_name());
         if succeeded(status) {
             descriptors.push((context, descriptor));
         } else {
@@ -453,9 +467,24 @@ fn load_plugin(
         entry: entry.main,
         descriptors,
         render_lock: Mutex::new(()),
-        _describe: describe,
+        describe,
         _binary: Arc::clone(binary),
     })
+}
+
+/// Runs describe-in-context for `context` on a fresh descriptor made from `describe`.
+pub(crate) fn describe_in_context(
+    entry: OfxPluginEntryPoint,
+    describe: &Effect,
+    context: &CStr,
+) -> (OfxStatus, Owned<Effect>) {
+    let descriptor = Owned::new(Effect::context_descriptor(describe, context));
+    let in_args =
+        Owned::new(PropertySet::new("describe-in-context arguments", crate::props::Openness::Closed));
+    in_args.define(name(kOfxImageEffectPropContext), crate::effect::strings(&[context]), true, false);
+    let status =
+        call(entry, kOfxImageEffectActionDescribeInContext, descriptor.handle(), Some(&in_args), None);
+    (status, descriptor)
 }
 
 fn describe_info(

@@ -57,6 +57,12 @@ impl PropValues {
         }
     }
 
+    /// Whether there are no values (for the test driver, which makes this type public).
+    #[cfg(feature = "testing")]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     /// An empty vector of `prop_type`.
     pub fn empty(prop_type: PropType) -> Self {
         match prop_type {

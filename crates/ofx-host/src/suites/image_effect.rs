@@ -178,9 +178,10 @@ pub(crate) fn fetch_image(
                 return Err(kOfxStatFailed);
             }
             let view = view.unwrap_or(feed.current_view);
-            let (width, height, format) = (feed.width, feed.height, feed.format);
-            let row_bytes = width * format.pixel_bytes();
-            let data = feed.buffer(view).ok_or(kOfxStatFailed)?.as_mut_ptr();
+            let (width, height, format, layout) = (feed.width, feed.height, feed.format, feed.layout());
+            let buffer = feed.buffer(view).ok_or(kOfxStatFailed)?;
+            // The bottom row's first pixel: where OpenFX image data points.
+            let data = buffer[layout.bottom_row_offset..].as_mut_ptr();
             let image = PropertySet::new(format!("image of clip {}", clip.name), Openness::Closed);
             let bounds = PropValues::Int(vec![0, 0, width as i32, height as i32]);
             let define = |key: &std::ffi::CStr, values| image.define(name(key), values, true, false);
@@ -198,7 +199,7 @@ pub(crate) fn fetch_image(
             define(kOfxImagePropData, PropValues::Pointer(vec![data as usize]));
             define(kOfxImagePropBounds, bounds.clone());
             define(kOfxImagePropRegionOfDefinition, bounds);
-            define(kOfxImagePropRowBytes, PropValues::Int(vec![row_bytes as i32]));
+            define(kOfxImagePropRowBytes, PropValues::Int(vec![layout.row_bytes as i32]));
             define(kOfxImagePropField, strings(&[kOfxImageFieldNone]));
             let id = format!("{}:{}:{view}:{}", clip.name, feed.time, handle as usize);
             define(kOfxImagePropUniqueIdentifier, PropValues::strings(&[id]));
@@ -228,6 +229,12 @@ unsafe extern "C" fn clip_release_image(image: OfxPropertySetHandle) -> OfxStatu
             kOfxStatErrBadHandle
         }
     })
+}
+
+/// How many images are handed out and not released.
+#[cfg(feature = "testing")]
+pub(crate) fn live_images() -> usize {
+    lock(&IMAGES).len()
 }
 
 /// Drops every image still held (called after each action: a plugin that forgets to release
