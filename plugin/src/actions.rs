@@ -6,14 +6,14 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use interaxial_core::Image;
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType, PortType};
-use interaxial_graph::value::Value;
+use interaxial_graph::value::{ParamValue, Value};
 use interaxial_ofx_abi::*;
 use std::sync::Arc;
 
-use crate::compute::{self, FrameSlot, FrameStore, Inputs, Setting, Settings};
+use crate::compute::{self, FrameSlot, FrameStore, Inputs, Settings};
 use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
 use crate::error::{Failure, Result};
-use crate::host_suites::{self, Clip, Effect, HostImage, ParamValue, Props, ValueKind};
+use crate::host_suites::{self, Clip, Effect, HostImage, HostValue, Props, ValueKind};
 use crate::pixels::{self, intersect, rect_size};
 
 /// How many effects of this library are loaded; the suites are dropped when the last unloads.
@@ -366,10 +366,10 @@ impl Call<'_> {
                 ParamType::Text | ParamType::Path => continue,
             };
             let setting = match (&param.param_type, value) {
-                (ParamType::Float, ParamValue::Double(value)) => Setting::Number(value),
-                (ParamType::Int, ParamValue::Int(value)) => Setting::Number(f64::from(value)),
-                (ParamType::Bool, ParamValue::Int(value)) => Setting::Bool(value != 0),
-                (ParamType::Choice(choices), ParamValue::Int(index)) => {
+                (ParamType::Float, HostValue::Double(value)) => ParamValue::Number(value),
+                (ParamType::Int, HostValue::Int(value)) => ParamValue::Number(f64::from(value)),
+                (ParamType::Bool, HostValue::Int(value)) => ParamValue::Bool(value != 0),
+                (ParamType::Choice(choices), HostValue::Int(index)) => {
                     let word = usize::try_from(index).ok().and_then(|index| choices.get(index)).ok_or_else(
                         || {
                             Failure::new(
@@ -378,7 +378,7 @@ impl Call<'_> {
                             )
                         },
                     )?;
-                    Setting::Word((*word).to_owned())
+                    ParamValue::Text((*word).to_owned())
                 }
                 _ => {
                     return Err(Failure::failed(format!(

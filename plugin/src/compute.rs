@@ -19,18 +19,10 @@ use interaxial_graph::value::{ParamValue, Params, Value};
 
 use crate::error::{Failure, Result};
 
-/// A parameter's value as the effect read it.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Setting {
-    Number(f64),
-    Bool(bool),
-    Word(String),
-}
-
-/// The parameter values of one render, by declaration name.
+/// The parameter values of one render, by declaration name, as the graph's values.
 #[derive(Debug, Clone, Default)]
 pub struct Settings {
-    values: Vec<(String, Setting)>,
+    values: Vec<(String, ParamValue)>,
 }
 
 impl Settings {
@@ -40,9 +32,9 @@ impl Settings {
             .iter()
             .filter_map(|param| {
                 let value = match &param.default {
-                    DefaultValue::Number(value) => Setting::Number(*value),
-                    DefaultValue::Bool(value) => Setting::Bool(*value),
-                    DefaultValue::Text(value) => Setting::Word(value.to_string()),
+                    DefaultValue::Number(value) => ParamValue::Number(*value),
+                    DefaultValue::Bool(value) => ParamValue::Bool(*value),
+                    DefaultValue::Text(value) => ParamValue::Text(value.to_string()),
                     DefaultValue::Required => return None,
                 };
                 Some((param.name.to_string(), value))
@@ -52,8 +44,8 @@ impl Settings {
     }
 
     /// Sets a value after checking it against its declaration.
-    pub fn set(&mut self, param: &ParamDeclaration, value: Setting) -> Result<()> {
-        if let (Setting::Number(number), Some(range)) = (&value, param.range)
+    pub fn set(&mut self, param: &ParamDeclaration, value: ParamValue) -> Result<()> {
+        if let (ParamValue::Number(number), Some(range)) = (&value, param.range)
             && !range.contains(*number)
         {
             return Err(Failure::new(
@@ -61,7 +53,7 @@ impl Settings {
                 format!("parameter `{}` = {number} is outside {range}", param.name),
             ));
         }
-        if let (Setting::Word(word), ParamType::Choice(choices)) = (&value, &param.param_type)
+        if let (ParamValue::Text(word), ParamType::Choice(choices)) = (&value, &param.param_type)
             && !choices.contains(&word.as_str())
         {
             return Err(Failure::new(
@@ -76,7 +68,7 @@ impl Settings {
         Ok(())
     }
 
-    fn get(&self, name: &str) -> Result<&Setting> {
+    fn get(&self, name: &str) -> Result<&ParamValue> {
         self.values
             .iter()
             .find(|(known, _)| known == name)
@@ -86,14 +78,14 @@ impl Settings {
 
     pub fn number(&self, name: &str) -> Result<f64> {
         match self.get(name)? {
-            Setting::Number(value) => Ok(*value),
+            ParamValue::Number(value) => Ok(*value),
             other => Err(Failure::failed(format!("parameter `{name}` is {other:?}, not a number"))),
         }
     }
 
     pub fn word(&self, name: &str) -> Result<&str> {
         match self.get(name)? {
-            Setting::Word(value) => Ok(value),
+            ParamValue::Text(value) => Ok(value),
             other => Err(Failure::failed(format!("parameter `{name}` is {other:?}, not a choice"))),
         }
     }
@@ -106,12 +98,10 @@ impl Settings {
         let mut params = Params::default();
         for (name, value) in &self.values {
             let value = match value {
-                Setting::Number(number) if name == "max_disparity" => {
+                ParamValue::Number(number) if name == "max_disparity" => {
                     ParamValue::Number((number * scale).ceil())
                 }
-                Setting::Number(number) => ParamValue::Number(*number),
-                Setting::Bool(flag) => ParamValue::Bool(*flag),
-                Setting::Word(word) => ParamValue::Text(word.clone()),
+                other => other.clone(),
             };
             params.insert(name.clone(), value);
         }
@@ -334,7 +324,7 @@ mod tests {
         }
     }
 
-    fn settings(changes: &[(&str, Setting)]) -> Settings {
+    fn settings(changes: &[(&str, ParamValue)]) -> Settings {
         let params = &crate::effects::effects()[0].params;
         let mut settings = Settings::defaults(params);
         for (name, value) in changes {
@@ -352,7 +342,7 @@ mod tests {
     /// last one's planes) equal the node chain bit for bit, with given and matched disparities.
     #[test]
     fn novel_view_through_one_frame_equals_the_node_chain() {
-        let word = |text: &str| Setting::Word(text.to_owned());
+        let word = |text: &str| ParamValue::Text(text.to_owned());
         // Size, seed, setting changes, whether the diffusion changes the view (`None`: the
         // consistent detection may or may not find artifacts).
         let paper = ("detection", word("paper"));
@@ -362,18 +352,19 @@ mod tests {
                 64,
                 48,
                 11,
-                vec![("alpha", Setting::Number(0.3)), ("mode", word("paper")), paper.clone()],
+                vec![("alpha", ParamValue::Number(0.3)), ("mode", word("paper")), paper.clone()],
                 Some(true),
             ),
-            (40, 30, 3, vec![paper, ("iterations", Setting::Number(5.0))], Some(true)),
+            (40, 30, 3, vec![paper, ("iterations", ParamValue::Number(5.0))], Some(true)),
             // An all-zero artifact map: the diffuse node skips, the frame diffuses nothing.
-            (40, 30, 5, vec![("max_fraction", Setting::Number(0.0))], Some(false)),
-            (40, 30, 9, vec![("alpha", Setting::Number(0.0))], Some(false)),
+            (40, 30, 5, vec![("max_fraction", ParamValue::Number(0.0))], Some(false)),
+            (40, 30, 9, vec![("alpha", ParamValue::Number(0.0))], Some(false)),
         ];
         let mut frame = Frame::new();
         for (width, height, seed, mut changes, diffuses) in frames {
             let scene = SyntheticScene::with_seed(width, height, seed).unwrap();
-            changes.push(("max_disparity", Setting::Number(f64::from(scene.disparity_max().ceil()) + 2.0)));
+            changes
+                .push(("max_disparity", ParamValue::Number(f64::from(scene.disparity_max().ceil()) + 2.0)));
             let settings = settings(&changes);
             // A bright blotch in the right view only: the views disagree there (artifacts).
             let mut right = scene.right();
@@ -413,7 +404,7 @@ mod tests {
         let (left, right) = (Arc::new(scene.left()), Arc::new(scene.right()));
         let mut bad = settings(&[]);
         bad.values.retain(|(name, _)| name != "iterations");
-        bad.values.push(("iterations".to_owned(), Setting::Number(2.5)));
+        bad.values.push(("iterations".to_owned(), ParamValue::Number(2.5)));
         let pair = Some((scene.disparity_left(), scene.disparity_right()));
         let failure = novel_view(&left, &right, pair, &bad, 1.0, &mut Frame::new()).unwrap_err();
         assert_eq!(failure.status, interaxial_ofx_abi::kOfxStatErrValue);

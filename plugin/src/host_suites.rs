@@ -345,9 +345,9 @@ pub struct ParamSet {
     suites: Suites,
 }
 
-/// A parameter's value.
+/// A parameter's value as `paramGetValueAtTime` returns it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ParamValue {
+pub enum HostValue {
     Double(f64),
     Int(i32),
 }
@@ -371,7 +371,7 @@ impl ParamSet {
     }
 
     /// The value of parameter `name` at `time`.
-    pub fn value(&self, name: &CStr, kind: ValueKind, time: f64) -> Result<ParamValue> {
+    pub fn value(&self, name: &CStr, kind: ValueKind, time: f64) -> Result<HostValue> {
         let get_handle = required(self.suites.param.paramGetHandle, "paramGetHandle")?;
         let get_value = required(self.suites.param.paramGetValueAtTime, "paramGetValueAtTime")?;
         let mut param = ptr::null_mut();
@@ -385,13 +385,13 @@ impl ParamSet {
                 let mut value: c_double = 0.0;
                 // SAFETY: a double parameter takes one `double*` vararg.
                 check(unsafe { get_value(param, time, &mut value as *mut c_double) }, &what)?;
-                Ok(ParamValue::Double(value))
+                Ok(HostValue::Double(value))
             }
             ValueKind::Int => {
                 let mut value: c_int = 0;
                 // SAFETY: integer, boolean and choice parameters take one `int*` vararg.
                 check(unsafe { get_value(param, time, &mut value as *mut c_int) }, &what)?;
-                Ok(ParamValue::Int(value))
+                Ok(HostValue::Int(value))
             }
         }
     }
