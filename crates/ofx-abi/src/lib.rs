@@ -10,6 +10,23 @@
 //! Source of the facts: the OpenFX 1.4–1.5 headers (Academy Software Foundation) and the Nuke
 //! (`fnOfxExtensions.h`) and Sony Vegas (`ofxSonyVegas.h`) extensions; sizes were measured
 //! with gcc on x86-64 and are asserted by this crate's layout tests.
+//!
+//! A grey core image as the RGBA bytes an OpenFX image holds, and back:
+//!
+//! ```
+//! use interaxial_core::Image;
+//! use interaxial_ofx_abi::pixels::{BitDepth, BufferLayout, Components, PixelFormat};
+//! use interaxial_ofx_abi::pixels::{deinterleave, interleave};
+//!
+//! let grey = Image::from_fn(2, 2, 1, |_, x, y| if y == 1 { 0.5 } else { x as f32 });
+//! let format = PixelFormat { depth: BitDepth::Byte, components: Components::Rgba };
+//! let bytes = interleave(&grey, format);
+//! // Buffer row 0 is the image's bottom row (y = 1): grey replicated, alpha opaque.
+//! assert_eq!(bytes[..8], [128, 128, 128, 255, 128, 128, 128, 255]);
+//! let rgba = deinterleave(&bytes, BufferLayout::packed(2, 2, format, false))?;
+//! assert_eq!((rgba.channels(), rgba.plane(0).get(1, 0), rgba.plane(3).get(0, 1)), (4, 1.0, 1.0));
+//! # Ok::<(), interaxial_ofx_abi::pixels::LayoutError>(())
+//! ```
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 #![allow(non_upper_case_globals, non_snake_case, non_camel_case_types)]

@@ -10,6 +10,17 @@
 //!
 //! `unsafe` appears only where the host calls into a plugin or a plugin calls back, each block
 //! with its `// SAFETY:` reasoning; no panic crosses into a plugin (every callback catches them).
+//! The feature `testing` adds the C test plugins and an action-by-action driver (module `testing`).
+//!
+//! Scanning a folder with no bundles finds nothing, and nothing wrong:
+//!
+//! ```
+//! let folder = tempfile::tempdir()?;
+//! let scan = interaxial_ofx_host::scan(&[folder.path().to_path_buf()]);
+//! assert!(scan.plugins.is_empty() && scan.problems.is_empty());
+//! assert!(scan.find("org.example.blur").is_err());
+//! # Ok::<(), std::io::Error>(())
+//! ```
 
 pub mod discovery;
 mod effect;
