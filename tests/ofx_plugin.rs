@@ -1,6 +1,6 @@
 //! `interaxial ofx bundle`: the OpenFX bundle layout, replacement of an old bundle, and clear
-//! errors that leave nothing half-written. (The plugin itself is tested by its crate's
-//! in-test host, `plugin/tests`.)
+//! errors that leave nothing half-written. (The plugin itself is tested in `plugin/tests`,
+//! through the host adapter.)
 
 use std::fs;
 use std::path::Path;
