@@ -84,3 +84,40 @@ fn a_failing_render_names_plugin_action_status_and_message() {
     assert!(err.contains("org.interaxial.test.views"), "{err}");
     assert!(err.contains("OfxImageEffectActionRender returned kOfxStatFailed"), "{err}");
 }
+
+/// The test driver: a render window over top-row-first buffers (negative row bytes) fills only
+/// the window's pixels, in the right rows, and the plugin releases what it fetched.
+#[test]
+fn the_driver_renders_a_window_over_buffers_with_negative_row_bytes() {
+    use interaxial_ofx_abi::pixels::{BitDepth, Components, PixelFormat};
+    use interaxial_ofx_abi::*;
+    use interaxial_ofx_host::testing::{Args, PropValues, live_images};
+
+    let (_dir, plugin) = load_one("invert", "org.interaxial.test.invert");
+    let instance = Instance::new(&plugin, Some(Context::Filter)).unwrap();
+    let image = ramp(4);
+    let format = PixelFormat { depth: BitDepth::Float, components: Components::Rgba };
+    assert!(instance.feed("Source", 1.0, std::slice::from_ref(&image), format, true));
+    assert!(!instance.feed("NoSuchClip", 1.0, std::slice::from_ref(&image), format, true));
+    assert!(instance.feed_output(1.0, image.size(), format, true));
+    assert_eq!(instance.output(0), None, "not fetched before the render");
+    // Host rows 1‥2 (of 5, bottom up) and columns 2‥5.
+    let window = [2, 1, 6, 3];
+    let args = Args::new()
+        .with(kOfxPropTime, PropValues::Double(vec![1.0]))
+        .with(kOfxImageEffectPropRenderWindow, PropValues::Int(window.to_vec()));
+    assert_eq!(instance.call_action(kOfxImageEffectActionRender, Some(&args), None), kOfxStatOK);
+    assert_eq!(live_images(), 0);
+    let output = instance.output(0).expect("the plugin fetched the output");
+    for y in 0..5 {
+        for x in 0..7 {
+            let host_y = 4 - y as i32;
+            let inside =
+                (window[0]..window[2]).contains(&(x as i32)) && (window[1]..window[3]).contains(&host_y);
+            let expected = if inside { 1.0 - image.plane(0).get(x, y) } else { 0.0 };
+            assert_eq!(output.plane(0).get(x, y), expected, "pixel {x},{y}");
+        }
+    }
+    let (status, instance_data) = instance.destroy();
+    assert_eq!((status, instance_data), (kOfxStatReplyDefault, 0));
+}
