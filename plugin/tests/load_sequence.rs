@@ -251,10 +251,10 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
             .unwrap_or_else(|| panic!("{name} not defined"))
     };
     let declared = [
-        &interaxial_graph::registry::BACKWARD_MAPS,
-        &interaxial_graph::registry::MATCH,
-        &interaxial_graph::registry::CONFIDENCE,
-        &interaxial_graph::registry::DIFFUSE,
+        &interaxial_graph::nodes::backward_maps::DECLARATION,
+        &interaxial_graph::nodes::matching::DECLARATION,
+        &interaxial_graph::nodes::confidence::DECLARATION,
+        &interaxial_graph::nodes::diffuse::DECLARATION,
     ];
     for node in declared {
         for declaration in node.params.iter() {

@@ -120,10 +120,11 @@ const FINEST_CELL_PX: f64 = 1.5;
 const SUPERSAMPLING: usize = 2;
 
 impl SyntheticScene {
-    /// Valid widths.
-    pub const WIDTH: ParamRange = ParamRange::new("width", 1.0, 16384.0);
-    /// Valid heights.
-    pub const HEIGHT: ParamRange = ParamRange::new("height", 1.0, 16384.0);
+    /// Valid widths: at most 4096, so that the largest scene and the four stages after it
+    /// (about 75 bytes a pixel in all) fit in about 1.2 GiB.
+    pub const WIDTH: ParamRange = ParamRange::new("width", 1.0, 4096.0);
+    /// Valid heights, at most 4096 (see [`Self::WIDTH`]).
+    pub const HEIGHT: ParamRange = ParamRange::new("height", 1.0, 4096.0);
     /// Valid view positions: interpolation between the cameras and some extrapolation.
     pub const ALPHA: ParamRange = ParamRange::new("alpha", -2.0, 3.0);
 
@@ -221,7 +222,7 @@ impl SyntheticScene {
     /// The view at position `alpha` (0 = left camera, 1 = right camera): the exact ground
     /// truth for a view synthesized at that alpha.
     pub fn view(&self, alpha: f32) -> Result<Image> {
-        Self::ALPHA.check(f64::from(alpha))?;
+        Self::ALPHA.check_f32(alpha)?;
         Ok(self.render_view(f64::from(alpha)))
     }
 
@@ -237,7 +238,7 @@ impl SyntheticScene {
 
     /// For each pixel of the view at `alpha`, the disparity of the surface it sees.
     pub fn disparity(&self, alpha: f32) -> Result<Plane> {
-        Self::ALPHA.check(f64::from(alpha))?;
+        Self::ALPHA.check_f32(alpha)?;
         Ok(self.render_disparity(f64::from(alpha)))
     }
 
