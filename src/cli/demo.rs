@@ -1,10 +1,14 @@
 //! `interaxial demo`: the whole method on the built-in synthetic scene, as a built-in
 //! pipeline. Runs it twice over — with the scene's exact disparities and with the block
 //! matcher's — and compares both results with the exact view, before and after artifact removal.
+//!
+//! `interaxial demo --plates DIR` instead writes the input plates that the pipeline files of
+//! `examples/` read, from the same scene (see [`write_plates`]).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::Args;
 use interaxial_core::scene::{self, SyntheticScene};
 use interaxial_graph::builder::GraphBuilder;
@@ -36,7 +40,24 @@ pub struct DemoArgs {
     /// Print the plan and stop.
     #[arg(long)]
     explain: bool,
+    /// Instead of running the demo, write the input plates of `examples/` into DIR (a PNG pair,
+    /// stereo EXRs with Nuke disparity layers, EXR sequences); `--size` defaults to 320x180 here.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "alpha", "set", "report", "explain"])]
+    plates: Option<PathBuf>,
 }
+
+/// Default size of the plates `--plates` writes: small, so the examples run in seconds, and with
+/// disparities (at most 7% of the width) within the examples' `max_disparity = 32`.
+const PLATE_SIZE: (usize, usize) = (320, 180);
+
+/// The largest disparity the examples' block matchers look for (`max_disparity = 32`).
+const EXAMPLE_MAX_DISPARITY: f32 = 32.0;
+
+/// Frames of the per-view EXR sequence `shot010_%V.####.exr` (`examples/sequence.toml`).
+const VIEW_SEQUENCE_FRAMES: std::ops::RangeInclusive<i64> = 1001..=1003;
+
+/// Frames of the stereo EXR sequence `shot010.####.exr` (`examples/stereo_exr_sequence.toml`).
+const STEREO_SEQUENCE_FRAMES: std::ops::RangeInclusive<i64> = 1..=8;
 
 fn parse_size(text: &str) -> anyhow::Result<(usize, usize)> {
     let parsed =
@@ -115,11 +136,18 @@ fn pipeline(
 }
 
 pub fn main(args: DemoArgs) -> anyhow::Result<ExitCode> {
+    let default_size =
+        if args.plates.is_some() { PLATE_SIZE } else { (scene::DEFAULT_WIDTH, scene::DEFAULT_HEIGHT) };
     let (width, height) = match &args.size {
         Some(text) => parse_size(text)?,
-        None => (scene::DEFAULT_WIDTH, scene::DEFAULT_HEIGHT),
+        None => default_size,
     };
     let layout = SyntheticScene::new(width, height).map_err(|err| UsageError(format!("--size: {err}")))?;
+    if let Some(dir) = &args.plates {
+        check_folder("--plates", dir)?;
+        return write_plates(dir, &layout);
+    }
+    check_folder("--out", &args.out)?;
     let max_disparity = layout.disparity_max().max(0.0).ceil() as usize + 1;
     let overrides = parse_overrides(&args.set)?;
     let cwd = std::env::current_dir()?;
@@ -135,6 +163,83 @@ pub fn main(args: DemoArgs) -> anyhow::Result<ExitCode> {
         println!("\nwrote {}", args.out.display());
     }
     finish(&outcome)
+}
+
+/// Fails with a usage error naming `option` when a file stands at `dir`, or at one of its
+/// parent folders, where a folder is to be created or written into.
+fn check_folder(option: &str, dir: &Path) -> anyhow::Result<()> {
+    let blocked =
+        dir.ancestors().find(|path| std::fs::metadata(path).is_ok_and(|metadata| !metadata.is_dir()));
+    match blocked {
+        Some(file) => Err(UsageError(format!(
+            "{option} {}: {} is a file, not a folder (remove it or choose another folder)",
+            dir.display(),
+            file.display()
+        ))
+        .into()),
+        None => Ok(()),
+    }
+}
+
+/// Writes into `dir` the plates the pipeline files of `examples/` read, all from `layout`'s
+/// scene (each sequence frame with its own textures, seeded by its frame number):
+///
+/// - `left.png`, `right.png`: a stereo pair (`stereo_pair.toml`, `confidence_only.toml`);
+/// - `shot010_disparity.exr`: a stereo EXR with the exact disparities as Nuke `disparityL`/
+///   `disparityR` layers (`given_disparities.toml`);
+/// - `shot010_left.####.exr`, `shot010_right.####.exr`: one file per view and frame,
+///   1001-1003 (`sequence.toml`);
+/// - `shot010.####.exr`: stereo EXRs with disparity layers, frames 1-8 (`stereo_exr_sequence.toml`).
+fn write_plates(dir: &Path, layout: &SyntheticScene) -> anyhow::Result<ExitCode> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create the plates folder {}", dir.display()))?;
+    let (width, height) = layout.size();
+    let image_options = interaxial_io::WriteOptions::default();
+    let write_pair = |scene: &SyntheticScene, left: &str, right: &str| -> anyhow::Result<()> {
+        for (name, image) in [(left, scene.left()), (right, scene.right())] {
+            interaxial_io::write_image(&dir.join(name), &image, &image_options)?;
+        }
+        Ok(())
+    };
+    write_pair(layout, "left.png", "right.png")?;
+    write_stereo_plate(&dir.join("shot010_disparity.exr"), layout)?;
+    for frame in VIEW_SEQUENCE_FRAMES {
+        let scene = SyntheticScene::with_seed(width, height, frame as u64)?;
+        write_pair(
+            &scene,
+            &format!("shot010_left.{frame:04}.exr"),
+            &format!("shot010_right.{frame:04}.exr"),
+        )?;
+    }
+    for frame in STEREO_SEQUENCE_FRAMES {
+        let scene = SyntheticScene::with_seed(width, height, frame as u64)?;
+        write_stereo_plate(&dir.join(format!("shot010.{frame:04}.exr")), &scene)?;
+    }
+    println!("wrote the plates of examples/ ({width}x{height}) into {}", dir.display());
+    if layout.disparity_max() > EXAMPLE_MAX_DISPARITY {
+        eprintln!(
+            "note: disparities reach {:.0} px at this size, beyond the examples' max_disparity = {EXAMPLE_MAX_DISPARITY}: \
+             raise it, e.g. --set disp.max_disparity={}",
+            layout.disparity_max(),
+            layout.disparity_max().ceil() as usize + 1
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes `scene`'s views as a stereo EXR with its exact disparities as Nuke layers.
+fn write_stereo_plate(path: &Path, scene: &SyntheticScene) -> anyhow::Result<()> {
+    let (width, height) = scene.size();
+    let vertical = interaxial_io::Plane::filled(width, height, 0.0);
+    let disparity = interaxial_io::NukeDisparity {
+        d_l: scene.disparity_left(),
+        d_r: scene.disparity_right(),
+        dy_l: vertical.clone(),
+        dy_r: vertical,
+    };
+    let options = interaxial_io::StereoWriteOptions::default();
+    interaxial_io::write_stereo(path, &scene.left(), &scene.right(), Some(&disparity), &options)?;
+    Ok(())
 }
 
 fn print_table(report: &interaxial_graph::run::RunReport, width: usize, height: usize) {
