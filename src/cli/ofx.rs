@@ -5,9 +5,12 @@
 //! DIR/Interaxial.ofx.bundle/Contents/Linux-x86-64/Interaxial.ofx   (the interaxial-ofx cdylib)
 //! ```
 //!
-//! The library is built with `cargo build --release -p interaxial-ofx` from this source tree
-//! unless `--library` names an already built one. The bundle appears complete or not at all:
-//! it is assembled beside its destination and renamed into place.
+//! The library is `--library`, else the one `cargo build --release -p interaxial-ofx` builds in
+//! the source tree this program was built from (when that tree is still there), else a
+//! `libinteraxial_ofx.so` beside this executable (as `cargo build --release` leaves it in
+//! `target/release`). Its symbols are stripped in the bundle (`strip`, when installed; a tenth of
+//! the size), unless `--no-strip`. The bundle appears complete or not at all: it is assembled
+//! beside its destination and renamed into place.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -37,6 +40,9 @@ pub struct BundleArgs {
     /// An already built plugin library (`libinteraxial_ofx.so`) instead of building one.
     #[arg(long)]
     library: Option<PathBuf>,
+    /// Bundle the library as it is, with its symbols (by default they are stripped).
+    #[arg(long)]
+    no_strip: bool,
 }
 
 /// Runs `interaxial ofx …`.
@@ -46,9 +52,9 @@ pub fn run(command: OfxCommand) -> anyhow::Result<ExitCode> {
         OfxCommand::Bundle(args) => {
             let library = match args.library {
                 Some(path) => path,
-                None => build_library()?,
+                None => find_library()?,
             };
-            let bundle = write_bundle(&library, &args.out)?;
+            let bundle = write_bundle(&library, &args.out, !args.no_strip)?;
             println!("{}", bundle.display());
             eprintln!(
                 "installed: hosts find it when {} is on OFX_PLUGIN_PATH, or when the bundle is in /usr/OFX/Plugins",
@@ -71,23 +77,42 @@ fn architecture_folder() -> anyhow::Result<&'static str> {
     })
 }
 
+/// The plugin library without `--library`: built from the source tree this program was built
+/// from, when it is still there, else the one beside this executable.
+fn find_library() -> anyhow::Result<PathBuf> {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
+    if manifest.is_file() {
+        return build_library(&manifest);
+    }
+    let file_name = library_file_name();
+    let beside = std::env::current_exe().ok().and_then(|exe| Some(exe.parent()?.join(&file_name)));
+    match beside {
+        Some(library) if library.is_file() => Ok(library),
+        _ => bail!(
+            "no plugin library: the source tree this program was built from ({}) is gone and there \
+             is no {file_name} beside it; in a checkout of Interaxial run \
+             `cargo build --release -p interaxial-ofx` (it needs a C compiler) and pass \
+             `--library target/release/{file_name}`",
+            manifest.parent().unwrap_or(&manifest).display()
+        ),
+    }
+}
+
+/// The file name of the plugin library on this platform (`libinteraxial_ofx.so`, …).
+fn library_file_name() -> String {
+    use std::env::consts::{DLL_PREFIX, DLL_SUFFIX};
+    format!("{DLL_PREFIX}interaxial_ofx{DLL_SUFFIX}")
+}
+
 /// Builds the release plugin library with cargo and returns its path (from cargo's own
 /// artifact report, so any target folder works).
-fn build_library() -> anyhow::Result<PathBuf> {
-    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
-    if !manifest.is_file() {
-        bail!(
-            "the source tree this program was built from ({}) is gone: build the plugin with \
-             `cargo build --release -p interaxial-ofx` and pass it with --library",
-            manifest.display()
-        );
-    }
+fn build_library(manifest: &Path) -> anyhow::Result<PathBuf> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     eprintln!("building the plugin: cargo build --release -p interaxial-ofx");
     let output = Command::new(&cargo)
         .args(["build", "--release", "-p", "interaxial-ofx", "--message-format=json-render-diagnostics"])
         .arg("--manifest-path")
-        .arg(&manifest)
+        .arg(manifest)
         .stderr(Stdio::inherit())
         .output()
         .with_context(|| format!("could not run {}", Path::new(&cargo).display()))?;
@@ -165,9 +190,39 @@ fn info_plist() -> String {
     )
 }
 
-/// Writes `out/Interaxial.ofx.bundle` from `library`, replacing an older bundle only once the
-/// new one is complete. Returns the bundle's path.
-fn write_bundle(library: &Path, out: &Path) -> anyhow::Result<PathBuf> {
+/// Copies `library` to `binary`, without its symbols when `strip` is set and a `strip` tool is
+/// installed (the dynamic symbols hosts look up stay).
+fn copy_library(library: &Path, binary: &Path, strip: bool) -> anyhow::Result<()> {
+    let copy = || {
+        fs::copy(library, binary)
+            .with_context(|| format!("cannot copy {} to {}", library.display(), binary.display()))
+    };
+    let strip_args: Option<&[&str]> = match std::env::consts::OS {
+        "windows" => None,
+        "macos" => Some(&["-x"]),
+        _ => Some(&["--strip-unneeded"]),
+    };
+    let Some(strip_args) = strip_args.filter(|_| strip) else { return copy().map(drop) };
+    let output = Command::new("strip").args(strip_args).arg("-o").arg(binary).arg(library).output();
+    match output {
+        Ok(output) if output.status.success() => Ok(()),
+        Ok(output) => bail!(
+            "strip {}: {} ({}); --no-strip bundles it as it is",
+            library.display(),
+            String::from_utf8_lossy(&output.stderr).trim(),
+            output.status
+        ),
+        Err(err) if err.kind() == std::io::ErrorKind::NotFound => {
+            eprintln!("no `strip` installed: the library is bundled with its symbols");
+            copy().map(drop)
+        }
+        Err(err) => Err(err).context("cannot run strip"),
+    }
+}
+
+/// Writes `out/Interaxial.ofx.bundle` from `library` (stripped when `strip` is set), replacing
+/// an older bundle only once the new one is complete. Returns the bundle's path.
+fn write_bundle(library: &Path, out: &Path, strip: bool) -> anyhow::Result<PathBuf> {
     check_library(library)?;
     let arch = architecture_folder()?;
     fs::create_dir_all(out).with_context(|| format!("cannot create output folder {}", out.display()))?;
@@ -177,8 +232,7 @@ fn write_bundle(library: &Path, out: &Path) -> anyhow::Result<PathBuf> {
         let binary_dir = staging.join("Contents").join(arch);
         fs::create_dir_all(&binary_dir).with_context(|| format!("cannot create {}", binary_dir.display()))?;
         let binary = binary_dir.join(format!("{BUNDLE_NAME}.ofx"));
-        fs::copy(library, &binary)
-            .with_context(|| format!("cannot copy {} to {}", library.display(), binary.display()))?;
+        copy_library(library, &binary, strip)?;
         let plist = staging.join("Contents").join("Info.plist");
         fs::write(&plist, info_plist()).with_context(|| format!("cannot write {}", plist.display()))?;
         replace_dir(&staging, &bundle)
