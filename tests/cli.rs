@@ -362,3 +362,43 @@ fn the_readme_explain_sample_is_what_explain_prints() {
     let output = interaxial(&["run", "examples/confidence_only.toml", "--explain"], root);
     assert_eq!(sample, stdout(&output), "README's --explain sample is out of date");
 }
+
+#[test]
+fn nodes_ofx_explains_plugin_nodes_and_lists_those_found() {
+    let dir = tempfile::tempdir().unwrap();
+    let nodes_ofx = |plugin_path: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_interaxial"))
+            .args(["nodes", "ofx"])
+            .env("OFX_PLUGIN_PATH", plugin_path)
+            .output()
+            .unwrap()
+    };
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let output = nodes_ofx(&empty);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let text = stdout(&output);
+    assert!(text.starts_with("ofx — OpenFX plugins") && text.contains("plugin = \"<identifier>\""), "{text}");
+    assert!(text.contains(&empty.display().to_string()), "names the folders searched: {text}");
+    if !Path::new("/usr/OFX/Plugins").exists() {
+        assert!(text.contains("no OpenFX plugin found"), "{text}");
+    }
+
+    let plugins = dir.path().join("plugins");
+    interaxial_ofx_host::testing::build_plugin("params", "Params", &[], &plugins)
+        .unwrap_or_else(|err| panic!("{err}"));
+    let text = stdout(&nodes_ofx(&plugins));
+    assert!(
+        text.contains("plugin node type(s) found") && text.contains("org.interaxial.test.params"),
+        "{text}"
+    );
+}
+
+#[test]
+fn report_help_says_its_input_is_only_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = stdout(&interaxial(&["report", "--help"], dir.path()));
+    assert!(!report.contains("becomes a copy") && report.contains("It is only read"), "{report}");
+    // `synth` writes the copy, and still says so.
+    assert!(stdout(&interaxial(&["synth", "--help"], dir.path())).contains("becomes a copy"));
+}

@@ -31,6 +31,11 @@ use super::synth::FrameArgs;
     interaxial report (--input SHOT.exr | --left L --right R) \
     [--disp-left DL --disp-right DR [--disp-scale S] | --match [--max-disp N]] \
     [--alpha A] [--gt GT] [--out DIR] [--repeats N]")]
+// `--input` is shared with `synth`, whose help says what its `--out` becomes; here it is only read.
+#[command(mut_arg("input", |arg| arg.help(
+    "A stereo EXR (views `left` and `right`, Nuke `disparityL`/`disparityR` layers unless `--match`): \
+     the only input needed. It is only read: --out is the folder of the report's tables and figure",
+)))]
 pub struct ReportArgs {
     /// Frame size of the synthetic scene, WIDTHxHEIGHT (not with a given frame: it has its own).
     #[arg(long, default_value = "1920x1080", value_parser = parse_size, conflicts_with = "views")]
