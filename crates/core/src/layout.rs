@@ -8,7 +8,7 @@
 //! and a test checks that every `mod` declaration's file is, so a new file cannot escape.
 
 /// The stages, in the order they run: each may use only the stages before it.
-const STAGES: [&str; 5] = ["backward_map", "sampling", "synthesis", "confidence", "diffusion"];
+const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", "confidence", "diffusion"];
 /// Beside the stages: they may use the first stage (its disparity filling), no later one.
 const BESIDE: [&str; 2] = ["matcher", "refine"];
 /// What every module may use; they use no stage and nothing beside the stages.
@@ -25,6 +25,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("sampling.rs", include_str!("sampling.rs")),
     ("synthesis.rs", include_str!("synthesis.rs")),
     ("synthesis/reference.rs", include_str!("synthesis/reference.rs")),
+    ("channels.rs", include_str!("channels.rs")),
     ("confidence.rs", include_str!("confidence.rs")),
     ("confidence/evidence.rs", include_str!("confidence/evidence.rs")),
     ("confidence/reference.rs", include_str!("confidence/reference.rs")),

@@ -8,13 +8,15 @@
 //! 1. [`backward_map`]: invert the forward maps `x − α·d_l` and `x + (1−α)·d_r` per scanline
 //!    (the module also holds the configuration the maps carry on to the later stages:
 //!    [`SynthesisMode`](backward_map::SynthesisMode) and enhanced mode's improvements);
-//! 2. [`synthesis`]: sample both originals through the backward maps, blend, fill holes;
+//! 2. [`synthesis`]: sample both originals through the backward maps, blend, fill holes
+//!    ([`channels`] resamples the other channels of the view, alpha, depth, motion, through
+//!    the same maps);
 //! 3. [`confidence`]: find where the new view disagrees with the originals;
 //! 4. [`diffusion`]: smooth only those artifacts away.
 //!
 //! [`sampling`] is the row sampler synthesis and confidence share. The stage modules depend
-//! on each other in one direction, `backward_map` → `sampling` → `synthesis` → `confidence`
-//! → `diffusion`: each uses only the modules to its left (and the shared basics, such as
+//! on each other in one direction, `backward_map` → `sampling` → `synthesis` → `channels` →
+//! `confidence` → `diffusion`: each uses only the modules to its left (and the shared basics, such as
 //! [`image`] and [`error`]); a unit test checks this on the crate's own source.
 //!
 //! [`matcher`] is the paper's block matcher, [`refine`] its post-processing, [`scene`] a
@@ -53,6 +55,7 @@
 #![warn(missing_docs)]
 
 pub mod backward_map;
+pub mod channels;
 pub mod confidence;
 pub mod diffusion;
 pub mod error;
