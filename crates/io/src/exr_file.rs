@@ -640,6 +640,16 @@ impl ExrFile {
     }
 }
 
+/// The encoding of a new file: scanlines in increasing Y (what Nuke and most readers expect,
+/// and what they read fastest), with `compression` (default ZIP).
+pub(crate) fn new_file_encoding(compression: Option<Compression>) -> exr::image::Encoding {
+    exr::image::Encoding {
+        compression: compression.unwrap_or(Compression::Zip).to_exr(),
+        blocks: exr::image::Blocks::ScanLines,
+        line_order: exr::meta::attribute::LineOrder::Increasing,
+    }
+}
+
 /// Writes an `exr` image atomically, single-threaded, catching encoder panics.
 pub(crate) fn write_flat_image(path: &Path, image: FlatImage) -> Result<()> {
     write_atomically(path, |out| {

@@ -4,14 +4,15 @@
 use std::io::Read as _;
 use std::path::Path;
 
-use exr::image::{AnyChannel, AnyChannels, Encoding, FlatImage, Layer};
+use exr::image::{AnyChannel, AnyChannels, FlatImage, Layer};
 use exr::meta::attribute::Text;
 use exr::meta::header::LayerAttributes;
 use interaxial_core::{Image, Plane};
 
 use crate::error::{IoError, Result};
 use crate::exr_file::{
-    Compression, ExrFile, ExrWriteOptions, SampleType, Window, samples_on_window, write_flat_image,
+    Compression, ExrFile, ExrWriteOptions, SampleType, Window, new_file_encoding, samples_on_window,
+    write_flat_image,
 };
 use crate::multiview::check_channel_name;
 use crate::pfm::{read_pfm, write_pfm};
@@ -278,8 +279,7 @@ pub(crate) fn new_exr_image(
             samples_on_window(plane, window, window, sample_type),
         ));
     }
-    let encoding =
-        Encoding { compression: compression.unwrap_or(Compression::Zip).to_exr(), ..Encoding::FAST_LOSSLESS };
+    let encoding = new_file_encoding(compression);
     let layer = Layer::new(
         (window.width, window.height),
         LayerAttributes::default(),
@@ -296,6 +296,27 @@ mod tests {
 
     fn gradient(channels: usize) -> Image {
         Image::from_fn(7, 5, channels, |c, x, y| (c * 35 + y * 7 + x) as f32 / 128.0)
+    }
+
+    /// New files are increasing-Y scanlines: half colour, f32 maps, stereo files alike.
+    #[test]
+    fn new_files_are_increasing_y_scanlines() {
+        use exr::meta::attribute::{LineOrder, SampleType as ExrType};
+        let folder = tempfile::tempdir().unwrap();
+        let (image, map) = (gradient(3), gradient(1).plane(0).clone());
+        let [colour, maps, stereo] =
+            ["colour", "maps", "stereo"].map(|name| folder.path().join(format!("{name}.exr")));
+        write_image(&colour, &image, &WriteOptions::default()).unwrap();
+        write_maps(&maps, &[("confidence.R", &map)], &ExrWriteOptions::default()).unwrap();
+        crate::write_stereo(&stereo, &image, &image, None, &crate::StereoWriteOptions::default()).unwrap();
+        for (path, sample_type) in [(colour, ExrType::F16), (maps, ExrType::F32), (stereo, ExrType::F16)] {
+            let meta = exr::meta::MetaData::read_from_file(&path, false).unwrap();
+            for header in &meta.headers {
+                assert_eq!(header.blocks, exr::meta::BlockDescription::ScanLines, "{}", path.display());
+                assert_eq!(header.line_order, LineOrder::Increasing, "{}", path.display());
+                assert!(header.channels.list.iter().all(|c| c.sample_type == sample_type));
+            }
+        }
     }
 
     #[test]
