@@ -179,7 +179,7 @@ fn data_windows_partly_outside_the_display_window_are_honoured() {
     let output = folder.path().join("synth.0007.exr");
     let new_right =
         Image::from_fn(display.width, display.height, 3, |c, x, y| ((x + y + c) % 64) as f32 / 64.0);
-    frame.write_with_new_view(&output, &new_right, &ExrWriteOptions::default()).unwrap();
+    frame.write_with_new_view(&output, &new_right, None, &ExrWriteOptions::default()).unwrap();
     let written = ExrFile::read(&output).unwrap();
     assert_eq!(written.display_window(), display);
     for channel in frame.file.channels() {
@@ -221,7 +221,7 @@ fn the_output_keeps_every_untouched_channel_and_can_change_compression_and_type(
     let folder = tempfile::tempdir().unwrap();
     let output = folder.path().join("out.exr");
     let options = ExrWriteOptions { compression: Some(Compression::Piz), sample_type: Some(SampleType::F32) };
-    frame.write_with_new_view(&output, &frame.left, &options).unwrap();
+    frame.write_with_new_view(&output, &frame.left, None, &options).unwrap();
     let written = ExrFile::read(&output).unwrap();
     assert_eq!(written.compression(), Compression::Piz);
     assert_eq!(written.views(), ["right", "left"]);
@@ -396,7 +396,7 @@ fn the_openexr_library_reads_our_output_with_every_channel() {
             .unwrap();
     let folder = tempfile::tempdir().unwrap();
     let output = folder.path().join("synth.exr");
-    frame.write_with_new_view(&output, &frame.left, &ExrWriteOptions::default()).unwrap();
+    frame.write_with_new_view(&output, &frame.left, None, &ExrWriteOptions::default()).unwrap();
     let listing = python_openexr(DESCRIBE_WITH_OPENEXR, &output);
     let parts: Vec<&str> = listing.lines().filter(|l| l.starts_with("part")).collect();
     assert_eq!(parts.len(), 10, "{listing}");

@@ -139,12 +139,12 @@ fn a_new_view_of_the_wrong_size_is_refused_and_nothing_is_written() {
     let folder = tempfile::tempdir().unwrap();
     let output = folder.path().join("out.exr");
     let err = frame
-        .write_with_new_view(&output, &Image::zeros(100, 67, 1), &ExrWriteOptions::default())
+        .write_with_new_view(&output, &Image::zeros(100, 67, 1), None, &ExrWriteOptions::default())
         .unwrap_err();
     assert!(matches!(err, IoError::SizeMismatch { .. }), "{err}");
     assert!(err.to_string().contains("the new view is 100x67, expected 1000x672"), "{err}");
     let err = frame
-        .write_with_new_view(&output, &Image::zeros(1000, 672, 3), &ExrWriteOptions::default())
+        .write_with_new_view(&output, &Image::zeros(1000, 672, 3), None, &ExrWriteOptions::default())
         .unwrap_err();
     assert!(err.to_string().contains("view has 1 colour channels, the new image 3"), "{err}");
     assert!(entries(folder.path()).is_empty());
@@ -183,7 +183,7 @@ fn a_nan_new_view_is_refused_and_nothing_is_written() {
     let output = folder.path().join("out.exr");
     let mut new_right = frame.right.clone();
     new_right.plane_mut(0).set(10, 20, f32::NAN);
-    let err = frame.write_with_new_view(&output, &new_right, &ExrWriteOptions::default()).unwrap_err();
+    let err = frame.write_with_new_view(&output, &new_right, None, &ExrWriteOptions::default()).unwrap_err();
     assert_names(
         &err,
         &output,

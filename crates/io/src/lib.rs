@@ -28,7 +28,7 @@
 //! let disparity = frame.disparity.as_ref().expect("the file has Nuke disparity layers");
 //! // … synthesize `new_right` from frame.left, frame.right, disparity.d_l, disparity.d_r …
 //! # let new_right = frame.right.clone();
-//! frame.write_with_new_view(Path::new("out.0001.exr"), &new_right, &ExrWriteOptions::default())?;
+//! frame.write_with_new_view(Path::new("out.0001.exr"), &new_right, None, &ExrWriteOptions::default())?;
 //! write_maps(Path::new("confidence.0001.exr"), &[("confidence", &disparity.d_l)], &ExrWriteOptions::default())?;
 //! # Ok::<(), interaxial_io::IoError>(())
 //! ```
@@ -56,8 +56,8 @@ pub use format::{
 pub use pfm::{read_pfm, write_pfm};
 pub use raster::{read_middlebury_disparity, write_png};
 pub use stereo::{
-    Layout, NukeDisparity, StereoFrame, StereoReadOptions, StereoWriteOptions, YAxis, read_nuke_disparity,
-    read_stereo_frame, write_stereo,
+    Layout, NukeDisparity, Resynthesis, StereoFrame, StereoReadOptions, StereoWriteOptions, YAxis,
+    channel_kind, read_nuke_disparity, read_stereo_frame, write_stereo,
 };
 pub use temporary::{
     atomic_write_target, keep_on_termination, remove_on_termination, remove_temporary_files_on_termination,

@@ -21,14 +21,19 @@ fn decode(path: &Path) -> Result<image::DynamicImage> {
     reader.decode().map_err(|err| IoError::Decode { path: path.to_owned(), reason: err.to_string() })
 }
 
-/// Reads an 8- or 16-bit PNG, JPEG or PNM as RGB (or luminance) planes scaled to `[0, 1]`
-/// (alpha is dropped).
+/// Reads an 8- or 16-bit PNG, JPEG or PNM as RGB (or luminance) planes scaled to `[0, 1]`,
+/// with its alpha as a last plane when it has one (RGBA, or luminance + alpha).
 pub(crate) fn read_raster(path: &Path) -> Result<Image> {
     let decoded = decode(path)?;
-    let channels = if decoded.color().has_color() { 3 } else { 1 };
+    let colour = decoded.color();
+    let channels = usize::from(if colour.has_color() { 3u8 } else { 1 }) + usize::from(colour.has_alpha());
     let (width, height) = (decoded.width() as usize, decoded.height() as usize);
-    let samples =
-        if channels == 3 { decoded.into_rgb32f().into_raw() } else { decoded.to_luma32f().into_raw() };
+    let samples = match channels {
+        1 => decoded.to_luma32f().into_raw(),
+        2 => decoded.to_luma_alpha32f().into_raw(),
+        3 => decoded.into_rgb32f().into_raw(),
+        _ => decoded.into_rgba32f().into_raw(),
+    };
     let planes = (0..channels)
         .map(|c| Plane::from_fn(width, height, |x, y| samples[(y * width + x) * channels + c]))
         .collect();
@@ -117,6 +122,22 @@ mod tests {
         for (a, b) in image.planes().iter().zip(back.planes()) {
             for (x, y) in a.data().iter().zip(b.data()) {
                 assert!((x - y).abs() <= 0.5 / 65535.0 + 1e-7, "{x} vs {y}");
+            }
+        }
+    }
+
+    #[test]
+    fn alpha_is_read_as_a_last_plane() {
+        let folder = tempfile::tempdir().unwrap();
+        for channels in [2, 4] {
+            let path = folder.path().join(format!("a{channels}.png"));
+            let image = Image::from_fn(4, 3, channels, |c, x, y| (c * 12 + x * 3 + y) as f32 / 255.0);
+            write_png(&path, &image, PngDepth::Eight).unwrap();
+            let back = read_raster(&path).unwrap();
+            assert_eq!(back.channels(), channels, "alpha is kept");
+            let last = channels - 1;
+            for (x, y) in image.plane(last).data().iter().zip(back.plane(last).data()) {
+                assert!((x - y).abs() < 1e-6);
             }
         }
     }

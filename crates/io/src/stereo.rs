@@ -1,5 +1,6 @@
 //! Stereo EXR frames: both views and Nuke's disparity layers in, the synthesized view out next
-//! to every channel the pipeline did not touch.
+//! to every channel the pipeline did not touch, with the right view's other channels and the
+//! disparity layers re-synthesized for it when the backward maps are given ([`Resynthesis`]).
 //!
 //! **Nuke/Ocula disparity.** Layers `disparityL` and `disparityR` (channels `.x`, `.y`, in
 //! pixels), stored once without a view prefix. `disparityR` lives on left-view pixels
@@ -17,14 +18,16 @@
 
 use std::path::Path;
 
-use exr::image::{AnyChannel, AnyChannels, Encoding, FlatImage, Layer};
+use exr::image::{AnyChannel, AnyChannels, FlatImage, Layer};
 use exr::meta::attribute::Text;
 use exr::meta::header::LayerAttributes;
+use interaxial_core::backward_map::BackwardMaps;
+use interaxial_core::channels::{ChannelKind, Sources, resynthesize, scaled};
 use interaxial_core::{Image, Plane};
 
 use crate::error::{IoError, Result};
 use crate::exr_file::{
-    ChannelInfo, Compression, ExrFile, ExrWriteOptions, SampleType, Window, samples_on_window,
+    ChannelInfo, ExrFile, ExrWriteOptions, SampleType, Window, new_file_encoding, samples_on_window,
 };
 use crate::format::check_finite;
 use crate::multiview::channel_name_in_view;
@@ -184,16 +187,117 @@ impl StereoFrame {
     /// channel count and display-window size), keeping every other channel, part and
     /// attribute bit for bit. Compression defaults to the input's; the new channels keep the
     /// replaced channels' sample type and data window unless `options` say otherwise.
+    ///
+    /// With `resynthesis`, the right view's other channels (alpha, depth, masks, motion) and
+    /// the disparity layers are re-synthesized for the new view instead of kept; see
+    /// [`channel_kind`].
     pub fn write_with_new_view(
         &self,
         path: &Path,
         new_right: &Image,
+        resynthesis: Option<&Resynthesis<'_>>,
         options: &ExrWriteOptions,
     ) -> Result<()> {
         check_colour(path, "the new view", new_right)?;
         let mut file = self.file.clone();
         file.replace_colour(Some(&self.right_view), new_right, options.sample_type)?;
+        if let Some(with) = resynthesis {
+            self.resynthesize_channels(&mut file, with)?;
+        }
         file.write(path, options)
+    }
+}
+
+/// The backward maps a new right view was synthesized with and its visibility mask: what
+/// [`StereoFrame::write_with_new_view`] needs to re-synthesize the right view's other channels.
+#[derive(Debug, Clone, Copy)]
+pub struct Resynthesis<'a> {
+    /// The backward maps of the new view.
+    pub maps: &'a BackwardMaps,
+    /// The synthesized view's visibility codes.
+    pub mask: &'a Plane,
+    /// Channels kept as they are: full names (`Z`), base names (`forward.u`) or layers
+    /// (`disparityL`, `whitebarmask`).
+    pub keep: &'a [String],
+}
+
+/// How a channel of the right view (by base name and type) is re-synthesized; `None` for the
+/// colour channels, which the new view replaces. Alpha and colour layers go like colour;
+/// depth (`Z`, a `depth` layer), masks (a layer named `…mask…`) and integer channels are one
+/// surface's samples; motion vectors (`forward`, `backward`, `motion` layers) are vectors.
+pub fn channel_kind(base_name: &str, sample_type: SampleType) -> Option<ChannelKind> {
+    if ["R", "G", "B", "Y"].contains(&base_name) {
+        return None;
+    }
+    let (layer, channel) = base_name.rsplit_once('.').unwrap_or(("", base_name));
+    let layer = layer.to_ascii_lowercase();
+    let kind =
+        if channel == "Z" || layer == "depth" || layer.contains("mask") || sample_type == SampleType::U32 {
+            ChannelKind::Surface
+        } else if ["forward", "backward", "motion"].contains(&layer.as_str()) {
+            ChannelKind::Vector
+        } else {
+            ChannelKind::Colour
+        };
+    Some(kind)
+}
+
+/// Whether `keep` names `channel` (its full name, base name or layer).
+fn is_kept(keep: &[String], channel: &ChannelInfo) -> bool {
+    keep.iter().any(|name| {
+        let layer = |full: &str| full.strip_prefix(name.as_str()).is_some_and(|rest| rest.starts_with('.'));
+        *name == channel.name
+            || *name == channel.base_name
+            || layer(&channel.name)
+            || layer(&channel.base_name)
+    })
+}
+
+impl StereoFrame {
+    /// Re-synthesizes, in `file`, every channel of the right view that has a counterpart in
+    /// the left view (see [`channel_kind`]), and rewrites both disparity layers for the new
+    /// pair (left, new right): `disparityR` (left pixels) times alpha, `disparityL` the new
+    /// view's through the maps. Kept channels, the left view's and those of no view stay.
+    fn resynthesize_channels(&self, file: &mut ExrFile, with: &Resynthesis<'_>) -> Result<()> {
+        let core = |source| IoError::Core { path: self.file.path().to_owned(), source };
+        let sources = Sources::new(with.maps, with.mask).map_err(core)?;
+        let targets: Vec<ChannelInfo> = self
+            .file
+            .channels()
+            .iter()
+            .filter(|c| c.view.as_deref() == Some(self.right_view.as_str()) && !is_kept(with.keep, c))
+            .cloned()
+            .collect();
+        for right in targets {
+            let Some(kind) = channel_kind(&right.base_name, right.sample_type) else { continue };
+            let Some(left) = self.file.find(Some(&self.left_view), &right.base_name) else { continue };
+            let (left, right_plane) = (self.file.plane(left, 0.0)?, self.file.plane(&right, 0.0)?);
+            let plane = resynthesize(kind, &left, &right_plane, with.maps, &sources).map_err(core)?;
+            file.set_channel(right.part, &right.name, &plane, None)?;
+        }
+        self.rewrite_disparity(file, with, &sources)
+    }
+
+    /// Rewrites the disparity layers for the new pair; see [`Self::resynthesize_channels`].
+    fn rewrite_disparity(&self, file: &mut ExrFile, with: &Resynthesis<'_>, sources: &Sources) -> Result<()> {
+        let core = |source| IoError::Core { path: self.file.path().to_owned(), source };
+        let find = |layer, component| find_disparity_channel(&self.file, layer, component).cloned();
+        let (Some(left_x), Some(right_x)) = (find("disparityL", "x"), find("disparityR", "x")) else {
+            return Ok(());
+        };
+        let alpha = with.maps.alpha;
+        let raw = |info: &ChannelInfo| self.file.plane(info, f32::NAN);
+        let mut replaced = vec![(left_x, sources.new_right_disparity())];
+        replaced.push((right_x.clone(), scaled(&raw(&right_x)?, alpha)));
+        if let (Some(left_y), Some(right_y)) = (find("disparityL", "y"), find("disparityR", "y")) {
+            let vertical = sources.new_right_vertical(&raw(&right_y)?, &raw(&left_y)?).map_err(core)?;
+            replaced.push((right_y.clone(), scaled(&raw(&right_y)?, alpha)));
+            replaced.push((left_y, vertical));
+        }
+        for (info, plane) in replaced.into_iter().filter(|(info, _)| !is_kept(with.keep, info)) {
+            file.set_channel(info.part, &info.name, &plane, None)?;
+        }
+        Ok(())
     }
 }
 
@@ -309,14 +413,6 @@ pub fn write_stereo(
     let disparity_planes = match disparity {
         Some(disparity) => {
             let row = options.y_axis.row_sign();
-            let scaled = |plane: &Plane, scale: f32| {
-                Plane::from_vec(
-                    plane.width(),
-                    plane.height(),
-                    plane.data().iter().map(|v| v * scale).collect(),
-                )
-                .expect("same size")
-            };
             let planes = [
                 ("disparityL", "x", scaled(&disparity.d_r, 1.0)),
                 ("disparityL", "y", scaled(&disparity.dy_r, row)),
@@ -342,10 +438,7 @@ pub fn write_stereo(
     let channel = |name: &str, plane: &Plane, sample_type| {
         AnyChannel::new(Text::new_or_panic(name), samples_on_window(plane, window, window, sample_type))
     };
-    let encoding = Encoding {
-        compression: options.exr.compression.unwrap_or(Compression::Zip).to_exr(),
-        ..Encoding::FAST_LOSSLESS
-    };
+    let encoding = new_file_encoding(options.exr.compression);
     let view_list = || vec![Text::new_or_panic(default_view.0), Text::new_or_panic(other_view.0)];
     let layers: Vec<Layer<AnyChannels<_>>> = match options.layout {
         Layout::SinglePart => {
