@@ -22,13 +22,16 @@ fn is_right_colour(channel: &interaxial_io::ChannelInfo) -> bool {
     channel.view.as_deref() == Some("right") && ["R", "G", "B"].contains(&channel.base_name.as_str())
 }
 
+/// Every channel `synth --input` would re-synthesize on Beachball, as a `--keep` list.
+pub(crate) const KEEP_ALL: &str = "A,Z,forward,whitebarmask,disparityL,disparityR";
+
 #[test]
-fn synth_input_writes_the_new_view_into_a_copy_of_the_plate() {
+fn synth_input_keeps_every_channel_named_by_keep() {
     let plate = shared_data().join("openexr/Beachball/singlepart.0001.exr");
     let dir = tempfile::tempdir().unwrap();
     let plate_text = plate.display().to_string();
-    let output =
-        interaxial(&["synth", "--input", &plate_text, "--alpha", "0.5", "--out", "out.exr"], dir.path());
+    let args = ["synth", "--input", &plate_text, "--alpha", "0.5", "--out", "out.exr", "--keep", KEEP_ALL];
+    let output = interaxial(&args, dir.path());
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     let out = dir.path().join("out.exr");
     let (original, written) = (ExrFile::read(&plate).unwrap(), ExrFile::read(&out).unwrap());
@@ -43,7 +46,7 @@ fn synth_input_writes_the_new_view_into_a_copy_of_the_plate() {
         if is_right_colour(channel) {
             replaced += 1;
         } else {
-            // The left view, alpha, Z, disparity, motion vectors and masks.
+            // The left view, and alpha, Z, disparity, motion vectors and masks as kept.
             assert_eq!(written.sample_bits(copy), original.sample_bits(channel), "{}", channel.name);
         }
     }

@@ -6,6 +6,7 @@
 mod cli;
 mod core_stages;
 mod eval_figures;
+mod exr_channels;
 mod exr_cli;
 mod exr_compositing;
 mod farm;

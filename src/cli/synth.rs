@@ -146,6 +146,10 @@ pub struct SynthArgs {
     /// Override a parameter of the built-in pipeline, e.g. `diffuse.scheme=paper` (repeatable).
     #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
     set: Vec<String>,
+    /// With `--input`: channels kept bit for bit instead of re-synthesized for the new view
+    /// (comma list of channels, base names or layers: `Z,disparityL`).
+    #[arg(long, value_name = "CHANNELS", requires = "input")]
+    keep: Option<String>,
     /// Print the plan and stop.
     #[arg(long)]
     explain: bool,
@@ -201,7 +205,10 @@ fn pipeline_text(args: &SynthArgs) -> PipelineText {
         .input("confidence", "confidence.confidence");
     text.node("write_out", "write").input("image", "diffuse.image").text("path", &path_text(&args.out));
     if let Some(input) = &args.frame.input {
-        text.text(interaxial_graph::registry::WRITE_TEMPLATE, &path_text(input));
+        text.text(interaxial_graph::registry::WRITE_TEMPLATE, &path_text(input))
+            .input("maps", "backward_maps.maps")
+            .input("mask", "synthesize.mask")
+            .text("keep", args.keep.as_deref().unwrap_or(""));
     }
     if let Some(raw) = &args.raw {
         text.node("write_raw", "write").input("image", "synthesize.image").text("path", &path_text(raw));

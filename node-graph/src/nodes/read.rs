@@ -69,23 +69,24 @@ pub static DECLARATION: NodeDeclaration = node!(
 pub struct Read;
 
 /// Where a map comes from in an EXR with several channels: the channel named like the port
-/// (`disparity`, `confidence`, `mask`), else `Y`.
+/// (`disparity`, `confidence`, `mask`), else that layer's `R` (`confidence.R`), else `Y`.
 fn exr_map(path: &Path, preferred: &str) -> Result<Plane, NodeError> {
     let file = ExrFile::read(path)?;
     let channels = file.channels();
+    let in_layer = format!("{preferred}.R");
     let name = match channels {
         [only] => only.name.clone(),
-        _ => [preferred, "Y"]
+        _ => [preferred, in_layer.as_str(), "Y"]
             .iter()
             .find_map(|name| file.find_by_name(name).map(|info| info.name.clone()))
             .ok_or_else(|| {
-            let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
-            NodeError::new(format!(
-                "{}: no channel `{preferred}` (or `Y`) to read as a map; channels: {}",
-                path.display(),
-                names.join(", ")
-            ))
-        })?,
+                let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
+                NodeError::new(format!(
+                    "{}: no channel `{preferred}` (or `Y`) to read as a map; channels: {}",
+                    path.display(),
+                    names.join(", ")
+                ))
+            })?,
     };
     Ok(file.map(&name)?)
 }

@@ -1,8 +1,10 @@
 //! `write`: an image or map to a file, through `interaxial-io`.
 //!
 //! With a `template`, `write` copies a stereo EXR (a Nuke plate) with its right view replaced
-//! by the new view, or with the new view added, so every channel the pipeline did not touch
-//! (the left view, Z, disparity, motion, masks) reaches the output bit for bit.
+//! by the new view, or with the new view added. Given the new view's backward maps and
+//! visibility mask (`maps`, `mask`), the right view's other channels (alpha, Z, masks, motion)
+//! and the disparity layers are re-synthesized for the new view; every other channel (the
+//! left view's, those of no view, those named in `keep`) reaches the output bit for bit.
 //!
 //! A `write` node never writes its final file directly: it writes a complete temporary file
 //! beside it, and the runner renames it into place only when every node of the frame
@@ -12,11 +14,11 @@ use std::path::{Path, PathBuf};
 
 use interaxial_core::Image;
 use interaxial_io::{
-    ExrWriteOptions, Format, StereoReadOptions, StereoWriteOptions, WriteOptions, read_stereo_frame,
-    write_stereo,
+    ExrWriteOptions, Format, Resynthesis, StereoReadOptions, StereoWriteOptions, WriteOptions,
+    read_stereo_frame, write_stereo,
 };
 
-use super::{IMAGE, PATH, extension, file, image, pattern};
+use super::{IMAGE, PATH, extension, file, image, maps, pattern, plane};
 use crate::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 use crate::error::{BoxedError, NodeError};
 use crate::frames::FramePattern;
@@ -27,6 +29,8 @@ use crate::value::{Params, Value};
 pub const TEMPLATE: &str = "template";
 /// `add_view`: the name of an added view, instead of replacing the right one.
 pub const ADD_VIEW: &str = "add_view";
+/// `keep`: channels of the template kept as they are instead of re-synthesized.
+pub const KEEP: &str = "keep";
 
 /// The declaration of `write`.
 pub static DECLARATION: NodeDeclaration = node!(
@@ -34,8 +38,10 @@ pub static DECLARATION: NodeDeclaration = node!(
     "Write",
     "Writes `image` (a view or any map) to an EXR, PNG or PFM file chosen by extension, or \
      `left` + `right` to a stereo EXR. With `template`, writes a copy of that stereo EXR whose \
-     right view is `image` (or which gains `image` as view `add_view`), keeping every other \
-     channel, part and attribute bit for bit. The file appears only once it is complete.",
+     right view is `image` (or which gains `image` as view `add_view`). With `maps` and `mask`, \
+     the right view's alpha, depth, masks and motion vectors and the disparity layers are \
+     re-synthesized for the new view; every other channel, part and attribute is kept bit for \
+     bit. The file appears only once it is complete.",
     &[
         PortDeclaration::optional(
             "image",
@@ -44,6 +50,13 @@ pub static DECLARATION: NodeDeclaration = node!(
         ),
         PortDeclaration::optional("left", IMAGE, "left view of a stereo EXR"),
         PortDeclaration::optional("right", IMAGE, "right view of a stereo EXR"),
+        PortDeclaration::optional(
+            "maps",
+            PortType::BackwardMaps,
+            "with `template`: the new view's backward maps, to re-synthesize the right view's alpha, \
+             depth, masks, motion and the disparity layers (with `mask`)",
+        ),
+        PortDeclaration::optional("mask", PortType::Mask, "with `maps`: the new view's visibility mask"),
     ],
     &[],
     &[
@@ -60,6 +73,12 @@ pub static DECLARATION: NodeDeclaration = node!(
             ADD_VIEW,
             "",
             "with `template`: add `image` as a view of this name and keep the right view (empty: replace the right view)",
+        ),
+        ParamDeclaration::text(
+            KEEP,
+            "",
+            "with `template` and `maps`: comma-separated channels (`Z`), base names (`forward.u`) or \
+             layers (`disparityL`) kept bit for bit instead of re-synthesized",
         ),
     ],
 );
@@ -113,12 +132,13 @@ pub fn staged_leftovers(target: &Path) -> Vec<PathBuf> {
         .collect()
 }
 
-/// The EXR channel a map is written to, by its type.
+/// The EXR channel a map is written to, by its type: the artifact map in a `confidence`
+/// layer (which Nuke lists as a layer, not under "other").
 fn map_channel(value: &Value) -> &'static str {
     match value {
         Value::Disparity(_) => "disparity",
         Value::Mask(_) => "mask",
-        _ => "confidence",
+        _ => "confidence.R",
     }
 }
 
@@ -153,19 +173,27 @@ fn write_value(staged: &Path, target: &Path, value: &Value) -> Result<(), NodeEr
     result.map_err(|err| name_target(err, staged, target))
 }
 
+/// What a template is written with: the new view, the view name to add it as (empty:
+/// replace the right view), and the maps and mask to re-synthesize the other channels with.
+struct TemplateWrite<'a> {
+    view: &'a Image,
+    add_view: &'a str,
+    resynthesis: Option<Resynthesis<'a>>,
+}
+
 /// Writes a copy of the stereo EXR `template` to `staged` with `view` as its right view, or
 /// added as the view `add_view` when that is not empty.
 fn write_into_template(
     staged: &Path,
     target: &Path,
     template: &Path,
-    view: &Image,
-    add_view: &str,
+    write: &TemplateWrite<'_>,
 ) -> Result<(), NodeError> {
     let frame = read_stereo_frame(template, &StereoReadOptions::default())?;
     let options = ExrWriteOptions::default();
+    let TemplateWrite { view, add_view, resynthesis } = write;
     let written = if add_view.is_empty() {
-        frame.write_with_new_view(staged, view, &options)
+        frame.write_with_new_view(staged, view, resynthesis.as_ref(), &options)
     } else {
         frame.write_with_added_view(staged, add_view, view, &options)
     };
@@ -177,6 +205,9 @@ fn check_template(connected: &[&str], params: &Params) -> Result<(), String> {
     let template = template(params).map_err(|err| err.message)?;
     let add_view = params.text(ADD_VIEW).map_err(|err| err.message)?;
     let Some(template) = template else {
+        if connected.iter().any(|port| ["maps", "mask"].contains(port)) {
+            return Err(format!("`maps` and `mask` re-synthesize the channels of a `{TEMPLATE}`: set one"));
+        }
         if add_view.is_empty() {
             return Ok(());
         }
@@ -187,6 +218,9 @@ fn check_template(connected: &[&str], params: &Params) -> Result<(), String> {
     }
     if add_view.contains('.') {
         return Err(format!("`{ADD_VIEW}` = {add_view:?}: a view name has no dot"));
+    }
+    if connected.contains(&"maps") != connected.contains(&"mask") {
+        return Err("connect both `maps` and `mask` (the new view's backward maps and visibility)".into());
     }
     if !connected.contains(&"image") || connected.iter().any(|port| ["left", "right"].contains(port)) {
         return Err(format!(
@@ -276,8 +310,28 @@ impl NodeKind for Write {
         let written = match (template, context.input("image")) {
             (Some(template), Some(_)) => {
                 let template = context.resolve(&template.render(context.frame, None));
-                let add_view = context.params.text(ADD_VIEW)?;
-                write_into_template(&staged, &target, &template, image(context, "image")?, add_view)
+                let keep: Vec<String> = context
+                    .params
+                    .text(KEEP)?
+                    .split(',')
+                    .map(str::trim)
+                    .filter(|name| !name.is_empty())
+                    .map(str::to_owned)
+                    .collect();
+                let resynthesis = match (context.input("maps"), context.input("mask")) {
+                    (Some(_), Some(_)) => Some(Resynthesis {
+                        maps: maps(context, "maps")?,
+                        mask: plane(context, "mask")?,
+                        keep: &keep,
+                    }),
+                    _ => None,
+                };
+                let write = TemplateWrite {
+                    view: image(context, "image")?,
+                    add_view: context.params.text(ADD_VIEW)?,
+                    resynthesis,
+                };
+                write_into_template(&staged, &target, &template, &write)
             }
             (None, Some(value)) => write_value(&staged, &target, value),
             (_, None) => {
