@@ -655,9 +655,15 @@ fn example_stereo_exr_sequence_writes_the_new_view_into_each_plate() {
     let names =
         |file: &interaxial_io::ExrFile| file.channels().iter().map(|c| c.name.clone()).collect::<Vec<_>>();
     assert_eq!(names(&written), names(&plate), "every channel of the plate is in the output");
-    for name in ["left.R", "Z", "disparityL.x", "forward.right.u"] {
+    let same = |name: &str| {
         let (a, b) = (written.find_by_name(name).unwrap(), plate.find_by_name(name).unwrap());
-        assert_eq!(written.sample_bits(a), plate.sample_bits(b), "{name} is kept bit for bit");
+        written.sample_bits(a) == plate.sample_bits(b)
+    };
+    for name in ["left.R", "left.Z", "forward.left.u"] {
+        assert!(same(name), "{name} is kept bit for bit");
+    }
+    for name in ["Z", "disparityL.x", "forward.right.u"] {
+        assert!(!same(name), "{name} is re-synthesized for the new view");
     }
     let red = |file: &interaxial_io::ExrFile| file.sample_bits(file.find(Some("right"), "R").unwrap());
     assert_ne!(red(&written), red(&plate), "the right view is the new one");

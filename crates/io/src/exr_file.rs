@@ -414,10 +414,17 @@ impl ExrFile {
         }
     }
 
-    /// The channel named `name` (see [`ExrFile::find_by_name`]) as a plane, NaN outside its
-    /// data window.
+    /// The channel of a map named `name`: the channel of that name (see
+    /// [`ExrFile::find_by_name`]), else the `R` of a layer of that name (`confidence.R`, the
+    /// way maps are written so that Nuke lists them as layers).
+    pub fn find_map(&self, name: &str) -> Option<&ChannelInfo> {
+        self.find_by_name(name).or_else(|| self.find_by_name(&format!("{name}.R")))
+    }
+
+    /// The channel of the map named `name` (see [`ExrFile::find_map`]) as a plane, NaN outside
+    /// its data window.
     pub fn map(&self, name: &str) -> Result<Plane> {
-        let info = self.find_by_name(name).ok_or_else(|| self.missing_channel(name.to_owned()))?;
+        let info = self.find_map(name).ok_or_else(|| self.missing_channel(name.to_owned()))?;
         self.plane(info, f32::NAN)
     }
 

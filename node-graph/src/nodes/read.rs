@@ -73,12 +73,11 @@ pub struct Read;
 fn exr_map(path: &Path, preferred: &str) -> Result<Plane, NodeError> {
     let file = ExrFile::read(path)?;
     let channels = file.channels();
-    let in_layer = format!("{preferred}.R");
     let name = match channels {
         [only] => only.name.clone(),
-        _ => [preferred, in_layer.as_str(), "Y"]
+        _ => [preferred, "Y"]
             .iter()
-            .find_map(|name| file.find_by_name(name).map(|info| info.name.clone()))
+            .find_map(|name| file.find_map(name).map(|info| info.name.clone()))
             .ok_or_else(|| {
                 let names: Vec<&str> = channels.iter().map(|c| c.name.as_str()).collect();
                 NodeError::new(format!(
