@@ -149,6 +149,10 @@ pub struct SynthArgs {
     /// Override a parameter of the built-in pipeline, e.g. `diffuse.scheme=paper` (repeatable).
     #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
     set: Vec<String>,
+    /// With `--input`: channels kept bit for bit instead of re-synthesized for the new view
+    /// (comma list of channels, base names or layers: `Z,disparityL`).
+    #[arg(long, value_name = "CHANNELS", requires = "input")]
+    keep: Option<String>,
     /// Print the plan and stop.
     #[arg(long)]
     explain: bool,
@@ -206,6 +210,8 @@ fn pipeline(args: &SynthArgs) -> GraphBuilder {
     add_write(&mut builder, "write_out", "diffuse.image", &args.out, "--out");
     if let Some(input) = &args.frame.input {
         builder.param(interaxial_graph::registry::WRITE_TEMPLATE, input).from_option("--input");
+        builder.connect("maps", "backward_maps.maps").connect("mask", "synthesize.mask");
+        builder.param("keep", args.keep.as_deref().unwrap_or("")).from_option("--keep");
     }
     if let Some(raw) = &args.raw {
         add_write(&mut builder, "write_raw", "synthesize.image", raw, "--raw");
