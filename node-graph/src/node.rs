@@ -127,8 +127,12 @@ pub struct NodeContext<'a> {
     pub demanded: &'a [String],
     pub(crate) inputs: BTreeMap<String, Value>,
     pub(crate) outputs: Vec<(String, Value)>,
-    /// Remarks for the run report (a runtime short-cut taken, a stability warning).
+    /// Short-cuts the node took at run time (its result is still the one asked for), for
+    /// the run report and the user.
     pub notes: Vec<String>,
+    /// Signs that the result may be wrong (an unstable scheme, implausible input), for the
+    /// run report and the user.
+    pub warnings: Vec<String>,
     /// Named numbers for the run report (`compare` results).
     pub metrics: Vec<(String, f64)>,
     /// Files to move into place once the frame succeeded.
@@ -154,6 +158,7 @@ impl<'a> NodeContext<'a> {
             inputs,
             outputs: Vec::new(),
             notes: Vec::new(),
+            warnings: Vec::new(),
             metrics: Vec::new(),
             staged: Vec::new(),
         }

@@ -5,7 +5,7 @@
 //! holds only what is still needed. A frame's `write` nodes stage complete temporary files;
 //! they are renamed into place only when the whole frame succeeded, and removed otherwise.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -64,9 +64,12 @@ pub struct NodeReport {
     pub status: &'static str,
     /// Wall time in milliseconds.
     pub ms: f64,
-    /// Remarks (a runtime short-cut taken, warnings).
+    /// Short-cuts it took at run time.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+    /// Signs that its result may be wrong.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// What one frame did.
@@ -114,6 +117,50 @@ pub struct NodeTotal {
     pub mean_ms: f64,
 }
 
+/// A warning or a note of a run, once per node and message.
+#[derive(Debug, Clone, Serialize, PartialEq, Eq)]
+pub struct Remark {
+    /// The node that made it.
+    pub node: String,
+    /// What it says.
+    pub message: String,
+    /// On how many frames the node made it.
+    pub frames: usize,
+}
+
+impl Remark {
+    /// The line for the user: `warning: node `diffuse`: … (on 3 frames)`; `kind` is
+    /// `warning` or `note`.
+    pub fn line(&self, kind: &str) -> String {
+        let count = if self.frames > 1 { format!(" (on {} frames)", self.frames) } else { String::new() };
+        format!("{kind}: node `{}`: {}{count}", self.node, self.message)
+    }
+}
+
+/// The remarks `of` each node report of `frames`, once per node and message, in the order
+/// they were first made, each with the number of frames that made it.
+fn remarks<'r>(frames: &'r [FrameReport], of: impl Fn(&'r NodeReport) -> &'r [String]) -> Vec<Remark> {
+    let mut remarks: Vec<Remark> = Vec::new();
+    for frame in frames {
+        let mut in_frame: HashSet<(&str, &str)> = HashSet::new();
+        for node in &frame.nodes {
+            for message in of(node) {
+                if !in_frame.insert((&node.node, message)) {
+                    continue;
+                }
+                match remarks.iter_mut().find(|remark| remark.node == node.node && remark.message == *message)
+                {
+                    Some(remark) => remark.frames += 1,
+                    None => {
+                        remarks.push(Remark { node: node.node.clone(), message: message.clone(), frames: 1 })
+                    }
+                }
+            }
+        }
+    }
+    remarks
+}
+
 /// The run report (`--report run.json`).
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RunReport {
@@ -133,8 +180,20 @@ pub struct RunReport {
     pub nodes: BTreeMap<String, NodeTotal>,
     /// The nodes the plan left out or replaced by short-cuts, and why (as `--explain` says).
     pub planned: BTreeMap<String, String>,
+    /// Every warning of the nodes (their result may be wrong), once per node and message.
+    pub warnings: Vec<Remark>,
+    /// Every note of the nodes (a short-cut taken at run time), once per node and message.
+    pub notes: Vec<Remark>,
     /// Every frame, in frame-range order.
     pub frames: Vec<FrameReport>,
+}
+
+impl RunReport {
+    /// One line per warning, then per note, for the user (stderr).
+    pub fn remark_lines(&self) -> impl Iterator<Item = String> + '_ {
+        let warnings = self.warnings.iter().map(|remark| remark.line("warning"));
+        warnings.chain(self.notes.iter().map(|remark| remark.line("note")))
+    }
 }
 
 /// The result of a run.
@@ -246,6 +305,8 @@ pub fn run(
         ms: millis(started),
         nodes: totals,
         planned: planned(graph, plan),
+        warnings: remarks(&reports, |node| &node.warnings),
+        notes: remarks(&reports, |node| &node.notes),
         frames: reports,
     };
     Ok(RunOutcome { report, first_error, outputs })
@@ -439,6 +500,7 @@ fn run_node(
             status: if error.is_some() { "failed" } else { status },
             ms: millis(started),
             notes: std::mem::take(&mut context.notes),
+            warnings: std::mem::take(&mut context.warnings),
         },
         metrics: std::mem::take(&mut context.metrics),
         staged: std::mem::take(&mut context.staged),

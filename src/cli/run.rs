@@ -1,5 +1,6 @@
 //! `interaxial run GRAPH.toml`, and the one path every subcommand runs a pipeline through:
-//! check, plan, explain or run with progress, write the report, map failures to exit codes.
+//! check, plan, explain or run with progress, tell the nodes' warnings and notes, write the
+//! report, map failures to exit codes.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -105,7 +106,8 @@ pub struct Job {
     pub task: Option<TaskReport>,
 }
 
-/// Plans and runs (or explains) `graph`. `None` when it only explained.
+/// Plans and runs (or explains) `graph`, and prints the nodes' warnings and notes on stderr
+/// (once per node and message). `None` when it only explained.
 pub fn execute(graph: &Graph, job: &Job) -> anyhow::Result<Option<RunOutcome>> {
     let plan: Plan = plan::plan(graph, &job.requested, job.with_sinks).map_err(graph_error)?;
     if job.explain {
@@ -116,6 +118,9 @@ pub fn execute(graph: &Graph, job: &Job) -> anyhow::Result<Option<RunOutcome>> {
     let progress = Reporter::new(job.quiet);
     let outcome = run::run(graph, &plan, &job.run, &progress)?;
     progress.finish();
+    for line in outcome.report.remark_lines() {
+        eprintln!("{line}");
+    }
     if let Some(path) = &job.report {
         let json = report_json(&outcome.report, job.task.as_ref()).context("encoding the run report")?;
         write_atomically(path, json.as_bytes())?;

@@ -11,7 +11,7 @@ use clap::Args;
 use interaxial_graph::builder::GraphBuilder;
 use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::Graph;
-use interaxial_graph::run::RunReport;
+use interaxial_graph::run::{Remark, RunReport};
 use interaxial_graph::value::Value;
 use serde::Serialize;
 
@@ -143,7 +143,8 @@ pub struct SynthArgs {
     /// Ground-truth view: PSNR and SSIM before and after removal go to the report.
     #[arg(long, value_name = "GT")]
     gt: Option<PathBuf>,
-    /// Write a JSON report: `timings_ms`, `confidence_nonzero_fraction`, `psnr`, `ssim`.
+    /// Write a JSON report: `timings_ms`, `confidence_nonzero_fraction`, `psnr`, `ssim`,
+    /// `warnings`, `notes`.
     #[arg(long, value_name = "REPORT.json")]
     json: Option<PathBuf>,
     /// Override a parameter of the built-in pipeline, e.g. `diffuse.scheme=paper` (repeatable).
@@ -167,6 +168,10 @@ pub struct SynthReport {
     /// SSIM against `--gt`, before and after artifact removal.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ssim: Option<BeforeAfter>,
+    /// The nodes' warnings (the result may be wrong), as the run report has them.
+    pub warnings: Vec<Remark>,
+    /// The nodes' notes (short-cuts taken), as the run report has them.
+    pub notes: Vec<Remark>,
 }
 
 /// A metric before and after artifact removal (`null` = infinite PSNR: identical images).
@@ -296,6 +301,8 @@ pub fn main(args: SynthArgs) -> anyhow::Result<ExitCode> {
             confidence_nonzero_fraction: nonzero_fraction(outcome.outputs.get("confidence.confidence")),
             psnr: before_after("psnr"),
             ssim: before_after("ssim"),
+            warnings: report.warnings.clone(),
+            notes: report.notes.clone(),
         };
         if let Some(path) = &args.json {
             write_atomically(path, serde_json::to_string_pretty(&synth_report)?.as_bytes())?;

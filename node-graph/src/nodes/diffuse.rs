@@ -116,7 +116,7 @@ impl NodeKind for Diffuse {
         }
         let mut image = Arc::try_unwrap(view).unwrap_or_else(|shared| (*shared).clone());
         let stats = diffuse_in_place(&mut image, conductance, &params)?;
-        context.notes.extend(stats.warnings);
+        context.warnings.extend(stats.warnings);
         context.set_output("image", Value::Image(Arc::new(image)));
         Ok(())
     }
