@@ -6,11 +6,11 @@ use std::process::{Command, Output};
 
 use interaxial_core::scene::SyntheticScene;
 
-fn interaxial(args: &[&str], dir: &Path) -> Output {
+pub(crate) fn interaxial(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_interaxial")).args(args).current_dir(dir).output().unwrap()
 }
 
-fn stderr(output: &Output) -> String {
+pub(crate) fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
 

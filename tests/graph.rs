@@ -711,6 +711,7 @@ fn given_disparities_on_the_beachball_stereo_exr() {
     let graph = load_in(dir.path(), &text, None);
     let outcome = run_in(&graph, false);
     assert!(outcome.ok(), "{:?}", outcome.first_error);
+    assert_eq!(outcome.report.warnings, [], "the plate's disparity layers are plausible");
     let written = dir.path().join("out/shot010_new.exr");
     let frame =
         interaxial_io::read_stereo_frame(&written, &interaxial_io::StereoReadOptions::default()).unwrap();

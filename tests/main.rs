@@ -19,3 +19,4 @@ mod ofx_plugin;
 mod quality;
 mod robustness;
 mod support;
+mod warnings;

@@ -18,7 +18,8 @@
 //! [`image`] and [`error`]); a unit test checks this on the crate's own source.
 //!
 //! [`matcher`] is the paper's block matcher, [`refine`] its post-processing, [`scene`] a
-//! procedural stereo scene with exact ground truth, [`metrics`] PSNR and SSIM. This crate
+//! procedural stereo scene with exact ground truth, [`metrics`] PSNR and SSIM,
+//! [`disparity_check`] whether a disparity map's values are plausible for its image. This crate
 //! does no I/O and has no `unsafe`. [`frame`] runs the four stages of a frame with buffers
 //! reused from one frame to the next.
 //!
@@ -55,6 +56,7 @@
 pub mod backward_map;
 pub mod confidence;
 pub mod diffusion;
+pub mod disparity_check;
 pub mod error;
 pub mod frame;
 pub mod image;

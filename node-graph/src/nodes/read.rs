@@ -14,6 +14,8 @@ use crate::frames::{FramePattern, View};
 use crate::node::{NodeContext, NodeKind};
 use crate::value::{Params, Value};
 
+mod plausibility;
+
 /// The range of `disparity_scale` (a graph-level parameter, not a core one).
 pub const DISPARITY_SCALE: ParamRange = ParamRange::new("disparity_scale", 1e-6, 1e6);
 
@@ -206,6 +208,7 @@ impl NodeKind for Read {
             };
             context.set_output(port, value);
         }
+        plausibility::warn_about_disparities(context);
         Ok(())
     }
 }
