@@ -1,19 +1,19 @@
 //! The OpenFX actions: describe, describe-in-context, instances, clip preferences, regions,
-//! identity, frame views and render. Each takes the safe wrappers of [`crate::host`].
+//! identity, frame views and render. Each takes the safe wrappers of [`crate::host_suites`].
 
 use std::ffi::{CStr, CString, c_void};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use interaxial_core::Image;
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType, PortType};
-use interaxial_graph::value::Value;
+use interaxial_graph::value::{ParamValue, Value};
 use interaxial_ofx_abi::*;
 use std::sync::Arc;
 
-use crate::compute::{self, FrameSlot, FrameStore, Inputs, Setting, Settings};
+use crate::compute::{self, FrameSlot, FrameStore, Inputs, Settings};
 use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
 use crate::error::{Failure, Result};
-use crate::host::{self, Clip, Effect, HostImage, ParamValue, Props, ValueKind};
+use crate::host_suites::{self, Clip, Effect, HostImage, HostValue, Props, ValueKind};
 use crate::pixels::{self, intersect, rect_size};
 
 /// How many effects of this library are loaded; the suites are dropped when the last unloads.
@@ -47,13 +47,13 @@ pub fn dispatch(
     let action = action.to_bytes();
     let is = |name: &CStr| action == name.to_bytes();
     if is(kOfxActionLoad) {
-        host::load()?;
+        host_suites::load()?;
         LOADED.fetch_add(1, Ordering::SeqCst);
         return Ok(kOfxStatOK);
     }
     if is(kOfxActionUnload) {
         if LOADED.fetch_sub(1, Ordering::SeqCst) == 1 {
-            host::unload();
+            host_suites::unload();
         }
         return Ok(kOfxStatOK);
     }
@@ -203,7 +203,7 @@ fn tidy(value: f64) -> f64 {
 }
 
 /// Defines one parameter from its declaration: type, label, hint, default, range.
-fn define_param(params: &host::ParamSet, param: &ParamDeclaration) -> Result<()> {
+fn define_param(params: &host_suites::ParamSet, param: &ParamDeclaration) -> Result<()> {
     let name = cstring(&param.name);
     let param_type = match param.param_type {
         ParamType::Float => kOfxParamTypeDouble,
@@ -366,10 +366,10 @@ impl Call<'_> {
                 ParamType::Text | ParamType::Path => continue,
             };
             let setting = match (&param.param_type, value) {
-                (ParamType::Float, ParamValue::Double(value)) => Setting::Number(value),
-                (ParamType::Int, ParamValue::Int(value)) => Setting::Number(f64::from(value)),
-                (ParamType::Bool, ParamValue::Int(value)) => Setting::Bool(value != 0),
-                (ParamType::Choice(choices), ParamValue::Int(index)) => {
+                (ParamType::Float, HostValue::Double(value)) => ParamValue::Number(value),
+                (ParamType::Int, HostValue::Int(value)) => ParamValue::Number(f64::from(value)),
+                (ParamType::Bool, HostValue::Int(value)) => ParamValue::Bool(value != 0),
+                (ParamType::Choice(choices), HostValue::Int(index)) => {
                     let word = usize::try_from(index).ok().and_then(|index| choices.get(index)).ok_or_else(
                         || {
                             Failure::new(
@@ -378,7 +378,7 @@ impl Call<'_> {
                             )
                         },
                     )?;
-                    Setting::Word((*word).to_owned())
+                    ParamValue::Text((*word).to_owned())
                 }
                 _ => {
                     return Err(Failure::failed(format!(

@@ -10,12 +10,23 @@
 //!
 //! `unsafe` appears only where the host calls into a plugin or a plugin calls back, each block
 //! with its `// SAFETY:` reasoning; no panic crosses into a plugin (every callback catches them).
+//! The feature `testing` adds the C test plugins and an action-by-action driver (module `testing`).
+//!
+//! Scanning a folder with no bundles finds nothing, and nothing wrong:
+//!
+//! ```
+//! let folder = tempfile::tempdir()?;
+//! let scan = interaxial_ofx_host::scan(&[folder.path().to_path_buf()]);
+//! assert!(scan.plugins.is_empty() && scan.problems.is_empty());
+//! assert!(scan.find("org.example.blur").is_err());
+//! # Ok::<(), std::io::Error>(())
+//! ```
 
 pub mod discovery;
 mod effect;
+mod environment;
 mod error;
 mod handles;
-mod host;
 mod instance;
 pub mod node;
 pub mod pixels;
@@ -23,16 +34,17 @@ mod plugin;
 mod props;
 mod report;
 mod suites;
-#[doc(hidden)]
+#[cfg(feature = "testing")]
 pub mod testing;
 mod variadic;
 
 pub use effect::{ParamValue, ValueShape, value_shape};
+pub use environment::{HOST_NAME, HostSuites};
 pub use error::{HostError, Result};
-pub use host::HOST_NAME;
 pub use instance::{Instance, RenderRequest, STEREO_VIEW_NAMES};
 pub use plugin::{
     ClipInfo, Context, ContextInfo, ParamInfo, Plugin, PluginInfo, Problem, Scan, load_bundle, scan,
+    scan_offering,
 };
 pub use report::take_diagnostics;
 
