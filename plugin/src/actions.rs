@@ -1,6 +1,7 @@
 //! The OpenFX actions: describe, describe-in-context, instances, clip preferences, regions,
 //! identity, frame views and render. Each takes the safe wrappers of [`crate::host_suites`].
 
+use std::collections::HashSet;
 use std::ffi::{CStr, CString, c_void};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -8,7 +9,7 @@ use interaxial_core::Image;
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType, PortType};
 use interaxial_graph::value::{ParamValue, Value};
 use interaxial_ofx_abi::*;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use crate::compute::{self, FrameSlot, FrameStore, Inputs, Settings};
 use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
@@ -25,6 +26,8 @@ struct Instance {
     context: Context,
     /// The Novel View's planes, reused by the instance's next render.
     frames: FrameStore,
+    /// The warnings posted to the host so far: each is posted once per instance.
+    warned: Mutex<HashSet<String>>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,7 +97,8 @@ fn instance_action(
     }
     let effect = Effect::new(handle)?;
     let instance = instance(&effect)?;
-    let call = Call { spec, effect, context: instance.context, frames: &instance.frames };
+    let call =
+        Call { spec, effect, context: instance.context, frames: &instance.frames, warned: &instance.warned };
     if is(kOfxImageEffectActionRender) {
         call.render(Props::new(in_args, "inArgs")?)?;
     } else if is(kOfxImageEffectActionIsIdentity) {
@@ -276,7 +280,11 @@ fn create_instance(spec: &EffectSpec, effect: Effect) -> Result<()> {
     } else {
         return Err(Failure::new(kOfxStatErrUnsupported, format!("context {context} was not described")));
     };
-    let instance = Box::into_raw(Box::new(Instance { context, frames: FrameStore::default() }));
+    let instance = Box::into_raw(Box::new(Instance {
+        context,
+        frames: FrameStore::default(),
+        warned: Mutex::default(),
+    }));
     if let Err(failure) = props.set_pointer(kOfxPropInstanceData, instance.cast()) {
         // SAFETY-free path: the box was never handed out, take it back.
         drop(take_box(instance));
@@ -337,6 +345,7 @@ struct Call<'a> {
     effect: Effect,
     context: Context,
     frames: &'a FrameStore,
+    warned: &'a Mutex<HashSet<String>>,
 }
 
 impl Call<'_> {
@@ -547,6 +556,33 @@ impl Call<'_> {
         let scale = in_args.doubles::<2>(kOfxImageEffectPropRenderScale).unwrap_or([1.0, 1.0]);
         let view = Self::view(&in_args);
         let settings = self.settings(time)?;
+        let mut warnings = Vec::new();
+        let result = self.render_window(time, window, scale[0], view, &settings, &mut warnings);
+        self.post_warnings(warnings);
+        result
+    }
+
+    /// Posts each warning this instance has not posted yet, as a warning message.
+    fn post_warnings(&self, warnings: Vec<String>) {
+        let new: Vec<String> = {
+            let mut warned = self.warned.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+            warnings.into_iter().filter(|warning| warned.insert(warning.clone())).collect()
+        };
+        for warning in &new {
+            host_suites::post_warning(self.effect.handle.cast(), warning);
+        }
+    }
+
+    /// Renders `window` of the output; the nodes' warnings go to `warnings`.
+    fn render_window(
+        &self,
+        time: f64,
+        window: OfxRectI,
+        scale: f64,
+        view: Option<i32>,
+        settings: &Settings,
+        warnings: &mut Vec<String>,
+    ) -> Result<()> {
         let output_clip = self.effect.clip(kOfxImageEffectOutputClipName)?;
         let write = |region, value: &Value| {
             if self.effect.aborted() {
@@ -561,19 +597,19 @@ impl Call<'_> {
         match self.spec.kind {
             Kind::NovelView => {
                 let mut frame = self.frames.take();
-                let (region, value) = self.render_novel_view(time, view, scale[0], &settings, &mut frame)?;
+                let (region, value) =
+                    self.render_novel_view(time, view, scale, settings, &mut frame, warnings)?;
                 let written = write(region, &value);
                 compute::keep_view(&mut frame, value);
                 written
             }
             Kind::PackedStereo => {
                 let (region, value) =
-                    self.render_packed(time, scale[0], &settings, &mut self.frames.take())?;
+                    self.render_packed(time, scale, settings, &mut self.frames.take(), warnings)?;
                 write(region, &value)
             }
             Kind::Stage(node) => {
-                let (region, value) =
-                    self.render_stage(&node.type_name, &node.outputs, time, window, scale[0], &settings)?;
+                let (region, value) = self.render_stage(node, time, window, scale, settings, warnings)?;
                 write(region, &value)
             }
         }
@@ -586,6 +622,7 @@ impl Call<'_> {
         scale: f64,
         settings: &Settings,
         frame: &mut FrameSlot<'_>,
+        warnings: &mut Vec<String>,
     ) -> Result<(OfxRectI, Value)> {
         let (left, right) = self.stereo_pair(time)?;
         let region = left.bounds;
@@ -599,7 +636,8 @@ impl Call<'_> {
             Context::Filter => None,
         };
         let (left_image, right_image) = (Arc::new(left_image), Arc::new(right_image));
-        let image = compute::novel_view(&left_image, &right_image, disparities, settings, scale, frame)?;
+        let image =
+            compute::novel_view(&left_image, &right_image, disparities, settings, scale, frame, warnings)?;
         Ok((region, Value::Image(Arc::new(image))))
     }
 
@@ -629,6 +667,7 @@ impl Call<'_> {
         scale: f64,
         settings: &Settings,
         planes: &mut FrameSlot<'_>,
+        warnings: &mut Vec<String>,
     ) -> Result<(OfxRectI, Value)> {
         let source = self.effect.clip(kOfxImageEffectSimpleSourceClipName)?;
         let source =
@@ -657,7 +696,7 @@ impl Call<'_> {
             })
         };
         let (left, right) = (Arc::new(view(0, 0)), Arc::new(view(dx, dy)));
-        let new_view = compute::novel_view(&left, &right, None, settings, scale, planes)?;
+        let new_view = compute::novel_view(&left, &right, None, settings, scale, planes, warnings)?;
         // The same packing out: the original left view, then the new right view.
         let packed = Image::from_fn(width, height, channels, |c, x, y| {
             let in_first = if side_by_side { x < view_width } else { y < view_height };
@@ -669,12 +708,12 @@ impl Call<'_> {
 
     fn render_stage(
         &self,
-        type_name: &str,
-        outputs: &[interaxial_graph::PortDeclaration],
+        node: &interaxial_graph::NodeDeclaration,
         time: f64,
         window: OfxRectI,
         scale: f64,
         settings: &Settings,
+        warnings: &mut Vec<String>,
     ) -> Result<(OfxRectI, Value)> {
         let uses_pair = self.spec.clips.iter().any(|clip| clip.port == "left")
             && self.spec.clips.iter().any(|clip| clip.port == "right");
@@ -708,7 +747,8 @@ impl Call<'_> {
             inputs.insert(clip.port.to_string(), read_port(clip, &image, rows, scale as f32));
         }
         let region = region.ok_or_else(|| Failure::failed("the effect has no input"))?;
-        let mut results = compute::run_node(type_name, inputs, settings, scale)?;
+        let (type_name, outputs) = (node.type_name.as_ref(), node.outputs.as_ref());
+        let mut results = compute::run_node(type_name, inputs, settings, scale, warnings)?;
         let wanted = if outputs.len() > 1 {
             settings.word(effects::OUTPUT_PARAM)?.to_owned()
         } else {

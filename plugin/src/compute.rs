@@ -119,12 +119,14 @@ fn catalog() -> &'static Catalog {
 /// The inputs of one node, by port name.
 pub type Inputs = BTreeMap<String, Value>;
 
-/// Runs the built-in node `type_name` on `inputs`; returns its outputs by port name.
+/// Runs the built-in node `type_name` on `inputs`; returns its outputs by port name, and adds
+/// its warnings to `warnings`.
 pub fn run_node(
     type_name: &str,
     inputs: Inputs,
     settings: &Settings,
     scale: f64,
+    warnings: &mut Vec<String>,
 ) -> Result<Vec<(String, Value)>> {
     let kind = catalog()
         .find(type_name)
@@ -134,6 +136,7 @@ pub fn run_node(
     let demanded: Vec<String> = kind.declaration().outputs.iter().map(|port| port.name.to_string()).collect();
     let mut context = NodeContext::new(type_name, None, &params, Path::new("."), &demanded, inputs);
     kind.run(&mut context).map_err(|error| Failure::failed(format!("{type_name}: {error}")))?;
+    warnings.extend(context.warnings.drain(..).map(|warning| format!("{type_name}: {warning}")));
     Ok(context.take_outputs())
 }
 
@@ -175,7 +178,8 @@ fn disparity(outputs: Vec<(String, Value)>, port: &str) -> Result<Arc<Plane>> {
 /// The Novel View: disparities (given, or from the `match` node), then backward maps,
 /// synthesis, confidence and diffusion through `frame`. Equals the chain of the
 /// `backward_maps`, `synthesize`, `confidence` and `diffuse` nodes bit for bit. Returns the
-/// new right view, its planes taken from `frame`: hand them back with [`keep_view`].
+/// new right view, its planes taken from `frame`: hand them back with [`keep_view`]. Adds the
+/// stages' warnings to `warnings`.
 pub fn novel_view(
     left: &Arc<Image>,
     right: &Arc<Image>,
@@ -183,6 +187,7 @@ pub fn novel_view(
     settings: &Settings,
     scale: f64,
     frame: &mut Frame,
+    warnings: &mut Vec<String>,
 ) -> Result<Image> {
     let params = frame_params(settings, scale)?;
     let (disparity_left, disparity_right) = match disparities {
@@ -192,13 +197,14 @@ pub fn novel_view(
                 ("left".to_owned(), Value::Image(left.clone())),
                 ("right".to_owned(), Value::Image(right.clone())),
             ]);
-            let outputs = run_node("match", inputs, settings, scale)?;
+            let outputs = run_node("match", inputs, settings, scale, warnings)?;
             (disparity(outputs.clone(), "disparity_left")?, disparity(outputs, "disparity_right")?)
         }
     };
-    frame
+    let stats = frame
         .run(left, right, &disparity_left, &disparity_right, &params)
         .map_err(|error| Failure::failed(format!("novel view: {error}")))?;
+    warnings.extend(stats.warnings.into_iter().map(|warning| format!("diffuse: {warning}")));
     Ok(std::mem::replace(&mut frame.synthesis.image, Image::zeros(0, 0, 0)))
 }
 
@@ -288,7 +294,7 @@ mod tests {
         let (left, right) = (Value::Image(left.clone()), Value::Image(right.clone()));
         let port = |name: &str, value: &Value| (name.to_owned(), value.clone());
         let run = |node: &str, inputs: Vec<(String, Value)>| {
-            run_node(node, inputs.into_iter().collect(), settings, 1.0).unwrap()
+            run_node(node, inputs.into_iter().collect(), settings, 1.0, &mut Vec::new()).unwrap()
         };
         let (disparity_left, disparity_right) = match disparities {
             Some((dl, dr)) => (Value::Disparity(Arc::new(dl)), Value::Disparity(Arc::new(dr))),
@@ -385,7 +391,9 @@ mod tests {
                 if let Some(diffuses) = diffuses {
                     assert_eq!(diffused, diffuses, "{what}: the diffusion changed the view");
                 }
-                let view = novel_view(&left, &right, disparities, &settings, 1.0, &mut frame).unwrap();
+                let view =
+                    novel_view(&left, &right, disparities, &settings, 1.0, &mut frame, &mut Vec::new())
+                        .unwrap();
                 assert_eq!(view.size(), (width, height), "{what}");
                 assert!(bits(&view) == bits(&expected), "{what}: differs from the node chain");
                 keep_view(&mut frame, Value::Image(Arc::new(view)));
@@ -402,7 +410,8 @@ mod tests {
         bad.values.retain(|(name, _)| name != "iterations");
         bad.values.push(("iterations".to_owned(), ParamValue::Number(2.5)));
         let pair = Some((scene.disparity_left(), scene.disparity_right()));
-        let failure = novel_view(&left, &right, pair, &bad, 1.0, &mut Frame::new()).unwrap_err();
+        let failure =
+            novel_view(&left, &right, pair, &bad, 1.0, &mut Frame::new(), &mut Vec::new()).unwrap_err();
         assert_eq!(failure.status, interaxial_ofx_abi::kOfxStatErrValue);
         assert!(failure.message.contains("iterations"), "{}", failure.message);
     }

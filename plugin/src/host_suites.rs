@@ -102,19 +102,24 @@ pub fn suites() -> Result<Suites> {
 
 /// Posts an error message through the message suite, if the host has one.
 pub fn post_error(effect: *const c_void, text: &str) {
+    post_message(effect, kOfxMessageError, text);
+}
+
+/// Posts a warning message (a node's result may be wrong) through the message suite.
+pub fn post_warning(effect: *const c_void, text: &str) {
+    post_message(effect, kOfxMessageWarning, text);
+}
+
+/// Posts a message of `kind` (`kOfxMessageError`, `kOfxMessageWarning`), if the host has
+/// the message suite.
+fn post_message(effect: *const c_void, kind: &CStr, text: &str) {
     let Ok(suites) = suites() else { return };
     let Some(message) = suites.message.and_then(|suite| suite.message) else { return };
     let text = CString::new(text.replace('\0', " ")).unwrap_or_default();
     // SAFETY: the message function is the host's; the format is "%s" with one C-string
     // argument, so no host-side formatting reads beyond it. A null effect is allowed.
     unsafe {
-        message(
-            effect.cast_mut(),
-            kOfxMessageError.as_ptr(),
-            c"interaxial".as_ptr(),
-            c"%s".as_ptr(),
-            text.as_ptr(),
-        );
+        message(effect.cast_mut(), kind.as_ptr(), c"interaxial".as_ptr(), c"%s".as_ptr(), text.as_ptr());
     }
 }
 

@@ -1,6 +1,7 @@
 //! The per-node effects and the packed-stereo variant, against the core functions.
 
 use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
+use interaxial_core::diffusion::Scheme;
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::synthesize;
@@ -148,5 +149,33 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
     let (status, _) = session.render(rect((2 * WIDTH + 1, HEIGHT)), 1.0, (2 * WIDTH + 1, HEIGHT), None);
     assert_eq!(status, kOfxStatFailed);
     assert!(session.messages().iter().any(|m| m.contains("even")), "{:?}", session.messages());
+    session.finish();
+}
+
+#[test]
+fn a_nodes_warning_is_posted_once_per_instance_and_message() {
+    let _lock = crate::lock();
+    let session = Session::start_effect("org.interaxial.diffuse", Context::General, MONO);
+    // A stiff input: a checkerboard with conductance 1, above the paper scheme's time-step bound.
+    let checker = Plane::from_fn(WIDTH, HEIGHT, |x, y| ((x + y) % 2) as f32);
+    session.connect("Image", &[rgba(Image::from_planes(vec![checker]).unwrap())], BitDepth::Float, false);
+    session.connect("Confidence", &grey(&Plane::filled(WIDTH, HEIGHT, 1.0)), BitDepth::Float, false);
+    let warnings = || {
+        let messages = session.instance.messages().into_iter();
+        messages.filter(|(kind, _)| kind == kOfxMessageWarning.to_str().unwrap()).collect::<Vec<_>>()
+    };
+    let render = || {
+        let (status, _) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
+        assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
+    };
+    render();
+    assert_eq!(warnings(), [], "the stable scheme (the default) warns of nothing");
+    let paper = Scheme::ALL.iter().position(|scheme| *scheme == Scheme::Paper).unwrap();
+    session.set_param("scheme", paper as f64);
+    render();
+    render();
+    let posted = warnings();
+    assert_eq!(posted.len(), 1, "once, not once per render: {posted:?}");
+    assert!(posted[0].1.contains("unstable time step"), "{posted:?}");
     session.finish();
 }
