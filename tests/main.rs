@@ -21,3 +21,4 @@ mod ofx_plugin;
 mod quality;
 mod robustness;
 mod support;
+mod warnings;
