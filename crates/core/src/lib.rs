@@ -18,9 +18,9 @@
 //! [`image`] and [`error`]); a unit test checks this on the crate's own source.
 //!
 //! [`matcher`] is the paper's block matcher, [`refine`] its post-processing, [`scene`] a
-//! procedural stereo scene with exact ground truth, [`metrics`] PSNR and SSIM. This crate
-//! does no I/O and has no `unsafe`. [`frame`] runs the four stages of a frame with buffers
-//! reused from one frame to the next.
+//! procedural stereo scene with exact ground truth, [`metrics`] PSNR and SSIM, [`nuke`] Nuke's
+//! disparity layers in the core's convention. This crate does no I/O and has no `unsafe`.
+//! [`frame`] runs the four stages of a frame with buffers reused from one frame to the next.
 //!
 //! Conventions: images are rectified; `d_l(x_l)` maps left pixel `x_l` to `x_l − d_l` in the
 //! right image, `d_r(x_r)` maps right pixel `x_r` to `x_r + d_r` in the left image; bigger
@@ -62,6 +62,7 @@ pub mod image;
 mod layout;
 pub mod matcher;
 pub mod metrics;
+pub mod nuke;
 pub mod param;
 pub mod refine;
 pub mod sampling;

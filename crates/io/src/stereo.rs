@@ -20,6 +20,7 @@ use std::path::Path;
 use exr::image::{AnyChannel, AnyChannels, Encoding, FlatImage, Layer};
 use exr::meta::attribute::Text;
 use exr::meta::header::LayerAttributes;
+use interaxial_core::nuke::Eye;
 use interaxial_core::{Image, Plane};
 
 use crate::error::{IoError, Result};
@@ -172,8 +173,8 @@ pub fn read_nuke_disparity(file: &ExrFile, y_axis: YAxis) -> Result<Option<NukeD
     };
     let row = y_axis.row_sign();
     Ok(Some(NukeDisparity {
-        d_l: read(Some(right_x), -1.0)?,
-        d_r: read(Some(left_x), 1.0)?,
+        d_l: read(Some(right_x), Eye::Left.nuke_x_factor())?,
+        d_r: read(Some(left_x), Eye::Right.nuke_x_factor())?,
         dy_l: read(find_disparity_channel(file, "disparityR", "y"), row)?,
         dy_r: read(find_disparity_channel(file, "disparityL", "y"), row)?,
     }))
@@ -318,9 +319,9 @@ pub fn write_stereo(
                 .expect("same size")
             };
             let planes = [
-                ("disparityL", "x", scaled(&disparity.d_r, 1.0)),
+                ("disparityL", "x", scaled(&disparity.d_r, Eye::Right.nuke_x_factor())),
                 ("disparityL", "y", scaled(&disparity.dy_r, row)),
-                ("disparityR", "x", scaled(&disparity.d_l, -1.0)),
+                ("disparityR", "x", scaled(&disparity.d_l, Eye::Left.nuke_x_factor())),
                 ("disparityR", "y", scaled(&disparity.dy_l, row)),
             ];
             for (layer, component, plane) in &planes {
