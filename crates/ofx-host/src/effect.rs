@@ -202,6 +202,9 @@ pub(crate) struct Clip {
     pub props: Owned<PropertySet>,
     /// The images the clip offers during a render (instances only).
     pub feed: Mutex<Option<ClipFeed>>,
+    /// Extra planes attached to the clip's stream (Nuke plane suite names, such as
+    /// `uk.co.thefoundry.OfxImagePlaneStereoDisparityLeft`), served while it is connected.
+    pub planes: Mutex<Vec<(String, Image)>>,
 }
 
 /// The frame a clip shows during one render: one image per view, in the plugin's format.
@@ -221,6 +224,8 @@ pub(crate) struct ClipFeed {
     pub current_view: usize,
     /// Whether buffers hold the top row first, with a negative row stride (as some hosts do).
     pub top_down: bool,
+    /// Interleaved buffers of the extra planes handed to the plugin, by plane name.
+    pub plane_buffers: HashMap<String, Box<[u8]>>,
 }
 
 impl ClipFeed {
@@ -242,6 +247,7 @@ impl ClipFeed {
             is_output,
             current_view: 0,
             top_down: false,
+            plane_buffers: HashMap::new(),
         }
     }
 
@@ -265,6 +271,22 @@ impl ClipFeed {
         }
         self.buffers.get_mut(&view).map(|b| &mut b[..])
     }
+
+    /// The interleaved buffer of the extra plane `plane` holding `image` (the clip's size), in
+    /// the clip's format, converting it on first use.
+    pub(crate) fn plane_buffer(&mut self, plane: &str, image: &Image) -> Option<&mut [u8]> {
+        if image.size() != (self.width, self.height) {
+            return None;
+        }
+        if !self.plane_buffers.contains_key(plane) {
+            let layout = self.layout();
+            let mut data = vec![0u8; layout.packed_len()];
+            let mut rows = PixelBuffer::new(&mut data[..], layout).ok()?;
+            crate::pixels::write_image(image, &mut rows);
+            self.plane_buffers.insert(plane.to_owned(), data.into_boxed_slice());
+        }
+        self.plane_buffers.get_mut(plane).map(|b| &mut b[..])
+    }
 }
 
 impl Clip {
@@ -287,7 +309,12 @@ impl Clip {
         fixed(abi::kOfxImageClipPropIsMask, PropValues::Int(vec![0]));
         fixed(abi::kOfxImageClipPropFieldExtraction, one_string(abi::kOfxImageFieldExtractDoubled));
         fixed(abi::kOfxImageEffectPropSupportsTiles, PropValues::Int(vec![1]));
-        Self { name: clip_name.to_owned(), props: Owned::new(props), feed: Mutex::new(None) }
+        Self {
+            name: clip_name.to_owned(),
+            props: Owned::new(props),
+            feed: Mutex::new(None),
+            planes: Mutex::new(Vec::new()),
+        }
     }
 
     fn instance_of(descriptor: &Clip, effect_what: &str) -> Self {
@@ -307,7 +334,12 @@ impl Clip {
         host(abi::kOfxImageClipPropFieldOrder, one_string(abi::kOfxImageFieldNone));
         host(abi::kOfxImageClipPropConnected, PropValues::Int(vec![0]));
         host(abi::kOfxImageClipPropContinuousSamples, PropValues::Int(vec![0]));
-        Self { name: descriptor.name.clone(), props: Owned::new(props), feed: Mutex::new(None) }
+        Self {
+            name: descriptor.name.clone(),
+            props: Owned::new(props),
+            feed: Mutex::new(None),
+            planes: Mutex::new(Vec::new()),
+        }
     }
 
     /// The components this clip accepts, in the plugin's order.

@@ -152,6 +152,23 @@ impl Instance {
         Ok(())
     }
 
+    /// Attaches an extra plane to input clip `clip`'s stream, as Nuke-style hosts attach
+    /// layers (disparity, motion vectors): a plugin fetches it through the Nuke plane suite by
+    /// `plane` (e.g. `uk.co.thefoundry.OfxImagePlaneStereoDisparityLeft`), for every view, in
+    /// the clip's format, while the clip is connected. The image must have the clip's size at
+    /// render time (else the fetch fails). Attaching a plane of the same name replaces it.
+    pub fn attach_plane(&self, clip: &str, plane: &str, image: Image) -> Result<()> {
+        let clips = lock(&self.effect.clips);
+        let found = clips
+            .iter()
+            .find(|c| c.name == clip && c.name != name(kOfxImageEffectOutputClipName))
+            .ok_or_else(|| self.clip_error(clip, "no such input clip"))?;
+        let mut planes = lock(&found.planes);
+        planes.retain(|(known, _)| known != plane);
+        planes.push((plane.to_owned(), image));
+        Ok(())
+    }
+
     /// Renders one frame; returns one image per view (two when any input is stereo).
     pub fn render(&self, request: &RenderRequest<'_>) -> Result<Vec<Image>> {
         let _instance = lock(&self.render_lock);

@@ -162,6 +162,19 @@ pub(crate) fn fetch_image(
     out: *mut OfxPropertySetHandle,
     call: &str,
 ) -> OfxStatus {
+    fetch_plane(handle, time, view, None, out, call)
+}
+
+/// [`fetch_image`] of the colour plane (`plane` = `None`) or of an extra plane attached to the
+/// clip (served for every view); `kOfxStatFailed` when the clip has no such plane.
+pub(crate) fn fetch_plane(
+    handle: OfxImageClipHandle,
+    time: f64,
+    view: Option<usize>,
+    plane: Option<&str>,
+    out: *mut OfxPropertySetHandle,
+    call: &str,
+) -> OfxStatus {
     guarded(|| {
         status_of((|| {
             // SAFETY: used only during this call.
@@ -179,7 +192,15 @@ pub(crate) fn fetch_image(
             }
             let view = view.unwrap_or(feed.current_view);
             let (width, height, format, layout) = (feed.width, feed.height, feed.format, feed.layout());
-            let buffer = feed.buffer(view).ok_or(kOfxStatFailed)?;
+            let planes = lock(&clip.planes);
+            let buffer = match plane {
+                None => feed.buffer(view),
+                Some(plane) => {
+                    let (_, image) = planes.iter().find(|(name, _)| name == plane).ok_or(kOfxStatFailed)?;
+                    feed.plane_buffer(plane, image)
+                }
+            }
+            .ok_or(kOfxStatFailed)?;
             // The bottom row's first pixel: where OpenFX image data points.
             let data = buffer[layout.bottom_row_offset..].as_mut_ptr();
             let image = PropertySet::new(format!("image of clip {}", clip.name), Openness::Closed);
@@ -201,7 +222,8 @@ pub(crate) fn fetch_image(
             define(kOfxImagePropRegionOfDefinition, bounds);
             define(kOfxImagePropRowBytes, PropValues::Int(vec![layout.row_bytes as i32]));
             define(kOfxImagePropField, strings(&[kOfxImageFieldNone]));
-            let id = format!("{}:{}:{view}:{}", clip.name, feed.time, handle as usize);
+            let id =
+                format!("{}:{}:{view}:{}:{}", clip.name, feed.time, plane.unwrap_or(""), handle as usize);
             define(kOfxImagePropUniqueIdentifier, PropValues::strings(&[id]));
             let image = Owned::new(image);
             let image_handle: OfxPropertySetHandle = image.handle();

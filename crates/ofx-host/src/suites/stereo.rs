@@ -1,12 +1,12 @@
 //! The stereo extensions: Nuke's `FnOfxImageEffectPlaneSuite` v1/v2 (colour plane per view,
-//! view names) and Sony Vegas's stereoscopic suite (image per view). Several widely used stereo
-//! plugins check for both before rendering.
+//! the extra planes attached to a clip, view names) and Sony Vegas's stereoscopic suite (image
+//! per view). Several widely used stereo plugins check for both before rendering.
 
 use std::ffi::{c_char, c_int};
 
 use interaxial_ofx_abi::*;
 
-use super::image_effect::{effect, fetch_image, region_of_definition};
+use super::image_effect::{effect, fetch_image, fetch_plane, region_of_definition};
 use super::{guarded, text, write_out};
 use crate::effect::{lock, name};
 
@@ -23,14 +23,15 @@ pub(crate) static PLANE_V2: FnOfxImageEffectPlaneSuiteV2 = FnOfxImageEffectPlane
 pub(crate) static VEGAS_STEREO: OfxVegasStereoscopicImageEffectSuiteV1 =
     OfxVegasStereoscopicImageEffectSuiteV1 { clipGetStereoscopicImage: Some(get_stereoscopic_image) };
 
-/// Only the colour plane exists in this host.
+/// The plane a plugin asks for: `None` for the colour plane, else the name of a plane attached
+/// to the clip; `Err` for a null or non-UTF-8 name.
 ///
 /// # Safety
 /// `plane` must be null or a NUL-terminated string.
-unsafe fn is_colour_plane(plane: *const c_char) -> bool {
+unsafe fn plane_of<'a>(plane: *const c_char) -> Result<Option<&'a str>, OfxStatus> {
     // SAFETY: forwarded contract.
-    let plane = unsafe { text(plane) };
-    plane.is_some_and(|p| p == name(kFnOfxImagePlaneColour))
+    let plane = unsafe { text(plane) }.ok_or(kOfxStatFailed)?;
+    Ok((plane != name(kFnOfxImagePlaneColour)).then_some(plane))
 }
 
 unsafe extern "C" fn get_plane_v1(
@@ -41,10 +42,10 @@ unsafe extern "C" fn get_plane_v1(
     out: *mut OfxPropertySetHandle,
 ) -> OfxStatus {
     // SAFETY: the plugin passes a C string per the API.
-    if !unsafe { is_colour_plane(plane) } {
-        return kOfxStatFailed;
+    match unsafe { plane_of(plane) } {
+        Ok(plane) => fetch_plane(clip, time, None, plane, out, "clipGetImagePlane (v1)"),
+        Err(status) => status,
     }
-    fetch_image(clip, time, None, out, "clipGetImagePlane (v1)")
 }
 
 fn view_index(view: c_int) -> Option<usize> {
@@ -60,11 +61,12 @@ unsafe extern "C" fn get_plane_v2(
     out: *mut OfxPropertySetHandle,
 ) -> OfxStatus {
     // SAFETY: the plugin passes a C string per the API.
-    if !unsafe { is_colour_plane(plane) } {
-        return kOfxStatFailed;
-    }
+    let plane = match unsafe { plane_of(plane) } {
+        Ok(plane) => plane,
+        Err(status) => return status,
+    };
     let Some(view) = view_index(view) else { return kOfxStatErrBadIndex };
-    fetch_image(clip, time, Some(view), out, "clipGetImagePlane (v2)")
+    fetch_plane(clip, time, Some(view), plane, out, "clipGetImagePlane (v2)")
 }
 
 unsafe extern "C" fn get_region_of_definition_v2(
