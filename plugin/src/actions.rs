@@ -4,7 +4,8 @@
 use std::ffi::{CStr, CString, c_void};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use interaxial_core::Image;
+use interaxial_core::nuke::Eye;
+use interaxial_core::{Image, Plane};
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType, PortType};
 use interaxial_graph::value::{ParamValue, Value};
 use interaxial_ofx_abi::*;
@@ -252,8 +253,10 @@ fn define_param(params: &host_suites::ParamSet, param: &ParamDeclaration) -> Res
             props.set_int(kOfxParamPropDefault, 0, i32::from(*default))?
         }
         (ParamType::Choice(choices), default) => {
+            // The options are the declared words, as pipeline files spell them: a host script
+            // sets a choice by the same word as TOML.
             for (index, choice) in choices.iter().enumerate() {
-                props.set_string(kOfxParamPropChoiceOption, index, &cstring(&label_of(choice)))?;
+                props.set_string(kOfxParamPropChoiceOption, index, &cstring(choice))?;
             }
             let default_index = match default {
                 DefaultValue::Text(word) => choices.iter().position(|choice| choice == word).unwrap_or(0),
@@ -594,33 +597,61 @@ impl Call<'_> {
             return Ok((region, Value::Image(Arc::new(left_image))));
         }
         let right_image = pixels::read_image(&right, region);
-        let disparities = match self.context {
-            Context::General => self.disparities(time, region, scale as f32)?,
-            Context::Filter => None,
-        };
+        let disparities = self.disparities(time, region, scale as f32, settings)?;
         let (left_image, right_image) = (Arc::new(left_image), Arc::new(right_image));
         let image = compute::novel_view(&left_image, &right_image, disparities, settings, scale, frame)?;
         Ok((region, Value::Image(Arc::new(image))))
     }
 
-    /// Both disparity clips when both are connected, else `None` (the matcher runs).
+    /// The disparities, in preference order: both disparity clips when connected (read in the
+    /// `disparity_convention`), else the Nuke disparity planes of the source clip when the
+    /// host offers both, else `None` (the matcher runs).
     fn disparities(
         &self,
         time: f64,
         region: OfxRectI,
         scale: f32,
-    ) -> Result<Option<(interaxial_core::Plane, interaxial_core::Plane)>> {
+        settings: &Settings,
+    ) -> Result<Option<(Plane, Plane)>> {
+        if self.context != Context::General {
+            return self.plane_disparities(time, region, scale);
+        }
         let left = self.effect.clip(c"DisparityLeft")?;
         let right = self.effect.clip(c"DisparityRight")?;
         if !(left.connected() && right.connected()) {
-            return Ok(None);
+            return self.plane_disparities(time, region, scale);
         }
-        let fetch = |clip: &Clip, name: &str| {
-            clip.image(time, None)?
-                .ok_or_else(|| Failure::failed(format!("the host gave no image for clip {name}")))
+        let convention = settings.word(effects::DISPARITY_CONVENTION)?;
+        let read = |clip: &Clip, name: &str, eye: Eye| {
+            let image = clip
+                .image(time, None)?
+                .ok_or_else(|| Failure::failed(format!("the host gave no image for clip {name}")))?;
+            Ok::<_, Failure>(pixels::read_plane(
+                &image,
+                region,
+                scale * effects::clip_factor(convention, eye),
+            ))
         };
-        let (left, right) = (fetch(&left, "DisparityLeft")?, fetch(&right, "DisparityRight")?);
-        Ok(Some((pixels::read_plane(&left, region, scale), pixels::read_plane(&right, region, scale))))
+        Ok(Some((read(&left, "DisparityLeft", Eye::Left)?, read(&right, "DisparityRight", Eye::Right)?)))
+    }
+
+    /// Nuke's disparity planes of the clip holding the left view (view 0), read as the EXR
+    /// path reads the layers ([`Eye::nuke_x_factor`]); `None` unless the host offers both.
+    fn plane_disparities(&self, time: f64, region: OfxRectI, scale: f32) -> Result<Option<(Plane, Plane)>> {
+        let source = match self.context {
+            Context::Filter => kOfxImageEffectSimpleSourceClipName,
+            Context::General => c"Left",
+        };
+        let source = self.effect.clip(source)?;
+        let read = |eye: Eye| {
+            let plane = nuke_plane(eye);
+            Ok::<_, Failure>(
+                source
+                    .plane(time, 0, plane)?
+                    .map(|image| pixels::read_plane(&image, region, scale * eye.nuke_x_factor())),
+            )
+        };
+        Ok(read(Eye::Left)?.zip(read(Eye::Right)?))
     }
 
     fn render_packed(
@@ -705,7 +736,8 @@ impl Call<'_> {
                 Failure::failed(format!("the host gave no image for clip {}", clip.name.to_string_lossy()))
             })?;
             let rows = *region.get_or_insert_with(|| self.rows(image.bounds, window));
-            inputs.insert(clip.port.to_string(), read_port(clip, &image, rows, scale as f32));
+            let factor = disparity_factor(settings, &clip.port)?;
+            inputs.insert(clip.port.to_string(), read_port(clip, &image, rows, scale as f32 * factor));
         }
         let region = region.ok_or_else(|| Failure::failed("the effect has no input"))?;
         let mut results = compute::run_node(type_name, inputs, settings, scale)?;
@@ -718,7 +750,17 @@ impl Call<'_> {
             .iter()
             .position(|(name, _)| *name == wanted)
             .ok_or_else(|| Failure::failed(format!("node `{type_name}` has no output `{wanted}`")))?;
-        Ok((region, results.swap_remove(index).1))
+        let value = match results.swap_remove(index).1 {
+            // A disparity output in the clips' convention (the factor is its own inverse).
+            Value::Disparity(plane) if disparity_factor(settings, &wanted)? != 1.0 => {
+                let factor = disparity_factor(settings, &wanted)?;
+                let mut plane = Arc::unwrap_or_clone(plane);
+                plane.data_mut().iter_mut().for_each(|value| *value *= factor);
+                Value::Disparity(Arc::new(plane))
+            }
+            other => other,
+        };
+        Ok((region, value))
     }
 
     /// The region a stage computes: full rows of the input, limited to the rows the window
@@ -737,7 +779,23 @@ impl Call<'_> {
     }
 }
 
-/// A clip's pixels as the value its port carries.
+/// The Nuke plane holding `eye`'s map: `d_l` lives in `disparityR`, `d_r` in `disparityL`.
+fn nuke_plane(eye: Eye) -> &'static CStr {
+    match eye {
+        Eye::Left => kFnOfxImagePlaneStereoDisparityRight,
+        Eye::Right => kFnOfxImagePlaneStereoDisparityLeft,
+    }
+}
+
+/// The factor between a disparity port's clip and the core's map (1 for other ports).
+fn disparity_factor(settings: &Settings, port: &str) -> Result<f32> {
+    match effects::eye_of_port(port) {
+        Some(eye) => Ok(effects::clip_factor(settings.word(effects::DISPARITY_CONVENTION)?, eye)),
+        None => Ok(1.0),
+    }
+}
+
+/// A clip's pixels as the value its port carries (`scale` multiplies disparities).
 fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -> Value {
     match clip.port_type {
         PortType::Image(_) | PortType::Raster => Value::Image(Arc::new(pixels::read_image(image, region))),

@@ -8,6 +8,7 @@ use std::borrow::Cow;
 use std::ffi::CString;
 use std::sync::OnceLock;
 
+use interaxial_core::nuke::Eye;
 use interaxial_graph::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 use interaxial_graph::node::NodeKind;
 use interaxial_graph::nodes::{BUILTIN, backward_maps, confidence, diffuse, matching};
@@ -60,6 +61,43 @@ pub struct EffectSpec {
 pub const PACKINGS: &[&str] = &["side_by_side", "top_bottom"];
 /// The parameter choosing which output port of a multi-output node the Output clip shows.
 pub const OUTPUT_PARAM: &str = "output";
+
+/// The parameter saying how the disparity clips hold the maps, and its choices (the first is
+/// the default): `nuke`, R holds Nuke's `.x` of the clip's layer (`disparityR` for
+/// DisparityLeft, the map on left-view pixels; `disparityL` for DisparityRight); `interaxial`,
+/// R holds the core's `d_l` / `d_r`.
+pub const DISPARITY_CONVENTION: &str = "disparity_convention";
+pub const CONVENTIONS: &[&str] = &["nuke", "interaxial"];
+
+fn disparity_convention_param() -> ParamDeclaration {
+    ParamDeclaration::choice(
+        DISPARITY_CONVENTION,
+        CONVENTIONS,
+        CONVENTIONS[0],
+        "what R of the disparity clips holds: nuke = Nuke's x of the clip's layer (disparityR for DisparityLeft, \
+         disparityL for DisparityRight), interaxial = the core's d_l / d_r",
+    )
+}
+
+/// The map a disparity port carries (`disparity_left` → `d_l`).
+pub fn eye_of_port(port: &str) -> Option<Eye> {
+    match port {
+        "disparity_left" => Some(Eye::Left),
+        "disparity_right" => Some(Eye::Right),
+        _ => None,
+    }
+}
+
+/// The factor between R of a disparity clip carrying `eye`'s map under `convention` and the
+/// core's map (its own inverse: reading and writing use it alike).
+pub fn clip_factor(convention: &str, eye: Eye) -> f32 {
+    if convention == CONVENTIONS[0] { eye.nuke_x_factor() } else { 1.0 }
+}
+
+/// Whether an effect with these ports has disparity clips (and so the convention parameter).
+fn has_disparity_ports<'a>(mut ports: impl Iterator<Item = &'a PortDeclaration>) -> bool {
+    ports.any(|port| port.port_type == PortType::Disparity)
+}
 
 fn packing_param() -> ParamDeclaration {
     ParamDeclaration::choice(
@@ -124,6 +162,9 @@ fn stage(node: &'static NodeDeclaration) -> EffectSpec {
     // With a view-aware host, `Right` may stay unconnected: the right view of `Left` is used.
     let clips = node.inputs.iter().map(|port| clip_of(port, has_left && port.name == "right")).collect();
     let mut params = node.params.to_vec();
+    if has_disparity_ports(node.inputs.iter().chain(node.outputs.iter())) {
+        params.push(disparity_convention_param());
+    }
     if node.outputs.len() > 1 {
         let choices: Vec<&'static str> = node.outputs.iter().map(|port| leak_name(&port.name)).collect();
         params.push(ParamDeclaration {
@@ -175,11 +216,12 @@ fn novel_view() -> EffectSpec {
         description: c(
             "Changes the camera baseline of a stereo pair: keeps the left view and synthesizes the right view at \
              position alpha between the cameras (backward maps, synthesis), then finds the synthesis artifacts and \
-             diffuses them away. Without disparity clips, disparities come from the block matcher. In the Filter \
-             context the Source clip must carry both views (view-aware hosts).",
+             diffuses them away. Disparities come from the disparity clips when both are connected, else from the \
+             Nuke disparity planes of the source clip when the host offers them, else from the block matcher. In \
+             the Filter context the Source clip must carry both views (view-aware hosts).",
         ),
         clips,
-        params: novel_view_params(),
+        params: novel_view_params().into_iter().chain([disparity_convention_param()]).collect(),
         filter: true,
         general: true,
     }
@@ -224,7 +266,7 @@ pub fn effects() -> &'static [EffectSpec] {
 
 #[cfg(test)]
 mod tests {
-    use interaxial_graph::declaration::{Channels, ParamType};
+    use interaxial_graph::declaration::{Channels, DefaultValue, ParamType};
     use interaxial_graph::error::NodeError;
     use interaxial_graph::node::NodeContext;
 
@@ -277,6 +319,24 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn effects_with_disparity_clips_have_the_convention_parameter_defaulting_to_nuke() {
+        let with: Vec<&str> = effects()
+            .iter()
+            .filter(|effect| effect.params.iter().any(|param| param.name == DISPARITY_CONVENTION))
+            .map(|effect| effect.identifier.to_str().unwrap())
+            .collect();
+        assert_eq!(
+            with,
+            ["org.interaxial.NovelView", "org.interaxial.match", "org.interaxial.backward_maps"]
+        );
+        let param = effects()[0].params.iter().find(|param| param.name == DISPARITY_CONVENTION).unwrap();
+        assert_eq!(param.default, DefaultValue::Text(Cow::Borrowed("nuke")));
+        assert_eq!(clip_factor("nuke", Eye::Left), -1.0, "DisparityLeft holds disparityR.x = −d_l");
+        assert_eq!(clip_factor("nuke", Eye::Right), 1.0, "DisparityRight holds disparityL.x = d_r");
+        assert_eq!(clip_factor("interaxial", Eye::Left), 1.0);
     }
 
     /// A node type only this test knows, whose output keeps the size of its input.

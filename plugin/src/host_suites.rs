@@ -430,32 +430,35 @@ impl Clip {
                 // SAFETY: clip handle from the host; null region = whole RoD.
                 unsafe { get_view(self.handle, time, view, ptr::null(), &mut image) }
             }
-            (Some(view), Some(get_plane), _) => {
-                // SAFETY: clip handle from the host, valid plane name; null region = whole RoD.
-                unsafe {
-                    get_plane(
-                        self.handle,
-                        time,
-                        view,
-                        kFnOfxImagePlaneColour.as_ptr(),
-                        ptr::null(),
-                        &mut image,
-                    )
-                }
-            }
+            (Some(view), Some(_), _) => return self.plane(time, view, kFnOfxImagePlaneColour),
             _ => {
                 let get = required(self.suites.effect.clipGetImage, "clipGetImage")?;
                 // SAFETY: as above.
                 unsafe { get(self.handle, time, ptr::null(), &mut image) }
             }
         };
+        self.fetched(status, image)
+    }
+
+    /// Plane `plane` of `view` at `time` through the Nuke plane suite v2; `None` when the host
+    /// has no plane suite or does not offer that plane.
+    pub fn plane(&self, time: f64, view: i32, plane: &CStr) -> Result<Option<HostImage>> {
+        let Some(get_plane) = self.suites.planes.and_then(|suite| suite.clipGetImagePlane) else {
+            return Ok(None);
+        };
+        let mut image = ptr::null_mut();
+        // SAFETY: clip handle from the host, valid plane name; null region = whole RoD.
+        let status = unsafe { get_plane(self.handle, time, view, plane.as_ptr(), ptr::null(), &mut image) };
+        self.fetched(status, image)
+    }
+
+    /// The image a fetch returned, or `None` when it failed.
+    fn fetched(&self, status: OfxStatus, image: OfxPropertySetHandle) -> Result<Option<HostImage>> {
         if status != kOfxStatOK || image.is_null() {
             return Ok(None);
         }
-        let release = self.suites.effect.clipReleaseImage;
         let props = Props::new(image, "image")?;
-        let image = HostImage::read(props, release)?;
-        Ok(Some(image))
+        Ok(Some(HostImage::read(props, self.suites.effect.clipReleaseImage)?))
     }
 }
 

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
+use interaxial_core::nuke::Eye;
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
@@ -208,14 +209,24 @@ fn connect_float_scene(session: &Session) -> (Image, Image, Plane, Plane) {
     (left, right, dl, dr)
 }
 
-/// Connects Left, Right and both disparity clips (disparities as float grey), every second
-/// one top row first (a negative row stride).
+/// The core's `eye` map as Nuke's `.x` of its layer (the default convention of the clips).
+pub fn in_nuke_convention(eye: Eye, plane: &Plane) -> Plane {
+    let (width, height) = plane.size();
+    Plane::from_fn(width, height, |x, y| eye.nuke_x_factor() * plane.get(x, y))
+}
+
+/// One float grey view of `plane`.
+pub fn grey(plane: &Plane) -> [Image; 1] {
+    [Image::from_planes(vec![plane.clone()]).unwrap()]
+}
+
+/// Connects Left, Right and both disparity clips (the core's `dl`, `dr` in the clips' default
+/// Nuke convention, as float grey), every second one top row first (a negative row stride).
 pub fn connect_pair(session: &Session, left: &Image, right: &Image, dl: &Plane, dr: &Plane, depth: BitDepth) {
-    let grey = |plane: &Plane| [Image::from_planes(vec![plane.clone()]).unwrap()];
     session.connect("Left", std::slice::from_ref(left), depth, false);
     session.connect("Right", std::slice::from_ref(right), depth, true);
-    session.connect("DisparityLeft", &grey(dl), BitDepth::Float, false);
-    session.connect("DisparityRight", &grey(dr), BitDepth::Float, true);
+    session.connect("DisparityLeft", &grey(&in_nuke_convention(Eye::Left, dl)), BitDepth::Float, false);
+    session.connect("DisparityRight", &grey(&in_nuke_convention(Eye::Right, dr)), BitDepth::Float, true);
 }
 
 #[test]
@@ -271,7 +282,11 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
     assert_eq!(alpha.default, ParamValue::Double(vec![f64::from(BackwardMapParams::DEFAULT.alpha)]));
     let scheme = param("scheme");
     assert_eq!(scheme.param_type, "OfxParamTypeChoice");
-    assert_eq!(scheme.choices, ["Paper", "Stable", "Exact"]);
+    // The options are the declared words, as pipeline files spell them.
+    assert_eq!(scheme.choices, ["paper", "stable", "exact"]);
+    let convention = param("disparity_convention");
+    assert_eq!(convention.choices, ["nuke", "interaxial"]);
+    assert_eq!(convention.default, ParamValue::Int(vec![0]), "nuke by default");
     session.finish();
 }
 
@@ -640,4 +655,62 @@ fn every_effect_loads_describes_and_describes_in_its_contexts() {
     drop(scan);
     let notes = interaxial_ofx_host::take_diagnostics();
     assert!(!notes.iter().any(|note| note.contains("OfxActionUnload")), "{notes:?}");
+}
+
+/// Renders the whole frame (of `view`, if any) and checks the status.
+fn render_frame(session: &Session, view: Option<i32>) -> Image {
+    let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), view);
+    assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
+    output.unwrap()
+}
+
+/// Attaches Nuke's disparity planes holding the core's `dl`, `dr` to `clip`: `disparityR`
+/// (`−d_l`) and `disparityL` (`d_r`), x in R.
+fn attach_nuke_planes(session: &Session, clip: &str, dl: &Plane, dr: &Plane) {
+    for (plane, eye, map) in [
+        (kFnOfxImagePlaneStereoDisparityRight, Eye::Left, dl),
+        (kFnOfxImagePlaneStereoDisparityLeft, Eye::Right, dr),
+    ] {
+        let [image] = grey(&in_nuke_convention(eye, map));
+        let plane = plane.to_str().unwrap();
+        session.instance.attach_plane(clip, plane, image).unwrap_or_else(|err| panic!("{err}"));
+    }
+}
+
+/// Every disparity source gives the core pipeline's view bit for bit: disparity clips in the
+/// Nuke convention (the default) and in the core's, which win over planes; then, without
+/// disparity clips, Nuke's disparity planes of the source clip (Left, or the stereo Source).
+#[test]
+fn disparity_clips_in_both_conventions_and_nuke_planes_give_the_core_pipeline_bit_for_bit() {
+    let _lock = crate::lock();
+    let full = scene(WIDTH, HEIGHT);
+    let (left, right) = (rgba(full.left()), rgba(full.right()));
+    let (dl, dr) = (full.disparity_left(), full.disparity_right());
+    let expected = core_novel_view(&left, &right, &dl, &dr);
+
+    let session = Session::start(Context::General, NUKE);
+    connect_pair(&session, &left, &right, &dl, &dr, BitDepth::Float);
+    assert_eq!(render_frame(&session, None), expected, "Nuke-convention clips");
+    session.set_param("disparity_convention", 1.0);
+    session.connect("DisparityLeft", &grey(&dl), BitDepth::Float, false);
+    session.connect("DisparityRight", &grey(&dr), BitDepth::Float, false);
+    assert_eq!(render_frame(&session, None), expected, "core-convention clips");
+    // Planes of other disparities on the source clip: the connected clips come first.
+    let zeros = Plane::zeros(WIDTH, HEIGHT);
+    attach_nuke_planes(&session, "Left", &zeros, &zeros);
+    assert_eq!(render_frame(&session, None), expected, "the clips win over the planes");
+    session.finish();
+
+    let session = Session::start(Context::General, NUKE);
+    session.connect("Left", std::slice::from_ref(&left), BitDepth::Float, false);
+    session.connect("Right", std::slice::from_ref(&right), BitDepth::Float, false);
+    attach_nuke_planes(&session, "Left", &dl, &dr);
+    assert_eq!(render_frame(&session, None), expected, "planes of the Left clip");
+    session.finish();
+
+    let session = Session::start(Context::Filter, NUKE);
+    session.connect("Source", &[left.clone(), right.clone()], BitDepth::Float, false);
+    attach_nuke_planes(&session, "Source", &dl, &dr);
+    assert_eq!(render_frame(&session, Some(1)), expected, "planes of the stereo Source clip");
+    session.finish();
 }

@@ -1,7 +1,8 @@
 //! The per-node effects and the packed-stereo variant, against the core functions.
 
 use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
-use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::matcher::{DisparityPair, MatchParams, block_match};
+use interaxial_core::nuke::Eye;
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
@@ -10,11 +11,9 @@ use interaxial_ofx_abi::*;
 use interaxial_ofx_host::Context;
 use interaxial_ofx_host::testing::Args;
 
-use crate::load_sequence::{HEIGHT, MONO, Session, WIDTH, core_novel_view, doubles, rect, rgba, scene};
-
-fn grey(plane: &Plane) -> [Image; 1] {
-    [Image::from_planes(vec![plane.clone()]).unwrap()]
-}
+use crate::load_sequence::{
+    HEIGHT, MONO, Session, WIDTH, core_novel_view, doubles, grey, in_nuke_convention, rect, rgba, scene,
+};
 
 /// Equal, counting NaN as equal to NaN (unknown map entries).
 fn same(a: f32, b: f32) -> bool {
@@ -27,8 +26,8 @@ fn backward_maps_effect_equals_the_core_and_reads_only_the_rows_it_needs() {
     let session = Session::start_effect("org.interaxial.backward_maps", Context::General, MONO);
     let scene = scene(WIDTH, HEIGHT);
     let (dl, dr) = (scene.disparity_left(), scene.disparity_right());
-    session.connect("DisparityLeft", &grey(&dl), BitDepth::Float, false);
-    session.connect("DisparityRight", &grey(&dr), BitDepth::Float, true);
+    session.connect("DisparityLeft", &grey(&in_nuke_convention(Eye::Left, &dl)), BitDepth::Float, false);
+    session.connect("DisparityRight", &grey(&in_nuke_convention(Eye::Right, &dr)), BitDepth::Float, true);
     assert_eq!(
         session.plugin.describe_props().ints("OfxImageEffectPropSupportsTiles"),
         [1],
@@ -113,14 +112,20 @@ fn synthesize_effect_reads_maps_from_a_clip_and_offers_both_outputs() {
     session.finish();
 }
 
-#[test]
-fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half() {
-    let _lock = crate::lock();
+/// The scene's RGBA pair, the matcher's search range for it and the matched, refined pair.
+fn matched_scene() -> (Image, Image, usize, DisparityPair) {
     let scene = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(scene.left()), rgba(scene.right()));
     let max_disparity = scene.disparity_max().ceil() as usize + 2;
     let pair = block_match(&left, &right, &MatchParams { max_disparity, ..MatchParams::DEFAULT }).unwrap();
     let pair = refine_pair(&left, &right, pair, Refinement::DEFAULT).unwrap();
+    (left, right, max_disparity, pair)
+}
+
+#[test]
+fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half() {
+    let _lock = crate::lock();
+    let (left, right, max_disparity, pair) = matched_scene();
     let new_view = core_novel_view(&left, &right, &pair.left, &pair.right);
 
     let session = Session::start_effect("org.interaxial.NovelViewPacked", Context::Filter, MONO);
@@ -148,5 +153,29 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
     let (status, _) = session.render(rect((2 * WIDTH + 1, HEIGHT)), 1.0, (2 * WIDTH + 1, HEIGHT), None);
     assert_eq!(status, kOfxStatFailed);
     assert!(session.messages().iter().any(|m| m.contains("even")), "{:?}", session.messages());
+    session.finish();
+}
+
+/// The match effect writes its disparity in the clips' convention: Nuke's `disparityR.x` =
+/// `−d_l` by default, the core's `d_l` with `interaxial`.
+#[test]
+fn match_effect_writes_disparity_in_the_clips_convention() {
+    let _lock = crate::lock();
+    let (left, right, max_disparity, pair) = matched_scene();
+    let session = Session::start_effect("org.interaxial.match", Context::General, MONO);
+    session.set_param("max_disparity", max_disparity as f64);
+    session.connect("Left", std::slice::from_ref(&left), BitDepth::Float, false);
+    session.connect("Right", std::slice::from_ref(&right), BitDepth::Float, false);
+    for (convention, expected) in [(0.0, in_nuke_convention(Eye::Left, &pair.left)), (1.0, pair.left.clone())]
+    {
+        session.set_param("disparity_convention", convention);
+        let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
+        assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
+        let output = output.unwrap();
+        let differing = (0..WIDTH * HEIGHT)
+            .filter(|index| !same(output.plane(0).data()[*index], expected.data()[*index]))
+            .count();
+        assert_eq!(differing, 0, "convention {convention}");
+    }
     session.finish();
 }

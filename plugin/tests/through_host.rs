@@ -214,14 +214,20 @@ fn the_ofx_novel_view_node_equals_the_built_in_nodes_bit_for_bit() {
     assert_same_image(plugin, built_in, "default parameters");
     let at_half = plugin.clone();
 
-    // With the disparities given as clips, and a parameter set in the pipeline.
-    let with_maps = BUILT_IN.replace("[nodes.maps]", "[nodes.maps]\nalpha = 0.25").replace(
-        "Right = \"right.Output\"\n",
-        "Right = \"right.Output\"\nDisparityLeft = \"disp.disparity_left\"\n\
-         DisparityRight = \"disp.disparity_right\"\nalpha = 0.25\n",
-    );
+    // With the disparities given as clips (the graph's maps, in the core's convention), and
+    // parameters set in the pipeline: a choice is spelled the same for the plugin as for the
+    // built-in nodes.
+    let with_maps = BUILT_IN
+        .replace("[nodes.maps]", "[nodes.maps]\nalpha = 0.25")
+        .replace("[nodes.clean]", "[nodes.clean]\nscheme = \"paper\"")
+        .replace(
+            "Right = \"right.Output\"\n",
+            "Right = \"right.Output\"\nDisparityLeft = \"disp.disparity_left\"\n\
+             DisparityRight = \"disp.disparity_right\"\nalpha = 0.25\nscheme = \"paper\"\n\
+             disparity_convention = \"interaxial\"\n",
+        );
     let outputs = run_outputs(&root, &with_maps, &["clean.image", "novel.Output"]);
     let (built_in, plugin) = (image(&outputs, "clean.image"), image(&outputs, "novel.Output"));
-    assert_same_image(plugin, built_in, "alpha 0.25, disparities as clips");
+    assert_same_image(plugin, built_in, "alpha 0.25, paper scheme, disparities as clips");
     assert_ne!(*plugin, at_half, "the pipeline's alpha reaches the plugin");
 }
