@@ -5,6 +5,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
+use interaxial_core::nuke::Eye;
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::{Image, Plane};
 use interaxial_graph::node::Catalog;
@@ -12,6 +13,7 @@ use interaxial_graph::pipeline::{self, LoadOptions};
 use interaxial_graph::plan;
 use interaxial_graph::run::{self, RunOptions, Silent};
 use interaxial_graph::value::Value;
+use interaxial_ofx_abi::{kFnOfxImagePlaneStereoDisparityLeft, kFnOfxImagePlaneStereoDisparityRight};
 use interaxial_ofx_host::node::OfxFamily;
 use interaxial_ofx_host::{Context, Instance, ParamValue, RenderRequest, Scan, scan};
 
@@ -230,4 +232,39 @@ fn the_ofx_novel_view_node_equals_the_built_in_nodes_bit_for_bit() {
     let (built_in, plugin) = (image(&outputs, "clean.image"), image(&outputs, "novel.Output"));
     assert_same_image(plugin, built_in, "alpha 0.25, paper scheme, disparities as clips");
     assert_ne!(*plugin, at_half, "the pipeline's alpha reaches the plugin");
+}
+
+/// Through the host's render (as a graph node renders): Nuke's disparity planes attached to
+/// the stereo `Source` give the view the Nuke-convention disparity clips give, not the
+/// matcher's.
+#[test]
+fn nuke_planes_on_the_source_equal_nuke_convention_clips_through_a_host_render() {
+    let _lock = crate::lock();
+    let (_dir, scan) = scanned();
+    let scene = SyntheticScene::new(40, 24).unwrap();
+    let (left, right) = (scene.left(), scene.right());
+    let nuke = crate::load_sequence::in_nuke_convention;
+    let (disparity_r, disparity_l) =
+        (nuke(Eye::Left, &scene.disparity_left()), nuke(Eye::Right, &scene.disparity_right()));
+    let (l, r) = (vec![left.clone()], vec![right.clone()]);
+    let (dl, dr) = (vec![disparity_image(&disparity_r)], vec![disparity_image(&disparity_l)]);
+    let clips =
+        [("Left", &l[..]), ("Right", &r[..]), ("DisparityLeft", &dl[..]), ("DisparityRight", &dr[..])];
+    let from_clips = render(&scan, "org.interaxial.NovelView", Context::General, &clips);
+
+    let plugin = scan.find("org.interaxial.NovelView").unwrap();
+    let instance = Instance::new(plugin, Some(Context::Filter)).unwrap_or_else(|err| panic!("{err}"));
+    instance.set_param("max_disparity", ParamValue::Int(vec![12])).unwrap();
+    let stereo = [left, right];
+    let request = RenderRequest { time: 1.0, inputs: &[("Source", &stereo)] };
+    let matched = instance.render(&request).unwrap_or_else(|err| panic!("{err}"));
+    for (plane, image) in
+        [(kFnOfxImagePlaneStereoDisparityRight, &dl[0]), (kFnOfxImagePlaneStereoDisparityLeft, &dr[0])]
+    {
+        instance.attach_plane("Source", plane.to_str().unwrap(), image.clone()).unwrap();
+    }
+    // disparityR holds −d_l (the DisparityLeft clip's R), disparityL holds d_r.
+    let from_planes = instance.render(&request).unwrap_or_else(|err| panic!("{err}"));
+    assert!(from_planes[1] == from_clips[0], "planes and clips give the same view");
+    assert!(matched[1] != from_planes[1], "without planes the matcher runs");
 }
