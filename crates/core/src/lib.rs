@@ -53,6 +53,7 @@
 #![warn(missing_docs)]
 
 pub mod backward_map;
+pub mod colour;
 pub mod confidence;
 pub mod diffusion;
 pub mod error;

@@ -2,6 +2,9 @@
 //!
 //! - [`read_image`] / [`write_image`]: any supported file ↔ a core [`Image`] (EXR, PNG 8/16,
 //!   JPEG, PPM/PGM, PFM; the format is found from the file's first bytes, then its extension).
+//! - [`ColourSpace`]: a file's colour encoding (linear for EXR/PFM, sRGB for PNG/JPEG/PNM by
+//!   default) and the conversion to and from the scene-linear values the pipeline works on;
+//!   [`read_image`] and [`write_image`] themselves move code values unchanged.
 //! - [`read_map`] / [`write_maps`]: single-channel maps (disparity, backward maps, confidence)
 //!   as named EXR channels or PFM.
 //! - [`ExrFile`]: an EXR file with all its parts, channels and attributes, for reading views
@@ -36,6 +39,7 @@
 #![warn(missing_docs)]
 
 mod atomic;
+mod colour;
 mod error;
 mod exr_file;
 mod exr_guard;
@@ -47,6 +51,7 @@ mod raster;
 mod stereo;
 mod temporary;
 
+pub use colour::ColourSpace;
 pub use error::{IoError, Result};
 pub use exr_file::{ChannelInfo, Compression, ExrFile, ExrWriteOptions, SampleType, Window};
 pub use exr_header::{MAX_DISPLAY_PIXELS, MAX_DISPLAY_SIDE};
