@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
+use interaxial_core::colour::perceptual_pair;
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::matcher::{MatchParams, block_match};
@@ -301,9 +302,12 @@ fn a_graph_run_equals_the_core_functions_bit_for_bit() {
 
     let scene = SyntheticScene::new(48, 32).unwrap();
     let (left, right) = (scene.left(), scene.right());
+    // The match node matches the views' perceptual encoding.
+    let (seen_left, seen_right) = perceptual_pair(&left, &right);
     let pair =
-        block_match(&left, &right, &MatchParams { max_disparity: 12, ..MatchParams::DEFAULT }).unwrap();
-    let pair = refine_pair(&left, &right, pair, Refinement::DEFAULT).unwrap();
+        block_match(&seen_left, &seen_right, &MatchParams { max_disparity: 12, ..MatchParams::DEFAULT })
+            .unwrap();
+    let pair = refine_pair(&seen_left, &seen_right, pair, Refinement::DEFAULT).unwrap();
     let maps = backward_maps(&pair.left, &pair.right, &BackwardMapParams::DEFAULT).unwrap();
     let view = synthesize(&left, &right, &maps).unwrap();
     let paper = ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };

@@ -3,6 +3,7 @@
 
 use std::sync::Arc;
 
+use interaxial_core::colour::perceptual_pair;
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::refine::{Refinement, refine_pair};
 
@@ -24,7 +25,9 @@ pub static DECLARATION: NodeDeclaration = node!(
     "Block matcher",
     "Computes both disparity maps of a rectified pair: SAD window, winner-takes-all, left-right \
      cross-check, holes filled with the farthest neighbouring depth, 3×3 median (the paper's \
-     matcher); then, unless `refine = \"none\"`, disparity edges moved onto image edges.",
+     matcher); then, unless `refine = \"none\"`, disparity edges moved onto image edges. Both \
+     compare the views divided by their common peak and sRGB-encoded, so any exposure of a \
+     scene-linear plate matches alike.",
     &[
         PortDeclaration::required("left", IMAGE, "left view"),
         PortDeclaration::required("right", IMAGE, "right view"),
@@ -99,6 +102,10 @@ impl NodeKind for Match {
         let params = Self::core_params(context.params)?;
         let refinement = Self::refinement(context.params)?;
         let (left, right) = (image(context, "left")?, image(context, "right")?);
+        // The matcher and the refinement compare absolute colour differences: they get
+        // exposure-normalised, sRGB-encoded views (see `interaxial_core::colour`).
+        let (left, right) = perceptual_pair(left, right);
+        let (left, right) = (&left, &right);
         let pair = refine_pair(left, right, block_match(left, right, &params)?, refinement)?;
         context.set_output("disparity_left", Value::Disparity(Arc::new(pair.left)));
         context.set_output("disparity_right", Value::Disparity(Arc::new(pair.right)));
