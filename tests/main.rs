@@ -4,6 +4,7 @@
 //! named by `INTERAXIAL_SHARED_DATA`) find it through [`support::shared_data`].
 
 mod cli;
+mod colour;
 mod core_stages;
 mod eval_figures;
 mod exr_cli;

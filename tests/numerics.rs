@@ -357,7 +357,11 @@ fn report_runs_on_a_given_frame_scored_against_its_ground_truth() {
     let shot = dir.path().join("shot.exr");
     let options = interaxial_io::StereoWriteOptions::default();
     interaxial_io::write_stereo(&shot, &scene.left(), &scene.right(), Some(&disparity), &options).unwrap();
-    let output = report_on(dir.path(), &["--input", "shot.exr", "--gt", "gt.png"]);
+    // Its ground truth in the same (linear) colour space: a PNG would be decoded from sRGB.
+    let truth = dir.path().join("gt.exr");
+    interaxial_io::write_image(&truth, &scene.view(0.5).unwrap(), &interaxial_io::WriteOptions::default())
+        .unwrap();
+    let output = report_on(dir.path(), &["--input", "shot.exr", "--gt", "gt.exr"]);
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let rows = report_rows(dir.path());
     let pipeline: Vec<&Vec<String>> = rows.iter().filter(|row| row[0].starts_with("pipeline:")).collect();

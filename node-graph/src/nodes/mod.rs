@@ -12,7 +12,9 @@ use std::sync::Arc;
 use interaxial_core::backward_map::BackwardMaps;
 use interaxial_core::{Image, Plane};
 
-use crate::declaration::{Channels, PortType};
+use interaxial_io::{ColourSpace, Format};
+
+use crate::declaration::{Channels, ParamDeclaration, PortType};
 use crate::error::NodeError;
 use crate::frames::{FramePattern, View};
 use crate::node::{NodeContext, NodeKind, PlanInput};
@@ -80,6 +82,28 @@ const IMAGE: PortType = PortType::Image(Channels::Any);
 
 /// `path`: the file or frame pattern of `read` and `write`.
 const PATH: &str = "path";
+
+/// `colour_space`: the encoding of the images a `read` or `write` node's file holds.
+const COLOUR_SPACE: &str = "colour_space";
+
+/// The words of `colour_space`: `auto` (by file type), then every [`ColourSpace`].
+const COLOUR_SPACES: &[&str] = &["auto", ColourSpace::Linear.name(), ColourSpace::Srgb.name()];
+
+/// `colour_space`, declared once for `read` and `write`.
+const COLOUR_SPACE_PARAM: ParamDeclaration = ParamDeclaration::choice(
+    COLOUR_SPACE,
+    COLOUR_SPACES,
+    "auto",
+    "encoding of the file's images; the graph works on scene-linear values (`srgb`: decoded on \
+     read, encoded on write; `auto`: linear for EXR and PFM, sRGB for PNG, JPEG and PNM; maps are \
+     never converted)",
+);
+
+/// The colour space of the images of a `read` or `write` node's file of `format`.
+fn colour_space(params: &Params, format: Format) -> Result<ColourSpace, NodeError> {
+    let name = params.text(COLOUR_SPACE)?;
+    Ok(ColourSpace::from_name(name).unwrap_or(ColourSpace::of_format(format)))
+}
 
 /// The image on required input `port`.
 fn image<'v>(context: &'v NodeContext<'_>, port: &str) -> Result<&'v Arc<Image>, NodeError> {

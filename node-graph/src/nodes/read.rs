@@ -7,7 +7,7 @@ use std::sync::Arc;
 use interaxial_core::{Image, ParamRange, Plane};
 use interaxial_io::{ExrFile, Format, StereoReadOptions, read_stereo_frame};
 
-use super::{IMAGE, PATH, file, pattern};
+use super::{COLOUR_SPACE_PARAM, IMAGE, PATH, colour_space, file, pattern};
 use crate::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 use crate::error::NodeError;
 use crate::frames::{FramePattern, View};
@@ -61,6 +61,7 @@ pub static DECLARATION: NodeDeclaration = node!(
             1.0,
             "`disparity` of an 8/16-bit file = value / scale, 0 = unknown (Middlebury convention)",
         ),
+        COLOUR_SPACE_PARAM,
     ],
 );
 
@@ -93,6 +94,12 @@ fn exr_map(path: &Path, preferred: &str) -> Result<Plane, NodeError> {
 impl Read {
     fn read_image(path: &Path) -> Result<Arc<Image>, NodeError> {
         Ok(Arc::new(interaxial_io::read_image(path)?))
+    }
+
+    /// A view of the file `path`, scene-linear (decoded by the node's `colour_space`).
+    fn read_view(params: &Params, path: &Path) -> Result<Arc<Image>, NodeError> {
+        let space = colour_space(params, Format::of(path)?)?;
+        Ok(Arc::new(space.to_linear(interaxial_io::read_image(path)?)))
     }
 
     /// A single-channel file as a map; `disparity_scale` applies the Middlebury convention
@@ -131,11 +138,12 @@ impl Read {
             context.set_output("disparity_left", Value::Disparity(Arc::new(disparity.d_l)));
             context.set_output("disparity_right", Value::Disparity(Arc::new(disparity.d_r)));
         }
+        let space = colour_space(context.params, Format::Exr)?;
         if left {
-            context.set_output("left", Value::Image(Arc::new(frame.left)));
+            context.set_output("left", Value::Image(Arc::new(space.to_linear(frame.left))));
         }
         if right {
-            context.set_output("right", Value::Image(Arc::new(frame.right)));
+            context.set_output("right", Value::Image(Arc::new(space.to_linear(frame.right))));
         }
         Ok(())
     }
@@ -187,10 +195,14 @@ impl NodeKind for Read {
         }
         for port in &demanded {
             let value = match (port.as_str(), stereo_files) {
-                ("left", true) => Value::Image(Self::read_image(&file(context, Some(View::Left))?)?),
-                ("right", true) => Value::Image(Self::read_image(&file(context, Some(View::Right))?)?),
+                ("left", true) => {
+                    Value::Image(Self::read_view(context.params, &file(context, Some(View::Left))?)?)
+                }
+                ("right", true) => {
+                    Value::Image(Self::read_view(context.params, &file(context, Some(View::Right))?)?)
+                }
                 (port, false) if stereo_ports.contains(&port) => continue,
-                ("image", false) => Value::Image(Self::read_image(&file(context, None)?)?),
+                ("image", false) => Value::Image(Self::read_view(context.params, &file(context, None)?)?),
                 ("disparity", false) => {
                     Value::Disparity(Arc::new(Self::read_map(&file(context, None)?, port, Some(scale))?))
                 }

@@ -12,11 +12,11 @@ use std::path::{Path, PathBuf};
 
 use interaxial_core::Image;
 use interaxial_io::{
-    ExrWriteOptions, Format, StereoReadOptions, StereoWriteOptions, WriteOptions, read_stereo_frame,
-    write_stereo,
+    ColourSpace, ExrWriteOptions, Format, StereoReadOptions, StereoWriteOptions, WriteOptions,
+    read_stereo_frame, write_stereo,
 };
 
-use super::{IMAGE, PATH, extension, file, image, pattern};
+use super::{COLOUR_SPACE_PARAM, IMAGE, PATH, colour_space, extension, file, image, pattern};
 use crate::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 use crate::error::{BoxedError, NodeError};
 use crate::frames::FramePattern;
@@ -61,6 +61,7 @@ pub static DECLARATION: NodeDeclaration = node!(
             "",
             "with `template`: add `image` as a view of this name and keep the right view (empty: replace the right view)",
         ),
+        COLOUR_SPACE_PARAM,
     ],
 );
 
@@ -122,10 +123,13 @@ fn map_channel(value: &Value) -> &'static str {
     }
 }
 
-/// Writes `value` to `staged` (a temporary name for `target`, which errors name).
-fn write_value(staged: &Path, target: &Path, value: &Value) -> Result<(), NodeError> {
+/// Writes `value` to `staged` (a temporary name for `target`, which errors name); an image is
+/// encoded in `space` first.
+fn write_value(staged: &Path, target: &Path, value: &Value, space: ColourSpace) -> Result<(), NodeError> {
     let result = match value {
-        Value::Image(image) => interaxial_io::write_image(staged, image, &WriteOptions::default()),
+        Value::Image(image) => {
+            interaxial_io::write_image(staged, &space.from_linear(image), &WriteOptions::default())
+        }
         Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => {
             match Format::from_extension(target) {
                 Some(Format::Png) if !matches!(value, Value::Disparity(_)) => {
@@ -271,18 +275,21 @@ impl NodeKind for Write {
         }
         let staged = staged_name(&target);
         let template = template(context.params)?;
+        // An unknown extension is refused by the writer.
+        let space = colour_space(context.params, Format::from_extension(&target).unwrap_or(Format::Exr))?;
         // A run stopped by SIGINT or SIGTERM removes it (once renamed into place, it is gone).
         interaxial_io::remove_on_termination(&staged);
         let written = match (template, context.input("image")) {
             (Some(template), Some(_)) => {
                 let template = context.resolve(&template.render(context.frame, None));
                 let add_view = context.params.text(ADD_VIEW)?;
-                write_into_template(&staged, &target, &template, image(context, "image")?, add_view)
+                let view = space.from_linear(image(context, "image")?);
+                write_into_template(&staged, &target, &template, &view, add_view)
             }
-            (None, Some(value)) => write_value(&staged, &target, value),
+            (None, Some(value)) => write_value(&staged, &target, value, space),
             (_, None) => {
                 let (left, right) = (image(context, "left")?, image(context, "right")?);
-                write_pair(&staged, &target, left, right)
+                write_pair(&staged, &target, &space.from_linear(left), &space.from_linear(right))
             }
         };
         if let Err(err) = written {
