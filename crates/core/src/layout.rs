@@ -12,7 +12,7 @@ const STAGES: [&str; 5] = ["backward_map", "sampling", "synthesis", "confidence"
 /// Beside the stages: they may use the first stage (its disparity filling), no later one.
 const BESIDE: [&str; 2] = ["matcher", "refine"];
 /// What every module may use; they use no stage and nothing beside the stages.
-const BASICS: [&str; 6] = ["error", "image", "param", "small_float", "scene", "metrics"];
+const BASICS: [&str; 7] = ["error", "image", "param", "small_float", "scene", "metrics", "colour"];
 
 /// Every source file of the crate, by its path under `src/`.
 const SOURCES: &[(&str, &str)] = &[
@@ -44,6 +44,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("small_float.rs", include_str!("small_float.rs")),
     ("scene.rs", include_str!("scene.rs")),
     ("metrics.rs", include_str!("metrics.rs")),
+    ("colour.rs", include_str!("colour.rs")),
 ];
 
 /// The top-level module a file belongs to (`confidence/select.rs` → `confidence`).
