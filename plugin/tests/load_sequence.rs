@@ -484,10 +484,12 @@ fn filter_context_renders_both_views(suite: ViewSuite) {
         max_disparity: full.disparity_max().ceil() as usize + 2,
         ..interaxial_core::matcher::MatchParams::DEFAULT
     };
-    let pair = interaxial_core::matcher::block_match(&left, &right, &params).unwrap();
+    // The match node matches the views' perceptual encoding.
+    let (seen_left, seen_right) = interaxial_core::colour::perceptual_pair(&left, &right);
+    let pair = interaxial_core::matcher::block_match(&seen_left, &seen_right, &params).unwrap();
     let pair = interaxial_core::refine::refine_pair(
-        &left,
-        &right,
+        &seen_left,
+        &seen_right,
         pair,
         interaxial_core::refine::Refinement::DEFAULT,
     )

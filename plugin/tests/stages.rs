@@ -116,8 +116,11 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
     let scene = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(scene.left()), rgba(scene.right()));
     let max_disparity = scene.disparity_max().ceil() as usize + 2;
-    let pair = block_match(&left, &right, &MatchParams { max_disparity, ..MatchParams::DEFAULT }).unwrap();
-    let pair = refine_pair(&left, &right, pair, Refinement::DEFAULT).unwrap();
+    // The match node matches the views' perceptual encoding.
+    let (seen_left, seen_right) = interaxial_core::colour::perceptual_pair(&left, &right);
+    let params = MatchParams { max_disparity, ..MatchParams::DEFAULT };
+    let pair = block_match(&seen_left, &seen_right, &params).unwrap();
+    let pair = refine_pair(&seen_left, &seen_right, pair, Refinement::DEFAULT).unwrap();
     let new_view = core_novel_view(&left, &right, &pair.left, &pair.right);
 
     let session = Session::start_effect(

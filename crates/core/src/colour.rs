@@ -58,21 +58,22 @@ pub fn map_samples(image: &Image, curve: impl Fn(f32) -> f32) -> Image {
     out
 }
 
-/// The largest finite sample of both images, or 1 when there is none above 0.
+/// The largest finite colour sample of both images (the first three channels, those the
+/// matcher compares: not alpha), or 1 when there is none above 0.
 fn common_peak(left: &Image, right: &Image) -> f32 {
     let peak = [left, right]
         .iter()
-        .flat_map(|image| image.planes())
+        .flat_map(|image| image.planes().iter().take(3))
         .flat_map(|plane| plane.data())
         .filter(|v| v.is_finite())
         .fold(0.0f32, |peak, &v| peak.max(v));
     if peak > 0.0 { peak } else { 1.0 }
 }
 
-/// Both linear views divided by their common peak and sRGB-encoded: what the matcher and its
-/// refinement compare. Views whose peak is 1 (an 8/16-bit file decoded from sRGB) get their
-/// code values back, to within `f32` rounding (less than 1e-6, well inside the matcher's
-/// 8-bit quantisation).
+/// Both linear views divided by their common colour peak (alpha aside) and sRGB-encoded: what
+/// the matcher and its refinement compare. Views whose peak is 1 (an 8/16-bit file decoded
+/// from sRGB) get their code values back, to within `f32` rounding (less than 1e-6, well
+/// inside the matcher's 8-bit quantisation).
 pub fn perceptual_pair(left: &Image, right: &Image) -> (Image, Image) {
     let peak = common_peak(left, right);
     let encode = |v: f32| srgb_encode(v / peak);
@@ -82,6 +83,7 @@ pub fn perceptual_pair(left: &Image, right: &Image) -> (Image, Image) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::image::Plane;
 
     #[test]
     fn the_curve_meets_the_standard_at_its_landmarks() {
@@ -128,5 +130,12 @@ mod tests {
             let (scaled, _) = perceptual_pair(&exposed, &exposed);
             assert!(largest_difference(&scaled, &codes) < 1e-5, "exposure {exposure}");
         }
+        // An alpha of 1 beside a dark plate is not colour: it does not set the peak.
+        let mut planes = map_samples(&linear, |v| v * 0.05).into_planes();
+        planes.push(Plane::filled(6, 2, 1.0));
+        let with_alpha = Image::from_planes(planes).unwrap();
+        let (seen, _) = perceptual_pair(&with_alpha, &with_alpha);
+        let colour = Image::from_planes(seen.into_planes()[..3].to_vec()).unwrap();
+        assert!(largest_difference(&colour, &codes) < 1e-5);
     }
 }
