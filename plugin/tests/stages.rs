@@ -118,8 +118,11 @@ fn matched_scene() -> (Image, Image, usize, DisparityPair) {
     let scene = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(scene.left()), rgba(scene.right()));
     let max_disparity = scene.disparity_max().ceil() as usize + 2;
-    let pair = block_match(&left, &right, &MatchParams { max_disparity, ..MatchParams::DEFAULT }).unwrap();
-    let pair = refine_pair(&left, &right, pair, Refinement::DEFAULT).unwrap();
+    // The match node matches the views' perceptual encoding.
+    let (seen_left, seen_right) = interaxial_core::colour::perceptual_pair(&left, &right);
+    let params = MatchParams { max_disparity, ..MatchParams::DEFAULT };
+    let pair = block_match(&seen_left, &seen_right, &params).unwrap();
+    let pair = refine_pair(&seen_left, &seen_right, pair, Refinement::DEFAULT).unwrap();
     (left, right, max_disparity, pair)
 }
 

@@ -12,8 +12,8 @@ const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", 
 /// Beside the stages: they may use the first stage (its disparity filling), no later one.
 const BESIDE: [&str; 2] = ["matcher", "refine"];
 /// What every module may use; they use no stage and nothing beside the stages.
-const BASICS: [&str; 8] =
-    ["error", "image", "param", "small_float", "scene", "metrics", "disparity_check", "nuke"];
+const BASICS: [&str; 9] =
+    ["error", "image", "param", "small_float", "scene", "metrics", "disparity_check", "nuke", "colour"];
 
 /// Every source file of the crate, by its path under `src/`.
 const SOURCES: &[(&str, &str)] = &[
@@ -48,6 +48,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("metrics.rs", include_str!("metrics.rs")),
     ("disparity_check.rs", include_str!("disparity_check.rs")),
     ("nuke.rs", include_str!("nuke.rs")),
+    ("colour.rs", include_str!("colour.rs")),
 ];
 
 /// The top-level module a file belongs to (`confidence/select.rs` → `confidence`).

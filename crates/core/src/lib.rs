@@ -58,6 +58,7 @@
 
 pub mod backward_map;
 pub mod channels;
+pub mod colour;
 pub mod confidence;
 pub mod diffusion;
 pub mod disparity_check;

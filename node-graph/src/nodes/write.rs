@@ -14,11 +14,11 @@ use std::path::{Path, PathBuf};
 
 use interaxial_core::Image;
 use interaxial_io::{
-    ExrWriteOptions, Format, Resynthesis, StereoReadOptions, StereoWriteOptions, WriteOptions,
+    ColourSpace, ExrWriteOptions, Format, Resynthesis, StereoReadOptions, StereoWriteOptions, WriteOptions,
     read_stereo_frame, write_stereo,
 };
 
-use super::{IMAGE, PATH, extension, file, image, maps, pattern, plane};
+use super::{COLOUR_SPACE_PARAM, IMAGE, PATH, colour_space, extension, file, image, maps, pattern, plane};
 use crate::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 use crate::error::{BoxedError, NodeError};
 use crate::frames::FramePattern;
@@ -80,6 +80,7 @@ pub static DECLARATION: NodeDeclaration = node!(
             "with `template` and `maps`: comma-separated channels (`Z`), base names (`forward.u`) or \
              layers (`disparityL`) kept bit for bit instead of re-synthesized",
         ),
+        COLOUR_SPACE_PARAM,
     ],
 );
 
@@ -142,10 +143,13 @@ fn map_channel(value: &Value) -> &'static str {
     }
 }
 
-/// Writes `value` to `staged` (a temporary name for `target`, which errors name).
-fn write_value(staged: &Path, target: &Path, value: &Value) -> Result<(), NodeError> {
+/// Writes `value` to `staged` (a temporary name for `target`, which errors name); an image is
+/// encoded in `space` first.
+fn write_value(staged: &Path, target: &Path, value: &Value, space: ColourSpace) -> Result<(), NodeError> {
     let result = match value {
-        Value::Image(image) => interaxial_io::write_image(staged, image, &WriteOptions::default()),
+        Value::Image(image) => {
+            interaxial_io::write_image(staged, &space.from_linear(image), &WriteOptions::default())
+        }
         Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => {
             match Format::from_extension(target) {
                 Some(Format::Png) if !matches!(value, Value::Disparity(_)) => {
@@ -305,6 +309,8 @@ impl NodeKind for Write {
         }
         let staged = staged_name(&target);
         let template = template(context.params)?;
+        // An unknown extension is refused by the writer.
+        let space = colour_space(context.params, Format::from_extension(&target).unwrap_or(Format::Exr))?;
         // A run stopped by SIGINT or SIGTERM removes it (once renamed into place, it is gone).
         interaxial_io::remove_on_termination(&staged);
         let written = match (template, context.input("image")) {
@@ -326,17 +332,15 @@ impl NodeKind for Write {
                     }),
                     _ => None,
                 };
-                let write = TemplateWrite {
-                    view: image(context, "image")?,
-                    add_view: context.params.text(ADD_VIEW)?,
-                    resynthesis,
-                };
+                let view = space.from_linear(image(context, "image")?);
+                let write =
+                    TemplateWrite { view: &view, add_view: context.params.text(ADD_VIEW)?, resynthesis };
                 write_into_template(&staged, &target, &template, &write)
             }
-            (None, Some(value)) => write_value(&staged, &target, value),
+            (None, Some(value)) => write_value(&staged, &target, value, space),
             (_, None) => {
                 let (left, right) = (image(context, "left")?, image(context, "right")?);
-                write_pair(&staged, &target, left, right)
+                write_pair(&staged, &target, &space.from_linear(left), &space.from_linear(right))
             }
         };
         if let Err(err) = written {
