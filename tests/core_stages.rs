@@ -13,16 +13,16 @@ use interaxial_io::{read_image, read_middlebury_disparity};
 use crate::support::shared_data;
 
 /// One scene of `middlebury/scenes.tsv`: folder, file names and the disparity divisor.
-struct Scene {
-    folder: std::path::PathBuf,
-    left: String,
-    right: String,
-    disparity_left: String,
-    disparity_right: String,
-    divisor: f32,
+pub(crate) struct Scene {
+    pub(crate) folder: std::path::PathBuf,
+    pub(crate) left: String,
+    pub(crate) right: String,
+    pub(crate) disparity_left: String,
+    pub(crate) disparity_right: String,
+    pub(crate) divisor: f32,
 }
 
-fn scene(name: &str) -> Scene {
+pub(crate) fn scene(name: &str) -> Scene {
     let root = shared_data().join("middlebury");
     let index = std::fs::read_to_string(root.join("scenes.tsv")).expect("scenes.tsv");
     let fields: Vec<&str> = index

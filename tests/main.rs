@@ -12,6 +12,7 @@ mod farm;
 mod graph;
 mod io_errors;
 mod matcher;
+mod matcher_quality;
 mod numerics;
 mod ofx_host;
 mod ofx_plugin;

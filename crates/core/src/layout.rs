@@ -1,6 +1,6 @@
 //! The crate's layout, checked on its own source: the stages depend on each other in one
-//! direction, in the order they run ([`STAGES`]: each uses only those before it), the block
-//! matcher and its refinement sit beside that line ([`BESIDE`]: they use no stage after
+//! direction, in the order they run ([`STAGES`]: each uses only those before it), the
+//! matchers, their search range and their refinement sit beside that line ([`BESIDE`]: they use no stage after
 //! `backward_map`), and the shared basics ([`BASICS`]) use neither.
 //!
 //! A module uses another when its code (comments aside) names a path `crate::other…`, also
@@ -10,7 +10,7 @@
 /// The stages, in the order they run: each may use only the stages before it.
 const STAGES: [&str; 5] = ["backward_map", "sampling", "synthesis", "confidence", "diffusion"];
 /// Beside the stages: they may use the first stage (its disparity filling), no later one.
-const BESIDE: [&str; 2] = ["matcher", "refine"];
+const BESIDE: [&str; 4] = ["matcher", "refine", "sgm", "search_range"];
 /// What every module may use; they use no stage and nothing beside the stages.
 const BASICS: [&str; 6] = ["error", "image", "param", "small_float", "scene", "metrics"];
 
@@ -37,6 +37,8 @@ const SOURCES: &[(&str, &str)] = &[
     ("matcher.rs", include_str!("matcher.rs")),
     ("refine.rs", include_str!("refine.rs")),
     ("refine/reference.rs", include_str!("refine/reference.rs")),
+    ("sgm.rs", include_str!("sgm.rs")),
+    ("search_range.rs", include_str!("search_range.rs")),
     ("frame.rs", include_str!("frame.rs")),
     ("error.rs", include_str!("error.rs")),
     ("image.rs", include_str!("image.rs")),

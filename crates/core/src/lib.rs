@@ -17,7 +17,9 @@
 //! → `diffusion`: each uses only the modules to its left (and the shared basics, such as
 //! [`image`] and [`error`]); a unit test checks this on the crate's own source.
 //!
-//! [`matcher`] is the paper's block matcher, [`refine`] its post-processing, [`scene`] a
+//! [`matcher`] holds the paper's block matcher and [`match_pair`](matcher::match_pair), which
+//! runs it or [`sgm`] (semi-global matching over a signed range, the default method);
+//! [`search_range`] estimates that range; [`refine`] is the matchers' post-processing, [`scene`] a
 //! procedural stereo scene with exact ground truth, [`metrics`] PSNR and SSIM. This crate
 //! does no I/O and has no `unsafe`. [`frame`] runs the four stages of a frame with buffers
 //! reused from one frame to the next.
@@ -66,6 +68,8 @@ pub mod param;
 pub mod refine;
 pub mod sampling;
 pub mod scene;
+pub mod search_range;
+pub mod sgm;
 mod small_float;
 pub mod synthesis;
 

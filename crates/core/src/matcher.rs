@@ -21,6 +21,11 @@
 //!    scanline: the paper's "highest depth".
 //! 5. **3×3 median**, with replicated borders.
 //!
+//! [`match_pair`] runs a [`MatchMethod`]: this block matcher (`block`, the paper's, kept bit
+//! for bit) or semi-global matching ([`sgm`](crate::sgm), the default) over the signed range
+//! `min_disparity ..= max_disparity`; [`match_auto`] first estimates the range
+//! ([`estimate_range`]). Both report [`MatchStats`] for the caller's warnings.
+//!
 //! Disparities are whole pixels. Aggregation uses running box sums (vertical column sums
 //! updated row by row, then a horizontal running sum), so the cost does not grow with the
 //! window; bands of rows run in parallel with rayon.
@@ -31,12 +36,19 @@ use crate::backward_map::fill_unknown_disparity;
 use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
 use crate::param::ParamRange;
+use crate::search_range::{
+    DisparityRange, MIN_TEXTURED_FRACTION, RangeEstimate, estimate_range, textured_fraction,
+};
+use crate::sgm::semi_global_match;
 
 /// Parameters of [`block_match`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MatchParams {
-    /// Side of the square SAD window (odd).
+    /// Side of the square SAD window (odd; the block method's only).
     pub window: usize,
+    /// Smallest disparity searched, in pixels; may be negative (converged plates). The block
+    /// method searches from 0 only.
+    pub min_disparity: i32,
     /// Largest disparity searched, in pixels.
     pub max_disparity: usize,
     /// Left-right consistency tolerance, in pixels.
@@ -44,10 +56,15 @@ pub struct MatchParams {
 }
 
 impl MatchParams {
-    /// The paper's settings: a 9×9 window, disparities up to 64 px, 1 px cross-check.
-    pub const DEFAULT: Self = Self { window: 9, max_disparity: 64, cross_check_tolerance: 1.0 };
+    /// The paper's settings: a 9×9 window, disparities 0 to 64 px, 1 px cross-check.
+    pub const DEFAULT: Self =
+        Self { window: 9, min_disparity: 0, max_disparity: 64, cross_check_tolerance: 1.0 };
     /// Valid window sides (odd values only).
     pub const WINDOW: ParamRange = ParamRange::new("window", 1.0, 31.0);
+    /// Valid smallest disparities (also more than minus the image width, at most
+    /// `max_disparity`).
+    pub const MIN_DISPARITY: ParamRange =
+        ParamRange::new("min_disparity", -(MAX_DISPARITY_LIMIT as f64), MAX_DISPARITY_LIMIT as f64);
     /// Valid largest disparities (also less than the image width).
     pub const MAX_DISPARITY: ParamRange = ParamRange::new("max_disparity", 0.0, MAX_DISPARITY_LIMIT as f64);
     /// Valid cross-check tolerances, in pixels.
@@ -63,8 +80,26 @@ impl MatchParams {
                 reason: "must be odd, so that the window has a centre pixel".into(),
             });
         }
+        Self::MIN_DISPARITY.check(f64::from(self.min_disparity))?;
         Self::MAX_DISPARITY.check(self.max_disparity as f64)?;
+        if i64::from(self.min_disparity) > self.max_disparity as i64 {
+            return Err(CoreError::InvalidParameter {
+                name: Self::MIN_DISPARITY.name,
+                value: self.min_disparity.to_string(),
+                reason: format!("must not exceed max_disparity ({})", self.max_disparity),
+            });
+        }
         Self::CROSS_CHECK_TOLERANCE.check(f64::from(self.cross_check_tolerance))
+    }
+
+    /// The searched range `min_disparity ..= max_disparity`.
+    pub fn range(&self) -> DisparityRange {
+        DisparityRange { min: self.min_disparity, max: self.max_disparity as i32 }
+    }
+
+    /// These parameters searching `range` instead.
+    pub fn with_range(&self, range: DisparityRange) -> Self {
+        Self { min_disparity: range.min, max_disparity: range.max.max(0) as usize, ..*self }
     }
 
     /// Errors unless the parameters fit an image of `width × height`.
@@ -84,7 +119,7 @@ impl MatchParams {
                 reason: format!("must be less than the image width ({width})"),
             });
         }
-        Ok(())
+        self.range().validate_for(width)
     }
 }
 
@@ -101,6 +136,128 @@ pub struct DisparityPair {
     pub left: Plane,
     /// `d_r`, on right-view pixels.
     pub right: Plane,
+}
+
+/// Which matcher [`match_pair`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MatchMethod {
+    /// The paper's SAD block matcher ([`block_match`]); disparities `0 ..= max_disparity`.
+    Block,
+    /// Semi-global matching on census costs ([`sgm`](crate::sgm)); a signed range.
+    SemiGlobal,
+}
+
+impl MatchMethod {
+    /// The default: `SemiGlobal`, the better of the two on the shared Middlebury scenes.
+    pub const DEFAULT: Self = Self::SemiGlobal;
+    /// Every method, in declaration order.
+    pub const ALL: [Self; 2] = [Self::Block, Self::SemiGlobal];
+
+    /// The name pipeline files and the CLI use (`block`, `sgm`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Block => "block",
+            Self::SemiGlobal => "sgm",
+        }
+    }
+
+    /// The method called `name`; errors (naming parameter `method`) on anything else.
+    pub fn from_name(name: &str) -> Result<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name).ok_or_else(|| CoreError::InvalidParameter {
+            name: "method",
+            value: name.to_owned(),
+            reason: format!("must be one of: {}", Self::ALL.map(Self::name).join(", ")),
+        })
+    }
+}
+
+impl Default for MatchMethod {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
+/// How a match went: what a caller should warn about.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MatchStats {
+    /// Fraction of left-view disparities on a limit of the searched range (that limit a
+    /// real bound, not 0 of a range starting there; the semi-global method counts its
+    /// winners before the left-right check, the block method its output): above [`MatchStats::LIMIT_WARNING`] the
+    /// range is probably too narrow.
+    pub at_range_limit: f64,
+    /// The pair has (almost) no texture: the disparities are a finite guess.
+    pub textureless: bool,
+}
+
+impl MatchStats {
+    /// Fraction of disparities on a range limit above which a caller should warn.
+    pub const LIMIT_WARNING: f64 = 0.01;
+
+    /// Whether the range looks too narrow (see [`MatchStats::at_range_limit`]).
+    pub fn range_too_narrow(&self) -> bool {
+        self.at_range_limit > Self::LIMIT_WARNING
+    }
+}
+
+/// A matched pair, the range that was searched, and how it went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Matched {
+    /// Both disparity maps, complete and finite.
+    pub pair: DisparityPair,
+    /// The range searched.
+    pub range: DisparityRange,
+    /// Warnings for the caller.
+    pub stats: MatchStats,
+}
+
+/// Matches a rectified pair with `method` over `params`' range.
+pub fn match_pair(left: &Image, right: &Image, method: MatchMethod, params: &MatchParams) -> Result<Matched> {
+    left.expect_same_shape("right image", right)?;
+    let (width, height) = left.size();
+    if width == 0 || height == 0 {
+        return Err(CoreError::InvalidImage(format!("cannot match an empty {width}x{height} image")));
+    }
+    params.validate_for(width, height)?;
+    let (pair, at_range_limit) = match method {
+        MatchMethod::Block => {
+            let pair = block_match(left, right, params)?;
+            let at_range_limit = fraction_at_limits(&pair.left, params.range());
+            (pair, at_range_limit)
+        }
+        MatchMethod::SemiGlobal => {
+            semi_global_match(left, right, params.range(), params.cross_check_tolerance)?
+        }
+    };
+    let textureless = textured_fraction(left) < MIN_TEXTURED_FRACTION;
+    let stats = MatchStats { at_range_limit, textureless };
+    Ok(Matched { pair, range: params.range(), stats })
+}
+
+/// Estimates the range ([`estimate_range`]), then matches over it with `method` (the block
+/// method searches `0 ..= max` of the estimate). Returns the estimate too.
+pub fn match_auto(
+    left: &Image,
+    right: &Image,
+    method: MatchMethod,
+    params: &MatchParams,
+) -> Result<(Matched, RangeEstimate)> {
+    let estimate = estimate_range(left, right)?;
+    let range = match method {
+        MatchMethod::Block => DisparityRange { min: 0, max: estimate.range.max.max(0) },
+        MatchMethod::SemiGlobal => estimate.range,
+    };
+    let mut matched = match_pair(left, right, method, &params.with_range(range))?;
+    matched.stats.textureless |= estimate.textureless;
+    Ok((matched, estimate))
+}
+
+/// Fraction of `disparity` within half a pixel of a limit of `range` (0 counts only when it
+/// is not the range's lower bound).
+pub(crate) fn fraction_at_limits(disparity: &Plane, range: DisparityRange) -> f64 {
+    let (low, high) = (range.min as f32, range.max as f32);
+    let on_limit = |d: f32| (range.min != 0 && d <= low + 0.5) || d >= high - 0.5;
+    let count = disparity.data().iter().filter(|&&d| on_limit(d)).count();
+    count as f64 / disparity.data().len().max(1) as f64
 }
 
 /// Largest `max_disparity`: disparities are packed into the low bits of the cost keys.
@@ -126,6 +283,13 @@ pub fn block_match(left: &Image, right: &Image, params: &MatchParams) -> Result<
         return Err(CoreError::InvalidImage(format!("cannot match an empty {width}x{height} image")));
     }
     params.validate_for(width, height)?;
+    if params.min_disparity != 0 {
+        return Err(CoreError::InvalidParameter {
+            name: MatchParams::MIN_DISPARITY.name,
+            value: params.min_disparity.to_string(),
+            reason: "the block method searches from 0: use the sgm method for a signed range".into(),
+        });
+    }
     let (raw_left, raw_right) = winner_takes_all(left, right, params)?;
     let tolerance = params.cross_check_tolerance.floor() as u16;
     let (mut checked_left, mut checked_right) = cross_check(&raw_left, &raw_right, width, tolerance);
@@ -198,7 +362,7 @@ impl Quantized {
 }
 
 /// The largest sample of the first `channels` planes; errors on a non-finite one.
-fn peak_sample(image: &Image, what: &str, channels: usize) -> Result<f32> {
+pub(crate) fn peak_sample(image: &Image, what: &str, channels: usize) -> Result<f32> {
     let mut peak = 0.0f32;
     for c in 0..channels {
         let plane = image.plane(c);
@@ -569,7 +733,7 @@ mod tests {
         let shift = 5;
         let left = Image::from_fn(40, 24, 1, |_, x, y| texture(x as i64, y as i64));
         let right = Image::from_fn(40, 24, 1, |_, x, y| texture(x as i64 + shift, y as i64));
-        let params = MatchParams { window: 5, max_disparity: 12, cross_check_tolerance: 1.0 };
+        let params = MatchParams { window: 5, max_disparity: 12, ..MatchParams::DEFAULT };
         let pair = block_match(&left, &right, &params).unwrap();
         for y in 0..24 {
             for x in shift as usize + 3..37 {
@@ -579,6 +743,106 @@ mod tests {
                 assert_eq!(pair.right.get(x, y), shift as f32, "right at {x},{y}");
             }
         }
+    }
+
+    /// A textured pair whose right view is the left one moved by `disparity`: left pixel `x`
+    /// is right pixel `x − disparity`. The texture continues beyond the frame.
+    fn shifted_pair(width: usize, height: usize, disparity: i64) -> (Image, Image) {
+        (crate::sgm::shifted_view(width, height, 0), crate::sgm::shifted_view(width, height, disparity))
+    }
+
+    #[test]
+    fn translating_the_right_view_by_s_changes_every_disparity_by_minus_s() {
+        let (left, right) = shifted_pair(160, 32, 5);
+        let params = MatchParams { min_disparity: -50, max_disparity: 50, ..MatchParams::DEFAULT };
+        let base = match_pair(&left, &right, MatchMethod::SemiGlobal, &params).unwrap().pair;
+        for s in [-40i64, 40] {
+            // Translated right by s: right'(x) = right(x − s), the texture moved by 5 − s.
+            let (_, translated) = shifted_pair(160, 32, 5 - s);
+            let moved = match_pair(&left, &translated, MatchMethod::SemiGlobal, &params).unwrap().pair;
+            for y in 0..32 {
+                // Pixels both pairs measure (not filled from the interior), whose census
+                // windows stay inside both views.
+                for x in 49..121 {
+                    let (before, after) = (base.left.get(x, y), moved.left.get(x, y));
+                    assert!(
+                        (after - (before - s as f32)).abs() < 0.05,
+                        "s={s} at {x},{y}: {before} → {after}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_block_method_searches_from_zero_only() {
+        let (left, right) = shifted_pair(40, 16, 3);
+        let params = MatchParams { min_disparity: -4, max_disparity: 8, ..MatchParams::DEFAULT };
+        let err = match_pair(&left, &right, MatchMethod::Block, &params).unwrap_err();
+        assert!(matches!(err, CoreError::InvalidParameter { name: "min_disparity", .. }), "{err}");
+    }
+
+    #[test]
+    fn a_signed_range_must_be_ordered_and_fit_the_image() {
+        let (left, right) = shifted_pair(40, 16, 3);
+        let name_of = |min_disparity, max_disparity| {
+            let params = MatchParams { min_disparity, max_disparity, ..MatchParams::DEFAULT };
+            match match_pair(&left, &right, MatchMethod::SemiGlobal, &params).unwrap_err() {
+                CoreError::InvalidParameter { name, .. } => name,
+                other => panic!("{other}"),
+            }
+        };
+        assert_eq!(name_of(9, 8), "min_disparity");
+        assert_eq!(name_of(-40, 8), "min_disparity");
+        assert_eq!(name_of(-20, 20), "max_disparity");
+        assert!(MatchParams { min_disparity: 9, ..MatchParams::DEFAULT }.validate().is_ok());
+        assert!(MatchParams { min_disparity: 65, ..MatchParams::DEFAULT }.validate().is_err());
+    }
+
+    #[test]
+    fn the_automatic_range_covers_the_scene_and_follows_a_translation() {
+        let scene = crate::scene::SyntheticScene::new(480, 270).unwrap();
+        let truth = scene.disparity_left();
+        let known = || truth.data().iter().copied();
+        let (low, high) = (known().fold(f32::MAX, f32::min), known().fold(f32::MIN, f32::max));
+        for shift in [0i32, -60, 30] {
+            let right = scene.right();
+            let (width, height) = right.size();
+            let moved = Image::from_fn(width, height, 3, |c, x, y| {
+                right.plane(c).get((x as i64 - i64::from(shift)).clamp(0, width as i64 - 1) as usize, y)
+            });
+            let estimate = estimate_range(&scene.left(), &moved).unwrap();
+            let (min, max) = (estimate.range.min as f32, estimate.range.max as f32);
+            let (true_min, true_max) = (low - shift as f32, high - shift as f32);
+            assert!(
+                min <= true_min && max >= true_max,
+                "shift {shift}: {min}..={max} misses {true_min}..={true_max}"
+            );
+            assert!(max - min <= 1.6 * (true_max - true_min) + 16.0, "shift {shift}: {min}..={max} too wide");
+            assert!(!estimate.textureless);
+        }
+    }
+
+    #[test]
+    fn a_pair_without_texture_is_flagged_and_finite() {
+        let flat = Image::from_fn(64, 32, 3, |c, _, _| 0.2 + 0.1 * c as f32);
+        let (matched, estimate) =
+            match_auto(&flat, &flat, MatchMethod::SemiGlobal, &MatchParams::DEFAULT).unwrap();
+        assert!(estimate.textureless && matched.stats.textureless);
+        for map in [&matched.pair.left, &matched.pair.right] {
+            assert!(map.data().iter().all(|d| d.is_finite()));
+        }
+    }
+
+    #[test]
+    fn winners_on_a_range_limit_are_counted() {
+        let (left, right) = shifted_pair(64, 24, 12);
+        let narrow = MatchParams { min_disparity: 0, max_disparity: 6, ..MatchParams::DEFAULT };
+        let stats = match_pair(&left, &right, MatchMethod::SemiGlobal, &narrow).unwrap().stats;
+        assert!(stats.range_too_narrow(), "{stats:?}");
+        let wide = MatchParams { min_disparity: 0, max_disparity: 20, ..MatchParams::DEFAULT };
+        let stats = match_pair(&left, &right, MatchMethod::SemiGlobal, &wide).unwrap().stats;
+        assert!(!stats.range_too_narrow() && !stats.textureless, "{stats:?}");
     }
 
     #[test]

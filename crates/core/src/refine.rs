@@ -432,6 +432,11 @@ fn sorted_weighted_median(samples: &mut [(f32, f32)]) -> f32 {
 /// `own` with NaN wherever `other`, at the pixel `own` points to (`x + sign·d`), disagrees by
 /// more than [`CROSS_CHECK_PX`]. Pixels pointing outside the image keep their disparity.
 fn cross_check(own: &Plane, other: &Plane, sign: f32) -> Plane {
+    cross_check_within(own, other, sign, CROSS_CHECK_PX)
+}
+
+/// [`cross_check`] with the tolerance `tolerance` (pixels).
+pub(crate) fn cross_check_within(own: &Plane, other: &Plane, sign: f32, tolerance: f32) -> Plane {
     let width = own.width();
     let mut out = own.clone();
     out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
@@ -442,7 +447,7 @@ fn cross_check(own: &Plane, other: &Plane, sign: f32) -> Plane {
                 continue;
             }
             // A NaN on either side is no confirmation.
-            let confirmed = (other_row[target as usize] - *d).abs() <= CROSS_CHECK_PX;
+            let confirmed = (other_row[target as usize] - *d).abs() <= tolerance;
             if !confirmed {
                 *d = f32::NAN;
             }

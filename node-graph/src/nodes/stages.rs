@@ -58,6 +58,7 @@ impl Match {
             window: params.count("window")?,
             max_disparity: params.count("max_disparity")?,
             cross_check_tolerance: params.float("cross_check_tolerance")?,
+            ..MatchParams::DEFAULT
         };
         core.validate()?;
         Ok(core)

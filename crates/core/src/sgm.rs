@@ -1,0 +1,524 @@
+//! Semi-global matching (method `sgm`): census costs, five aggregation paths in one downward
+//! pass, sub-pixel winners, a left-right check, and holes filled along the scanline.
+//!
+//! 1. **Cost.** A 7×7 census transform of each view's grey level (the mean of the first three
+//!    channels, scaled by the pair's peak): 48 bits saying which neighbours are darker than the
+//!    centre. The cost of a candidate is the Hamming distance of the two codes: it depends on
+//!    the order of the samples only, so exposure and colour differences between the cameras
+//!    do not move it.
+//! 2. **Signed range, in-image candidates only.** Disparities `min ..= max` (either may be
+//!    negative: converged plates). A left pixel `x` only considers the `d` with
+//!    `0 ≤ x − d < width`; a pixel with none is unknown. A winner on the edge of the
+//!    in-image candidates (its match is the first or last column of the other view) is no
+//!    evidence either — the true match may lie outside — so it is unknown too.
+//! 3. **Aggregation.** Hirschmüller's recurrence `L(p,d) = C(p,d) + min(L(p−r,d),
+//!    L(p−r,d±1) + P1, min L(p−r) + P2) − min L(p−r)` along five directions that a single
+//!    top-to-bottom pass can follow (left→right, right→left, down, and the two down
+//!    diagonals). Only the previous row of each path is kept: the cost volume is never whole
+//!    in memory. `P2` is lowered across intensity edges so depth may jump there. Bands of rows
+//!    run in parallel; each band starts [`WARM_UP_ROWS`] above its first row so that its
+//!    vertical paths have history.
+//! 4. **Winners.** Per left pixel and per right pixel (the right view's costs are the left
+//!    view's, read along the diagonal `x_l = x_r + d`), the cheapest candidate, refined to a
+//!    sub-pixel position by a parabola through it and its two neighbours.
+//! 5. **Left-right check** within the tolerance, then unknown pixels are filled from the same
+//!    scanline ([`fill_unknown_disparity`]): inside the frame with the farther neighbour (an
+//!    occluded pixel belongs to the background), at a frame border with the only neighbour
+//!    there is, the interior surface that the border continues.
+
+use rayon::prelude::*;
+
+use crate::backward_map::fill_unknown_disparity;
+use crate::error::Result;
+use crate::image::{Image, Plane};
+use crate::matcher::{DisparityPair, fraction_at_limits, peak_sample};
+use crate::refine::cross_check_within;
+use crate::search_range::DisparityRange;
+
+/// Aggregated costs: signed 16 bits (they stay below 5 × ([`CENSUS_BITS`] + [`P2`])), whose
+/// minimum is a SIMD instruction on every x86-64.
+type Cost = i16;
+
+/// Census window radius: a 7×7 window, 48 comparisons.
+const CENSUS_RADIUS: usize = 3;
+/// The largest census cost, also the cost of a candidate outside the other image.
+const CENSUS_BITS: Cost = ((2 * CENSUS_RADIUS + 1) * (2 * CENSUS_RADIUS + 1) - 1) as Cost;
+/// Penalty of a ±1 px disparity change between neighbours.
+const P1: Cost = 8;
+/// Penalty of a larger disparity change between neighbours of similar grey level.
+const P2: Cost = 96;
+/// Penalty of a larger change across an intensity edge (grey step above [`EDGE_STEP`]).
+const P2_AT_EDGE: Cost = 32;
+/// Grey step (of 255 levels) above which neighbours count as across an intensity edge.
+const EDGE_STEP: f32 = 12.0;
+/// Uniqueness margin of the full-resolution winners (see [`checked_disparities`]).
+const FULL_UNIQUENESS: f32 = 0.0;
+/// Whether winners are refined to sub-pixel positions.
+const SUBPIXEL: bool = false;
+/// Rows each band aggregates before its first output row.
+pub const WARM_UP_ROWS: usize = 24;
+
+/// Cross-checked disparities of both views, NaN where unknown (see the [module docs](self)).
+/// With `uniqueness > 0`, a winner that some candidate more than 1 px away nearly ties
+/// (within that fraction of its cost) is unknown too.
+/// The images must share shape and hold finite samples; `range` must fit the width.
+pub(crate) fn checked_disparities(
+    left: &Image,
+    right: &Image,
+    range: DisparityRange,
+    tolerance: f32,
+    uniqueness: f32,
+) -> Result<Checked> {
+    let channels = left.channels().min(3);
+    let peak = peak_sample(left, "left image", channels)?.max(peak_sample(right, "right image", channels)?);
+    let (width, height) = left.size();
+    let (grey_left, grey_right) = rayon::join(|| grey(left, peak), || grey(right, peak));
+    let (census_left, census_right) =
+        rayon::join(|| census(&grey_left, width, height), || census(&grey_right, width, height));
+    let views = Views {
+        width,
+        range,
+        uniqueness,
+        grey: &grey_left,
+        census_left: &census_left,
+        census_right: &census_right,
+    };
+    let band = height.div_ceil(2 * rayon::current_num_threads()).max(16);
+    let mut raw_left = vec![f32::NAN; width * height];
+    let mut raw_right = vec![f32::NAN; width * height];
+    raw_left
+        .par_chunks_mut(band * width)
+        .zip(raw_right.par_chunks_mut(band * width))
+        .enumerate()
+        .for_each(|(index, (out_left, out_right))| views.match_band(index * band, out_left, out_right));
+    let raw_left = Plane::from_vec(width, height, raw_left)?;
+    let raw_right = Plane::from_vec(width, height, raw_right)?;
+    let (mut left, mut right) = rayon::join(
+        || cross_check_within(&raw_left, &raw_right, -1.0, tolerance),
+        || cross_check_within(&raw_right, &raw_left, 1.0, tolerance),
+    );
+    rayon::join(|| forget_unseen_borders(&mut left, -1.0), || forget_unseen_borders(&mut right, 1.0));
+    Ok(Checked { left, right, at_range_limit: fraction_at_limits(&raw_left, range) })
+}
+
+/// Marks unknown, per row, the frame-border pixels that the other camera does not see: going
+/// from the middle of the row towards a border, once the surface seen so far (the last known
+/// disparity `s`) would match outside the other view (`x + sign·s` off the row), that pixel
+/// and every one beyond it. Their winners were forced onto in-image candidates; filling
+/// continues the surface instead.
+fn forget_unseen_borders(map: &mut Plane, sign: f32) {
+    let width = map.width();
+    map.data_mut().par_chunks_mut(width.max(1)).for_each(|row| {
+        let last = width as f32 - 1.0;
+        let outside = |x: usize, s: f32| !(0.0..=last).contains(&(x as f32 + sign * s));
+        for towards_left in [true, false] {
+            let mut surface: Option<f32> = None;
+            let mut order: Box<dyn Iterator<Item = usize>> =
+                if towards_left { Box::new((0..width / 2).rev()) } else { Box::new(width / 2..width) };
+            let cut = order.find(|&x| {
+                if surface.is_some_and(|s| outside(x, s)) {
+                    return true;
+                }
+                if row[x].is_finite() {
+                    surface = Some(row[x]);
+                }
+                false
+            });
+            match (cut, towards_left) {
+                (Some(x), true) => row[..=x].fill(f32::NAN),
+                (Some(x), false) => row[x..].fill(f32::NAN),
+                (None, _) => {}
+            }
+        }
+    });
+}
+
+/// The output of [`checked_disparities`].
+pub(crate) struct Checked {
+    /// Left-view disparities, NaN where unknown.
+    pub left: Plane,
+    /// Right-view disparities, NaN where unknown.
+    pub right: Plane,
+    /// Fraction of the left view's winners, before the check, on a limit of the range.
+    pub at_range_limit: f64,
+}
+
+/// Both disparity maps of a rectified pair, complete and finite (see the [module docs](self)),
+/// and the fraction of winners on a limit of the range.
+pub(crate) fn semi_global_match(
+    left: &Image,
+    right: &Image,
+    range: DisparityRange,
+    tolerance: f32,
+) -> Result<(DisparityPair, f64)> {
+    let checked = checked_disparities(left, right, range, tolerance, FULL_UNIQUENESS)?;
+    let fallback = range.clamp(0.0);
+    let complete = |checked: &Plane| {
+        let mut filled = fill_unknown_disparity(checked);
+        // Rows where nothing survived (no texture at all): the range's disparity nearest 0.
+        filled.data_mut().iter_mut().filter(|d| !d.is_finite()).for_each(|d| *d = fallback);
+        filled
+    };
+    let (left, right) = rayon::join(|| complete(&checked.left), || complete(&checked.right));
+    Ok((DisparityPair { left, right }, checked.at_range_limit))
+}
+
+/// Grey levels in `[0, 255]`: the mean of the first three channels, scaled by `peak`.
+fn grey(image: &Image, peak: f32) -> Vec<f32> {
+    let channels = image.channels().min(3);
+    let scale = 255.0 / (peak.max(1.0) * channels as f32);
+    let (width, height) = image.size();
+    let mut out = vec![0.0f32; width * height];
+    out.par_iter_mut().enumerate().for_each(|(i, g)| {
+        let sum: f32 = (0..channels).map(|c| image.plane(c).data()[i].max(0.0)).sum();
+        *g = sum * scale;
+    });
+    out
+}
+
+/// 7×7 census codes (bit set: that neighbour is darker than the centre), replicated borders.
+fn census(grey: &[f32], width: usize, height: usize) -> Vec<u64> {
+    let radius = CENSUS_RADIUS as isize;
+    let mut codes = vec![0u64; width * height];
+    codes.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+        let clamp_row = |dy: isize| (y as isize + dy).clamp(0, height as isize - 1) as usize;
+        for (x, code) in row.iter_mut().enumerate() {
+            let centre = grey[y * width + x];
+            let mut bits = 0u64;
+            for dy in -radius..=radius {
+                let neighbours = &grey[clamp_row(dy) * width..(clamp_row(dy) + 1) * width];
+                for dx in -radius..=radius {
+                    if dx == 0 && dy == 0 {
+                        continue;
+                    }
+                    let nx = (x as isize + dx).clamp(0, width as isize - 1) as usize;
+                    bits = (bits << 1) | u64::from(neighbours[nx] < centre);
+                }
+            }
+            *code = bits;
+        }
+    });
+    codes
+}
+
+/// What every band reads.
+struct Views<'a> {
+    width: usize,
+    range: DisparityRange,
+    /// A winner must be cheaper than every candidate more than 1 px away by this fraction
+    /// (0: no uniqueness test).
+    uniqueness: f32,
+    grey: &'a [f32],
+    census_left: &'a [u64],
+    census_right: &'a [u64],
+}
+
+/// The rolling buffers of one band: per path the aggregated costs of the previous row (and
+/// the row being computed), `width × candidates` each.
+struct PathRows {
+    previous: Vec<Cost>,
+    current: Vec<Cost>,
+    previous_min: Vec<Cost>,
+    current_min: Vec<Cost>,
+}
+
+impl PathRows {
+    fn new(size: usize, width: usize) -> Self {
+        Self {
+            previous: vec![0; size],
+            current: vec![0; size],
+            previous_min: vec![0; width],
+            current_min: vec![0; width],
+        }
+    }
+
+    fn swap(&mut self) {
+        std::mem::swap(&mut self.previous, &mut self.current);
+        std::mem::swap(&mut self.previous_min, &mut self.current_min);
+    }
+}
+
+impl Views<'_> {
+    fn candidates(&self) -> usize {
+        self.range.len()
+    }
+
+    /// In-image candidates of left pixel `x`: indices `k` (disparity `min + k`) with
+    /// `0 ≤ x − d < width`, as a half-open interval (empty when there are none).
+    fn valid_candidates(&self, x: usize) -> (usize, usize) {
+        let (x, min, width) = (x as i64, i64::from(self.range.min), self.width as i64);
+        let lowest = (x - width + 1 - min).max(0);
+        let highest = (x - min).min(self.candidates() as i64 - 1);
+        if highest < lowest { (0, 0) } else { (lowest as usize, highest as usize + 1) }
+    }
+
+    /// Census costs of row `y`: `costs[x * n + k]`, [`CENSUS_BITS`] outside the right image.
+    fn row_costs(&self, y: usize, costs: &mut [Cost]) {
+        let (width, n) = (self.width, self.candidates());
+        let left = &self.census_left[y * width..(y + 1) * width];
+        let right = &self.census_right[y * width..(y + 1) * width];
+        for (x, column) in costs.chunks_exact_mut(n).enumerate() {
+            let (lo, hi) = self.valid_candidates(x);
+            column.fill(CENSUS_BITS);
+            let code = left[x];
+            for (k, cost) in column.iter_mut().enumerate().take(hi).skip(lo) {
+                let x_right = (x as i64 - i64::from(self.range.min) - k as i64) as usize;
+                *cost = (code ^ right[x_right]).count_ones() as Cost;
+            }
+        }
+    }
+
+    /// The large-jump penalty between pixels `a` and `b` (indices into the grey image).
+    fn penalty(&self, a: usize, b: usize) -> Cost {
+        if (self.grey[a] - self.grey[b]).abs() > EDGE_STEP { P2_AT_EDGE } else { P2 }
+    }
+
+    /// Matches rows `first_row ..` (as many as `out_left` holds) into raw disparities.
+    fn match_band(&self, first_row: usize, out_left: &mut [f32], out_right: &mut [f32]) {
+        let (width, n) = (self.width, self.candidates());
+        let size = width * n;
+        let rows = out_left.len() / width;
+        let start = first_row.saturating_sub(WARM_UP_ROWS);
+        let mut costs = vec![0; size];
+        let mut horizontal = vec![0; size];
+        let mut sums = vec![0; size];
+        // Down, down-right (from the upper left), down-left (from the upper right).
+        let mut paths = [PathRows::new(size, width), PathRows::new(size, width), PathRows::new(size, width)];
+        for y in start..first_row + rows {
+            self.row_costs(y, &mut costs);
+            sums.fill(0);
+            for (direction, path) in paths.iter_mut().enumerate() {
+                let dx = [0isize, 1, -1][direction];
+                for x in 0..width {
+                    let column = &costs[x * n..(x + 1) * n];
+                    let out = &mut path.current[x * n..(x + 1) * n];
+                    let from = x as isize - dx;
+                    let min = if y == start || from < 0 || from >= width as isize {
+                        start_path(column, out)
+                    } else {
+                        let from = from as usize;
+                        let p2 = self.penalty(y * width + x, (y - 1) * width + from);
+                        let previous = &path.previous[from * n..(from + 1) * n];
+                        step(previous, path.previous_min[from], column, out, p2)
+                    };
+                    path.current_min[x] = min;
+                }
+                add_into(&mut sums, &path.current);
+                path.swap();
+            }
+            self.horizontal_paths(y, &costs, &mut horizontal, &mut sums);
+            if y >= first_row {
+                let row = y - first_row;
+                let left_row = &mut out_left[row * width..(row + 1) * width];
+                let right_row = &mut out_right[row * width..(row + 1) * width];
+                self.winners(&sums, left_row, right_row);
+            }
+        }
+    }
+
+    /// Adds the left→right and right→left paths of row `y` to `sums`.
+    fn horizontal_paths(&self, y: usize, costs: &[Cost], scratch: &mut [Cost], sums: &mut [Cost]) {
+        let (width, n) = (self.width, self.candidates());
+        for forward in [true, false] {
+            let mut previous_min = 0;
+            for i in 0..width {
+                let x = if forward { i } else { width - 1 - i };
+                let column = &costs[x * n..(x + 1) * n];
+                let (done, rest) = scratch.split_at_mut(if forward { x * n } else { (x + 1) * n });
+                previous_min = if i == 0 {
+                    start_path(column, if forward { &mut rest[..n] } else { &mut done[x * n..] })
+                } else if forward {
+                    let p2 = self.penalty(y * width + x, y * width + x - 1);
+                    step(&done[(x - 1) * n..], previous_min, column, &mut rest[..n], p2)
+                } else {
+                    let p2 = self.penalty(y * width + x, y * width + x + 1);
+                    step(&rest[..n], previous_min, column, &mut done[x * n..], p2)
+                };
+            }
+            add_into(sums, scratch);
+        }
+    }
+
+    /// Winners of one row: left pixels over their in-image candidates, right pixels along the
+    /// diagonals; NaN where there is no usable winner.
+    fn winners(&self, sums: &[Cost], left_row: &mut [f32], right_row: &mut [f32]) {
+        let (width, n, min) = (self.width, self.candidates(), self.range.min as f32);
+        for (x, out) in left_row.iter_mut().enumerate() {
+            let (lo, hi) = self.valid_candidates(x);
+            let cost = |k: usize| sums[x * n + k];
+            *out = best_candidate(lo, hi, n, self.uniqueness, cost).map_or(f32::NAN, |k| min + k);
+        }
+        for (x_right, out) in right_row.iter_mut().enumerate() {
+            // Right pixel x_r at disparity d = min + k is left pixel x_r + d, in the image
+            // for k in [−x_r − min, width − 1 − x_r − min].
+            let shift = -(x_right as i64) - i64::from(self.range.min);
+            let lo = shift.max(0);
+            let hi = (shift + width as i64).min(n as i64);
+            if hi <= lo {
+                continue;
+            }
+            let cost = |k: usize| sums[(k as i64 - shift) as usize * n + k];
+            *out = best_candidate(lo as usize, hi as usize, n, self.uniqueness, cost)
+                .map_or(f32::NAN, |k| min + k);
+        }
+    }
+}
+
+/// The cheapest of candidates `lo..hi` (of `n`), with its sub-pixel offset; `None` when there
+/// are none or the winner sits on the in-image edge of a wider range (the true match may lie
+/// outside the other view).
+fn best_candidate(
+    lo: usize,
+    hi: usize,
+    n: usize,
+    uniqueness: f32,
+    cost: impl Fn(usize) -> Cost,
+) -> Option<f32> {
+    if hi <= lo {
+        return None;
+    }
+    let best = (lo..hi).min_by_key(|&k| cost(k))?;
+    let cut_by_border = (best == lo && lo > 0) || (best + 1 == hi && hi < n);
+    if cut_by_border {
+        return None;
+    }
+    if uniqueness > 0.0 {
+        let rival = (lo..hi).filter(|k| k.abs_diff(best) > 1).map(&cost).min();
+        let threshold = f32::from(cost(best)) * (1.0 + uniqueness);
+        if rival.is_some_and(|rival| f32::from(rival) <= threshold) {
+            return None;
+        }
+    }
+    if !SUBPIXEL || best == lo || best + 1 == hi {
+        return Some(best as f32);
+    }
+    let (before, at, after) = (f32::from(cost(best - 1)), f32::from(cost(best)), f32::from(cost(best + 1)));
+    let curvature = before + after - 2.0 * at;
+    let offset = if curvature > 0.0 { ((before - after) / (2.0 * curvature)).clamp(-0.5, 0.5) } else { 0.0 };
+    Some(best as f32 + offset)
+}
+
+/// The first pixel of a path: its own costs. Returns their minimum.
+fn start_path(costs: &[Cost], out: &mut [Cost]) -> Cost {
+    out[..costs.len()].copy_from_slice(costs);
+    costs.iter().copied().min().unwrap_or(0)
+}
+
+/// One step of a path: `out[d] = costs[d] + min(previous[d], previous[d ± 1] + P1,
+/// previous_min + p2) − previous_min`. Returns the minimum of `out`. The interior runs on
+/// three shifted slices so that it compiles to SIMD minima.
+fn step(previous: &[Cost], previous_min: Cost, costs: &[Cost], out: &mut [Cost], p2: Cost) -> Cost {
+    let n = costs.len();
+    let (previous, out) = (&previous[..n], &mut out[..n]);
+    let jump = previous_min + p2;
+    let at = |d: usize, below: Cost, above: Cost| {
+        costs[d] + previous[d].min(below).min(above).min(jump) - previous_min
+    };
+    if n == 1 {
+        out[0] = at(0, Cost::MAX, Cost::MAX);
+        return out[0];
+    }
+    out[0] = at(0, Cost::MAX, previous[1] + P1);
+    out[n - 1] = at(n - 1, previous[n - 2] + P1, Cost::MAX);
+    let mut new_min = out[0].min(out[n - 1]);
+    let interior = out[1..n - 1]
+        .iter_mut()
+        .zip(&costs[1..n - 1])
+        .zip(&previous[..n - 2])
+        .zip(&previous[1..n - 1])
+        .zip(&previous[2..]);
+    for ((((out, &cost), &below), &here), &above) in interior {
+        let value = cost + here.min(below + P1).min(above + P1).min(jump) - previous_min;
+        *out = value;
+        new_min = new_min.min(value);
+    }
+    new_min
+}
+
+/// `sums += path`, element-wise.
+fn add_into(sums: &mut [Cost], path: &[Cost]) {
+    for (sum, &value) in sums.iter_mut().zip(path) {
+        *sum += value;
+    }
+}
+
+/// A view of an endless random texture, read `shift` pixels to the right: for test pairs
+/// whose right view is `shifted_view(…, d)` beside `shifted_view(…, 0)`, left pixel `x` is
+/// right pixel `x − d`.
+#[cfg(test)]
+pub(crate) fn shifted_view(width: usize, height: usize, shift: i64) -> Image {
+    let noise = |x: i64, y: i64| {
+        let mut h =
+            (x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+        h ^= h >> 29;
+        h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        h ^= h >> 32;
+        (h % 1024) as f32 / 1024.0
+    };
+    Image::from_fn(width, height, 3, |c, x, y| noise(x as i64 + shift, y as i64) * (0.8 + 0.1 * c as f32))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn textured(width: usize, height: usize, shift: i64) -> Image {
+        shifted_view(width, height, shift)
+    }
+
+    #[test]
+    fn finds_a_negative_constant_disparity_exactly() {
+        // right(x) = left(x − 6): left pixel x is right pixel x + 6, d = −6.
+        let (left, right) = (textured(64, 40, 0), textured(64, 40, -6));
+        let range = DisparityRange { min: -12, max: 4 };
+        let (pair, _) = semi_global_match(&left, &right, range, 1.0).unwrap();
+        for y in 0..40 {
+            // Away from the census window's reach of the right view's edge.
+            for x in 0..55 {
+                assert!((pair.left.get(x, y) + 6.0).abs() < 0.5, "left {x},{y}: {}", pair.left.get(x, y));
+            }
+            for x in 9..64 {
+                assert!((pair.right.get(x, y) + 6.0).abs() < 0.5, "right {x},{y}: {}", pair.right.get(x, y));
+            }
+        }
+    }
+
+    #[test]
+    fn pixels_whose_match_leaves_the_other_view_are_unknown_before_filling() {
+        let (left, right) = (textured(64, 24, 0), textured(64, 24, 9));
+        let checked =
+            checked_disparities(&left, &right, DisparityRange { min: 0, max: 16 }, 1.0, 0.0).unwrap();
+        let checked = checked.left;
+        for y in 0..24 {
+            // Left pixels 0..9 see what the right camera does not (columns 0..3, whose census
+            // windows are replicated alike in both views, may agree on 0).
+            for x in 3..9 {
+                assert!(checked.get(x, y).is_nan(), "{x},{y} forced to {}", checked.get(x, y));
+            }
+            assert!((checked.get(20, y) - 9.0).abs() < 0.5, "{}", checked.get(20, y));
+        }
+    }
+
+    #[test]
+    fn valid_candidates_keep_matches_inside_the_right_view() {
+        let views = Views {
+            width: 10,
+            range: DisparityRange { min: -3, max: 4 },
+            uniqueness: 0.0,
+            grey: &[],
+            census_left: &[],
+            census_right: &[],
+        };
+        // x = 0: d in −3..=0 → k 0..=3. x = 9: d in 0..=4 (x − d ≤ 9) → k 3..=7.
+        assert_eq!(views.valid_candidates(0), (0, 4));
+        assert_eq!(views.valid_candidates(9), (3, 8));
+    }
+
+    #[test]
+    fn a_path_step_penalises_jumps() {
+        let mut out = [0; 4];
+        let min = step(&[0, 50, 50, 50], 0, &[5, 0, 10, 0], &mut out, 20);
+        assert_eq!(out, [5, 8, 30, 20]);
+        assert_eq!(min, 5);
+    }
+}
