@@ -1,6 +1,6 @@
 //! Benchmarks of each stage and the whole pipeline on the synthetic HD scene: 1920×1080,
 //! a new view at alpha = 0.5 from the exact disparities, the block matcher searching
-//! disparities 0..=144.
+//! disparities 0..=144, the default matcher searching the range it estimates.
 //!
 //! `four_stages_hd` is a frame of a sequence: backward maps, synthesis, confidence and
 //! in-place diffusion into the planes of the previous frame (`Frame`, the steady state of a
@@ -22,9 +22,10 @@ use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_ma
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
 use interaxial_core::frame::{Frame, FrameParams};
-use interaxial_core::matcher::{DisparityPair, MatchParams, block_match};
+use interaxial_core::matcher::{DisparityPair, MatchMethod, MatchParams, block_match, match_auto};
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::scene::SyntheticScene;
+use interaxial_core::search_range::estimate_range;
 use interaxial_core::synthesis::{Synthesis, synthesize};
 use interaxial_core::{Image, Plane};
 
@@ -178,6 +179,27 @@ fn block_match_hd(bencher: Bencher) {
     let f = &*HD;
     bench_with_cpu_time(bencher, "block_match_hd", || {
         block_match(black_box(&f.left), &f.right, &match_params()).unwrap()
+    });
+}
+
+/// The default matcher as a shot runs it (target: 500 ms): the range estimated on a coarse
+/// level, semi-global matching over it, then the weighted-median refinement.
+#[divan::bench(sample_count = 10)]
+fn default_match_refine_hd(bencher: Bencher) {
+    let f = &*HD;
+    bench_with_cpu_time(bencher, "default_match_refine_hd", || {
+        let (matched, _) =
+            match_auto(black_box(&f.left), &f.right, MatchMethod::DEFAULT, &MatchParams::DEFAULT).unwrap();
+        refine_pair(&f.left, &f.right, matched.pair, Refinement::WeightedMedian).unwrap()
+    });
+}
+
+/// The automatic range alone.
+#[divan::bench(sample_count = 10)]
+fn estimate_range_hd(bencher: Bencher) {
+    let f = &*HD;
+    bench_with_cpu_time(bencher, "estimate_range_hd", || {
+        estimate_range(black_box(&f.left), &f.right).unwrap()
     });
 }
 
