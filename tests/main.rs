@@ -16,6 +16,7 @@ mod fuzz;
 mod graph;
 mod io_errors;
 mod matcher;
+mod matcher_quality;
 mod numerics;
 mod ofx_host;
 mod ofx_plugin;

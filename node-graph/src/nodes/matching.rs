@@ -73,6 +73,7 @@ impl Match {
             window: params.count(MatchParams::WINDOW.name)?,
             max_disparity: params.count(MatchParams::MAX_DISPARITY.name)?,
             cross_check_tolerance: params.float(MatchParams::CROSS_CHECK_TOLERANCE.name)?,
+            ..MatchParams::DEFAULT
         };
         core.validate()?;
         Ok(core)
