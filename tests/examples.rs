@@ -79,8 +79,10 @@ fn assert_plausible(path: &Path) {
         assert!(data.iter().all(|v| v.is_finite()), "{}: {} is not finite", path.display(), info.name);
         let (lo, hi) = data.iter().fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
         let what = format!("{}: {} spans [{lo}, {hi}]", path.display(), info.name);
+        // The artifact map: `confidence.R` (or a bare `confidence` channel, as older files have).
+        let artifact_map = info.base_name == "confidence" || info.base_name.starts_with("confidence.");
         match info.base_name.as_str() {
-            "confidence" => assert!(lo >= 0.0 && hi <= 1.0, "{what}"),
+            _ if artifact_map => assert!(lo >= 0.0 && hi <= 1.0, "{what}"),
             name if name.starts_with("disparity") => {}
             _ => assert!(lo >= -0.5 && hi <= 1.5 && hi - lo > 0.1, "{what}"),
         }

@@ -7,6 +7,16 @@
 //! message suite; actions the plugin does not handle return `kOfxStatReplyDefault`.
 //!
 //! `unsafe` lives in [`host_suites`] (the host's suites and images) and in the two exports here.
+//!
+//! A host's first two calls, made from Rust:
+//!
+//! ```
+//! // The Novel View, its packed-stereo variant and one effect per stage node.
+//! let effects = interaxial_ofx::OfxGetNumberOfPlugins();
+//! assert!(effects >= 7, "{effects} effects");
+//! assert!(!interaxial_ofx::OfxGetPlugin(0).is_null());
+//! assert!(interaxial_ofx::OfxGetPlugin(effects).is_null(), "one past the last effect");
+//! ```
 #![deny(unsafe_code)]
 
 mod actions;

@@ -21,19 +21,35 @@
 //! files are decoded single-threaded, after their headers are checked against the file's size,
 //! and a decoder panic becomes an error: damaged files give an [`IoError`] naming the file.
 //!
-//! One frame of a stereo shot, in and out:
+//! One frame of a stereo shot, in and out (a stereo EXR with Nuke disparity layers written,
+//! read back, and copied with a new right view):
 //!
-//! ```no_run
-//! use std::path::Path;
-//! use interaxial_io::{ExrWriteOptions, StereoReadOptions, read_stereo_frame, write_maps};
+//! ```
+//! use interaxial_io::{
+//!     ExrWriteOptions, NukeDisparity, StereoReadOptions, StereoWriteOptions, read_stereo_frame,
+//!     write_stereo,
+//! };
+//! use interaxial_io::{Image, Plane};
 //!
-//! let frame = read_stereo_frame(Path::new("shot.0001.exr"), &StereoReadOptions::default())?;
-//! let disparity = frame.disparity.as_ref().expect("the file has Nuke disparity layers");
-//! // … synthesize `new_right` from frame.left, frame.right, disparity.d_l, disparity.d_r …
-//! # let new_right = frame.right.clone();
-//! frame.write_with_new_view(Path::new("out.0001.exr"), &new_right, None, &ExrWriteOptions::default())?;
-//! write_maps(Path::new("confidence.0001.exr"), &[("confidence", &disparity.d_l)], &ExrWriteOptions::default())?;
-//! # Ok::<(), interaxial_io::IoError>(())
+//! let folder = std::env::temp_dir().join(format!("interaxial-io-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&folder)?;
+//! let shot = folder.join("shot.0001.exr");
+//! let grey = |value: f32| Image::from_planes(vec![Plane::filled(8, 4, value); 3]).unwrap();
+//! let shift = Plane::filled(8, 4, 2.0);
+//! let zero = Plane::filled(8, 4, 0.0);
+//! let disparity = NukeDisparity { d_l: shift.clone(), d_r: shift, dy_l: zero.clone(), dy_r: zero };
+//! write_stereo(&shot, &grey(0.25), &grey(0.5), Some(&disparity), &StereoWriteOptions::default())?;
+//!
+//! let frame = read_stereo_frame(&shot, &StereoReadOptions::default())?;
+//! let read = frame.disparity.as_ref().expect("the file has Nuke disparity layers");
+//! assert_eq!(read.d_l.data()[0], 2.0);
+//! // … synthesize `new_right` from frame.left, frame.right, read.d_l and read.d_r …
+//! let new_right = grey(0.375);
+//! let out = folder.join("out.0001.exr");
+//! frame.write_with_new_view(&out, &new_right, None, &ExrWriteOptions::default())?;
+//! assert_eq!(read_stereo_frame(&out, &StereoReadOptions::default())?.right, new_right);
+//! # std::fs::remove_dir_all(&folder)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
