@@ -402,3 +402,34 @@ fn report_help_says_its_input_is_only_read() {
     // `synth` writes the copy, and still says so.
     assert!(stdout(&interaxial(&["synth", "--help"], dir.path())).contains("becomes a copy"));
 }
+
+/// A size mismatch between two inputs names the files they were read from.
+#[test]
+fn a_size_mismatch_names_the_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let (left, _, _) = pair(dir.path());
+    let small = dir.path().join("small.png");
+    let scene = SyntheticScene::new(40, 32).unwrap();
+    interaxial_io::write_image(&small, &scene.right(), &interaxial_io::WriteOptions::default()).unwrap();
+    let (left, small) = (left.to_str().unwrap(), small.to_str().unwrap());
+    let args = ["synth", "--left", left, "--right", small, "--match", "--max-disp", "8", "--alpha", "0.5"];
+    let output = interaxial(&[&args[..], &["--out", "o.exr"]].concat(), dir.path());
+    assert_eq!(output.status.code(), Some(1));
+    let message = stderr(&output);
+    assert!(message.contains("size mismatch"), "{message}");
+    assert!(message.contains("l.png") && message.contains("small.png"), "{message}");
+}
+
+/// A file standing where an output folder should be is named as such.
+#[test]
+fn a_file_in_place_of_the_output_folder_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let (left, right, _) = pair(dir.path());
+    std::fs::write(dir.path().join("out"), b"not a folder").unwrap();
+    let (left, right) = (left.to_str().unwrap(), right.to_str().unwrap());
+    let args = ["synth", "--left", left, "--right", right, "--match", "--max-disp", "8", "--alpha", "0.5"];
+    let output = interaxial(&[&args[..], &["--out", "out/shot/o.exr"]].concat(), dir.path());
+    assert_eq!(output.status.code(), Some(1));
+    let message = stderr(&output);
+    assert!(message.contains("out is a file, not a folder"), "{message}");
+}

@@ -491,7 +491,7 @@ fn run_node(
         }
         Ok(())
     });
-    let error = result.err();
+    let error = result.err().map(|error| with_input_files(error, graph, index, frame));
     NodeResult {
         index,
         report: NodeReport {
@@ -507,6 +507,30 @@ fn run_node(
         outputs: context.take_outputs(),
         error,
     }
+}
+
+/// A size mismatch between a node's inputs, with the files its inputs were read from (so the
+/// message names the file at fault, not only the node).
+fn with_input_files(mut error: NodeError, graph: &Graph, index: usize, frame: Option<i64>) -> NodeError {
+    let size_mismatch = std::error::Error::source(&error)
+        .and_then(|source| source.downcast_ref::<interaxial_core::CoreError>())
+        .is_some_and(|core| matches!(core, interaxial_core::CoreError::SizeMismatch { .. }));
+    if !size_mismatch {
+        return error;
+    }
+    let files: Vec<String> = graph.nodes[index]
+        .inputs
+        .iter()
+        .filter_map(|(port, source)| {
+            let upstream = &graph.nodes[source.node];
+            let what = upstream.kind.describe(&upstream.params, frame, &graph.base_dir)?;
+            Some(format!("`{port}` from node `{}`, which {what}", upstream.name))
+        })
+        .collect();
+    if !files.is_empty() {
+        error.message = format!("{} ({})", error.message, files.join("; "));
+    }
+    error
 }
 
 /// Runs a node; a panic inside it (a bug) fails the frame with a message instead of ending

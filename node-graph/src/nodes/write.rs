@@ -304,8 +304,7 @@ impl NodeKind for Write {
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
         let target = file(context, None)?;
         if let Some(parent) = target.parent().filter(|parent| !parent.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent)
-                .map_err(|err| NodeError::with_source(format!("{}: {err}", parent.display()), err))?;
+            std::fs::create_dir_all(parent).map_err(|err| folder_error(parent, err))?;
         }
         let staged = staged_name(&target);
         let template = template(context.params)?;
@@ -351,4 +350,18 @@ impl NodeKind for Write {
         context.staged.push(StagedFile { staged, target });
         Ok(())
     }
+}
+
+/// Why the output folder `folder` could not be made: names the file standing in its way.
+fn folder_error(folder: &Path, err: std::io::Error) -> NodeError {
+    let blocking = folder.ancestors().find(|ancestor| ancestor.is_file());
+    let message = match blocking {
+        Some(file) => format!(
+            "{}: cannot make the output folder: {} is a file, not a folder ({err})",
+            folder.display(),
+            file.display()
+        ),
+        None => format!("{}: cannot make the output folder: {err}", folder.display()),
+    };
+    NodeError::with_source(message, err)
 }
