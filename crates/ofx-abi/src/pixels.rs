@@ -91,6 +91,9 @@ pub enum Components {
     Rgb,
     /// Alpha only (one channel).
     Alpha,
+    /// Two channels, x and y: the Nuke extension's stereo disparity and motion vector planes
+    /// (read from hosts, never offered in negotiation, so not in [`Components::ALL`]).
+    Xy,
 }
 
 impl Components {
@@ -103,12 +106,17 @@ impl Components {
             Self::Rgba => "OfxImageComponentRGBA",
             Self::Rgb => "OfxImageComponentRGB",
             Self::Alpha => "OfxImageComponentAlpha",
+            Self::Xy => "uk.co.thefoundry.OfxImageComponentStereoDisparity",
         }
     }
 
     /// Parses an OFX components string.
     pub fn from_ofx_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|c| c.ofx_name() == name)
+        const MOTION_VECTORS: &str = "uk.co.thefoundry.OfxImageComponentMotionVectors";
+        match name {
+            MOTION_VECTORS => Some(Self::Xy),
+            _ => Self::ALL.into_iter().chain([Self::Xy]).find(|c| c.ofx_name() == name),
+        }
     }
 
     /// Samples per pixel.
@@ -117,6 +125,7 @@ impl Components {
             Self::Rgba => 4,
             Self::Rgb => 3,
             Self::Alpha => 1,
+            Self::Xy => 2,
         }
     }
 
@@ -350,6 +359,7 @@ fn source_channels(channels: usize, components: Components) -> Vec<Result<usize,
         Components::Rgba => vec![colour(0), colour(1), colour(2), alpha],
         Components::Rgb => vec![colour(0), colour(1), colour(2)],
         Components::Alpha => vec![if channels >= 4 { Ok(3) } else { Ok(0) }],
+        Components::Xy => vec![colour(0), colour(1)],
     }
 }
 
@@ -416,6 +426,24 @@ pub fn conform(image: Image, components: Components) -> Image {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn nuke_disparity_planes_read_as_two_channels() {
+        for name in [
+            "uk.co.thefoundry.OfxImageComponentStereoDisparity",
+            "uk.co.thefoundry.OfxImageComponentMotionVectors",
+        ] {
+            assert_eq!(Components::from_ofx_name(name), Some(Components::Xy), "{name}");
+        }
+        assert!(!Components::ALL.contains(&Components::Xy), "never offered in negotiation");
+        let format = PixelFormat { depth: BitDepth::Float, components: Components::Xy };
+        let xy = ramp(2);
+        let buffer = interleave(&xy, format);
+        let (width, height) = xy.size();
+        assert_eq!(buffer.len(), width * height * 2 * 4);
+        let back = deinterleave(&buffer, BufferLayout::packed(width, height, format, false)).unwrap();
+        assert_eq!(back, xy);
+    }
 
     fn ramp(channels: usize) -> Image {
         Image::from_fn(5, 3, channels, |c, x, y| (c * 15 + y * 5 + x) as f32 / 64.0)
