@@ -105,11 +105,7 @@ impl Detection {
 
     /// The detection called `name`; errors (naming parameter `detection`) on anything else.
     pub fn from_name(name: &str) -> Result<Self> {
-        Self::ALL.into_iter().find(|d| d.name() == name).ok_or_else(|| crate::CoreError::InvalidParameter {
-            name: "detection",
-            value: name.to_owned(),
-            reason: format!("must be one of: {}", Self::ALL.map(Self::name).join(", ")),
-        })
+        crate::param::choice("detection", Self::ALL, Self::name, name)
     }
 }
 

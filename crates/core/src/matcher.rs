@@ -163,11 +163,7 @@ impl MatchMethod {
 
     /// The method called `name`; errors (naming parameter `method`) on anything else.
     pub fn from_name(name: &str) -> Result<Self> {
-        Self::ALL.into_iter().find(|m| m.name() == name).ok_or_else(|| CoreError::InvalidParameter {
-            name: "method",
-            value: name.to_owned(),
-            reason: format!("must be one of: {}", Self::ALL.map(Self::name).join(", ")),
-        })
+        crate::param::choice("method", Self::ALL, Self::name, name)
     }
 }
 

@@ -49,6 +49,22 @@ impl ParamRange {
     }
 }
 
+/// The value of choice parameter `param` whose name (`name_of`) is `name`, among `all`; errors,
+/// naming the parameter and listing the choices, on anything else. The core's choice enums
+/// (`SynthesisMode`, `Detection`, `MatchMethod`, `Refinement`) parse their names with it.
+pub fn choice<T: Copy, const N: usize>(
+    param: &'static str,
+    all: [T; N],
+    name_of: fn(T) -> &'static str,
+    name: &str,
+) -> Result<T> {
+    all.into_iter().find(|&value| name_of(value) == name).ok_or_else(|| CoreError::InvalidParameter {
+        name: param,
+        value: name.to_owned(),
+        reason: format!("must be one of: {}", all.map(name_of).join(", ")),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

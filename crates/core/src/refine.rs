@@ -31,7 +31,7 @@
 use rayon::prelude::*;
 
 use crate::backward_map::fill_unknown_disparity;
-use crate::error::{CoreError, Result};
+use crate::error::Result;
 use crate::image::{Image, Plane, rows_per_band};
 use crate::matcher::DisparityPair;
 
@@ -63,11 +63,7 @@ impl Refinement {
 
     /// The refinement called `name`; errors (naming parameter `refine`) on anything else.
     pub fn from_name(name: &str) -> Result<Self> {
-        Self::ALL.into_iter().find(|r| r.name() == name).ok_or_else(|| CoreError::InvalidParameter {
-            name: "refine",
-            value: name.to_owned(),
-            reason: format!("must be one of: {}", Self::ALL.map(Self::name).join(", ")),
-        })
+        crate::param::choice("refine", Self::ALL, Self::name, name)
     }
 }
 

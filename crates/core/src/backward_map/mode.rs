@@ -32,11 +32,7 @@ impl SynthesisMode {
 
     /// The mode called `name`; errors (naming parameter `mode`) on anything else.
     pub fn from_name(name: &str) -> Result<Self> {
-        Self::ALL.into_iter().find(|mode| mode.name() == name).ok_or_else(|| CoreError::InvalidParameter {
-            name: "mode",
-            value: name.to_owned(),
-            reason: "must be `paper` or `enhanced`".into(),
-        })
+        crate::param::choice("mode", Self::ALL, Self::name, name)
     }
 }
 
