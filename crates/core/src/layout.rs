@@ -10,7 +10,7 @@
 /// The stages, in the order they run: each may use only the stages before it.
 const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", "confidence", "diffusion"];
 /// Beside the stages: they may use the first stage (its disparity filling), no later one.
-const BESIDE: [&str; 4] = ["matcher", "refine", "sgm", "search_range"];
+const BESIDE: [&str; 5] = ["matcher", "refine", "sgm", "search_range", "disparities"];
 /// What every module may use; they use no stage and nothing beside the stages.
 const BASICS: [&str; 9] =
     ["error", "image", "param", "small_float", "scene", "metrics", "disparity_check", "nuke", "colour"];
@@ -41,6 +41,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("refine/reference.rs", include_str!("refine/reference.rs")),
     ("sgm.rs", include_str!("sgm.rs")),
     ("search_range.rs", include_str!("search_range.rs")),
+    ("disparities.rs", include_str!("disparities.rs")),
     ("frame.rs", include_str!("frame.rs")),
     ("error.rs", include_str!("error.rs")),
     ("image.rs", include_str!("image.rs")),

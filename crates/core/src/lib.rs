@@ -63,6 +63,7 @@ pub mod channels;
 pub mod colour;
 pub mod confidence;
 pub mod diffusion;
+pub mod disparities;
 pub mod disparity_check;
 pub mod error;
 pub mod frame;
