@@ -145,9 +145,23 @@ fn eval_errors_name_the_problem_and_write_nothing() {
     let output = run(&["--data", data.to_str().unwrap(), "--oracle-mask=-1"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("oracle threshold"));
-    let output = run(&["--data", data.to_str().unwrap(), "--alpha", "1.5"]);
+    // No view of the index pair sits at alpha 1.5.
+    let output = run(&["--data", data.to_str().unwrap(), "--alpha", "1.5", "--scenes", "Teddy"]);
     assert_eq!(output.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&output.stderr).contains("`alpha`"));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("at alpha [1.5]"));
+    // Ground-truth disparities belong to the index pair only.
+    let output = run(&["--data", data.to_str().unwrap(), "--pair", "view1,view3", "--scenes", "Teddy"]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("view1.png, view5.png only"));
+    let output = run(&["--data", data.to_str().unwrap(), "--pair", "view1"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--pair takes two views"));
+    // External maps that are not there: the file expected is named.
+    let output =
+        run(&["--data", data.to_str().unwrap(), "--disparities-from", "nowhere", "--scenes", "Teddy"]);
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(stderr.contains("no left disparity map") && stderr.contains("view1_view5"), "{stderr}");
     assert!(!out.exists(), "no output on error");
 }
 
@@ -182,20 +196,25 @@ fn enhanced_mode_beats_the_best_peer_off_centre_too() {
 
 #[test]
 fn with_the_block_matcher_enhanced_mode_and_its_refinement_gain_over_paper_mode() {
-    // Measured at alpha 0.5: enhanced (refined matcher) Teddy 30.13, Flowerpots 33.40 dB;
-    // enhanced with `--refine none` 30.01, 32.87; paper 29.86, 32.23.
+    // Measured at alpha 0.5 (the block matcher over the estimated range): enhanced, refined
+    // Teddy 30.17, Flowerpots 33.03 dB; enhanced with `--refine none` 30.01, 32.62; paper
+    // mode, unrefined 29.81, 31.90.
     let dir = tempfile::tempdir().unwrap();
     let scenes = "Teddy,Flowerpots";
-    let matched = ["--disparity", "match"];
+    let block = ["--disparity", "match", "--matcher", "block"];
     let enhanced =
-        eval(&dir.path().join("enhanced"), scenes, &[&matched[..], &["--mode", "enhanced"]].concat());
-    check_floors_and_removal(&enhanced, &[("Teddy", 29.95), ("Flowerpots", 33.2)], "enhanced, matched");
-    let paper = eval(&dir.path().join("paper"), scenes, &[&matched[..], &["--mode", "paper"]].concat());
-    check_floors_and_removal(&paper, &[("Teddy", 29.7), ("Flowerpots", 32.05)], "paper, matched");
+        eval(&dir.path().join("enhanced"), scenes, &[&block[..], &["--mode", "enhanced"]].concat());
+    check_floors_and_removal(&enhanced, &[("Teddy", 30.0), ("Flowerpots", 32.85)], "enhanced, matched");
+    let paper = eval(
+        &dir.path().join("paper"),
+        scenes,
+        &[&block[..], &["--mode", "paper", "--refine", "none"]].concat(),
+    );
+    check_floors_and_removal(&paper, &[("Teddy", 29.65), ("Flowerpots", 31.7)], "paper, matched");
     let unrefined = eval(
         &dir.path().join("unrefined"),
         scenes,
-        &[&matched[..], &["--mode", "enhanced", "--refine", "none"]].concat(),
+        &[&block[..], &["--mode", "enhanced", "--refine", "none"]].concat(),
     );
     let mean = |rows: &[Row]| rows.iter().map(|row| row.psnr_before).sum::<f64>() / rows.len() as f64;
     assert!(
@@ -210,4 +229,74 @@ fn with_the_block_matcher_enhanced_mode_and_its_refinement_gain_over_paper_mode(
         mean(&enhanced),
         mean(&unrefined)
     );
+}
+
+/// The default matcher (what `eval --disparity match` runs, as users get it) against the
+/// block matcher: fewer bad pixels on every scene (measured bad-2 over all known pixels:
+/// Teddy 9.1% vs 15.9%, Flowerpots 14.7% vs 41.0%), and the columns are consistent.
+#[test]
+fn the_default_matcher_has_fewer_bad_pixels_than_the_block_matcher() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenes = "Teddy,Flowerpots";
+    let read = |matcher: &str| {
+        let out = dir.path().join(matcher);
+        eval(&out, scenes, &["--disparity", "match", "--matcher", matcher]);
+        csv_columns(&out, &["bad1_all", "bad2_all", "bad2_unoccluded", "psnr_interior", "psnr_border"])
+    };
+    let default = read("default");
+    let block = read("block");
+    for (d, b) in default.iter().zip(&block) {
+        let [bad1, bad2, bad2_unoccluded, interior, border] = d[..] else { panic!("{d:?}") };
+        assert!(bad2 < b[1], "default bad-2 {bad2} vs block {}", b[1]);
+        assert!(bad2 <= bad1 && bad2_unoccluded <= bad2 + 0.05, "{d:?}");
+        assert!(interior.is_finite() && border.is_finite(), "{d:?}");
+    }
+}
+
+/// The named columns of the scene rows of `out/eval.csv`.
+fn csv_columns(out: &Path, names: &[&str]) -> Vec<Vec<f64>> {
+    let csv = std::fs::read_to_string(out.join("eval.csv")).expect("eval.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    lines
+        .map(|line| line.split(',').collect::<Vec<_>>())
+        .filter(|fields| !fields[0].starts_with("mean"))
+        .map(|fields| {
+            let column = |name: &&str| header.iter().position(|h| h == name).expect(name);
+            names.iter().map(|name| fields[column(name)].parse::<f64>().expect(name)).collect()
+        })
+        .collect()
+}
+
+/// From (view1, view3), view4 is alpha 1.5: the row says so once the synthesis extrapolates;
+/// until then its refusal names the parameter (and nothing panics).
+#[test]
+fn a_pair_other_than_the_index_pair_reaches_views_beyond_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let output = Command::new(env!("CARGO_BIN_EXE_interaxial"))
+        .args(["eval", "--data"])
+        .arg(shared_data().join("middlebury"))
+        .args([
+            "--scenes",
+            "Teddy",
+            "--pair",
+            "view1,view3",
+            "--target",
+            "view2,view4",
+            "--disparity",
+            "match",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    if output.status.success() {
+        let csv = std::fs::read_to_string(out.join("eval.csv")).unwrap();
+        assert!(csv.contains("Teddy,view2.png,0.5,") && csv.contains("Teddy,view4.png,1.5,"), "{csv}");
+    } else {
+        assert_eq!(output.status.code(), Some(1), "{stderr}");
+        assert!(stderr.contains("scene Teddy at alpha 1.5") && stderr.contains("`alpha`"), "{stderr}");
+    }
 }

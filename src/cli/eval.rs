@@ -2,9 +2,11 @@
 //!
 //! Reads a folder in the layout of the shared Middlebury set (an index `scenes.tsv` and one
 //! folder per scene), runs disparities → backward maps → synthesis → confidence → diffusion
-//! on every scene and every requested alpha that has a ground-truth view, and writes
-//! `eval.csv` and `eval.md` (per scene PSNR and SSIM before and after artifact removal, the
-//! fraction of pixels removal changed, time per stage; means at the bottom). With
+//! on every scene and every requested alpha (or named target view) that has a ground-truth
+//! view, from the index pair or any pair named, and writes `eval.csv` and `eval.md` (per
+//! scene PSNR and SSIM before and after artifact removal, interior and border-strip PSNR, the
+//! disparities' bad pixels, the fraction of pixels removal changed, time per stage; means at
+//! the bottom). With
 //! `--figures`, also one PNG and JSON sidecar per scene and alpha in `figures/` (see
 //! [`interaxial_eval::figures`]), linked from `eval.md`. The work is the library's
 //! ([`interaxial_eval::scores`]); this module turns the command line into its options.
@@ -16,15 +18,30 @@ use clap::{Args, ValueEnum};
 use interaxial_core::backward_map::SynthesisMode;
 use interaxial_core::confidence::Detection;
 use interaxial_core::refine::Refinement;
-use interaxial_eval::{EvalOptions, evaluate, figures, scores};
+use interaxial_eval::{EvalOptions, Matcher, evaluate, figures, scores};
 
-/// Where the disparities come from: the command line's names of [`scores::DisparitySource`].
+use super::UsageError;
+
+/// Where the disparities come from: the command line's names of [`scores::DisparitySource`]
+/// (external maps are `--disparities-from`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum DisparitySource {
-    /// The scene's ground-truth maps (unknown pixels filled along the scanline).
+    /// The scene's ground-truth maps (unknown pixels filled along the scanline); the index
+    /// pair only.
     Gt,
-    /// The paper's block matcher on the two views.
+    /// The matcher chosen by `--matcher` on the two views.
     Match,
+}
+
+/// The command line's names of [`Matcher`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MatcherName {
+    /// What users get: the default method over an estimated range, default refinement.
+    Default,
+    /// The paper's block matcher over the estimated range, default refinement.
+    Block,
+    /// The paper's block matcher as the paper ran it: 0..=64, no refinement.
+    Paper,
 }
 
 /// Arguments of `interaxial eval`.
@@ -33,12 +50,32 @@ pub struct EvalArgs {
     /// Folder with `scenes.tsv` and one folder per scene (the shared Middlebury layout).
     #[arg(long)]
     data: PathBuf,
-    /// Comma-separated alphas; each scene runs at those it has a ground-truth view for.
-    #[arg(long, value_delimiter = ',', default_value = "0.25,0.5,0.75")]
+    /// Comma-separated alphas from the pair; each scene runs at the views it has there
+    /// (from `--pair view1,view3`, view4 is 1.5 and view5 is 2).
+    #[arg(long, value_delimiter = ',', default_value = "0.25,0.5,0.75", allow_negative_numbers = true)]
     alpha: Vec<f32>,
-    /// Disparities: ground truth, or the block matcher's.
+    /// The two views to start from (comma-separated names, with or without extension, e.g.
+    /// `view1,view3`); default: each scene's pair in `scenes.tsv`. Scenes without them are
+    /// left out.
+    #[arg(long, value_delimiter = ',')]
+    pair: Vec<String>,
+    /// The views to synthesize (comma-separated names), at the alpha their positions give
+    /// from the pair, in place of `--alpha`. Scenes without them are left out.
+    #[arg(long, value_delimiter = ',', conflicts_with = "alpha")]
+    target: Vec<String>,
+    /// Disparities: ground truth, or the matcher's (`--matcher`).
     #[arg(long, value_enum, default_value = "gt")]
     disparity: DisparitySource,
+    /// The matcher of `--disparity match`: `default` (what the `match` node gives),
+    /// `block` (the paper's block matcher with the default range and refinement) or `paper`
+    /// (the paper's block matcher as the paper ran it).
+    #[arg(long, value_enum, default_value = "default")]
+    matcher: MatcherName,
+    /// Score the disparity maps another tool wrote into this folder, in place of `--disparity`:
+    /// `<folder>/<Scene>/<left>_<right>/left.pfm` and `right.pfm` (or `.exr`, or `.png` in the
+    /// scene's divisor), e.g. `Art/view1_view5/left.pfm`; see the README's quality section.
+    #[arg(long, conflicts_with = "disparity")]
+    disparities_from: Option<PathBuf>,
     /// Synthesis mode: `paper` or `enhanced`.
     #[arg(long, default_value = SynthesisMode::DEFAULT.name(), value_parser = parse_mode)]
     mode: SynthesisMode,
@@ -61,14 +98,16 @@ pub struct EvalArgs {
     /// Only these scenes (comma-separated names from `scenes.tsv`); default: all.
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
-    /// Post-processing of the block matcher's disparities (`none`, `weighted_median`);
-    /// default: the `match` node's (`weighted_median`) in enhanced mode, `none` in paper mode.
+    /// Post-processing of the matched disparities (`none`, `weighted_median`); default: the
+    /// matcher's.
     #[arg(long, value_parser = parse_refinement)]
     refine: Option<Refinement>,
-    /// Largest disparity the block matcher searches; default: the scene's ground-truth
-    /// maximum rounded up to a multiple of 16 (the range Middlebury publishes with a scene).
-    #[arg(long)]
-    max_disp: Option<usize>,
+    /// Smallest disparity the matcher searches; default: the matcher's (estimated, or 0).
+    #[arg(long, allow_negative_numbers = true)]
+    min_disp: Option<i32>,
+    /// Largest disparity the matcher searches; default: the matcher's (estimated, or 64).
+    #[arg(long, allow_negative_numbers = true)]
+    max_disp: Option<i32>,
     /// Folder for `eval.csv` and `eval.md` (and `figures/`).
     #[arg(long, default_value = "interaxial-eval")]
     out: PathBuf,
@@ -109,13 +148,29 @@ fn parse_oracle_threshold(text: &str) -> Result<f32, String> {
 }
 
 impl EvalArgs {
-    /// The library's options.
-    fn options(&self) -> EvalOptions {
-        EvalOptions {
+    /// The library's options; a `--pair` must name two views.
+    fn options(&self) -> anyhow::Result<EvalOptions> {
+        let pair = match &self.pair[..] {
+            [] => None,
+            [left, right] => Some([left.clone(), right.clone()]),
+            other => {
+                let problem = format!("--pair takes two views (left,right), not {}", other.len());
+                return Err(UsageError(problem).into());
+            }
+        };
+        Ok(EvalOptions {
             alphas: self.alpha.clone(),
-            disparity: match self.disparity {
-                DisparitySource::Gt => scores::DisparitySource::Gt,
-                DisparitySource::Match => scores::DisparitySource::Match,
+            pair,
+            targets: self.target.clone(),
+            disparity: match (&self.disparities_from, self.disparity) {
+                (Some(folder), _) => scores::DisparitySource::External(folder.clone()),
+                (None, DisparitySource::Gt) => scores::DisparitySource::Gt,
+                (None, DisparitySource::Match) => scores::DisparitySource::Match,
+            },
+            matcher: match self.matcher {
+                MatcherName::Default => Matcher::Default,
+                MatcherName::Block => Matcher::Block,
+                MatcherName::Paper => Matcher::Paper,
             },
             mode: self.mode,
             detection: self.detection,
@@ -124,14 +179,15 @@ impl EvalArgs {
             with: self.with.clone(),
             scenes: self.scenes.clone(),
             refine: self.refine,
+            min_disp: self.min_disp,
             max_disp: self.max_disp,
-        }
+        })
     }
 }
 
 /// Runs `interaxial eval`.
 pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
-    let options = args.options();
+    let options = args.options()?;
     let settings = options.settings();
     let figure_folder = args.out.join("figures");
     let mut sidecars = Vec::new();
@@ -142,9 +198,19 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
             sidecars.push(figure.sidecar);
         }
         let row = scored.row;
+        let decibels = |value: Option<f64>| value.map_or_else(|| "-".to_owned(), |db| format!("{db:.2}"));
         eprintln!(
-            "{:<12} alpha {:<4} PSNR {:.2} -> {:.2} dB, SSIM {:.4} -> {:.4}",
-            row.scene, row.alpha, row.psnr_before, row.psnr_after, row.ssim_before, row.ssim_after
+            "{:<12} {} alpha {:<4} PSNR {:.2} -> {:.2} dB (interior {}, border {}), SSIM {:.4} -> {:.4}{}",
+            row.scene,
+            row.view,
+            row.alpha,
+            row.psnr_before,
+            row.psnr_after,
+            decibels(row.psnr_interior),
+            decibels(row.psnr_border),
+            row.ssim_before,
+            row.ssim_after,
+            row.bad.map(|bad| format!(", bad-2 {:.2}%", 100.0 * bad.bad2_all)).unwrap_or_default()
         );
         Ok(())
     })?;

@@ -54,13 +54,57 @@ pub enum Error {
         /// The index file.
         index: PathBuf,
     },
-    /// No scene has a ground-truth view at the alphas asked for.
-    #[error("no scene in {} has a ground-truth view at alpha {alphas:?}", data.display())]
+    /// No scene has the pair and a ground-truth view asked for.
+    #[error("no scene in {} has {wanted}", data.display())]
     NothingToEvaluate {
         /// The data folder.
         data: PathBuf,
-        /// The alphas asked for.
-        alphas: Vec<f32>,
+        /// What was asked for, in words (`the pair view1.png, view5.png and a view at alpha [0.5]`).
+        wanted: String,
+    },
+    /// Ground-truth disparities were asked for a pair they do not belong to.
+    #[error(
+        "scene {scene} has ground-truth disparities for its pair {index_left}, {index_right} only, not for \
+         {left}, {right}: use matched or external disparities for another pair"
+    )]
+    NoGroundTruthForPair {
+        /// The scene.
+        scene: String,
+        /// The index's left view.
+        index_left: String,
+        /// The index's right view.
+        index_right: String,
+        /// The pair asked for, left.
+        left: String,
+        /// The pair asked for, right.
+        right: String,
+    },
+    /// The two views of a pair are the same.
+    #[error("the pair names the view {0:?} twice")]
+    SameViewTwice(String),
+    /// An external disparity map is not there.
+    #[error("no {side} disparity map: expected {} (or .exr, .png beside it)", expected.display())]
+    MissingExternalMap {
+        /// `left` or `right`.
+        side: &'static str,
+        /// The PFM path looked for first.
+        expected: PathBuf,
+    },
+    /// An external disparity map is not one a map can be read from.
+    #[error("{}: {problem}", path.display())]
+    ExternalMap {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The optional time file beside external maps does not hold a number.
+    #[error("{}: expected a time in milliseconds, found {text:?}", path.display())]
+    BadTime {
+        /// The file.
+        path: PathBuf,
+        /// What it holds.
+        text: String,
     },
     /// A folder could not be created.
     #[error("cannot create {role}{}", path.display())]

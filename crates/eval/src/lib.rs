@@ -2,8 +2,11 @@
 //!
 //! - [`scores`]: [`evaluate`] scores the pipeline on a folder in the [`middlebury`] layout
 //!   (`scenes.tsv` and one folder per scene) against the captured views: PSNR and SSIM
-//!   before and after artifact removal, per scene and alpha, as an [`Evaluation`] that
-//!   renders as CSV and Markdown.
+//!   before and after artifact removal, PSNR of the [`border`] strips and of the interior,
+//!   the disparities' bad pixels ([`disparity_errors`]), per scene and alpha, as an
+//!   [`Evaluation`] that renders as CSV and Markdown. Disparities come from the ground truth,
+//!   a [`Matcher`] or another tool's maps ([`external`]); any two views are the pair and any
+//!   other the target ([`pairs`]).
 //! - [`figures`]: one picture per scene and alpha (the views, their errors, the confidence
 //!   map and magnified crops of the worst windows) and a JSON sidecar saying where
 //!   everything in it is.
@@ -49,14 +52,18 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod border;
+pub mod disparity_errors;
 mod error;
+pub mod external;
 pub mod figures;
 pub mod middlebury;
 pub mod numerics;
 mod output;
+pub mod pairs;
 pub mod scores;
 
 pub use error::{Error, Result};
 pub use numerics::Report;
 pub use output::write_atomically;
-pub use scores::{DisparitySource, EvalOptions, Evaluation, Row, Scored, evaluate};
+pub use scores::{DisparitySource, EvalOptions, Evaluation, Matcher, Row, Scored, evaluate};

@@ -4,6 +4,10 @@
 //! set, size, WxH, left, right, disp_left, disp_right, divisor and ground-truth views
 //! (`file@alpha,…`); file names are relative to the scene's folder, and a disparity file
 //! holds `disparity × divisor` (0 = unknown).
+//!
+//! The views lie on one line, equally spaced: the left view at position 0, the right view at
+//! 1 and each ground-truth view at its alpha ([`Scene::positioned_views`]), so any two of
+//! them make a pair and any third a target ([`crate::pairs`]).
 
 use std::path::{Path, PathBuf};
 
@@ -31,6 +35,24 @@ pub struct Scene {
     pub divisor: f32,
     /// Ground-truth views and their alpha.
     pub views: Vec<(f32, PathBuf)>,
+}
+
+impl Scene {
+    /// Every view with its position on the camera line: the left view at 0, the right view at
+    /// 1, the ground-truth views at their alpha, in that order.
+    pub fn positioned_views(&self) -> Vec<(f32, &Path)> {
+        let mut all = vec![(0.0, self.left.as_path()), (1.0, self.right.as_path())];
+        all.extend(self.views.iter().map(|(position, path)| (*position, path.as_path())));
+        all
+    }
+
+    /// The view called `name` (its file name, or its file name without the extension) and its
+    /// position, if the scene has it.
+    pub fn find_view(&self, name: &str) -> Option<(f32, &Path)> {
+        let named =
+            |path: &Path| [path.file_name(), path.file_stem()].into_iter().flatten().any(|part| part == name);
+        self.positioned_views().into_iter().find(|(_, path)| named(path))
+    }
 }
 
 /// Reads `data/scenes.tsv`. Scenes without a right disparity map (`-`) or a ground-truth view
@@ -110,6 +132,12 @@ mod tests {
         assert_eq!(scenes[0].disparity_right, folder.join("dr.png"));
         assert_eq!(scenes[0].divisor, 2.0);
         assert_eq!(scenes[0].views, [(0.25, folder.join("v2.png")), (0.5, folder.join("v3.png"))]);
+        let found =
+            |name: &str| scenes[0].find_view(name).map(|(position, path)| (position, path.to_owned()));
+        assert_eq!(found("l.png"), Some((0.0, folder.join("l.png"))));
+        assert_eq!(found("r"), Some((1.0, folder.join("r.png"))));
+        assert_eq!(found("v3"), Some((0.5, folder.join("v3.png"))));
+        assert_eq!(found("v4"), None);
     }
 
     #[test]

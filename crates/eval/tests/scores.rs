@@ -8,7 +8,7 @@ use interaxial_core::metrics::psnr;
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::{CoreError, Image, Plane};
 use interaxial_eval::scores::{COLUMNS, with_means};
-use interaxial_eval::{DisparitySource, Error, EvalOptions, Row, Scored, evaluate, figures};
+use interaxial_eval::{DisparitySource, Error, EvalOptions, Matcher, Row, Scored, evaluate, figures};
 use interaxial_io::{PngDepth, write_png};
 
 /// What the disparity files of the written scene are divided by.
@@ -72,7 +72,17 @@ fn every_alpha_with_a_ground_truth_view_is_scored_and_the_callback_sees_its_imag
     for row in &evaluation.rows[..2] {
         assert!(row.psnr_before > 25.0, "{row:?}");
         assert!((0.0..=1.0).contains(&row.changed_fraction) && row.match_ms == 0.0, "{row:?}");
+        // The ground truth against itself: no bad pixel.
+        assert_eq!(row.bad.map(|bad| bad.bad2_all), Some(0.0), "{row:?}");
+        // The border strips and the interior split the view's error between them.
+        let (interior, border) = (row.psnr_interior.unwrap(), row.psnr_border.unwrap());
+        let mse = |db: f64| 10f64.powf(-db / 10.0);
+        let f = row.border_fraction;
+        assert!(f > 0.0 && f < 0.5, "{row:?}");
+        let whole = -10.0 * ((1.0 - f) * mse(interior) + f * mse(border)).log10();
+        assert!((whole - row.psnr_before).abs() < 1e-6, "{whole} vs {row:?}");
     }
+    assert_eq!(evaluation.rows[0].view, "quarter.png");
     assert_eq!(evaluation.rows[2].psnr_after, evaluation.rows[1].psnr_after);
     assert_eq!(evaluation.settings, options.settings());
 }
@@ -82,15 +92,24 @@ fn the_block_matcher_and_the_paper_mode_give_their_own_scores() {
     let (_dir, data) = synthetic_data();
     let score = |options: EvalOptions| evaluate(&data, &options, |_| Ok(())).unwrap().rows[0].clone();
     let truth = score(EvalOptions { alphas: vec![0.5], ..EvalOptions::default() });
-    let matched = EvalOptions {
-        alphas: vec![0.5],
-        disparity: DisparitySource::Match,
-        max_disp: Some(16),
-        ..EvalOptions::default()
+    let matched = |matcher: Matcher| {
+        let options = EvalOptions {
+            alphas: vec![0.5],
+            disparity: DisparitySource::Match,
+            matcher,
+            ..EvalOptions::default()
+        };
+        score(options)
     };
-    let matched = score(matched);
-    assert!(matched.match_ms > 0.0, "{matched:?}");
-    assert!(matched.psnr_before < truth.psnr_before, "matched {matched:?}, ground truth {truth:?}");
+    let rows = Matcher::ALL.map(matched);
+    for matched in &rows {
+        assert!(matched.match_ms > 0.0, "{matched:?}");
+        assert!(matched.psnr_before < truth.psnr_before, "matched {matched:?}, ground truth {truth:?}");
+        let bad = matched.bad.expect("the index pair's left view has a ground truth");
+        assert!(bad.bad2_all > 0.0 && bad.bad2_all <= bad.bad1_all, "{matched:?}");
+    }
+    assert_ne!(rows[0].psnr_before, rows[1].psnr_before, "the default matcher is not the block matcher");
+    assert_ne!(rows[1].psnr_before, rows[2].psnr_before, "refined or not");
     let paper = EvalOptions {
         alphas: vec![0.5],
         mode: interaxial_core::backward_map::SynthesisMode::Paper,
@@ -119,10 +138,16 @@ fn the_tables_and_figures_are_written_where_the_markdown_links_them() {
     assert_eq!(csv, evaluation.csv());
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], COLUMNS.join(","));
-    assert!(lines[1].starts_with("Synthetic,0.5,") && lines[2].starts_with("mean (1),0.5,"), "{csv}");
+    assert!(
+        lines[1].starts_with("Synthetic,middle.png,0.5,") && lines[2].starts_with("mean (1),,0.5,"),
+        "{csv}"
+    );
     assert_eq!(lines.len(), 3);
     assert!(markdown.starts_with(&format!("{}. PSNR in dB", options.settings())), "{markdown}");
-    assert!(markdown.contains("| Synthetic | 0.5 |"), "{markdown}");
+    assert!(markdown.contains("| Synthetic | middle.png | 0.5 |"), "{markdown}");
+    assert!(
+        markdown.contains(&format!("| ground truth | 0.5 | 1 | {:.2} → ", evaluation.rows[0].psnr_before))
+    );
     assert!(markdown.contains("- [Synthetic_a0.50](figures/Synthetic_a0.50.png)"), "{markdown}");
     let sidecar: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("figures/Synthetic_a0.50.json")).unwrap())
@@ -153,7 +178,19 @@ fn errors_say_what_failed_and_keep_their_cause() {
     assert!(matches!(&unknown, Error::UnknownScene { name, .. } if name == "Atlantis"), "{unknown}");
     let nothing = run(EvalOptions { alphas: vec![0.75], ..EvalOptions::default() });
     assert!(matches!(nothing, Error::NothingToEvaluate { .. }), "{nothing}");
-    assert!(run(EvalOptions { alphas: vec![1.5], ..EvalOptions::default() }).to_string().contains("`alpha`"));
+    // From (left, quarter), the right view is alpha 4: the synthesis refuses it, by name.
+    let pair = Some(["left".to_owned(), "quarter".to_owned()]);
+    let far = EvalOptions { pair: pair.clone(), targets: vec!["right".into()], ..EvalOptions::default() };
+    let far = run(EvalOptions { disparity: DisparitySource::Match, ..far });
+    assert!(far.to_string().contains("alpha 4"), "{far}");
+    assert!(format!("{:?}", std::error::Error::source(&far)).contains("alpha"), "{far:?}");
+    // Ground truth exists for the index pair only.
+    let narrow = run(EvalOptions { pair, targets: vec!["middle".into()], ..EvalOptions::default() });
+    assert!(matches!(narrow, Error::Context { .. }), "{narrow}");
+    let cause = std::error::Error::source(&narrow).unwrap().to_string();
+    assert!(cause.contains("left.png, right.png only, not for left.png, quarter.png"), "{cause}");
+    let twice = run(EvalOptions { pair: Some(["left".into(), "left.png".into()]), ..EvalOptions::default() });
+    assert!(matches!(&twice, Error::SameViewTwice(name) if name == "left.png"), "{twice}");
     let bad_name = run(EvalOptions { without: vec!["sparkle".into()], ..EvalOptions::default() });
     assert!(bad_name.to_string().contains("sparkle"), "{bad_name}");
 
@@ -172,6 +209,60 @@ fn errors_say_what_failed_and_keep_their_cause() {
 }
 
 #[test]
+fn external_maps_are_scored_like_the_same_maps_given_as_ground_truth() {
+    let (dir, data) = synthetic_data();
+    let external = dir.path().join("external");
+    let folder = external.join("Synthetic").join("left_right");
+    std::fs::create_dir_all(&folder).unwrap();
+    // The ground truth as the other tool's maps: a PFM for the left, a PNG (× divisor) for the right.
+    let scene = SyntheticScene::new(96, 64).unwrap();
+    interaxial_io::write_pfm(
+        &folder.join("left.pfm"),
+        &Image::from_planes(vec![scene.disparity_left()]).unwrap(),
+    )
+    .unwrap();
+    std::fs::copy(data.join("Synthetic/dr.png"), folder.join("right.png")).unwrap();
+    std::fs::write(folder.join("match_ms.txt"), "42").unwrap();
+    let score = |disparity: DisparitySource| {
+        let options = EvalOptions { alphas: vec![0.5], disparity, ..EvalOptions::default() };
+        evaluate(&data, &options, |_| Ok(())).unwrap()
+    };
+    let truth = score(DisparitySource::Gt).rows[0].clone();
+    let evaluation = score(DisparitySource::External(external.clone()));
+    let row = &evaluation.rows[0];
+    assert!((row.psnr_before - truth.psnr_before).abs() < 0.05, "{row:?} vs {truth:?}");
+    assert_eq!(row.match_ms, 42.0);
+    assert!(row.bad.unwrap().bad2_all < 0.01, "{row:?}");
+    assert_eq!(evaluation.label, "external maps (external)");
+
+    std::fs::remove_file(folder.join("right.png")).unwrap();
+    let options = EvalOptions { disparity: DisparitySource::External(external), ..EvalOptions::default() };
+    let missing = evaluate(&data, &options, |_| Ok(())).unwrap_err();
+    let cause = std::error::Error::source(&missing).unwrap().to_string();
+    assert!(cause.contains("no right disparity map") && cause.contains("left_right"), "{cause}");
+}
+
+#[test]
+fn any_pair_and_target_synthesize_at_the_alpha_their_positions_give() {
+    let (_dir, data) = synthetic_data();
+    // From (left, middle) the quarter view is halfway: alpha 0.5, half the index baseline.
+    let options = EvalOptions {
+        pair: Some(["left".into(), "middle".into()]),
+        targets: vec!["quarter".into()],
+        disparity: DisparitySource::Match,
+        ..EvalOptions::default()
+    };
+    let evaluation = evaluate(&data, &options, |_| Ok(())).unwrap();
+    let row = &evaluation.rows[0];
+    assert_eq!((row.view.as_str(), row.alpha), ("quarter.png", 0.5));
+    assert!(row.psnr_before > 25.0, "{row:?}");
+    // The left view's ground truth, scaled to the pair's baseline, still scores its map.
+    assert!(row.bad.unwrap().bad2_all < 0.2, "{row:?}");
+    assert_eq!(evaluation.rows[1].scene, "mean (1)");
+    assert!(evaluation.settings.contains("pair: left, middle"), "{}", evaluation.settings);
+}
+
+#[test]
 fn the_mean_rows_average_each_alpha() {
     let row = |scene: &str, alpha: f32, psnr: f64| Row {
         scene: scene.into(),
@@ -184,7 +275,7 @@ fn the_mean_rows_average_each_alpha() {
     assert_eq!(all.len(), 5);
     assert_eq!((all[3].scene.as_str(), all[3].alpha, all[3].psnr_before), ("mean (1)", 0.25, 40.0));
     assert_eq!((all[4].scene.as_str(), all[4].alpha, all[4].psnr_before), ("mean (2)", 0.5, 32.0));
-    assert_eq!(all[4].fields()[2], "32.000");
+    assert_eq!(all[4].fields()[3], "32.000");
 }
 
 /// The shared real-data folder (`../shared/data` beside the workspace), or
