@@ -12,8 +12,19 @@ const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", 
 /// Beside the stages: they may use the first stage (its disparity filling), no later one.
 const BESIDE: [&str; 5] = ["matcher", "refine", "sgm", "search_range", "disparities"];
 /// What every module may use; they use no stage and nothing beside the stages.
-const BASICS: [&str; 9] =
-    ["error", "image", "param", "small_float", "scene", "metrics", "disparity_check", "nuke", "colour"];
+const BASICS: [&str; 11] = [
+    "error",
+    "image",
+    "param",
+    "small_float",
+    "motion",
+    "scene",
+    "metrics",
+    "temporal",
+    "disparity_check",
+    "nuke",
+    "colour",
+];
 
 /// Every source file of the crate, by its path under `src/`.
 const SOURCES: &[(&str, &str)] = &[
@@ -47,8 +58,11 @@ const SOURCES: &[(&str, &str)] = &[
     ("image.rs", include_str!("image.rs")),
     ("param.rs", include_str!("param.rs")),
     ("small_float.rs", include_str!("small_float.rs")),
+    ("motion.rs", include_str!("motion.rs")),
     ("scene.rs", include_str!("scene.rs")),
+    ("scene/sequence.rs", include_str!("scene/sequence.rs")),
     ("metrics.rs", include_str!("metrics.rs")),
+    ("temporal.rs", include_str!("temporal.rs")),
     ("disparity_check.rs", include_str!("disparity_check.rs")),
     ("nuke.rs", include_str!("nuke.rs")),
     ("colour.rs", include_str!("colour.rs")),

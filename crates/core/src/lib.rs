@@ -72,6 +72,7 @@ pub mod image;
 mod layout;
 pub mod matcher;
 pub mod metrics;
+pub mod motion;
 pub mod nuke;
 pub mod param;
 pub mod refine;
@@ -81,6 +82,7 @@ pub mod search_range;
 pub mod sgm;
 mod small_float;
 pub mod synthesis;
+pub mod temporal;
 
 pub use error::{CoreError, Result};
 pub use image::{Image, Plane};

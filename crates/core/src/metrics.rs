@@ -1,4 +1,4 @@
-//! Image quality metrics: PSNR and SSIM.
+//! Image quality metrics: PSNR and SSIM of a frame, flicker and warping error of a shot.
 //!
 //! Both compare every channel and every pixel (no border crop for PSNR) and are computed in
 //! `f64`. SSIM is the standard one of Wang, Bovik, Sheikh and Simoncelli ("Image quality
@@ -7,11 +7,22 @@
 //! where the whole window fits inside the image (the reference implementation's "valid"
 //! region); per channel the mean of the SSIM map, then the mean over channels. Images
 //! smaller than the window use a Gaussian truncated to the largest odd size that fits.
+//!
+//! Over time, a [`TemporalMeter`] compares each frame with the previous one moved along the
+//! motion ([`Motion`]): the RMS over channels and over the pixels visible in both frames of
+//! `i_t(p) − i_{t−1}(p − m_t(p))`, the previous frame sampled bilinearly. Fed the errors
+//! `e_t = result − ground truth` ([`error_image`]) with the ground-truth motion of the new
+//! view, that is the **flicker** of a result: an error that stays put on the moving content
+//! does not flicker, one that comes and goes does. Fed the results themselves with a given
+//! motion, it is the **warping error** of Lai et al. ("Learning Blind Video Temporal
+//! Consistency", ECCV 2018) where no ground truth exists (their `E_warp` is the mean square;
+//! this is its root, in image units like the flicker).
 
 use rayon::prelude::*;
 
 use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
+use crate::motion::Motion;
 
 /// Checks the shapes, the peak and that every sample is finite.
 fn check_inputs(reference: &Image, test: &Image, peak: f32) -> Result<()> {
@@ -130,6 +141,80 @@ fn ssim_plane(a: &Plane, b: &Plane, peak: f32) -> f64 {
     total / (out_w * out_h) as f64
 }
 
+/// `result − truth`, channel by channel (the error whose change over time is flicker).
+pub fn error_image(result: &Image, truth: &Image) -> Result<Image> {
+    check_inputs(truth, result, 1.0)?;
+    let planes = result
+        .planes()
+        .iter()
+        .zip(truth.planes())
+        .map(|(r, t)| {
+            let data = r.data().iter().zip(t.data()).map(|(r, t)| r - t).collect();
+            Plane::from_vec(r.width(), r.height(), data)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Image::from_planes(planes)
+}
+
+/// The change of a sequence of images along motion, frame by frame and over the shot (see the
+/// [module docs](self)). It keeps only the previous image.
+#[derive(Debug, Clone, Default)]
+pub struct TemporalMeter {
+    previous: Option<Image>,
+    sum_squares: f64,
+    samples: usize,
+}
+
+impl TemporalMeter {
+    /// A meter that has seen no frame.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Takes the next frame's image and its backward motion from the previous frame (`None`
+    /// where the shot starts or is cut: nothing to compare with). Returns the frame's RMS
+    /// change, `None` when there was no previous frame, no motion or no pixel visible in
+    /// both. Errors on a size or channel mismatch with the previous frame or the motion, or
+    /// non-finite samples.
+    pub fn push(&mut self, image: Image, motion: Option<&Motion>) -> Result<Option<f64>> {
+        check_inputs(&image, &image, 1.0)?;
+        let change = match (&self.previous, motion) {
+            (Some(previous), Some(motion)) => {
+                previous.expect_same_shape("frame after it", &image)?;
+                let (sum, count) = squared_change(previous, &image, motion)?;
+                self.sum_squares += sum;
+                self.samples += count;
+                (count > 0).then(|| (sum / count as f64).sqrt())
+            }
+            _ => None,
+        };
+        self.previous = Some(image);
+        Ok(change)
+    }
+
+    /// The RMS change over every compared sample of the shot so far (`None` before two frames
+    /// were compared).
+    pub fn shot(&self) -> Option<f64> {
+        (self.samples > 0).then(|| (self.sum_squares / self.samples as f64).sqrt())
+    }
+}
+
+/// Sum of squares of `current(p) − previous(p − m(p))` over channels and the pixels where
+/// the motion is visible and lands inside the previous frame, and how many samples that was.
+fn squared_change(previous: &Image, current: &Image, motion: &Motion) -> Result<(f64, usize)> {
+    let (mut sum, mut count) = (0.0, 0);
+    for (before, now) in previous.planes().iter().zip(current.planes()) {
+        let warped = motion.warp_previous(before)?;
+        for (&w, &c) in warped.data().iter().zip(now.data()) {
+            if w.is_finite() {
+                sum += (f64::from(c) - f64::from(w)).powi(2);
+                count += 1;
+            }
+        }
+    }
+    Ok((sum, count))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,5 +255,37 @@ mod tests {
         assert!(psnr(&a, &a, 0.0).unwrap_err().to_string().contains("`peak`"));
         let nan = Image::from_fn(4, 4, 3, |_, _, _| f32::NAN);
         assert!(ssim(&a, &nan, 1.0).unwrap_err().to_string().contains("non-finite"));
+    }
+
+    #[test]
+    fn an_error_that_moves_with_the_content_does_not_flicker() {
+        // The content moves one pixel right a frame; the error is a stripe on it.
+        let frame = |t: usize| Image::from_fn(16, 8, 1, |_, x, _| if x == 5 + t { 0.5 } else { 0.0 });
+        let right =
+            Motion::new(Plane::filled(16, 8, 1.0), Plane::zeros(16, 8), Plane::filled(16, 8, 1.0)).unwrap();
+        let mut meter = TemporalMeter::new();
+        assert_eq!(meter.push(frame(0), Some(&right)).unwrap(), None);
+        assert_eq!(meter.push(frame(1), Some(&right)).unwrap(), Some(0.0));
+        // Without the motion the stripe seems to jump: it flickers.
+        let still = Motion::still(16, 8);
+        let change = meter.push(frame(2), Some(&still)).unwrap().unwrap();
+        // Two pixels of 0.5 in each of 8 rows, out of 16 × 8 samples.
+        assert!((change - (2.0 * 0.25 / 16.0f64).sqrt()).abs() < 1e-9, "{change}");
+        let shot = meter.shot().unwrap();
+        assert!((shot - (2.0 * 8.0 * 0.25 / (2.0 * 128.0 - 8.0f64)).sqrt()).abs() < 1e-9, "{shot}");
+        assert_eq!(meter.push(frame(3), None).unwrap(), None);
+    }
+
+    #[test]
+    fn temporal_meters_reject_bad_frames() {
+        let mut meter = TemporalMeter::new();
+        meter.push(Image::zeros(4, 4, 3), None).unwrap();
+        let still = Motion::still(4, 4);
+        assert!(meter.push(Image::zeros(4, 4, 1), Some(&still)).is_err());
+        let nan = Image::from_fn(4, 4, 3, |_, _, _| f32::NAN);
+        assert!(meter.push(nan, Some(&still)).is_err());
+        let truth = Image::from_fn(4, 4, 3, |_, _, _| 0.25);
+        let error = error_image(&Image::zeros(4, 4, 3), &truth).unwrap();
+        assert!(error.planes().iter().all(|p| p.data().iter().all(|&e| e == -0.25)));
     }
 }

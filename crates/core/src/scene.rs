@@ -43,6 +43,8 @@ use crate::error::Result;
 use crate::image::{Image, Plane};
 use crate::param::ParamRange;
 
+pub mod sequence;
+
 /// A procedural stereo scene with exact ground truth (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SyntheticScene {
@@ -60,21 +62,50 @@ pub const DEFAULT_HEIGHT: usize = 540;
 /// Seed of [`SyntheticScene::new`].
 pub const DEFAULT_SEED: u64 = 0x1A7E_2A41;
 
-/// The slanted background plane: `d = a + b·x_l + c·y`, in left-view pixels.
+/// The slanted background plane: `d = a + b·u + c·v` in its own coordinates `(u, v)`
+/// (left-view pixels of the still scene), placed by `placement`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Background {
     a: f64,
     b: f64,
     c: f64,
     texture: Texture,
+    placement: Placement,
 }
 
-/// A fronto-parallel shape: an outline in left-view pixels, a disparity and a texture.
+/// A fronto-parallel shape: an outline and a disparity in its own coordinates, a texture,
+/// placed by `placement`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Shape {
     outline: Outline,
     disparity: f64,
     texture: Texture,
+    placement: Placement,
+}
+
+/// Where a surface's own coordinates `(u, v)` land in the left view: `x_l = scale·u + x`,
+/// `y = scale·v + y`, and its disparities are multiplied by `scale` (a surface that comes
+/// closer grows and its disparity with it). The still scene places every surface at the
+/// identity; a [`sequence`] moves them from frame to frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Placement {
+    scale: f64,
+    x: f64,
+    y: f64,
+}
+
+impl Placement {
+    const IDENTITY: Self = Self { scale: 1.0, x: 0.0, y: 0.0 };
+
+    /// The surface's own coordinates of left-view position `(x_l, y)`.
+    fn to_surface(self, x_left: f64, y: f64) -> (f64, f64) {
+        ((x_left - self.x) / self.scale, (y - self.y) / self.scale)
+    }
+
+    /// The left-view position of the surface's own coordinates `(u, v)`.
+    fn to_left(self, u: f64, v: f64) -> (f64, f64) {
+        (self.scale * u + self.x, self.scale * v + self.y)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,12 +135,15 @@ enum Texture {
     Stripes { dark: [f32; 3], light: [f32; 3], period: f64 },
 }
 
-/// Which surface a ray hits: the index (0 = background, shapes from 1) and its disparity.
+/// Which surface a ray hits: the index (0 = background, shapes from 1), its disparity, the
+/// left-view column of the point and its coordinates `(u, v)` on the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Hit {
     surface: usize,
     disparity: f64,
     x_left: f64,
+    u: f64,
+    v: f64,
 }
 
 /// Textures are defined on a 960-pixel-wide reference frame and scaled to the render size.
@@ -145,6 +179,7 @@ impl SyntheticScene {
             b: 0.022,
             c: 0.004 * w / h,
             texture: Texture::Noise { base: [0.42, 0.50, 0.36], contrast: 0.9, salt: salt(1) },
+            placement: Placement::IDENTITY,
         };
         let noise = |base, k| Texture::Noise { base, contrast: 0.8, salt: salt(k) };
         let rect = |x0: f64, x1: f64, y0: f64, y1: f64| Outline::Rectangle {
@@ -163,27 +198,32 @@ impl SyntheticScene {
                     light: [0.85, 0.80, 0.62],
                     period: 11.5,
                 },
+                placement: Placement::IDENTITY,
             },
             // Low texture: a flat colour with noise well below the quantisation of 8-bit video.
             Shape {
                 outline: rect(0.76, 0.88, 0.66, 0.86),
                 disparity: 0.048 * w,
                 texture: Texture::Noise { base: [0.70, 0.62, 0.50], contrast: 0.004, salt: salt(2) },
+                placement: Placement::IDENTITY,
             },
             Shape {
                 outline: rect(0.08, 0.30, 0.14, 0.54),
                 disparity: 0.052 * w,
                 texture: noise([0.62, 0.34, 0.26], 3),
+                placement: Placement::IDENTITY,
             },
             Shape {
                 outline: Outline::Ellipse { cx: 0.27 * w, cy: 0.64 * h, rx: 0.08 * w, ry: 0.13 * h },
                 disparity: 0.060 * w,
                 texture: noise([0.30, 0.44, 0.66], 4),
+                placement: Placement::IDENTITY,
             },
             Shape {
                 outline: Outline::Ellipse { cx: 0.62 * w, cy: 0.36 * h, rx: 0.18 * h, ry: 0.18 * h },
                 disparity: 0.070 * w,
                 texture: noise([0.76, 0.66, 0.30], 5),
+                placement: Placement::IDENTITY,
             },
         ];
         Ok(Self { width, height, seed, background, shapes })
@@ -242,8 +282,8 @@ impl SyntheticScene {
         Ok(self.render_disparity(f64::from(alpha)))
     }
 
-    /// The largest disparity in the scene (in either view): a safe `max_disparity` for
-    /// matching is its ceiling.
+    /// The largest disparity of the still scene (in either view): a safe `max_disparity` for
+    /// matching is its ceiling. (A [`sequence`] frame's may differ by its dolly's scale.)
     pub fn disparity_max(&self) -> f32 {
         let background_max = self.background.a
             + self.background.b.max(0.0) * self.width as f64
@@ -263,17 +303,45 @@ impl SyntheticScene {
     }
 
     /// The front-most surface on the ray through `(x, y)` of the view at `alpha`.
+    ///
+    /// On the background, `d = s·(a + b·u + c·v)` with `u = (x_l − o_x)/s`, so
+    /// `d = s·(a + c·v) − b·o_x + b·x_l` and `x_l = x + α·d` solves in closed form.
     fn cast(&self, alpha: f64, x: f64, y: f64) -> Hit {
         let bg = &self.background;
-        let x_left = (x + alpha * (bg.a + bg.c * y)) / (1.0 - alpha * bg.b);
-        let mut hit = Hit { surface: 0, disparity: bg.a + bg.b * x_left + bg.c * y, x_left };
+        let place = &bg.placement;
+        let v = (y - place.y) / place.scale;
+        let constant = place.scale * (bg.a + bg.c * v) - bg.b * place.x;
+        let x_left = (x + alpha * constant) / (1.0 - alpha * bg.b);
+        let (u, _) = place.to_surface(x_left, y);
+        let disparity = place.scale * (bg.a + bg.b * u + bg.c * v);
+        let mut hit = Hit { surface: 0, disparity, x_left, u, v };
         for (index, shape) in self.shapes.iter().enumerate() {
-            let x_left = x + alpha * shape.disparity;
-            if shape.disparity > hit.disparity && shape.outline.contains(x_left, y) {
-                hit = Hit { surface: index + 1, disparity: shape.disparity, x_left };
+            let disparity = shape.placement.scale * shape.disparity;
+            let x_left = x + alpha * disparity;
+            let (u, v) = shape.placement.to_surface(x_left, y);
+            if disparity > hit.disparity && shape.outline.contains(u, v) {
+                hit = Hit { surface: index + 1, disparity, x_left, u, v };
             }
         }
         hit
+    }
+
+    /// Where the point `(u, v)` of `surface` appears in the view at `alpha`: `(x, y)` and its
+    /// disparity.
+    fn project(&self, surface: usize, u: f64, v: f64, alpha: f64) -> (f64, f64, f64) {
+        let (placement, disparity) = match surface {
+            0 => {
+                let bg = &self.background;
+                (&bg.placement, bg.a + bg.b * u + bg.c * v)
+            }
+            _ => {
+                let shape = &self.shapes[surface - 1];
+                (&shape.placement, shape.disparity)
+            }
+        };
+        let (x_left, y) = placement.to_left(u, v);
+        let disparity = placement.scale * disparity;
+        (x_left - alpha * disparity, y, disparity)
     }
 
     fn texture(&self, surface: usize) -> &Texture {
@@ -294,8 +362,8 @@ impl SyntheticScene {
                         let hit = self.cast(alpha, xs, ys);
                         let colour = shade(
                             self.texture(hit.surface),
-                            hit.x_left / pixels_per_reference,
-                            ys / pixels_per_reference,
+                            hit.u / pixels_per_reference,
+                            hit.v / pixels_per_reference,
                             pixels_per_reference,
                         );
                         for c in 0..3 {
