@@ -61,6 +61,7 @@ mod exr_file;
 mod exr_guard;
 mod exr_header;
 mod format;
+mod motion;
 pub mod multiview;
 mod pfm;
 mod raster;
@@ -74,6 +75,7 @@ pub use exr_header::{MAX_DISPLAY_PIXELS, MAX_DISPLAY_SIDE};
 pub use format::{
     Format, PngDepth, WriteOptions, check_finite, check_size, read_image, read_map, write_image, write_maps,
 };
+pub use motion::{Displacement, NukeMotion, read_nuke_motion};
 pub use pfm::{read_pfm, write_pfm};
 pub use raster::{read_middlebury_disparity, write_png};
 pub use stereo::{

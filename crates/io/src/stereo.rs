@@ -46,7 +46,7 @@ pub enum YAxis {
 impl YAxis {
     /// `+1` or `−1`: the factor turning a stored `.y` into a row offset (rows grow downwards),
     /// and back.
-    fn row_sign(self) -> f32 {
+    pub(crate) fn row_sign(self) -> f32 {
         match self {
             Self::Up => -1.0,
             Self::Down => 1.0,
@@ -158,22 +158,7 @@ pub fn read_nuke_disparity(file: &ExrFile, y_axis: YAxis) -> Result<Option<NukeD
     else {
         return Ok(None);
     };
-    let read = |info: Option<&ChannelInfo>, scale: f32| -> Result<Plane> {
-        let (width, height) = file.size();
-        let Some(info) = info else { return Ok(Plane::zeros(width, height)) };
-        let mut plane = file.plane(info, f32::NAN)?;
-        plane.data_mut().iter_mut().for_each(|v| *v *= scale);
-        if let Some(index) = plane.data().iter().position(|v| v.is_infinite()) {
-            return Err(IoError::NonFinite {
-                path: file.path().to_owned(),
-                what: format!("disparity channel {}", info.name),
-                count: plane.data().iter().filter(|v| v.is_infinite()).count(),
-                x: index % width,
-                y: index / width,
-            });
-        }
-        Ok(plane)
-    };
+    let read = |info: Option<&ChannelInfo>, scale: f32| read_scaled(file, info, scale, "disparity");
     let row = y_axis.row_sign();
     Ok(Some(NukeDisparity {
         d_l: read(Some(right_x), Eye::Left.nuke_x_factor())?,
@@ -181,6 +166,31 @@ pub fn read_nuke_disparity(file: &ExrFile, y_axis: YAxis) -> Result<Option<NukeD
         dy_l: read(find_disparity_channel(file, "disparityR", "y"), row)?,
         dy_r: read(find_disparity_channel(file, "disparityL", "y"), row)?,
     }))
+}
+
+/// The channel `info` times `scale` on the display-window grid (NaN outside its data
+/// window), 0 everywhere without a channel; errors on an infinite sample, naming the channel
+/// as `what channel NAME`.
+pub(crate) fn read_scaled(
+    file: &ExrFile,
+    info: Option<&ChannelInfo>,
+    scale: f32,
+    what: &str,
+) -> Result<Plane> {
+    let (width, height) = file.size();
+    let Some(info) = info else { return Ok(Plane::zeros(width, height)) };
+    let mut plane = file.plane(info, f32::NAN)?;
+    plane.data_mut().iter_mut().for_each(|v| *v *= scale);
+    if let Some(index) = plane.data().iter().position(|v| v.is_infinite()) {
+        return Err(IoError::NonFinite {
+            path: file.path().to_owned(),
+            what: format!("{what} channel {}", info.name),
+            count: plane.data().iter().filter(|v| v.is_infinite()).count(),
+            x: index % width,
+            y: index / width,
+        });
+    }
+    Ok(plane)
 }
 
 impl StereoFrame {
