@@ -23,4 +23,5 @@ mod ofx_plugin;
 mod quality;
 mod robustness;
 mod support;
+mod temporal;
 mod warnings;

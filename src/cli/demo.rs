@@ -2,6 +2,9 @@
 //! pipeline. Runs it twice over — with the scene's exact disparities and with the block
 //! matcher's — and compares both results with the exact view, before and after artifact removal.
 //!
+//! `interaxial demo --frames N` runs the moving scene over N frames instead, with temporal
+//! filtering off and on, and reports flicker beside PSNR (see [`super::shot`]).
+//!
 //! `interaxial demo --plates DIR` instead writes the input plates that the pipeline files of
 //! `examples/` read, from the same scene (see [`write_plates`]).
 
@@ -10,13 +13,14 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Args;
+use interaxial_core::backward_map::BackwardMapParams;
 use interaxial_core::scene::{self, SyntheticScene};
 use interaxial_graph::builder::GraphBuilder;
 use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::Graph;
 
 use super::UsageError;
-use super::run::{Job, execute, finish, graph_error, parse_overrides};
+use super::run::{Job, execute, finish, graph_error, parse_overrides, write_atomically};
 use super::synth::{add_write, metric};
 
 /// Arguments of `interaxial demo`.
@@ -34,15 +38,20 @@ pub struct DemoArgs {
     /// Override a parameter of the built-in pipeline (repeatable).
     #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
     set: Vec<String>,
-    /// Write the run report (per-node timings) as JSON.
+    /// Write the run report (per-node timings) as JSON; with `--frames`, the shot's figures
+    /// (per chain and per frame: PSNR and flicker before and after artifact removal).
     #[arg(long, value_name = "REPORT.json")]
     report: Option<PathBuf>,
+    /// Run the moving synthetic scene over frames 1 to N (exact and matched disparities,
+    /// temporal filtering off and on) and print PSNR and flicker; writes no images.
+    #[arg(long, value_name = "N", conflicts_with_all = ["set", "explain"])]
+    frames: Option<usize>,
     /// Print the plan and stop.
     #[arg(long)]
     explain: bool,
     /// Instead of running the demo, write the input plates of `examples/` into DIR (a PNG pair,
     /// stereo EXRs with Nuke disparity layers, EXR sequences); `--size` defaults to 320x180 here.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "alpha", "set", "report", "explain"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "alpha", "set", "report", "explain", "frames"])]
     plates: Option<PathBuf>,
 }
 
@@ -147,6 +156,9 @@ pub fn main(args: DemoArgs) -> anyhow::Result<ExitCode> {
         check_folder("--plates", dir)?;
         return write_plates(dir, &layout);
     }
+    if let Some(frames) = args.frames {
+        return run_frames(&args, width, height, frames);
+    }
     check_folder("--out", &args.out)?;
     let max_disparity = layout.disparity_max().max(0.0).ceil() as usize + 1;
     let overrides = parse_overrides(&args.set)?;
@@ -163,6 +175,21 @@ pub fn main(args: DemoArgs) -> anyhow::Result<ExitCode> {
         println!("\nwrote {}", args.out.display());
     }
     finish(&outcome)
+}
+
+/// `demo --frames N`: the moving scene's figures, printed and (with `--report`) written.
+fn run_frames(args: &DemoArgs, width: usize, height: usize, frames: usize) -> anyhow::Result<ExitCode> {
+    if !(2..=100_000).contains(&frames) {
+        return Err(UsageError(format!("--frames {frames}: expected 2 to 100000 frames")).into());
+    }
+    let alpha = args.alpha.unwrap_or(f64::from(BackwardMapParams::DEFAULT.alpha)) as f32;
+    let report =
+        super::shot::run_shot(width, height, frames, alpha).map_err(|err| UsageError(err.to_string()))?;
+    super::shot::print_table(&report);
+    if let Some(path) = &args.report {
+        write_atomically(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Fails with a usage error naming `option` when a file stands at `dir`, or at one of its

@@ -14,6 +14,7 @@ mod ofx_list;
 mod report;
 mod run;
 mod run_farm;
+mod shot;
 mod stage;
 mod synth;
 

@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use interaxial_core::backward_map::BackwardMapParams;
+use interaxial_core::scene::sequence::SceneSequence;
 use interaxial_core::scene::{DEFAULT_HEIGHT, DEFAULT_WIDTH, SyntheticScene};
 
 use super::IMAGE;
@@ -17,7 +18,9 @@ pub static DECLARATION: NodeDeclaration = node!(
     "Synthetic scene",
     "Renders the procedural rectified stereo scene (slanted textured background, shapes at \
      several depths, a stripe pattern, a low-texture patch) with its exact disparities and the \
-     exact view at `alpha`: the embedded default data and ground truth.",
+     exact view at `alpha`: the embedded default data and ground truth. With `motion = \"moving\"` \
+     it is a shot: each frame of the run renders that frame of the moving scene (camera pan and \
+     dolly, shapes moving at their depths; frame 0 is the still scene).",
     &[],
     &[
         PortDeclaration::required("left", IMAGE, "left view (RGB)"),
@@ -34,8 +37,17 @@ pub static DECLARATION: NodeDeclaration = node!(
             BackwardMapParams::DEFAULT.alpha as f64,
             "position of the ground-truth `view`: 0 = left camera, 1 = right camera",
         ),
+        ParamDeclaration::choice(
+            "motion",
+            MOTIONS,
+            "still",
+            "`still`: every frame is the same scene; `moving`: the scene moves from frame to frame (a run without frame numbers renders frame 0)",
+        ),
     ],
 );
+
+/// The choices of `motion`.
+const MOTIONS: &[&str] = &["still", "moving"];
 
 /// `scene`.
 #[derive(Debug)]
@@ -48,10 +60,13 @@ impl NodeKind for Scene {
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
         let params = context.params;
-        let scene = SyntheticScene::new(
+        let mut scene = SyntheticScene::new(
             params.count(SyntheticScene::WIDTH.name)?,
             params.count(SyntheticScene::HEIGHT.name)?,
         )?;
+        if params.text("motion")? == "moving" {
+            scene = SceneSequence::from_still(scene).frame(context.frame.unwrap_or(0))?;
+        }
         let demanded: Vec<String> = context.demanded.to_vec();
         for port in &demanded {
             let value = match port.as_str() {

@@ -1,0 +1,106 @@
+//! Shots over time: Nuke's motion layers' convention on the Beachball sample, and the moving
+//! synthetic scene's flicker with temporal filtering off and on (`demo --frames`).
+
+use interaxial_core::motion::bilinear;
+use interaxial_io::{ExrFile, YAxis, read_nuke_motion};
+
+use crate::cli::{interaxial, stderr};
+use crate::support::shared_data;
+
+/// Mean absolute difference (green channel) between frame `t` and frame `t + 1` sampled
+/// where `forward` (scaled by `(sx, sy)` after reading) says each pixel went, over the pixels
+/// that move by more than a pixel and stay inside the frame; and how many those were.
+fn forward_warp_error(t: &ExrFile, next: &ExrFile, sx: f32, sy: f32) -> (f64, usize) {
+    let motion = read_nuke_motion(t, "left", YAxis::Up).unwrap().expect("Beachball has forward.left");
+    let forward = motion.forward.expect("forward layer");
+    let (now, later) = (t.colour(Some("left")).unwrap(), next.colour(Some("left")).unwrap());
+    let (now, later) = (now.plane(1), later.plane(1));
+    let (mut sum, mut count) = (0.0, 0);
+    for y in 0..now.height() {
+        for x in 0..now.width() {
+            let (dx, dy) = (forward.dx.get(x, y), forward.dy.get(x, y));
+            if !(dx.is_finite() && dy.is_finite()) || dx.hypot(dy) < 1.0 {
+                continue;
+            }
+            let sample = bilinear(later, x as f32 + sx * dx, y as f32 + sy * dy);
+            if sample.is_finite() {
+                sum += f64::from((sample - now.get(x, y)).abs());
+                count += 1;
+            }
+        }
+    }
+    (sum / count.max(1) as f64, count)
+}
+
+/// The documented convention (`x_{t+1} = x + u`, `v` up) moves frame 1 onto frame 2 better
+/// than any other sign, and better than no motion at all; the sample's vectors fit best
+/// three times over (its files are three vector lengths apart; see `interaxial-io`'s
+/// `motion` module).
+#[test]
+fn nuke_forward_motion_points_to_the_next_frame_with_v_up() {
+    let dir = shared_data().join("openexr/Beachball");
+    let read = |frame: u32| ExrFile::read(&dir.join(format!("singlepart.{frame:04}.exr"))).unwrap();
+    let (first, second) = (read(1), read(2));
+    let error = |sx: f32, sy: f32| forward_warp_error(&first, &second, sx, sy);
+    let (documented, moving) = error(3.0, 3.0);
+    assert!(moving > 10_000, "{moving} moving pixels");
+    let (still, _) = error(0.0, 0.0);
+    for (sx, sy) in [(3.0, -3.0), (-3.0, -3.0), (-3.0, 3.0)] {
+        let (other, _) = error(sx, sy);
+        eprintln!("documented {documented:.4}, ({sx}, {sy}) {other:.4}, still {still:.4}");
+        assert!(documented < 0.5 * other.min(still), "documented {documented}, ({sx}, {sy}) {other}");
+    }
+    let by_scale: Vec<f64> = [1.0, 2.0, 3.0, 4.0].map(|scale| error(scale, scale).0).into();
+    let best = by_scale.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).unwrap().0;
+    assert_eq!(best, 2, "errors at scales 1 to 4: {by_scale:?}");
+    assert!(by_scale[0] < still, "{by_scale:?} against still {still}");
+}
+
+/// `demo --frames` measures every chain on every frame; the matcher's disparities flicker
+/// more than the exact ones, which the measure sees.
+#[test]
+fn demo_frames_reports_psnr_and_flicker_per_chain_and_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("shot.json");
+    let args = ["demo", "--frames", "4", "--size", "320x180", "--report", report.to_str().unwrap()];
+    let output = interaxial(&args, dir.path());
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("flicker after"));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let chains = json["chains"].as_array().unwrap();
+    assert_eq!(chains.len(), 4);
+    let figure = |index: usize, name: &str| chains[index][name].as_f64().unwrap();
+    for chain in chains {
+        let frames = chain["per_frame"].as_array().unwrap();
+        assert_eq!(frames.len(), 4);
+        assert!(frames[0]["flicker_after"].is_null());
+        assert!(frames[1..].iter().all(|frame| frame["flicker_after"].as_f64().unwrap() > 0.0));
+    }
+    // Chains: exact off, exact on, matched off, matched on.
+    assert!(figure(0, "flicker_after") < 0.5 * figure(2, "flicker_after"), "{json}");
+    assert!(figure(0, "mean_psnr_after") > figure(2, "mean_psnr_after") + 3.0, "{json}");
+    let bad = interaxial(&["demo", "--frames", "1"], dir.path());
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("--frames"), "{}", stderr(&bad));
+}
+
+/// The `scene` node with `motion = "moving"` renders a different frame of the shot on each
+/// frame of a run, and the still scene on every frame otherwise.
+#[test]
+fn the_scene_node_moves_over_a_frame_range() {
+    let dir = tempfile::tempdir().unwrap();
+    for motion in ["still", "moving"] {
+        let pipeline = format!(
+            "frames = \"1-2\"\n\n[nodes.scene]\ntype = \"scene\"\nwidth = 48\nheight = 27\nmotion = \"{motion}\"\n\n\
+             [nodes.out]\ntype = \"write\"\nimage = \"scene.left\"\npath = \"{motion}.####.pfm\"\n"
+        );
+        let file = dir.path().join(format!("{motion}.toml"));
+        std::fs::write(&file, pipeline).unwrap();
+        let output = interaxial(&["run", file.to_str().unwrap()], dir.path());
+        assert!(output.status.success(), "{}", stderr(&output));
+    }
+    let read = |name: &str| std::fs::read(dir.path().join(name)).unwrap();
+    assert_eq!(read("still.0001.pfm"), read("still.0002.pfm"));
+    assert_ne!(read("moving.0001.pfm"), read("moving.0002.pfm"));
+    assert_ne!(read("moving.0001.pfm"), read("still.0001.pfm"));
+}
