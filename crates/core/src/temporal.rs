@@ -21,6 +21,11 @@
 //!
 //! `d_l` follows the left view's motion and is matched against the right view, `d_r` the
 //! right view's against the left one.
+//!
+//! **Measured, not used.** On the moving synthetic scene (`interaxial demo --frames 24 --size
+//! 320x180`, alpha 0.5) it lowers the flicker of the matched chain by 13% and costs 1.9 dB of
+//! mean PSNR (0.2 dB with exact disparities): short of the aim (half the flicker, no PSNR
+//! lost), so no pipeline runs it. The table and the variants tried are in the README.
 
 use rayon::prelude::*;
 
@@ -49,7 +54,7 @@ impl TemporalParams {
     pub const TOLERANCE: ParamRange = ParamRange::new("temporal_tolerance", 0.0, 1000.0);
     /// Valid margins.
     pub const MARGIN: ParamRange = ParamRange::new("temporal_margin", 0.0, 1.0);
-    /// The defaults, measured on the moving synthetic scene (see the README).
+    /// The defaults: the variant that lost the least PSNR on the moving synthetic scene.
     pub const DEFAULT: Self = Self { weight: 0.8, tolerance: 1.0, margin: 0.0 };
 
     /// Checks the parameters against their ranges.
