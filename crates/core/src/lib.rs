@@ -22,7 +22,9 @@
 //! [`matcher`] holds the paper's block matcher and [`match_pair`](matcher::match_pair), which
 //! runs it or [`sgm`] (semi-global matching over a signed range); [`search_range`] estimates
 //! that range; [`refine`] is the matchers' post-processing, [`scene`] a procedural stereo
-//! scene with exact ground truth, [`metrics`] PSNR and SSIM, [`disparity_check`] whether a
+//! scene with exact ground truth (and [`scene::sequence`], the scene in motion), [`metrics`]
+//! PSNR, SSIM and flicker, [`motion`] the motion between frames, [`temporal`] disparities
+//! filtered along motion, [`disparity_check`] whether a
 //! disparity map's values are plausible for its image, [`nuke`] Nuke's disparity layers in the
 //! core's convention, [`colour`] the sRGB transfer function. This crate does no I/O and has no
 //! `unsafe`. [`frame`] runs the four stages of a frame with buffers reused from one frame to
