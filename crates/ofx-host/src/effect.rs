@@ -214,6 +214,9 @@ pub(crate) struct ClipFeed {
     pub format: PixelFormat,
     pub width: usize,
     pub height: usize,
+    /// Pixel coordinates of the bottom-left pixel (an output sized by a region of definition
+    /// that does not start at the origin).
+    pub origin: (i32, i32),
     /// Planar inputs per view (empty for the output clip).
     pub views: Vec<Image>,
     /// Interleaved buffers handed to the plugin, per view; boxed so their addresses stay put.
@@ -242,6 +245,7 @@ impl ClipFeed {
             format,
             width,
             height,
+            origin: (0, 0),
             views,
             buffers: HashMap::new(),
             is_output,
@@ -251,9 +255,26 @@ impl ClipFeed {
         }
     }
 
+    /// The pixel rectangle `[x1, y1, x2, y2]` the feed covers.
+    pub(crate) fn bounds(&self) -> [i32; 4] {
+        let (x, y) = self.origin;
+        [x, y, x + self.width as i32, y + self.height as i32]
+    }
+
     /// Where the rows lie in each buffer.
     pub(crate) fn layout(&self) -> BufferLayout {
         BufferLayout::packed(self.width, self.height, self.format, self.top_down)
+    }
+
+    /// The planar input image of `view`: a mono input serves every view, a stereo one only its
+    /// own; `None` for the output and for an unconnected input.
+    pub(crate) fn view_image(&self, view: usize) -> Option<&Image> {
+        if self.views.len() == 1 { self.views.first() } else { self.views.get(view) }
+    }
+
+    /// An unconnected input clip read as transparent black of `size`, in `format`.
+    pub(crate) fn blank(time: f64, format: PixelFormat, size: (usize, usize)) -> Self {
+        Self { is_output: false, ..Self::new(time, format, size, Vec::new()) }
     }
 
     /// The interleaved buffer of `view`, converting it on first use.
@@ -261,9 +282,9 @@ impl ClipFeed {
         if !self.buffers.contains_key(&view) {
             let layout = self.layout();
             let mut data = vec![0u8; layout.packed_len()];
-            if !self.is_output {
-                // A mono input serves every view; a stereo one only its own.
-                let image = if self.views.len() == 1 { self.views.first() } else { self.views.get(view) }?;
+            // An output, or an unconnected input read as transparent black, starts zeroed.
+            if !self.is_output && !self.views.is_empty() {
+                let image = self.view_image(view)?;
                 let mut rows = PixelBuffer::new(&mut data[..], layout).ok()?;
                 crate::pixels::write_image(image, &mut rows);
             }

@@ -90,12 +90,12 @@ impl Instance {
         lock(&self.effect.messages).clone()
     }
 
-    fn id(&self) -> &str {
+    pub(crate) fn id(&self) -> &str {
         &self.plugin.info.identifier
     }
 
     /// Runs an action; `default_ok`: `kOfxStatReplyDefault` counts as success.
-    fn action(
+    pub(crate) fn action(
         &self,
         action: &CStr,
         in_args: Option<&Owned<PropertySet>>,
@@ -171,36 +171,43 @@ impl Instance {
 
     /// Renders one frame; returns one image per view (two when any input is stereo).
     pub fn render(&self, request: &RenderRequest<'_>) -> Result<Vec<Image>> {
+        self.render_views(request, 1)
+    }
+
+    /// Renders one frame in at least `views` views (1 or 2): a view-aware plugin with mono
+    /// inputs can still make two views (a joiner's Left and Right clips), and a plugin that is
+    /// not view-aware is rendered once per view, each seeing its own view of every input.
+    pub fn render_views(&self, request: &RenderRequest<'_>, views: usize) -> Result<Vec<Image>> {
         let _instance = lock(&self.render_lock);
         let unsafe_plugin = self.plugin.info.thread_safety == name(kOfxImageEffectRenderUnsafe);
         let _plugin = unsafe_plugin.then(|| lock(&self.plugin.render_lock));
         crate::suites::misc::CURRENT_TIME.set(request.time);
-        let result = self.render_locked(request);
+        let result = self.render_locked(request, views.clamp(1, 2));
         self.clear_feeds();
         crate::suites::image_effect::release_leaked_images(&self.effect.what);
         result
     }
 
-    fn clip_error(&self, clip: &str, reason: impl Into<String>) -> HostError {
+    pub(crate) fn clip_error(&self, clip: &str, reason: impl Into<String>) -> HostError {
         HostError::Clip { plugin: self.id().to_owned(), clip: clip.to_owned(), reason: reason.into() }
     }
 
-    fn render_locked(&self, request: &RenderRequest<'_>) -> Result<Vec<Image>> {
+    fn render_locked(&self, request: &RenderRequest<'_>, min_views: usize) -> Result<Vec<Image>> {
         let inputs = self.check_inputs(request)?;
         let output_name = name(kOfxImageEffectOutputClipName);
         let (width, height) = inputs.first().map(|(_, views)| views[0].size()).ok_or_else(|| {
             self.clip_error(output_name, "no input is connected; generators are not supported")
         })?;
-        let view_count = inputs.iter().map(|(_, views)| views.len()).max().unwrap_or(1);
+        let view_count = inputs.iter().map(|(_, views)| views.len()).max().unwrap_or(1).max(min_views);
         let (formats, graph_components) = self.negotiate(&inputs)?;
         self.set_project(width, height, view_count);
-        self.install_feeds(request.time, &inputs, &formats, width, height)?;
         let output_format = formats[output_name];
+        self.install_feeds(request.time, &inputs, &formats, output_format);
         // Clip preferences change the format the plugin works in, not the graph's: an output
         // the plugin remapped (RGB to RGBA, say) comes back in the components proposed for it.
         (0..view_count)
             .map(|view| {
-                let image = self.render_view(request.time, view, view_count, width, height, output_format)?;
+                let image = self.render_view(request.time, view, view_count, output_format)?;
                 Ok(crate::pixels::conform(image, graph_components))
             })
             .collect()
@@ -349,31 +356,38 @@ impl Instance {
         lock(&self.effect.views).names = names;
     }
 
+    /// Feeds every input clip: a connected one its views, an unconnected one transparent
+    /// black of the project size (as other hosts give). The output is fed per view, once its
+    /// region of definition is known.
     fn install_feeds(
         &self,
         time: f64,
         inputs: &[(String, &[Image])],
         formats: &HashMap<String, PixelFormat>,
-        width: usize,
-        height: usize,
-    ) -> Result<()> {
+        output_format: PixelFormat,
+    ) {
         let output_name = name(kOfxImageEffectOutputClipName);
+        let project = inputs.first().map_or((0, 0), |(_, views)| views[0].size());
         for clip in lock(&self.effect.clips).iter() {
             let input = inputs.iter().find(|(n, _)| *n == clip.name);
-            let connected = input.is_some() || clip.name == output_name;
-            clip.set_connected(connected, time);
+            clip.set_connected(input.is_some() || clip.name == output_name, time);
             let feed = match (input, formats.get(&clip.name)) {
                 (Some((_, views)), Some(format)) => {
                     Some(ClipFeed::new(time, *format, views[0].size(), views.to_vec()))
                 }
-                (None, Some(format)) if clip.name == output_name => {
-                    Some(ClipFeed::new(time, *format, (width, height), Vec::new()))
-                }
-                _ => None,
+                _ if clip.name == output_name => None,
+                _ => Some(ClipFeed::blank(time, output_format, project)),
             };
             *lock(&clip.feed) = feed;
         }
-        Ok(())
+    }
+
+    /// Feeds the Output clip a zeroed buffer covering `rod`.
+    fn install_output(&self, time: f64, format: PixelFormat, rod: [i32; 4]) {
+        let [x1, y1, x2, y2] = rod;
+        let size = ((x2 - x1) as usize, (y2 - y1) as usize);
+        let feed = ClipFeed { origin: (x1, y1), ..ClipFeed::new(time, format, size, Vec::new()) };
+        self.effect.with_clip(name(kOfxImageEffectOutputClipName), |clip| *lock(&clip.feed) = Some(feed));
     }
 
     fn clear_feeds(&self) {
@@ -382,28 +396,21 @@ impl Instance {
         }
     }
 
-    fn render_args(
+    /// The arguments every per-frame action takes: time, render scale and, when rendering a
+    /// stereo frame, the view (Nuke and Vegas properties).
+    pub(crate) fn frame_args(
         &self,
+        what: &str,
         time: f64,
         view: usize,
         view_count: usize,
-        width: usize,
-        height: usize,
     ) -> Owned<PropertySet> {
-        let args = Owned::new(PropertySet::new("render arguments", Openness::Closed));
+        let args = Owned::new(PropertySet::new(what, Openness::Open));
         let define = |key: &CStr, values: PropValues| args.define(name(key), values, true, false);
         define(kOfxPropTime, PropValues::Double(vec![time]));
-        define(kOfxImageEffectPropFieldToRender, strings(&[kOfxImageFieldNone]));
-        define(kOfxImageEffectPropRenderWindow, PropValues::Int(vec![0, 0, width as i32, height as i32]));
         define(kOfxImageEffectPropRenderScale, PropValues::Double(vec![1.0, 1.0]));
-        define(kOfxImageEffectPropSequentialRenderStatus, PropValues::Int(vec![0]));
-        define(kOfxImageEffectPropInteractiveRenderStatus, PropValues::Int(vec![0]));
-        define(kOfxImageEffectPropRenderQualityDraft, PropValues::Int(vec![0]));
-        define(kOfxImageEffectPropFrameRange, PropValues::Double(vec![time, time]));
-        define(kOfxImageEffectPropFrameStep, PropValues::Double(vec![1.0]));
-        define(kOfxPropIsInteractive, PropValues::Int(vec![0]));
-        // The view properties (Nuke, Vegas) only when rendering a stereo input: a mono render
-        // is a render in a host without views, which view-aware plugins must also handle.
+        // The view properties only when rendering a stereo frame: a mono render is a render in
+        // a host without views, which view-aware plugins must also handle.
         if view_count > 1 {
             define(kFnOfxImageEffectPropView, PropValues::Int(vec![view as i32]));
             define(kOfxImageEffectPropViewsToRender, PropValues::Int(vec![view_count as i32]));
@@ -412,17 +419,32 @@ impl Instance {
         args
     }
 
+    fn render_args(&self, time: f64, view: usize, view_count: usize, window: [i32; 4]) -> Owned<PropertySet> {
+        let args = self.frame_args("render arguments", time, view, view_count);
+        let define = |key: &CStr, values: PropValues| args.define(name(key), values, true, false);
+        define(kOfxImageEffectPropFieldToRender, strings(&[kOfxImageFieldNone]));
+        define(kOfxImageEffectPropRenderWindow, PropValues::Int(window.to_vec()));
+        define(kOfxImageEffectPropSequentialRenderStatus, PropValues::Int(vec![0]));
+        define(kOfxImageEffectPropInteractiveRenderStatus, PropValues::Int(vec![0]));
+        define(kOfxImageEffectPropRenderQualityDraft, PropValues::Int(vec![0]));
+        define(kOfxImageEffectPropFrameRange, PropValues::Double(vec![time, time]));
+        define(kOfxImageEffectPropFrameStep, PropValues::Double(vec![1.0]));
+        define(kOfxPropIsInteractive, PropValues::Int(vec![0]));
+        args
+    }
+
+    /// One view: the region of definition sizes the output, an identity answer passes its
+    /// clip through, else the plugin renders its whole region of definition.
     fn render_view(
         &self,
         time: f64,
         view: usize,
         view_count: usize,
-        width: usize,
-        height: usize,
         output_format: PixelFormat,
     ) -> Result<Image> {
         self.select_view(view);
-        let args = self.render_args(time, view, view_count, width, height);
+        let rod = self.region_of_definition(time, view, view_count)?;
+        let args = self.render_args(time, view, view_count, rod);
 
         let identity_out = Owned::new(PropertySet::new("is-identity results", Openness::Open));
         identity_out.set_all(name(kOfxPropName), PropValues::strings(&[""]));
@@ -430,9 +452,13 @@ impl Instance {
         let status = self.action(kOfxImageEffectActionIsIdentity, Some(&args), Some(&identity_out), true)?;
         if status == kOfxStatOK {
             let clip = identity_out.string(name(kOfxPropName)).unwrap_or_default();
-            return self.identity_image(&clip, view, output_format);
+            return self.identity_image(&clip, view, output_format, rod);
         }
 
+        self.regions_of_interest(time, view, view_count, rod)?;
+        self.frames_needed(time, view, view_count)?;
+        self.install_output(time, output_format, rod);
+        self.select_view(view);
         self.action(kOfxImageEffectActionBeginSequenceRender, Some(&args), None, true)?;
         let rendered = self.action(kOfxImageEffectActionRender, Some(&args), None, false);
         let ended = self.action(kOfxImageEffectActionEndSequenceRender, Some(&args), None, true);
@@ -455,21 +481,30 @@ impl Instance {
         lock(&self.effect.views).current = view;
     }
 
-    /// The image of `clip` for `view`, as the plugin would have seen it, for an identity answer.
-    fn identity_image(&self, clip: &str, view: usize, output_format: PixelFormat) -> Result<Image> {
+    /// The image of `clip` for `view`, as the plugin would have seen it, for an identity
+    /// answer; an unconnected optional clip passes transparent black of the output's `rod`.
+    fn identity_image(
+        &self,
+        clip: &str,
+        view: usize,
+        output_format: PixelFormat,
+        rod: [i32; 4],
+    ) -> Result<Image> {
         let image = self.effect.with_clip(clip, |c| {
-            lock(&c.feed).as_ref().filter(|f| !f.is_output).and_then(|f| {
-                let image = if f.views.len() == 1 { f.views.first() } else { f.views.get(view) };
-                image.cloned()
-            })
+            lock(&c.feed).as_ref().filter(|f| !f.is_output).map(|f| f.view_image(view).cloned())
         });
-        let image = image.flatten().ok_or_else(|| HostError::Plugin {
+        let not_input = || HostError::Plugin {
             plugin: self.id().to_owned(),
             reason: format!(
-                "{} named {clip:?}, which is not a connected input clip",
+                "{} named {clip:?}, which is not an input clip",
                 name(kOfxImageEffectActionIsIdentity)
             ),
-        })?;
+        };
+        let Some(image) = image.flatten().ok_or_else(not_input)? else {
+            let [x1, y1, x2, y2] = rod;
+            let channels = output_format.components.count();
+            return Ok(Image::zeros((x2 - x1) as usize, (y2 - y1) as usize, channels));
+        };
         // Round-trip through the output format, so identity and rendered frames match in kind.
         let (width, height) = image.size();
         let buffer = interleave(&image, output_format);

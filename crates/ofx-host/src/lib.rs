@@ -32,6 +32,7 @@ pub mod node;
 pub mod pixels;
 mod plugin;
 mod props;
+mod regions;
 mod report;
 mod suites;
 #[cfg(feature = "testing")]

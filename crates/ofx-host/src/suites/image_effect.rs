@@ -191,7 +191,7 @@ pub(crate) fn fetch_plane(
                 return Err(kOfxStatFailed);
             }
             let view = view.unwrap_or(feed.current_view);
-            let (width, height, format, layout) = (feed.width, feed.height, feed.format, feed.layout());
+            let (bounds, format, layout) = (feed.bounds(), feed.format, feed.layout());
             let planes = lock(&clip.planes);
             let buffer = match plane {
                 None => feed.buffer(view),
@@ -204,7 +204,7 @@ pub(crate) fn fetch_plane(
             // The bottom row's first pixel: where OpenFX image data points.
             let data = buffer[layout.bottom_row_offset..].as_mut_ptr();
             let image = PropertySet::new(format!("image of clip {}", clip.name), Openness::Closed);
-            let bounds = PropValues::Int(vec![0, 0, width as i32, height as i32]);
+            let bounds = PropValues::Int(bounds.to_vec());
             let define = |key: &std::ffi::CStr, values| image.define(name(key), values, true, false);
             define(kOfxPropType, strings(&[kOfxTypeImage]));
             define(kOfxImageEffectPropPixelDepth, PropValues::strings(&[format.depth.ofx_name()]));
@@ -275,7 +275,10 @@ pub(crate) fn region_of_definition(handle: OfxImageClipHandle, out: *mut OfxRect
             // SAFETY: used only during this call.
             let clip = unsafe { clip(handle, call) }?;
             let rect = match lock(&clip.feed).as_ref() {
-                Some(feed) => OfxRectD { x1: 0.0, y1: 0.0, x2: feed.width as f64, y2: feed.height as f64 },
+                Some(feed) => {
+                    let [x1, y1, x2, y2] = feed.bounds().map(f64::from);
+                    OfxRectD { x1, y1, x2, y2 }
+                }
                 None => OfxRectD::default(),
             };
             put(out, rect)

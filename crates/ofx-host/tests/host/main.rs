@@ -4,6 +4,7 @@
 mod loading;
 mod node_errors;
 mod params;
+mod regions;
 mod render;
 mod views;
 
