@@ -131,3 +131,35 @@ fn an_unknown_plugin_is_a_located_pipeline_error() {
     let text = String::from_utf8_lossy(&output.stderr);
     assert!(text.contains("2:8") && text.contains("no OpenFX plugin org.example.nothing found"), "{text}");
 }
+
+#[test]
+fn a_right_view_output_of_a_mono_input_is_refused_when_the_graph_is_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    build_plugin("invert", "Invert", &[], &dir.path().join("plugins")).unwrap_or_else(|err| panic!("{err}"));
+    let pipeline = r#"
+[nodes.src]
+type = "read"
+path = "missing.exr"
+
+[nodes.inv]
+type = "ofx"
+plugin = "org.interaxial.test.invert"
+path = "plugins"
+Source = "src.image"
+
+[nodes.out]
+type = "write"
+image = "inv.Output_right"
+path = "right.exr"
+"#;
+    std::fs::write(dir.path().join("mono.toml"), pipeline).unwrap();
+    // The input file does not exist: the refusal comes from the check, before any frame is read.
+    let output = interaxial(dir.path(), &["run", "mono.toml"]);
+    assert!(!output.status.success());
+    let text = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        text.contains("node `inv`") && text.contains("`Output_right` is used but every input is mono"),
+        "{text}"
+    );
+    assert!(!text.contains("missing.exr"), "{text}");
+}

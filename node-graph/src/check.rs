@@ -364,6 +364,19 @@ impl Checker<'_> {
                     format!("node `{}` ({}): {why}", node.name, declaration.type_name),
                 );
             }
+            let used: Vec<&str> = read
+                .iter()
+                .flat_map(|other| &other.references)
+                .filter(|reference| reference.node == node.name)
+                .map(|reference| reference.port.as_str())
+                .collect();
+            if let Err(why) = kind.check_outputs(&connected, &used) {
+                self.error(
+                    ErrorKind::Unconnected,
+                    node.origin.clone(),
+                    format!("node `{}` ({}): {why}", node.name, declaration.type_name),
+                );
+            }
             let checked = if node.missing_param { Ok(()) } else { kind.check_params(&node.params) };
             if let Err(problem) = checked {
                 let origin = problem.param.as_ref().and_then(|param| node.param_origins.get(param));

@@ -219,6 +219,13 @@ pub trait NodeKind: Send + Sync + fmt::Debug {
         Ok(())
     }
 
+    /// Checks which outputs are used downstream (`used`), given the connected inputs (e.g. "a
+    /// right-view output needs a right-view input"). The message names the ports at fault.
+    fn check_outputs(&self, connected: &[&str], used: &[&str]) -> Result<(), String> {
+        let _ = (connected, used);
+        Ok(())
+    }
+
     /// Checks the parameter values together (the core's `validate()`), before any frame is
     /// read. The error names the parameter at fault, when there is one.
     fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
@@ -291,6 +298,9 @@ impl<K: NodeKind + ?Sized> NodeKind for &'static K {
     }
     fn check(&self, connected: &[&str], params: &Params) -> Result<(), String> {
         (**self).check(connected, params)
+    }
+    fn check_outputs(&self, connected: &[&str], used: &[&str]) -> Result<(), String> {
+        (**self).check_outputs(connected, used)
     }
     fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
         (**self).check_params(params)
@@ -500,6 +510,9 @@ mod tests {
         fn check(&self, _connected: &[&str], _params: &Params) -> Result<(), String> {
             Err("check".into())
         }
+        fn check_outputs(&self, _connected: &[&str], _used: &[&str]) -> Result<(), String> {
+            Err("check_outputs".into())
+        }
         fn check_params(&self, _params: &Params) -> Result<(), ParamProblem> {
             Err(ParamProblem { param: None, message: "check_params".into() })
         }
@@ -544,6 +557,7 @@ mod tests {
         let base = Path::new("base");
         assert!(std::ptr::eq(kind.declaration(), &UNUSUAL));
         assert_eq!(kind.check(&[], &params), Unusual.check(&[], &params));
+        assert_eq!(kind.check_outputs(&[], &[]), Unusual.check_outputs(&[], &[]));
         assert_eq!(kind.check_params(&params), Unusual.check_params(&params));
         assert_eq!(kind.facts(&input), Unusual.facts(&input));
         assert_eq!(kind.decide(&input), Unusual.decide(&input));

@@ -2,9 +2,12 @@
 //! `path`, a folder searched before the default search path, and `context`).
 //!
 //! The plugin's clips become image ports named exactly as the clips (`Source`, `Output`,
-//! `Left`…). In the Filter context, where one clip carries a whole stereo input, a view-aware
-//! plugin also gets a `Source_right` input and an `Output_right` output, so it is given both
-//! views and renders both. Its parameters become node parameters with their
+//! `Left`…). Every input clip also has a `<clip>_right` input and the node an `Output_right`
+//! output: a stereo input is rendered in both views, a view-aware plugin fetching either view
+//! through the Nuke plane suite, any other through the Vegas stereoscopic suite or, simply,
+//! seeing each view in turn. A view-aware General-context plugin (a joiner of Left and Right
+//! clips) makes two views from mono inputs; for any other, `Output_right` of mono inputs is
+//! refused when the graph is checked. Its parameters become node parameters with their
 //! declared defaults and ranges; 2D/3D and colour parameters become one parameter per component
 //! (`offset_x`, `offset_y`; `colour_r` … `colour_a`).
 
@@ -32,6 +35,7 @@ pub const TYPE_NAME: &str = "ofx";
 /// Suffix of the right-view ports of view-aware plugins.
 pub const RIGHT_SUFFIX: &str = "_right";
 const OUTPUT: &str = "Output";
+const OUTPUT_RIGHT: &str = "Output_right";
 
 /// The `ofx` family: resolves each node to the node type of the plugin it names.
 #[derive(Debug)]
@@ -129,11 +133,10 @@ impl OfxNode {
             let offered: Vec<&str> = plugin.info.contexts.iter().map(|c| c.context.short_name()).collect();
             format!("plugin {} offers the contexts {}", plugin.info.identifier, offered.join(", "))
         })?;
-        let view_aware = plugin.info.view_aware && info.context == Context::Filter;
         let clips: Vec<String> =
             info.clips.iter().filter(|c| c.name != OUTPUT).map(|c| c.name.clone()).collect();
         let params = map_params(info, &clips);
-        let declaration = declaration(plugin, info, &params, view_aware);
+        let declaration = declaration(plugin, info, &params);
         Ok(Self {
             plugin: Arc::clone(plugin),
             context: info.context,
@@ -154,6 +157,12 @@ impl OfxNode {
             .iter()
             .map(|mapping| Ok((mapping.ofx_name.clone(), plugin_value(mapping, params)?)))
             .collect()
+    }
+
+    /// Whether the plugin makes a right view of mono inputs: view-aware in the General
+    /// context, where each clip is one view's input (a joiner).
+    fn makes_views(&self) -> bool {
+        self.plugin.info.view_aware && self.context == Context::General
     }
 
     fn instance(&self) -> Result<Instance, NodeError> {
@@ -257,12 +266,7 @@ fn graph_params(info: &ParamInfo, mapping: &ParamMapping) -> Vec<ParamDeclaratio
         .collect()
 }
 
-fn declaration(
-    plugin: &Plugin,
-    info: &ContextInfo,
-    params: &[ParamMapping],
-    view_aware: bool,
-) -> NodeDeclaration {
+fn declaration(plugin: &Plugin, info: &ContextInfo, params: &[ParamMapping]) -> NodeDeclaration {
     let raster = PortType::Raster;
     let image = PortType::Image(Channels::Any);
     let mut inputs = Vec::new();
@@ -280,26 +284,23 @@ fn declaration(
             required: !clip.optional,
             doc: Cow::Owned(doc),
         });
-        if view_aware {
-            let doc = format!("right view of clip {}: with it the plugin renders both views", clip.label);
-            let name = format!("{}{RIGHT_SUFFIX}", clip.name);
-            inputs.push(PortDeclaration {
-                name: Cow::Owned(name),
-                port_type: raster,
-                required: false,
-                doc: Cow::Owned(doc),
-            });
-        }
+        let doc = format!("right view of clip {}: with it the plugin renders both views", clip.label);
+        inputs.push(PortDeclaration {
+            name: Cow::Owned(format!("{}{RIGHT_SUFFIX}", clip.name)),
+            port_type: raster,
+            required: false,
+            doc: Cow::Owned(doc),
+        });
     }
-    let mut outputs =
-        vec![PortDeclaration::required(OUTPUT, image, "the rendered image (left view of a stereo input)")];
-    if view_aware {
-        outputs.push(PortDeclaration::required(
-            "Output_right",
-            image,
-            "the rendered right view (stereo inputs only)",
-        ));
-    }
+    let right_doc = if plugin.info.view_aware && info.context == Context::General {
+        "the rendered right view (a stereo input, or the plugin's own right view)"
+    } else {
+        "the rendered right view (needs a right-view input)"
+    };
+    let outputs = vec![
+        PortDeclaration::required(OUTPUT, image, "the rendered image (left view of a stereo input)"),
+        PortDeclaration::required(OUTPUT_RIGHT, image, right_doc),
+    ];
     let id = &plugin.info.identifier;
     let contexts: Vec<&'static str> = plugin.info.contexts.iter().map(|c| c.context.short_name()).collect();
     let mut declared = vec![
@@ -418,6 +419,19 @@ impl NodeKind for OfxNode {
         Ok(())
     }
 
+    fn check_outputs(&self, connected: &[&str], used: &[&str]) -> Result<(), String> {
+        let stereo_input = connected.iter().any(|port| port.ends_with(RIGHT_SUFFIX));
+        if used.contains(&OUTPUT_RIGHT) && !stereo_input && !self.makes_views() {
+            let ports: Vec<String> =
+                self.clips.iter().map(|clip| format!("`{clip}{RIGHT_SUFFIX}`")).collect();
+            return Err(format!(
+                "`{OUTPUT_RIGHT}` is used but every input is mono: connect a right view ({}), or use `{OUTPUT}`",
+                ports.join(", ")
+            ));
+        }
+        Ok(())
+    }
+
     fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
         for mapping in &self.params {
             plugin_value(mapping, params).map_err(|err| ParamProblem {
@@ -454,7 +468,10 @@ impl NodeKind for OfxNode {
             let borrowed: Vec<(&str, &[Image])> =
                 inputs.iter().map(|(clip, views)| (clip.as_str(), views.as_slice())).collect();
             let time = context.frame.unwrap_or(0) as f64;
-            instance.render(&RenderRequest { time, inputs: &borrowed }).map_err(NodeError::caused_by)
+            let views = if context.is_demanded(OUTPUT_RIGHT) { 2 } else { 1 };
+            instance
+                .render_views(&RenderRequest { time, inputs: &borrowed }, views)
+                .map_err(NodeError::caused_by)
         })();
         lock(&self.pool).push(instance);
         let mut views = result?.into_iter();
@@ -462,7 +479,7 @@ impl NodeKind for OfxNode {
             context.set_output(OUTPUT, Value::Image(Arc::new(left)));
         }
         if let Some(right) = views.next() {
-            context.set_output("Output_right", Value::Image(Arc::new(right)));
+            context.set_output(OUTPUT_RIGHT, Value::Image(Arc::new(right)));
         }
         Ok(())
     }

@@ -38,3 +38,42 @@ fn a_failing_render_is_the_source_of_the_node_error() {
     assert_eq!(err.to_string(), source.to_string());
     assert!(err.to_string().contains("OfxImageEffectActionRender returned kOfxStatFailed"), "{err}");
 }
+
+#[test]
+fn a_right_view_output_of_mono_inputs_is_refused_before_any_frame_runs() {
+    let (_dir, plugin) = load_one("invert", "org.interaxial.test.invert");
+    let node = OfxNode::new(&plugin, None).unwrap();
+    let ports: Vec<&str> = node.declaration().inputs.iter().map(|p| p.name.as_ref()).collect();
+    assert_eq!(
+        ports,
+        ["Source", "Source_right"],
+        "a plugin that is not view-aware still takes a stereo input"
+    );
+    let err = node.check_outputs(&["Source"], &["Output", "Output_right"]).unwrap_err();
+    assert!(err.contains("`Output_right`") && err.contains("`Source_right`"), "{err}");
+    assert_eq!(node.check_outputs(&["Source", "Source_right"], &["Output_right"]), Ok(()));
+    assert_eq!(node.check_outputs(&["Source"], &["Output"]), Ok(()));
+}
+
+#[test]
+fn a_view_aware_joiner_node_makes_a_right_view_of_mono_inputs() {
+    let (_dir, plugin) = load_one("joiner", "org.interaxial.test.joiner");
+    let node = OfxNode::new(&plugin, None).unwrap();
+    assert_eq!(node.check_outputs(&["Left", "Right"], &["Output_right"]), Ok(()));
+    let params = Params::default();
+    let left = Image::from_fn(3, 2, 4, |c, x, y| (c + x + y) as f32 / 8.0);
+    let right = Image::from_fn(3, 2, 4, |c, x, y| 0.5 + (c * x + y) as f32 / 16.0);
+    let inputs = BTreeMap::from([
+        ("Left".to_owned(), Value::Image(Arc::new(left.clone()))),
+        ("Right".to_owned(), Value::Image(Arc::new(right.clone()))),
+    ]);
+    let demanded = ["Output".to_owned(), "Output_right".to_owned()];
+    let mut context = NodeContext::new("join", Some(1), &params, Path::new("."), &demanded, inputs);
+    node.run(&mut context).unwrap_or_else(|err| panic!("{err}"));
+    let outputs = context.take_outputs();
+    let image = |port: &str| match outputs.iter().find(|(name, _)| name == port) {
+        Some((_, Value::Image(image))) => Image::clone(image),
+        other => panic!("{port}: {other:?}"),
+    };
+    assert_eq!((image("Output"), image("Output_right")), (left, right));
+}
