@@ -118,6 +118,9 @@ fn ofx_list_shows_plugins_as_nodes_and_skipped_bundles() {
     assert!(text.contains("gain                 float in [0, 2], default 0.5"), "{text}");
     assert!(text.contains("colour_a             float, default 0.4"), "{text}");
     assert!(text.contains("mode                 one of: first, second, third, default \"third\""), "{text}");
+    // A plugin's multi-line help stays in the description column.
+    let indent = " ".repeat(25);
+    assert!(text.contains(&format!("How to count.\n{indent}first: once\n{indent}second: twice\n")), "{text}");
     assert!(text.contains("Broken.ofx: cannot load") && text.contains("undefined symbol"), "{text}");
 }
 
@@ -162,4 +165,18 @@ path = "right.exr"
         "{text}"
     );
     assert!(!text.contains("missing.exr"), "{text}");
+}
+
+#[test]
+fn ofx_list_verbose_tells_misuse_from_a_missing_optional_suite() {
+    let dir = tempfile::tempdir().unwrap();
+    build_plugin("garbage", "Garbage", &[], dir.path()).unwrap_or_else(|err| panic!("{err}"));
+    let path = dir.path().to_str().unwrap();
+    let output = interaxial(dir.path(), &["ofx", "list", "--verbose", "--path", path]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = String::from_utf8_lossy(&output.stdout);
+    let (misuse, allowed) = text.split_once("allowed by the API").expect("both sections");
+    assert!(misuse.contains("plugin API misuse") && misuse.contains("not a property set handle"), "{text}");
+    assert!(!misuse.contains("NoSuchSuite"), "{text}");
+    assert!(allowed.contains("fetchSuite: no suite NoSuchSuite version 1"), "{text}");
 }

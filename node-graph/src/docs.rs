@@ -39,7 +39,12 @@ pub fn write_text(out: &mut String, declaration: &NodeDeclaration) {
             let _ = writeln!(
                 out,
                 "    {:<20} {}{range}, default {}\n    {:<20} {}",
-                param.name, param.param_type, param.default, "", param.doc
+                param.name,
+                param.param_type,
+                param.default,
+                "",
+                // A multi-line doc (a plugin's help) keeps its lines under the first.
+                param.doc.replace('\n', &format!("\n{:25}", ""))
             );
         }
     }
@@ -78,7 +83,10 @@ fn write_markdown(out: &mut String, declaration: &NodeDeclaration) {
         let range = param.range.map(|range| format!(" in {range}")).unwrap_or_default();
         rows.push(format!(
             "| `{}` | parameter | {}{range} | {} | {} |",
-            param.name, param.param_type, param.default, param.doc
+            param.name,
+            param.param_type,
+            param.default,
+            param.doc.replace('\n', "<br>")
         ));
     }
     if !rows.is_empty() {

@@ -19,7 +19,8 @@ pub struct ListArgs {
     #[arg(long = "path", value_name = "DIR")]
     paths: Vec<PathBuf>,
     /// Also print what the plugins did that the OpenFX API does not allow (unknown properties,
-    /// bad handles…), as the host recorded it.
+    /// bad handles…), as the host recorded it, and, apart, what it allows but this host lacks
+    /// (optional suites).
     #[arg(long)]
     verbose: bool,
 }
@@ -51,9 +52,13 @@ pub fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
         }
     }
     if args.verbose {
-        let notes = interaxial_ofx_host::take_diagnostics();
-        if !notes.is_empty() {
-            let _ = writeln!(out, "\nplugin API misuse recorded by the host:");
+        let notes = interaxial_ofx_host::take_diagnostics_by_kind();
+        let sections = [
+            ("plugin API misuse recorded by the host", notes.misuse),
+            ("allowed by the API, for information (e.g. optional suites this host lacks)", notes.allowed),
+        ];
+        for (title, notes) in sections.into_iter().filter(|(_, notes)| !notes.is_empty()) {
+            let _ = writeln!(out, "\n{title}:");
             for note in notes {
                 let _ = writeln!(out, "  {note}");
             }

@@ -167,7 +167,7 @@ unsafe extern "C" fn fetch_suite(
         if let Some(suite_name) = unsafe { text(suite_name) } {
             found = suite(suite_name, version, suites_of(host));
             if found.is_null() {
-                crate::report::note(format!("fetchSuite: no suite {suite_name} version {version}"));
+                crate::report::note_allowed(format!("fetchSuite: no suite {suite_name} version {version}"));
             }
         }
         kOfxStatOK

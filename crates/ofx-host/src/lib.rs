@@ -47,7 +47,7 @@ pub use plugin::{
     ClipInfo, Context, ContextInfo, ParamInfo, Plugin, PluginInfo, Problem, Scan, load_bundle, scan,
     scan_offering,
 };
-pub use report::take_diagnostics;
+pub use report::{Diagnostics, take_diagnostics, take_diagnostics_by_kind};
 
 /// Scans the default search path (`OFX_PLUGIN_PATH`, then `/usr/OFX/Plugins`).
 pub fn scan_default() -> Scan {

@@ -30,6 +30,7 @@ static void describe_params(Handle effect) {
     props->setString(p, "OfxParamPropChoiceOption", 1, "second");
     props->setString(p, "OfxParamPropChoiceOption", 2, "third");
     props->setInt(p, "OfxParamPropDefault", 0, 2);
+    props->setString(p, "OfxParamPropHint", 0, "How to count.\nfirst: once\nsecond: twice");
     p = define_param(effect, "OfxParamTypeDouble2D", "offset");
     double offset[] = {1.5, -2.5};
     props->setDoubleN(p, "OfxParamPropDefault", 2, offset);
