@@ -154,10 +154,8 @@ fn describe_in_context(spec: &EffectSpec, effect: Effect, context: &str) -> Resu
     let general = context.as_bytes() == kOfxImageEffectContextGeneral.to_bytes();
     let filter = context.as_bytes() == kOfxImageEffectContextFilter.to_bytes();
     if !(general && spec.general || filter && spec.filter) {
-        return Err(Failure::new(
-            kOfxStatErrUnsupported,
-            format!("{} does not support context {context}", spec.label.to_string_lossy()),
-        ));
+        // Hosts describe every effect in each context they have: a refusal is no error.
+        return Err(Failure::quiet(kOfxStatErrUnsupported));
     }
     let tiles = i32::from(effect_vertical_reach(spec).is_some());
     if general {
@@ -538,10 +536,17 @@ impl Call<'_> {
             Some(right) => Ok((fetch(&left_clip, None, "Left")?, fetch(&right, None, "Right")?)),
             None => {
                 if self.effect.view_count().is_none_or(|count| count < 2) {
-                    return Err(Failure::missing(
-                        "this effect needs the left and right views: connect the Right clip, or use a view-aware host \
-                         (Nuke plane suite v2) with a stereo project",
-                    ));
+                    return Err(Failure::missing(match self.context {
+                        Context::General => {
+                            "this effect needs the left and right views: connect the Right clip, or give the Left \
+                             clip both views (a view-aware host with a stereo project)"
+                        }
+                        Context::Filter => {
+                            "this effect needs both views of the Source clip, which this host does not give: use a \
+                             view-aware host (Nuke plane suite v2) with a stereo project, or, on a frame holding both \
+                             views side by side or top-bottom, the packed-stereo Novel View"
+                        }
+                    }));
                 }
                 Ok((fetch(&left_clip, Some(0), "left view")?, fetch(&left_clip, Some(1), "right view")?))
             }

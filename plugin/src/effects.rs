@@ -175,6 +175,8 @@ fn stage(node: &'static NodeDeclaration) -> EffectSpec {
             doc: Cow::Borrowed("which output of the node the Output clip shows"),
         });
     }
+    // A stage reading only the two views also runs on one stereo Source clip (Filter).
+    let pair_only = has_left && node.inputs.iter().all(|port| port.name == "left" || port.name == "right");
     EffectSpec {
         kind: Kind::Stage(node),
         identifier: c(&format!("org.interaxial.{}", node.type_name)),
@@ -182,7 +184,7 @@ fn stage(node: &'static NodeDeclaration) -> EffectSpec {
         description: c(&node.doc),
         clips,
         params,
-        filter: false,
+        filter: pair_only,
         general: true,
     }
 }

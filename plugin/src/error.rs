@@ -24,6 +24,12 @@ impl Failure {
         Self::new(kOfxStatErrMissingHostFeature, what)
     }
 
+    /// An answer the host may expect, returned without a message (hosts show messages to
+    /// users): e.g. "this context is not supported" to a host probing contexts.
+    pub fn quiet(status: OfxStatus) -> Self {
+        Self::new(status, "")
+    }
+
     /// A failed computation (bad input, core error).
     pub fn failed(message: impl Into<String>) -> Self {
         Self::new(kOfxStatFailed, message)

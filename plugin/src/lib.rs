@@ -76,7 +76,9 @@ fn guarded(handle: *const c_void, body: impl FnOnce() -> error::Result<OfxStatus
     match catch_unwind(AssertUnwindSafe(body)) {
         Ok(Ok(status)) => status,
         Ok(Err(failure)) => {
-            let _ = catch_unwind(AssertUnwindSafe(|| host_suites::post_error(handle, &failure.message)));
+            if !failure.message.is_empty() {
+                let _ = catch_unwind(AssertUnwindSafe(|| host_suites::post_error(handle, &failure.message)));
+            }
             failure.status
         }
         Err(panic) => {

@@ -649,10 +649,23 @@ fn every_effect_loads_describes_and_describes_in_its_contexts() {
             assert_eq!(status, kOfxStatOK, "{context}");
             assert!(clips.iter().any(|clip| clip == "Output"), "{context}: {clips:?}");
         }
-        // A context it did not declare is refused.
-        let (status, _) = plugin.describe_in_context(kOfxImageEffectContextGenerator);
+        // A context it did not declare is refused, quietly (hosts show messages to users).
+        let (status, messages) = plugin.describe_in_context_messages(kOfxImageEffectContextGenerator);
         assert_eq!(status, kOfxStatErrUnsupported);
+        assert!(messages.is_empty(), "{}: {messages:?}", plugin.info.identifier);
     }
+    // In a Filter-only host: the Novel Views, the packed one and the matcher (which reads only
+    // the two views of its Source clip) offer the Filter context.
+    let filter_ids: Vec<&str> = scan
+        .plugins
+        .iter()
+        .filter(|plugin| plugin.describe_in_context(kOfxImageEffectContextFilter).0 == kOfxStatOK)
+        .map(|plugin| plugin.info.identifier.as_str())
+        .collect();
+    assert_eq!(
+        filter_ids,
+        ["org.interaxial.NovelView", "org.interaxial.NovelViewPacked", "org.interaxial.match"]
+    );
     interaxial_ofx_host::take_diagnostics();
     drop(scan);
     let notes = interaxial_ofx_host::take_diagnostics();

@@ -68,6 +68,10 @@ fn every_effect_renders_through_the_host_adapter() {
 
     let disparity = render(&scan, "org.interaxial.match", Context::General, &[("Left", &l), ("Right", &r)]);
     assert_eq!(disparity[0].size(), (40, 24));
+    // The matcher also runs on one stereo Source clip (Filter), with the same result.
+    let pair = [left.clone(), right.clone()];
+    let filtered = render(&scan, "org.interaxial.match", Context::Filter, &[("Source", &pair)]);
+    assert_eq!(filtered[0], disparity[0], "Filter and General matchers agree");
     let maps = render(
         &scan,
         "org.interaxial.backward_maps",

@@ -154,6 +154,14 @@ impl Plugin {
         let clips = lock(&descriptor.clips).iter().map(|clip| clip.name.clone()).collect();
         (status, clips)
     }
+
+    /// Describes the plugin afresh in `context`: the status and the messages `(type, text)` the
+    /// plugin posted meanwhile (a host shows them to its users).
+    pub fn describe_in_context_messages(&self, context: &CStr) -> (OfxStatus, Vec<(String, String)>) {
+        let (status, descriptor) = describe_in_context(self.entry, &self.describe, context);
+        let messages = lock(&descriptor.messages).clone();
+        (status, messages)
+    }
 }
 
 impl Instance {
