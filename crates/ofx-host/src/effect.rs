@@ -205,6 +205,44 @@ pub(crate) struct Clip {
     /// Extra planes attached to the clip's stream (Nuke plane suite names, such as
     /// `uk.co.thefoundry.OfxImagePlaneStereoDisparityLeft`), served while it is connected.
     pub planes: Mutex<Vec<(String, Image)>>,
+    /// The clip at other frames during a render (temporal clip access).
+    pub temporal: Mutex<Option<Temporal>>,
+}
+
+/// Where a clip's other frames come from during one render, and those already served.
+#[derive(Debug)]
+pub(crate) struct Temporal {
+    pub source: std::sync::Arc<dyn crate::time::FrameSource>,
+    pub feeds: HashMap<i64, ClipFeed>,
+    /// Why the last frame asked for could not be served.
+    pub failure: Option<String>,
+}
+
+impl Temporal {
+    /// The feed of frame `frame`, like `current` (format, view, row order), asked from the
+    /// source once; `Err` says why there is none.
+    pub(crate) fn feed(
+        &mut self,
+        clip: &str,
+        frame: i64,
+        current: &ClipFeed,
+    ) -> Result<&mut ClipFeed, String> {
+        if !self.feeds.contains_key(&frame) {
+            if self.feeds.len() >= crate::time::MAX_FRAMES_PER_RENDER {
+                return Err(format!(
+                    "more than {} other frames of clip {clip} in one render",
+                    crate::time::MAX_FRAMES_PER_RENDER
+                ));
+            }
+            let views = self.source.views(clip, frame).inspect_err(|why| self.failure = Some(why.clone()))?;
+            let first = views.first().ok_or_else(|| format!("frame {frame} of clip {clip} has no image"))?;
+            let mut feed = ClipFeed::new(frame as f64, current.format, first.size(), views.to_vec());
+            feed.current_view = current.current_view;
+            feed.top_down = current.top_down;
+            self.feeds.insert(frame, feed);
+        }
+        self.feeds.get_mut(&frame).ok_or_else(|| "lost frame".to_owned())
+    }
 }
 
 /// The frame a clip shows during one render: one image per view, in the plugin's format.
@@ -335,6 +373,7 @@ impl Clip {
             props: Owned::new(props),
             feed: Mutex::new(None),
             planes: Mutex::new(Vec::new()),
+            temporal: Mutex::new(None),
         }
     }
 
@@ -360,6 +399,7 @@ impl Clip {
             props: Owned::new(props),
             feed: Mutex::new(None),
             planes: Mutex::new(Vec::new()),
+            temporal: Mutex::new(None),
         }
     }
 
@@ -474,6 +514,8 @@ pub(crate) struct Param {
     pub shape: ValueShape,
     pub props: Owned<PropertySet>,
     pub value: Mutex<ParamValue>,
+    /// Keys of an animated (double) parameter; its value then depends on the time.
+    pub keys: Mutex<Option<crate::time::Keyframes>>,
 }
 
 impl Param {
@@ -487,6 +529,7 @@ impl Param {
             shape,
             props: Owned::new(props),
             value,
+            keys: Mutex::new(None),
         }
     }
 
@@ -501,6 +544,7 @@ impl Param {
             shape: descriptor.shape,
             props: Owned::new(props),
             value: Mutex::new(default),
+            keys: Mutex::new(None),
         }
     }
 }

@@ -100,7 +100,7 @@ fn host_properties() -> PropertySet {
     int(kOfxImageEffectPropSupportsOverlays, 0);
     int(kOfxImageEffectPropSupportsMultiResolution, 0);
     int(kOfxImageEffectPropSupportsTiles, 0);
-    int(kOfxImageEffectPropTemporalClipAccess, 0);
+    int(kOfxImageEffectPropTemporalClipAccess, 1);
     int(kOfxImageEffectPropSupportsMultipleClipDepths, 1);
     int(kOfxImageEffectPropSupportsMultipleClipPARs, 0);
     int(kOfxImageEffectPropSetableFrameRate, 0);

@@ -10,12 +10,13 @@ use std::sync::{Arc, Mutex};
 use interaxial_core::Image;
 use interaxial_ofx_abi::*;
 
-use crate::effect::{ClipFeed, Effect, ParamValue, ValueShape, lock, name, strings};
+use crate::effect::{ClipFeed, Effect, ParamValue, Temporal, ValueShape, lock, name, strings};
 use crate::error::{HostError, Result};
 use crate::handles::Owned;
 use crate::pixels::{BitDepth, BufferLayout, Components, PixelFormat, deinterleave, interleave};
 use crate::plugin::{Context, ContextInfo, Plugin, call};
 use crate::props::{Openness, PropValues, PropertySet, c_string};
+use crate::time::{FrameSource, Keyframes};
 
 /// The views of a stereo input, in OFX view order.
 pub const STEREO_VIEW_NAMES: [&str; 2] = ["left", "right"];
@@ -152,6 +153,32 @@ impl Instance {
         Ok(())
     }
 
+    /// Animates a (double-valued) parameter: its value at each time follows `keys`, checked
+    /// against its shape and declared range key by key; the plugin reads it at any time
+    /// (`paramGetValueAtTime`, derivative, integral; `paramGetValue` at the frame rendered).
+    pub fn set_param_keys(&self, param_name: &str, keys: Keyframes) -> Result<()> {
+        let bad = |reason: String| HostError::Param {
+            plugin: self.id().to_owned(),
+            param: param_name.to_owned(),
+            reason,
+        };
+        let params = lock(&self.effect.params.params);
+        let param =
+            params.iter().find(|p| p.name == param_name).ok_or_else(|| bad("no such parameter".into()))?;
+        if !matches!(param.shape, ValueShape::Double(_)) {
+            return Err(bad("only number parameters animate here".into()));
+        }
+        for (time, value) in keys.keys() {
+            let value = ParamValue::Double(value.clone());
+            check_value(&param.props, param.shape, &param.param_type, &value)
+                .map_err(|why| bad(format!("key at {time}: {why}")))?;
+        }
+        *lock(&param.value) = ParamValue::Double(keys.keys()[0].1.clone());
+        *lock(&param.keys) = Some(keys);
+        param.props.set_all(name(kOfxParamPropIsAnimating), PropValues::Int(vec![1]));
+        Ok(())
+    }
+
     /// Attaches an extra plane to input clip `clip`'s stream, as Nuke-style hosts attach
     /// layers (disparity, motion vectors): a plugin fetches it through the Nuke plane suite by
     /// `plane` (e.g. `uk.co.thefoundry.OfxImagePlaneStereoDisparityLeft`), for every view, in
@@ -178,11 +205,23 @@ impl Instance {
     /// inputs can still make two views (a joiner's Left and Right clips), and a plugin that is
     /// not view-aware is rendered once per view, each seeing its own view of every input.
     pub fn render_views(&self, request: &RenderRequest<'_>, views: usize) -> Result<Vec<Image>> {
+        self.render_with(request, views, None)
+    }
+
+    /// [`Instance::render_views`], serving the input clips at other frames (temporal clip
+    /// access: `clipGetImage` at another time) from `source`, which also gives each clip's
+    /// frame range.
+    pub fn render_with(
+        &self,
+        request: &RenderRequest<'_>,
+        views: usize,
+        source: Option<Arc<dyn FrameSource>>,
+    ) -> Result<Vec<Image>> {
         let _instance = lock(&self.render_lock);
         let unsafe_plugin = self.plugin.info.thread_safety == name(kOfxImageEffectRenderUnsafe);
         let _plugin = unsafe_plugin.then(|| lock(&self.plugin.render_lock));
         crate::suites::misc::CURRENT_TIME.set(request.time);
-        let result = self.render_locked(request, views.clamp(1, 2));
+        let result = self.render_locked(request, views.clamp(1, 2), source);
         self.clear_feeds();
         crate::suites::image_effect::release_leaked_images(&self.effect.what);
         result
@@ -192,7 +231,12 @@ impl Instance {
         HostError::Clip { plugin: self.id().to_owned(), clip: clip.to_owned(), reason: reason.into() }
     }
 
-    fn render_locked(&self, request: &RenderRequest<'_>, min_views: usize) -> Result<Vec<Image>> {
+    fn render_locked(
+        &self,
+        request: &RenderRequest<'_>,
+        min_views: usize,
+        source: Option<Arc<dyn FrameSource>>,
+    ) -> Result<Vec<Image>> {
         let inputs = self.check_inputs(request)?;
         let output_name = name(kOfxImageEffectOutputClipName);
         let (width, height) = inputs.first().map(|(_, views)| views[0].size()).ok_or_else(|| {
@@ -203,6 +247,9 @@ impl Instance {
         self.set_project(width, height, view_count);
         let output_format = formats[output_name];
         self.install_feeds(request.time, &inputs, &formats, output_format);
+        if let Some(source) = source {
+            self.install_temporal(request.time, &inputs, &source);
+        }
         // Clip preferences change the format the plugin works in, not the graph's: an output
         // the plugin remapped (RGB to RGBA, say) comes back in the components proposed for it.
         (0..view_count)
@@ -382,6 +429,25 @@ impl Instance {
         }
     }
 
+    /// Lets each connected input clip serve other frames from `source`, and gives it the
+    /// source's frame range (with the current frame).
+    fn install_temporal(&self, time: f64, inputs: &[(String, &[Image])], source: &Arc<dyn FrameSource>) {
+        for clip in lock(&self.effect.clips).iter().filter(|c| inputs.iter().any(|(n, _)| *n == c.name)) {
+            let (first, last) = source.range(&clip.name).unwrap_or((time as i64, time as i64));
+            let range = PropValues::Double(vec![(first as f64).min(time), (last as f64).max(time)]);
+            for key in [kOfxImageEffectPropFrameRange, kOfxImageEffectPropUnmappedFrameRange] {
+                clip.props.set_all(name(key), range.clone());
+            }
+            let temporal = Temporal { source: Arc::clone(source), feeds: HashMap::new(), failure: None };
+            *lock(&clip.temporal) = Some(temporal);
+        }
+    }
+
+    /// Why the last frame a plugin asked for at another time could not be served, if so.
+    fn temporal_failure(&self) -> Option<String> {
+        lock(&self.effect.clips).iter().find_map(|clip| lock(&clip.temporal).as_ref()?.failure.clone())
+    }
+
     /// Feeds the Output clip a zeroed buffer covering `rod`.
     fn install_output(&self, time: f64, format: PixelFormat, rod: [i32; 4]) {
         let [x1, y1, x2, y2] = rod;
@@ -393,6 +459,7 @@ impl Instance {
     fn clear_feeds(&self) {
         for clip in lock(&self.effect.clips).iter() {
             *lock(&clip.feed) = None;
+            *lock(&clip.temporal) = None;
         }
     }
 
@@ -460,7 +527,14 @@ impl Instance {
         self.install_output(time, output_format, rod);
         self.select_view(view);
         self.action(kOfxImageEffectActionBeginSequenceRender, Some(&args), None, true)?;
-        let rendered = self.action(kOfxImageEffectActionRender, Some(&args), None, false);
+        let rendered =
+            self.action(kOfxImageEffectActionRender, Some(&args), None, false).map_err(|err| match err {
+                // A frame the host could not serve explains a plugin's silent failure.
+                HostError::Action { plugin, action, status, message: None } => {
+                    HostError::Action { plugin, action, status, message: self.temporal_failure() }
+                }
+                other => other,
+            });
         let ended = self.action(kOfxImageEffectActionEndSequenceRender, Some(&args), None, true);
         rendered?;
         ended?;
@@ -476,6 +550,9 @@ impl Instance {
                 if feed.is_output {
                     feed.buffers.clear();
                 }
+            }
+            if let Some(temporal) = lock(&clip.temporal).as_mut() {
+                temporal.feeds.values_mut().for_each(|feed| feed.current_view = view);
             }
         }
         lock(&self.effect.views).current = view;

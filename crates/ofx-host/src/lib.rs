@@ -37,6 +37,7 @@ mod report;
 mod suites;
 #[cfg(feature = "testing")]
 pub mod testing;
+pub mod time;
 mod variadic;
 
 pub use effect::{ParamValue, ValueShape, value_shape};

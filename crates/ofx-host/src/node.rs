@@ -29,6 +29,7 @@ use crate::effect::{ParamValue, ValueShape, lock};
 use crate::instance::{Instance, RenderRequest};
 use crate::plugin::{Context, ContextInfo, ParamInfo, Plugin, Scan, scan};
 use crate::props::c_string;
+use crate::time::{FrameCache, FrameSource};
 
 /// The type name pipeline files use.
 pub const TYPE_NAME: &str = "ofx";
@@ -124,7 +125,13 @@ pub struct OfxNode {
     clips: Vec<String>,
     /// Idle instances (frames may render in parallel, one instance each).
     pool: Mutex<Vec<Instance>>,
+    /// The inputs of the frames run last, for a plugin reading other frames (temporal clip
+    /// access); `None` for other plugins.
+    history: Option<Arc<FrameCache>>,
 }
+
+/// How many (clip, frame) inputs a temporal plugin's node keeps.
+pub const HISTORY_FRAMES: usize = 16;
 
 impl OfxNode {
     /// The node type of `plugin` in `context` (default: the plugin's preferred context).
@@ -144,6 +151,7 @@ impl OfxNode {
             params,
             clips,
             pool: Mutex::new(Vec::new()),
+            history: plugin.info.temporal.then(|| Arc::new(FrameCache::new(HISTORY_FRAMES))),
         })
     }
 
@@ -163,6 +171,35 @@ impl OfxNode {
     /// context, where each clip is one view's input (a joiner).
     fn makes_views(&self) -> bool {
         self.plugin.info.view_aware && self.context == Context::General
+    }
+
+    /// Keeps this frame's inputs for later frames of a temporal plugin; the frames kept, as
+    /// the render's source of other frames.
+    ///
+    /// The graph gives a node the inputs of its current frame only, so a plugin reading another
+    /// frame finds it here if the node ran that frame before in this run (in frame order with
+    /// one worker thread, every earlier frame within [`HISTORY_FRAMES`]).
+    fn remember(&self, frame: Option<i64>, inputs: &[(String, Vec<Image>)]) -> Option<Arc<dyn FrameSource>> {
+        let history = self.history.as_ref()?;
+        if let Some(frame) = frame {
+            for (clip, views) in inputs {
+                history.insert(clip, frame, Arc::from(views.clone()));
+            }
+        }
+        Some(Arc::clone(history) as Arc<dyn FrameSource>)
+    }
+
+    /// A render error, with the way out when a frame the plugin asked for was not kept.
+    fn explain_time(&self, err: crate::HostError) -> NodeError {
+        let text = err.to_string();
+        let mut error = NodeError::caused_by(err);
+        if self.history.is_some() && text.contains("is not available (frames kept") {
+            error.message.push_str(
+                "; this node serves other frames from those it ran before: run frames in order with one \
+                 worker thread (`threads = 1`), from a first frame the plugin can render alone",
+            );
+        }
+        error
     }
 
     fn instance(&self) -> Result<Instance, NodeError> {
@@ -469,9 +506,9 @@ impl NodeKind for OfxNode {
                 inputs.iter().map(|(clip, views)| (clip.as_str(), views.as_slice())).collect();
             let time = context.frame.unwrap_or(0) as f64;
             let views = if context.is_demanded(OUTPUT_RIGHT) { 2 } else { 1 };
-            instance
-                .render_views(&RenderRequest { time, inputs: &borrowed }, views)
-                .map_err(NodeError::caused_by)
+            let history = self.remember(context.frame, &inputs);
+            let request = RenderRequest { time, inputs: &borrowed };
+            instance.render_with(&request, views, history).map_err(|err| self.explain_time(err))
         })();
         lock(&self.pool).push(instance);
         let mut views = result?.into_iter();

@@ -196,6 +196,8 @@ pub struct PluginInfo {
     pub depths: Vec<BitDepth>,
     /// Whether it is view-aware (Nuke multi-view extension).
     pub view_aware: bool,
+    /// Whether it reads its clips at other frames (temporal clip access).
+    pub temporal: bool,
     /// Whether it accepts clips of different depths.
     pub multiple_clip_depths: bool,
     /// Render thread safety (`OfxImageEffectRenderFullySafe`…).
@@ -511,6 +513,7 @@ fn describe_info(
         grouping: text(kOfxImageEffectPluginPropGrouping),
         depths,
         view_aware: props.int(name(kFnOfxImageEffectPropViewAware)).unwrap_or(0) != 0,
+        temporal: props.int(name(kOfxImageEffectPropTemporalClipAccess)).unwrap_or(0) != 0,
         multiple_clip_depths: props.int(name(kOfxImageEffectPropSupportsMultipleClipDepths)).unwrap_or(0)
             != 0,
         thread_safety: text(kOfxImageEffectPluginRenderThreadSafety),

@@ -28,6 +28,7 @@ const KIND_INT: c_int = 1;
 const KIND_DOUBLE: c_int = 2;
 const KIND_STRING: c_int = 3;
 /// Read modes, as `enum ReadMode` in the C file.
+const READ_AT_TIME: c_int = 1;
 const READ_DERIVATIVE: c_int = 2;
 const READ_INTEGRAL: c_int = 3;
 /// Largest dimension the C side has room for.
@@ -145,13 +146,24 @@ unsafe extern "C" fn param_get(
             Ok(param) => param,
             Err(status) => return status,
         };
-        let value = lock(&param.value);
+        // An animated parameter's value, derivative or integral, from its keys.
+        let animated = lock(&param.keys).as_ref().map(|keys| match mode {
+            READ_DERIVATIVE => keys.derivative(time1),
+            READ_INTEGRAL => keys.integral(time1, time2),
+            READ_AT_TIME => keys.at(time1),
+            _ => keys.at(crate::suites::misc::CURRENT_TIME.get()),
+        });
+        let value = lock(&param.value).clone();
         // SAFETY: the C shim passes arrays of MAX_DIMENSION ints and doubles and one string slot.
         let ints = unsafe { std::slice::from_raw_parts_mut(ints, MAX_DIMENSION) };
         // SAFETY: as above.
         let doubles = unsafe { std::slice::from_raw_parts_mut(doubles, MAX_DIMENSION) };
-        match (&*value, mode) {
-            // Parameters do not animate in this host: derivatives are zero.
+        if let Some(values) = animated {
+            doubles.iter_mut().zip(&values).for_each(|(out, x)| *out = *x);
+            return kOfxStatOK;
+        }
+        match (&value, mode) {
+            // A parameter without keys is constant: its derivative is zero.
             (ParamValue::Double(_), READ_DERIVATIVE) => doubles.fill(0.0),
             (ParamValue::Double(v), READ_INTEGRAL) => {
                 for (out, x) in doubles.iter_mut().zip(v) {
@@ -161,8 +173,12 @@ unsafe extern "C" fn param_get(
             (_, READ_DERIVATIVE | READ_INTEGRAL) => return kOfxStatErrUnsupported,
             (ParamValue::Int(v), _) => ints.iter_mut().zip(v).for_each(|(out, x)| *out = *x),
             (ParamValue::Double(v), _) => doubles.iter_mut().zip(v).for_each(|(out, x)| *out = *x),
-            // SAFETY: the C shim's string slot; the string lives as long as the value is unchanged.
-            (ParamValue::String(s), _) => unsafe { string.write(s.as_ptr()) },
+            // SAFETY: the C shim's string slot; the string lives as long as the parameter's value
+            // is unchanged (`value` is a copy of it, so the pointer is taken from the original).
+            (ParamValue::String(_), _) => match &*lock(&param.value) {
+                ParamValue::String(s) => unsafe { string.write(s.as_ptr()) },
+                _ => return kOfxStatErrBadHandle,
+            },
             (ParamValue::None, _) => return kOfxStatErrBadHandle,
         }
         kOfxStatOK

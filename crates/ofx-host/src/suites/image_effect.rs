@@ -179,17 +179,28 @@ pub(crate) fn fetch_plane(
         status_of((|| {
             // SAFETY: used only during this call.
             let clip = unsafe { clip(handle, call) }?;
-            let mut feed = lock(&clip.feed);
-            let Some(feed) = feed.as_mut() else {
+            let mut current = lock(&clip.feed);
+            let mut temporal = lock(&clip.temporal);
+            let Some(current) = current.as_mut() else {
                 return Err(kOfxStatFailed); // not connected, or not rendering
             };
-            if !time.is_finite() || (time - feed.time).abs() > 0.5 {
-                crate::report::note(format!(
-                    "{call} on clip {} at time {time}: only frame {} is available",
-                    clip.name, feed.time
-                ));
-                return Err(kOfxStatFailed);
-            }
+            let other_frame = !time.is_finite() || (time - current.time).abs() > 0.5;
+            let feed = match (other_frame, temporal.as_mut()) {
+                (false, _) => current,
+                (true, Some(temporal)) if time.is_finite() && !current.views.is_empty() => {
+                    temporal.feed(&clip.name, time.round() as i64, current).map_err(|why| {
+                        crate::report::note_allowed(format!("{call} at time {time}: {why}"));
+                        kOfxStatFailed
+                    })?
+                }
+                (true, _) => {
+                    crate::report::note(format!(
+                        "{call} on clip {} at time {time}: only frame {} is available",
+                        clip.name, current.time
+                    ));
+                    return Err(kOfxStatFailed);
+                }
+            };
             let view = view.unwrap_or(feed.current_view);
             let (bounds, format, layout) = (feed.bounds(), feed.format, feed.layout());
             let planes = lock(&clip.planes);

@@ -163,20 +163,23 @@ unsafe extern "C" fn param_get_num_keys(handle: OfxParamHandle, out: *mut c_uint
     guarded(|| {
         status_of((|| {
             // SAFETY: used only during this call.
-            unsafe { param(handle, "paramGetNumKeys") }?;
-            put(out, 0)
+            let param = unsafe { param(handle, "paramGetNumKeys") }?;
+            let count = lock(&param.keys).as_ref().map_or(0, |keys| keys.keys().len());
+            put(out, count as c_uint)
         })())
     })
 }
 
-unsafe extern "C" fn param_get_key_time(
-    handle: OfxParamHandle,
-    _nth: c_uint,
-    _out: *mut OfxTime,
-) -> OfxStatus {
+unsafe extern "C" fn param_get_key_time(handle: OfxParamHandle, nth: c_uint, out: *mut OfxTime) -> OfxStatus {
     // SAFETY: used only during this call.
     guarded(|| match unsafe { param(handle, "paramGetKeyTime") } {
-        Ok(_) => kOfxStatErrBadIndex, // no keyframes
+        Ok(param) => {
+            let time = lock(&param.keys).as_ref().and_then(|keys| keys.keys().get(nth as usize).map(|k| k.0));
+            match time {
+                Some(time) => status_of(put(out, time)),
+                None => kOfxStatErrBadIndex,
+            }
+        }
         Err(status) => status,
     })
 }

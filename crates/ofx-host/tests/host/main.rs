@@ -6,6 +6,7 @@ mod node_errors;
 mod params;
 mod regions;
 mod render;
+mod time;
 mod views;
 
 use std::path::PathBuf;

@@ -77,3 +77,27 @@ fn a_view_aware_joiner_node_makes_a_right_view_of_mono_inputs() {
     };
     assert_eq!((image("Output"), image("Output_right")), (left, right));
 }
+
+#[test]
+fn a_temporal_plugin_node_reads_the_frame_it_ran_before() {
+    let (_dir, plugin) = load_one("previous", "org.interaxial.test.previous");
+    let node = OfxNode::new(&plugin, None).unwrap();
+    let mut params = Params::default();
+    params.insert("gain", ParamValue::Number(1.0));
+    let frame = |value: f32| Image::from_fn(3, 2, 4, move |c, x, y| value + (c + x + y) as f32 / 16.0);
+    let demanded = ["Output".to_owned()];
+    let run = |number: i64| {
+        let inputs =
+            BTreeMap::from([("Source".to_owned(), Value::Image(Arc::new(frame(number as f32 / 8.0))))]);
+        let mut context =
+            NodeContext::new("previous", Some(number), &params, Path::new("."), &demanded, inputs);
+        node.run(&mut context).map(|()| context.take_outputs())
+    };
+    let err = run(1).unwrap_err().to_string();
+    assert!(err.contains("frame 0 of clip Source is not available") && err.contains("threads = 1"), "{err}");
+    let outputs = run(2).unwrap_or_else(|err| panic!("{err}"));
+    match outputs.first() {
+        Some((port, Value::Image(image))) if port == "Output" => assert_eq!(**image, frame(1.0 / 8.0)),
+        other => panic!("{other:?}"),
+    }
+}
