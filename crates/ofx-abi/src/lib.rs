@@ -97,6 +97,7 @@ mod layout_tests {
         assert_eq!(size_of::<FnOfxImageEffectPlaneSuiteV1>(), 8);
         assert_eq!(size_of::<FnOfxImageEffectPlaneSuiteV2>(), 32);
         assert_eq!(size_of::<OfxVegasStereoscopicImageEffectSuiteV1>(), 8);
+        assert_eq!(size_of::<OfxParametricParameterSuiteV1>(), 56);
     }
 
     /// Slot order in header order: a swapped field would still give the right size.

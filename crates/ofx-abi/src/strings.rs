@@ -260,6 +260,10 @@ ofx_strings! {
     kOfxParamPropIncrement = c"OfxParamPropIncrement";
     kOfxParamPropDigits = c"OfxParamPropDigits";
     kOfxParamPropDimensionLabel = c"OfxParamPropDimensionLabel";
+    kOfxParamPropParametricDimension = c"OfxParamPropParametricDimension";
+    kOfxParamPropParametricRange = c"OfxParamPropParametricRange";
+    kOfxParamPropParametricUIColour = c"OfxParamPropParametricUIColour";
+    kOfxParamPropParametricInteractBackground = c"OfxParamPropParametricInteractBackground";
     kOfxParamPropIsAutoKeying = c"OfxParamPropIsAutoKeying";
     kOfxParamPropStringMode = c"OfxParamPropStringMode";
     kOfxParamStringIsSingleLine = c"OfxParamStringIsSingleLine";

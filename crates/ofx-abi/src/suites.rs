@@ -345,3 +345,40 @@ pub struct OfxVegasStereoscopicImageEffectSuiteV1 {
         ) -> OfxStatus,
     >,
 }
+
+/// `OfxParametricParameterSuite` version 1: the control points of a parametric parameter's
+/// curves (curve `curveIndex` of its `OfxParamPropParametricDimension`), at a time.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct OfxParametricParameterSuiteV1 {
+    /// The value of a curve at a parametric position.
+    pub parametricParamGetValue:
+        Option<unsafe extern "C" fn(OfxParamHandle, c_int, OfxTime, c_double, *mut c_double) -> OfxStatus>,
+    /// The number of control points of a curve.
+    pub parametricParamGetNControlPoints:
+        Option<unsafe extern "C" fn(OfxParamHandle, c_int, c_double, *mut c_int) -> OfxStatus>,
+    /// The position and value of a curve's nth control point.
+    pub parametricParamGetNthControlPoint: Option<
+        unsafe extern "C" fn(
+            OfxParamHandle,
+            c_int,
+            c_double,
+            c_int,
+            *mut c_double,
+            *mut c_double,
+        ) -> OfxStatus,
+    >,
+    /// Moves a curve's nth control point.
+    pub parametricParamSetNthControlPoint: Option<
+        unsafe extern "C" fn(OfxParamHandle, c_int, c_double, c_int, c_double, c_double, bool) -> OfxStatus,
+    >,
+    /// Adds a control point to a curve.
+    pub parametricParamAddControlPoint:
+        Option<unsafe extern "C" fn(OfxParamHandle, c_int, c_double, c_double, c_double, bool) -> OfxStatus>,
+    /// Deletes a curve's nth control point.
+    pub parametricParamDeleteControlPoint:
+        Option<unsafe extern "C" fn(OfxParamHandle, c_int, c_int) -> OfxStatus>,
+    /// Deletes every control point of a curve.
+    pub parametricParamDeleteAllControlPoints:
+        Option<unsafe extern "C" fn(OfxParamHandle, c_int) -> OfxStatus>,
+}

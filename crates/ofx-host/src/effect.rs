@@ -516,6 +516,8 @@ pub(crate) struct Param {
     pub value: Mutex<ParamValue>,
     /// Keys of an animated (double) parameter; its value then depends on the time.
     pub keys: Mutex<Option<crate::time::Keyframes>>,
+    /// The control points `(position, value)` of each curve of a parametric parameter.
+    pub curves: Mutex<Vec<crate::suites::parametric::Curve>>,
 }
 
 impl Param {
@@ -530,6 +532,7 @@ impl Param {
             props: Owned::new(props),
             value,
             keys: Mutex::new(None),
+            curves: Mutex::new(Vec::new()),
         }
     }
 
@@ -545,6 +548,7 @@ impl Param {
             props: Owned::new(props),
             value: Mutex::new(default),
             keys: Mutex::new(None),
+            curves: Mutex::new(lock(&descriptor.curves).clone()),
         }
     }
 }
@@ -654,6 +658,15 @@ fn define_param_props(props: &PropertySet, param_name: &str, param_type: &str, s
     if param_type == name(abi::kOfxParamTypeChoice) || param_type == name(abi::kOfxParamTypeStrChoice) {
         open(abi::kOfxParamPropChoiceOption, PropValues::String(Vec::new()));
         open(abi::kOfxParamPropChoiceOrder, PropValues::Int(Vec::new()));
+    }
+    if param_type == name(abi::kOfxParamTypeParametric) {
+        fixed(abi::kOfxParamPropParametricDimension, PropValues::Int(vec![1]));
+        fixed(abi::kOfxParamPropParametricRange, PropValues::Double(vec![0.0, 1.0]));
+        open(abi::kOfxParamPropParametricUIColour, PropValues::Double(Vec::new()));
+        fixed(abi::kOfxParamPropParametricInteractBackground, PropValues::Pointer(vec![0]));
+        fixed(abi::kOfxParamPropAnimates, PropValues::Int(vec![0]));
+        fixed(abi::kOfxParamPropIsAnimating, PropValues::Int(vec![0]));
+        open(abi::kOfxParamPropDimensionLabel, PropValues::String(Vec::new()));
     }
     if param_type == name(abi::kOfxParamTypeGroup) {
         fixed(abi::kOfxParamPropGroupOpen, PropValues::Int(vec![1]));

@@ -142,6 +142,7 @@ fn suite(suite_name: &str, version: c_int, offered: HostSuites) -> *const c_void
         1 if is(kOfxPropertySuite) => ptr(&crate::suites::property::SUITE),
         1 if is(kOfxImageEffectSuite) => ptr(&crate::suites::image_effect::SUITE),
         1 if is(kOfxParameterSuite) => ptr(crate::suites::param::suite()),
+        1 if is(kOfxParametricParameterSuite) => ptr(&crate::suites::parametric::SUITE),
         1 if is(kOfxMemorySuite) && offered.memory => ptr(&misc::MEMORY),
         1 if is(kOfxMultiThreadSuite) && offered.multithread => ptr(&misc::MULTI_THREAD),
         1 if is(kOfxMessageSuite) => ptr(misc::message_v1()),

@@ -16,6 +16,7 @@ use crate::handles::Owned;
 use crate::pixels::{BitDepth, BufferLayout, Components, PixelFormat, deinterleave, interleave};
 use crate::plugin::{Context, ContextInfo, Plugin, call};
 use crate::props::{Openness, PropValues, PropertySet, c_string};
+use crate::suites::parametric::Curve;
 use crate::time::{FrameSource, Keyframes};
 
 /// The views of a stereo input, in OFX view order.
@@ -177,6 +178,41 @@ impl Instance {
         *lock(&param.keys) = Some(keys);
         param.props.set_all(name(kOfxParamPropIsAnimating), PropValues::Int(vec![1]));
         Ok(())
+    }
+
+    /// Replaces curve `index` of parametric parameter `param_name` (a colour lookup's red
+    /// curve, say).
+    pub fn set_curve(&self, param_name: &str, index: usize, curve: Curve) -> Result<()> {
+        let bad = |reason: String| HostError::Param {
+            plugin: self.id().to_owned(),
+            param: param_name.to_owned(),
+            reason,
+        };
+        let params = lock(&self.effect.params.params);
+        let param =
+            params.iter().find(|p| p.name == param_name).ok_or_else(|| bad("no such parameter".into()))?;
+        if param.param_type != name(kOfxParamTypeParametric) {
+            return Err(bad("is not a parametric (curve) parameter".into()));
+        }
+        let count = crate::suites::parametric::dimension(param);
+        if index >= count {
+            return Err(bad(format!("has {count} curve(s); there is no curve {index}")));
+        }
+        let mut curves = lock(&param.curves);
+        let len = count.max(curves.len());
+        curves.resize(len, Curve::default());
+        curves[index] = curve;
+        Ok(())
+    }
+
+    /// The curves of parametric parameter `param_name`, if it is one.
+    pub fn curves(&self, param_name: &str) -> Option<Vec<Curve>> {
+        let params = lock(&self.effect.params.params);
+        let param =
+            params.iter().find(|p| p.name == param_name && p.param_type == name(kOfxParamTypeParametric))?;
+        let mut curves = lock(&param.curves).clone();
+        curves.resize(crate::suites::parametric::dimension(param), Curve::default());
+        Some(curves)
     }
 
     /// Attaches an extra plane to input clip `clip`'s stream, as Nuke-style hosts attach

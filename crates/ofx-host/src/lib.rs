@@ -49,6 +49,7 @@ pub use plugin::{
     scan_offering,
 };
 pub use report::{Diagnostics, take_diagnostics, take_diagnostics_by_kind};
+pub use suites::parametric::Curve;
 
 /// Scans the default search path (`OFX_PLUGIN_PATH`, then `/usr/OFX/Plugins`).
 pub fn scan_default() -> Scan {

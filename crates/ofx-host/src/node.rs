@@ -25,6 +25,7 @@ use interaxial_graph::error::NodeError;
 use interaxial_graph::node::{NodeContext, NodeFamily, NodeKind, ParamProblem};
 use interaxial_graph::value::{ParamValue as GraphValue, Params, Value};
 
+use crate::Curve;
 use crate::effect::{ParamValue, ValueShape, lock};
 use crate::instance::{Instance, RenderRequest};
 use crate::plugin::{Context, ContextInfo, ParamInfo, Plugin, Scan, scan};
@@ -112,6 +113,8 @@ enum MappedKind {
     Bool,
     Choice(Vec<String>),
     Text,
+    /// A parametric parameter: one text parameter per curve (`"x y, x y"`), with its default.
+    Curves(Vec<Curve>),
 }
 
 /// The node type of one plugin in one context.
@@ -215,9 +218,20 @@ fn map_params(info: &ContextInfo, clips: &[String]) -> Vec<ParamMapping> {
         |name: &str| ["plugin", "path", "context"].contains(&name) || clips.iter().any(|c| c == name);
     info.params
         .iter()
-        .filter(|p| p.has_value() && !p.secret)
+        .filter(|p| (p.has_value() || !p.curves.is_empty()) && !p.secret)
         .map(|p| {
             let base = if reserved(&p.name) { format!("param_{}", p.name) } else { p.name.clone() };
+            if !p.curves.is_empty() {
+                let graph_names =
+                    p.curves.iter().map(|(label, _)| format!("{base}_{}", word(label))).collect();
+                let defaults = p.curves.iter().map(|(_, curve)| curve.clone()).collect();
+                return ParamMapping {
+                    ofx_name: p.name.clone(),
+                    shape: p.shape,
+                    kind: MappedKind::Curves(defaults),
+                    graph_names,
+                };
+            }
             let kind = if p.param_type == "OfxParamTypeBoolean" {
                 MappedKind::Bool
             } else if p.param_type == "OfxParamTypeChoice" {
@@ -243,6 +257,14 @@ fn map_params(info: &ContextInfo, clips: &[String]) -> Vec<ParamMapping> {
         .collect()
 }
 
+/// A curve label as a parameter-name word: lower case, runs of other characters as `_`.
+fn word(label: &str) -> String {
+    let lower = label.to_lowercase();
+    let parts: Vec<&str> =
+        lower.split(|c: char| !c.is_ascii_alphanumeric()).filter(|p| !p.is_empty()).collect();
+    parts.join("_")
+}
+
 /// A declared bound, unless it is the "unbounded" default (±f64::MAX, i32 extremes).
 fn bound(values: &[f64], index: usize) -> Option<f64> {
     values.get(index).copied().filter(|v| v.is_finite() && v.abs() < f64::from(i32::MAX))
@@ -257,6 +279,10 @@ fn graph_params(info: &ParamInfo, mapping: &ParamMapping) -> Vec<ParamDeclaratio
         .enumerate()
         .map(|(i, name)| {
             let (param_type, default, range) = match (&mapping.kind, &info.default) {
+                (MappedKind::Curves(defaults), _) => {
+                    let text = defaults.get(i).map(Curve::text).unwrap_or_default();
+                    (ParamType::Text, DefaultValue::Text(Cow::Owned(text)), None)
+                }
                 (MappedKind::Bool, ParamValue::Int(v)) => {
                     (ParamType::Bool, DefaultValue::Bool(v.first() == Some(&1)), None)
                 }
@@ -388,10 +414,26 @@ fn declaration(plugin: &Plugin, info: &ContextInfo, params: &[ParamMapping]) -> 
     }
 }
 
-/// The plugin-side value of one mapped parameter.
+/// The curves of a mapped parametric parameter, read from their text parameters.
+fn plugin_curves(mapping: &ParamMapping, params: &Params) -> Result<Vec<Curve>, NodeError> {
+    mapping
+        .graph_names
+        .iter()
+        .map(|name| {
+            Curve::parse(params.text(name)?)
+                .map_err(|why| NodeError::new(format!("parameter `{name}`: {why} (write \"x y, x y, …\")")))
+        })
+        .collect()
+}
+
+/// The plugin-side value of one mapped parameter (`None` for curves: see [`plugin_curves`]).
 fn plugin_value(mapping: &ParamMapping, params: &Params) -> Result<ParamValue, NodeError> {
     let first = &mapping.graph_names[0];
     Ok(match &mapping.kind {
+        MappedKind::Curves(_) => {
+            plugin_curves(mapping, params)?;
+            ParamValue::None
+        }
         MappedKind::Bool => match params.get(first) {
             Some(GraphValue::Bool(b)) => ParamValue::Int(vec![i32::from(*b)]),
             other => return Err(NodeError::new(format!("parameter `{first}` is not a boolean: {other:?}"))),
@@ -497,7 +539,12 @@ impl NodeKind for OfxNode {
         }
         let instance = self.instance()?;
         let result = (|| {
-            for (name, value) in values {
+            for mapping in self.params.iter().filter(|m| matches!(m.kind, MappedKind::Curves(_))) {
+                for (index, curve) in plugin_curves(mapping, context.params)?.into_iter().enumerate() {
+                    instance.set_curve(&mapping.ofx_name, index, curve).map_err(NodeError::caused_by)?;
+                }
+            }
+            for (name, value) in values.into_iter().filter(|(_, value)| *value != ParamValue::None) {
                 if instance.param(&name).as_ref() != Some(&value) {
                     instance.set_param(&name, value).map_err(NodeError::caused_by)?;
                 }

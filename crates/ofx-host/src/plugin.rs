@@ -154,6 +154,9 @@ pub struct ParamInfo {
     pub choices: Vec<String>,
     /// Hidden from users.
     pub secret: bool,
+    /// The curves of a parametric parameter, each with its label (the plugin's dimension
+    /// label, else its index) and default control points.
+    pub curves: Vec<(String, crate::Curve)>,
 }
 
 impl ParamInfo {
@@ -548,8 +551,24 @@ fn context_info(context: Context, effect: &Effect) -> ContextInfo {
                 max: props.doubles(name(kOfxParamPropMax)),
                 choices: props.strings(name(kOfxParamPropChoiceOption)),
                 secret: props.int(name(kOfxParamPropSecret)).unwrap_or(0) != 0,
+                curves: default_curves(param),
             }
         })
         .collect();
     ContextInfo { context, clips, params }
+}
+
+/// The labelled default curves of a parametric parameter (none for other parameters).
+fn default_curves(param: &crate::effect::Param) -> Vec<(String, crate::Curve)> {
+    if param.param_type != name(kOfxParamTypeParametric) {
+        return Vec::new();
+    }
+    let labels = param.props.strings(name(kOfxParamPropDimensionLabel));
+    let curves = lock(&param.curves);
+    (0..crate::suites::parametric::dimension(param))
+        .map(|i| {
+            let label = labels.get(i).filter(|l| !l.is_empty()).cloned().unwrap_or_else(|| i.to_string());
+            (label, curves.get(i).cloned().unwrap_or_default())
+        })
+        .collect()
 }

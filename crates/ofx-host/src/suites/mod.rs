@@ -6,6 +6,7 @@
 pub(crate) mod image_effect;
 pub(crate) mod misc;
 pub(crate) mod param;
+pub(crate) mod parametric;
 pub(crate) mod property;
 pub(crate) mod stereo;
 

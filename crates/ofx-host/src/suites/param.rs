@@ -60,7 +60,7 @@ unsafe fn param_set<'a>(handle: OfxParamSetHandle, call: &str) -> Result<&'a Par
 
 /// # Safety
 /// The reference must not outlive the current plugin call.
-unsafe fn param<'a>(handle: OfxParamHandle, call: &str) -> Result<&'a Param, OfxStatus> {
+pub(crate) unsafe fn param<'a>(handle: OfxParamHandle, call: &str) -> Result<&'a Param, OfxStatus> {
     // SAFETY: forwarded contract.
     unsafe { resolve::<Param>(handle.cast_const().cast()) }.ok_or_else(|| {
         crate::report::note(format!("{call}: not a parameter handle ({handle:p})"));

@@ -1,6 +1,7 @@
 //! The host against the C test plugins of `tests/plugins`, built into bundles in a temporary
 //! folder per test. All in one binary.
 
+mod curves;
 mod loading;
 mod node_errors;
 mod params;

@@ -109,6 +109,17 @@ typedef struct VegasStereoSuite {
     OfxStatus (*clipGetStereoscopicImage)(Handle clip, OfxTime time, int view, const RectD *region, Handle *image);
 } VegasStereoSuite;
 
+typedef struct ParametricSuite {
+    OfxStatus (*getValue)(Handle param, int curve, OfxTime time, double position, double *value);
+    OfxStatus (*getNControlPoints)(Handle param, int curve, double time, int *count);
+    OfxStatus (*getNthControlPoint)(Handle param, int curve, double time, int nth, double *key, double *value);
+    OfxStatus (*setNthControlPoint)(Handle param, int curve, double time, int nth, double key, double value,
+                                    _Bool add_key);
+    OfxStatus (*addControlPoint)(Handle param, int curve, double time, double key, double value, _Bool add_key);
+    OfxStatus (*deleteControlPoint)(Handle param, int curve, int nth);
+    OfxStatus (*deleteAllControlPoints)(Handle param, int curve);
+} ParametricSuite;
+
 static Host *host;
 static const PropertySuite *props;
 static const ImageEffectSuite *effects;
@@ -116,6 +127,7 @@ static const ParameterSuite *params;
 static const MessageSuiteV2 *messages;
 static const PlaneSuiteV2 *planes;
 static const VegasStereoSuite *vegas;
+static const ParametricSuite *parametric;
 
 HELPER void set_host(Host *h) {
     host = h;
@@ -125,6 +137,7 @@ HELPER void set_host(Host *h) {
     messages = h->fetchSuite(h->host, "OfxMessageSuite", 2);
     planes = h->fetchSuite(h->host, "uk.co.thefoundry.FnOfxImageEffectPlaneSuite", 2);
     vegas = h->fetchSuite(h->host, "OfxVegasStereoscopicImageEffectSuite", 1);
+    parametric = h->fetchSuite(h->host, "OfxParametricParameterSuite", 1);
 }
 
 HELPER int is(const char *a, const char *b) { return strcmp(a, b) == 0; }
