@@ -10,7 +10,7 @@ use std::sync::{Arc, Mutex};
 use interaxial_core::Image;
 use interaxial_ofx_abi::*;
 
-use crate::effect::{ClipFeed, Effect, ParamValue, Temporal, ValueShape, lock, name, strings};
+use crate::effect::{ClipFeed, Effect, Param, ParamValue, Temporal, ValueShape, lock, name, strings};
 use crate::error::{HostError, Result};
 use crate::handles::Owned;
 use crate::pixels::{BitDepth, BufferLayout, Components, PixelFormat, deinterleave, interleave};
@@ -127,20 +127,11 @@ impl Instance {
     /// Sets a parameter, checking its shape and declared range, and tells the plugin
     /// (`OfxActionInstanceChanged`).
     pub fn set_param(&self, param_name: &str, value: ParamValue) -> Result<()> {
-        let bad = |reason: String| HostError::Param {
-            plugin: self.id().to_owned(),
-            param: param_name.to_owned(),
-            reason,
-        };
-        {
-            let params = lock(&self.effect.params.params);
-            let param = params
-                .iter()
-                .find(|p| p.name == param_name)
-                .ok_or_else(|| bad("no such parameter".into()))?;
-            check_value(&param.props, param.shape, &param.param_type, &value).map_err(bad)?;
+        self.with_param(param_name, |param| {
+            check_value(&param.props, param.shape, &param.param_type, &value)?;
             *lock(&param.value) = value;
-        }
+            Ok(())
+        })?;
         let in_args = Owned::new(PropertySet::new("instance-changed arguments", Openness::Closed));
         let define = |key: &CStr, values: PropValues| in_args.define(name(key), values, true, false);
         define(kOfxPropType, strings(&[kOfxTypeParameter]));
@@ -158,51 +149,53 @@ impl Instance {
     /// against its shape and declared range key by key; the plugin reads it at any time
     /// (`paramGetValueAtTime`, derivative, integral; `paramGetValue` at the frame rendered).
     pub fn set_param_keys(&self, param_name: &str, keys: Keyframes) -> Result<()> {
-        let bad = |reason: String| HostError::Param {
-            plugin: self.id().to_owned(),
-            param: param_name.to_owned(),
-            reason,
-        };
+        self.with_param(param_name, |param| {
+            if !matches!(param.shape, ValueShape::Double(_)) {
+                return Err("only number parameters animate here".into());
+            }
+            for (time, value) in keys.keys() {
+                let value = ParamValue::Double(value.clone());
+                check_value(&param.props, param.shape, &param.param_type, &value)
+                    .map_err(|why| format!("key at {time}: {why}"))?;
+            }
+            *lock(&param.value) = ParamValue::Double(keys.keys()[0].1.clone());
+            *lock(&param.keys) = Some(keys);
+            param.props.set_all(name(kOfxParamPropIsAnimating), PropValues::Int(vec![1]));
+            Ok(())
+        })
+    }
+
+    /// Runs `f` on parameter `param_name`; its refusal (or a missing parameter) is an error
+    /// naming the plugin and the parameter.
+    fn with_param<R>(
+        &self,
+        param_name: &str,
+        f: impl FnOnce(&Param) -> std::result::Result<R, String>,
+    ) -> Result<R> {
         let params = lock(&self.effect.params.params);
-        let param =
-            params.iter().find(|p| p.name == param_name).ok_or_else(|| bad("no such parameter".into()))?;
-        if !matches!(param.shape, ValueShape::Double(_)) {
-            return Err(bad("only number parameters animate here".into()));
-        }
-        for (time, value) in keys.keys() {
-            let value = ParamValue::Double(value.clone());
-            check_value(&param.props, param.shape, &param.param_type, &value)
-                .map_err(|why| bad(format!("key at {time}: {why}")))?;
-        }
-        *lock(&param.value) = ParamValue::Double(keys.keys()[0].1.clone());
-        *lock(&param.keys) = Some(keys);
-        param.props.set_all(name(kOfxParamPropIsAnimating), PropValues::Int(vec![1]));
-        Ok(())
+        let found = params.iter().find(|p| p.name == param_name);
+        found.ok_or_else(|| "no such parameter".to_owned()).and_then(|param| f(param)).map_err(|reason| {
+            HostError::Param { plugin: self.id().to_owned(), param: param_name.to_owned(), reason }
+        })
     }
 
     /// Replaces curve `index` of parametric parameter `param_name` (a colour lookup's red
     /// curve, say).
     pub fn set_curve(&self, param_name: &str, index: usize, curve: Curve) -> Result<()> {
-        let bad = |reason: String| HostError::Param {
-            plugin: self.id().to_owned(),
-            param: param_name.to_owned(),
-            reason,
-        };
-        let params = lock(&self.effect.params.params);
-        let param =
-            params.iter().find(|p| p.name == param_name).ok_or_else(|| bad("no such parameter".into()))?;
-        if param.param_type != name(kOfxParamTypeParametric) {
-            return Err(bad("is not a parametric (curve) parameter".into()));
-        }
-        let count = crate::suites::parametric::dimension(param);
-        if index >= count {
-            return Err(bad(format!("has {count} curve(s); there is no curve {index}")));
-        }
-        let mut curves = lock(&param.curves);
-        let len = count.max(curves.len());
-        curves.resize(len, Curve::default());
-        curves[index] = curve;
-        Ok(())
+        self.with_param(param_name, |param| {
+            if param.param_type != name(kOfxParamTypeParametric) {
+                return Err("is not a parametric (curve) parameter".into());
+            }
+            let count = crate::suites::parametric::dimension(param);
+            if index >= count {
+                return Err(format!("has {count} curve(s); there is no curve {index}"));
+            }
+            let mut curves = lock(&param.curves);
+            let len = count.max(curves.len());
+            curves.resize(len, Curve::default());
+            curves[index] = curve;
+            Ok(())
+        })
     }
 
     /// The curves of parametric parameter `param_name`, if it is one.

@@ -13,9 +13,7 @@ static OfxStatus render(Handle effect, Handle in_args) {
     props->getInt(in_args, "uk.co.thefoundry.OfxImageEffectPropView", 0, &view);
     if (fetch(effect, view == 0 ? "Left" : "Right", time, &src) != ST_OK) return ST_FAILED;
     if (fetch(effect, "Output", time, &dst) != ST_OK) return ST_FAILED;
-    for (int y = dst.bounds.y1; y < dst.bounds.y2; ++y)
-        for (int x = dst.bounds.x1; x < dst.bounds.x2; ++x)
-            for (int c = 0; c < dst.channels; ++c) store(&dst, x, y, c, sample(&src, x, y, c));
+    copy_pixels(&src, &dst);
     effects->clipReleaseImage(src.image);
     effects->clipReleaseImage(dst.image);
     return ST_OK;

@@ -213,6 +213,13 @@ HELPER void store(const View *v, int x, int y, int c, float value) {
     }
 }
 
+/* Copies every pixel of dst's bounds from the same pixel of src. */
+HELPER void copy_pixels(const View *src, const View *dst) {
+    for (int y = dst->bounds.y1; y < dst->bounds.y2; ++y)
+        for (int x = dst->bounds.x1; x < dst->bounds.x2; ++x)
+            for (int c = 0; c < dst->channels; ++c) store(dst, x, y, c, sample(src, x, y, c));
+}
+
 /* Exports the plugin table: one plugin. */
 #define EXPORT_PLUGIN(identifier)                                                                  \
     static Plugin plugin_struct = {"OfxImageEffectPluginAPI", 1, identifier, 1, 0, set_host, main_entry}; \

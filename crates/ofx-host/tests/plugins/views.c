@@ -25,9 +25,7 @@ static OfxStatus render(Handle effect, Handle in_args) {
         return ST_FAILED;
     describe_image(image, &src);
     if (fetch(effect, "Output", time, &dst) != ST_OK) return ST_FAILED;
-    for (int y = dst.bounds.y1; y < dst.bounds.y2; ++y)
-        for (int x = dst.bounds.x1; x < dst.bounds.x2; ++x)
-            for (int c = 0; c < dst.channels; ++c) store(&dst, x, y, c, sample(&src, x, y, c));
+    copy_pixels(&src, &dst);
     effects->clipReleaseImage(src.image);
     effects->clipReleaseImage(dst.image);
     return ST_OK;
