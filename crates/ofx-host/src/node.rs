@@ -513,9 +513,14 @@ impl NodeKind for OfxNode {
 
     fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
         for mapping in &self.params {
-            plugin_value(mapping, params).map_err(|err| ParamProblem {
-                param: Some(mapping.graph_names[0].clone()),
-                message: err.message,
+            plugin_value(mapping, params).map_err(|err| {
+                // The component at fault, when the message names one (`offset_y`, `lookup_blue`).
+                let at_fault =
+                    mapping.graph_names.iter().find(|name| err.message.contains(&format!("`{name}`")));
+                ParamProblem {
+                    param: Some(at_fault.unwrap_or(&mapping.graph_names[0]).clone()),
+                    message: err.message,
+                }
             })?;
         }
         Ok(())

@@ -65,7 +65,7 @@ fn curves_are_node_parameters_written_as_text() {
     }
     params.insert("lookup_blue", ParamValue::Text("0 0, 1".into()));
     let problem = node.check_params(&params).unwrap_err();
-    assert_eq!(problem.param.as_deref(), Some("lookup_red"));
+    assert_eq!(problem.param.as_deref(), Some("lookup_blue"));
     assert!(
         problem.message.contains("lookup_blue") && problem.message.contains("`1`"),
         "{}",
