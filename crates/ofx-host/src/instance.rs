@@ -540,6 +540,9 @@ impl Instance {
     ) -> Result<Image> {
         self.select_view(view);
         let rod = self.region_of_definition(time, view, view_count)?;
+        // From here on the Output clip's region of definition is the effect's.
+        self.install_output(time, output_format, rod);
+        self.select_view(view);
         let args = self.render_args(time, view, view_count, rod);
 
         let identity_out = Owned::new(PropertySet::new("is-identity results", Openness::Open));
@@ -553,8 +556,6 @@ impl Instance {
 
         self.regions_of_interest(time, view, view_count, rod)?;
         self.frames_needed(time, view, view_count)?;
-        self.install_output(time, output_format, rod);
-        self.select_view(view);
         self.action(kOfxImageEffectActionBeginSequenceRender, Some(&args), None, true)?;
         let rendered =
             self.action(kOfxImageEffectActionRender, Some(&args), None, false).map_err(|err| match err {
