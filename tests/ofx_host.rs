@@ -118,6 +118,9 @@ fn ofx_list_shows_plugins_as_nodes_and_skipped_bundles() {
     assert!(text.contains("gain                 float in [0, 2], default 0.5"), "{text}");
     assert!(text.contains("colour_a             float, default 0.4"), "{text}");
     assert!(text.contains("mode                 one of: first, second, third, default \"third\""), "{text}");
+    // A plugin's multi-line help stays in the description column.
+    let indent = " ".repeat(25);
+    assert!(text.contains(&format!("How to count.\n{indent}first: once\n{indent}second: twice\n")), "{text}");
     assert!(text.contains("Broken.ofx: cannot load") && text.contains("undefined symbol"), "{text}");
 }
 
@@ -130,4 +133,50 @@ fn an_unknown_plugin_is_a_located_pipeline_error() {
     assert!(!output.status.success());
     let text = String::from_utf8_lossy(&output.stderr);
     assert!(text.contains("2:8") && text.contains("no OpenFX plugin org.example.nothing found"), "{text}");
+}
+
+#[test]
+fn a_right_view_output_of_a_mono_input_is_refused_when_the_graph_is_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    build_plugin("invert", "Invert", &[], &dir.path().join("plugins")).unwrap_or_else(|err| panic!("{err}"));
+    let pipeline = r#"
+[nodes.src]
+type = "read"
+path = "missing.exr"
+
+[nodes.inv]
+type = "ofx"
+plugin = "org.interaxial.test.invert"
+path = "plugins"
+Source = "src.image"
+
+[nodes.out]
+type = "write"
+image = "inv.Output_right"
+path = "right.exr"
+"#;
+    std::fs::write(dir.path().join("mono.toml"), pipeline).unwrap();
+    // The input file does not exist: the refusal comes from the check, before any frame is read.
+    let output = interaxial(dir.path(), &["run", "mono.toml"]);
+    assert!(!output.status.success());
+    let text = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        text.contains("node `inv`") && text.contains("`Output_right` is used but every input is mono"),
+        "{text}"
+    );
+    assert!(!text.contains("missing.exr"), "{text}");
+}
+
+#[test]
+fn ofx_list_verbose_tells_misuse_from_a_missing_optional_suite() {
+    let dir = tempfile::tempdir().unwrap();
+    build_plugin("garbage", "Garbage", &[], dir.path()).unwrap_or_else(|err| panic!("{err}"));
+    let path = dir.path().to_str().unwrap();
+    let output = interaxial(dir.path(), &["ofx", "list", "--verbose", "--path", path]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let text = String::from_utf8_lossy(&output.stdout);
+    let (misuse, allowed) = text.split_once("allowed by the API").expect("both sections");
+    assert!(misuse.contains("plugin API misuse") && misuse.contains("not a property set handle"), "{text}");
+    assert!(!misuse.contains("NoSuchSuite"), "{text}");
+    assert!(allowed.contains("fetchSuite: no suite NoSuchSuite version 1"), "{text}");
 }

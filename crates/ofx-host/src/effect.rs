@@ -205,6 +205,44 @@ pub(crate) struct Clip {
     /// Extra planes attached to the clip's stream (Nuke plane suite names, such as
     /// `uk.co.thefoundry.OfxImagePlaneStereoDisparityLeft`), served while it is connected.
     pub planes: Mutex<Vec<(String, Image)>>,
+    /// The clip at other frames during a render (temporal clip access).
+    pub temporal: Mutex<Option<Temporal>>,
+}
+
+/// Where a clip's other frames come from during one render, and those already served.
+#[derive(Debug)]
+pub(crate) struct Temporal {
+    pub source: std::sync::Arc<dyn crate::time::FrameSource>,
+    pub feeds: HashMap<i64, ClipFeed>,
+    /// Why the last frame asked for could not be served.
+    pub failure: Option<String>,
+}
+
+impl Temporal {
+    /// The feed of frame `frame`, like `current` (format, view, row order), asked from the
+    /// source once; `Err` says why there is none.
+    pub(crate) fn feed(
+        &mut self,
+        clip: &str,
+        frame: i64,
+        current: &ClipFeed,
+    ) -> Result<&mut ClipFeed, String> {
+        if !self.feeds.contains_key(&frame) {
+            if self.feeds.len() >= crate::time::MAX_FRAMES_PER_RENDER {
+                return Err(format!(
+                    "more than {} other frames of clip {clip} in one render",
+                    crate::time::MAX_FRAMES_PER_RENDER
+                ));
+            }
+            let views = self.source.views(clip, frame).inspect_err(|why| self.failure = Some(why.clone()))?;
+            let first = views.first().ok_or_else(|| format!("frame {frame} of clip {clip} has no image"))?;
+            let mut feed = ClipFeed::new(frame as f64, current.format, first.size(), views.to_vec());
+            feed.current_view = current.current_view;
+            feed.top_down = current.top_down;
+            self.feeds.insert(frame, feed);
+        }
+        self.feeds.get_mut(&frame).ok_or_else(|| "lost frame".to_owned())
+    }
 }
 
 /// The frame a clip shows during one render: one image per view, in the plugin's format.
@@ -214,6 +252,9 @@ pub(crate) struct ClipFeed {
     pub format: PixelFormat,
     pub width: usize,
     pub height: usize,
+    /// Pixel coordinates of the bottom-left pixel (an output sized by a region of definition
+    /// that does not start at the origin).
+    pub origin: (i32, i32),
     /// Planar inputs per view (empty for the output clip).
     pub views: Vec<Image>,
     /// Interleaved buffers handed to the plugin, per view; boxed so their addresses stay put.
@@ -242,6 +283,7 @@ impl ClipFeed {
             format,
             width,
             height,
+            origin: (0, 0),
             views,
             buffers: HashMap::new(),
             is_output,
@@ -251,9 +293,26 @@ impl ClipFeed {
         }
     }
 
+    /// The pixel rectangle `[x1, y1, x2, y2]` the feed covers.
+    pub(crate) fn bounds(&self) -> [i32; 4] {
+        let (x, y) = self.origin;
+        [x, y, x + self.width as i32, y + self.height as i32]
+    }
+
     /// Where the rows lie in each buffer.
     pub(crate) fn layout(&self) -> BufferLayout {
         BufferLayout::packed(self.width, self.height, self.format, self.top_down)
+    }
+
+    /// The planar input image of `view`: a mono input serves every view, a stereo one only its
+    /// own; `None` for the output and for an unconnected input.
+    pub(crate) fn view_image(&self, view: usize) -> Option<&Image> {
+        if self.views.len() == 1 { self.views.first() } else { self.views.get(view) }
+    }
+
+    /// An unconnected input clip read as transparent black of `size`, in `format`.
+    pub(crate) fn blank(time: f64, format: PixelFormat, size: (usize, usize)) -> Self {
+        Self { is_output: false, ..Self::new(time, format, size, Vec::new()) }
     }
 
     /// The interleaved buffer of `view`, converting it on first use.
@@ -261,9 +320,9 @@ impl ClipFeed {
         if !self.buffers.contains_key(&view) {
             let layout = self.layout();
             let mut data = vec![0u8; layout.packed_len()];
-            if !self.is_output {
-                // A mono input serves every view; a stereo one only its own.
-                let image = if self.views.len() == 1 { self.views.first() } else { self.views.get(view) }?;
+            // An output, or an unconnected input read as transparent black, starts zeroed.
+            if !self.is_output && !self.views.is_empty() {
+                let image = self.view_image(view)?;
                 let mut rows = PixelBuffer::new(&mut data[..], layout).ok()?;
                 crate::pixels::write_image(image, &mut rows);
             }
@@ -314,6 +373,7 @@ impl Clip {
             props: Owned::new(props),
             feed: Mutex::new(None),
             planes: Mutex::new(Vec::new()),
+            temporal: Mutex::new(None),
         }
     }
 
@@ -339,6 +399,7 @@ impl Clip {
             props: Owned::new(props),
             feed: Mutex::new(None),
             planes: Mutex::new(Vec::new()),
+            temporal: Mutex::new(None),
         }
     }
 
@@ -453,6 +514,10 @@ pub(crate) struct Param {
     pub shape: ValueShape,
     pub props: Owned<PropertySet>,
     pub value: Mutex<ParamValue>,
+    /// Keys of an animated (double) parameter; its value then depends on the time.
+    pub keys: Mutex<Option<crate::time::Keyframes>>,
+    /// The control points `(position, value)` of each curve of a parametric parameter.
+    pub curves: Mutex<Vec<crate::suites::parametric::Curve>>,
 }
 
 impl Param {
@@ -466,6 +531,8 @@ impl Param {
             shape,
             props: Owned::new(props),
             value,
+            keys: Mutex::new(None),
+            curves: Mutex::new(Vec::new()),
         }
     }
 
@@ -480,6 +547,8 @@ impl Param {
             shape: descriptor.shape,
             props: Owned::new(props),
             value: Mutex::new(default),
+            keys: Mutex::new(None),
+            curves: Mutex::new(lock(&descriptor.curves).clone()),
         }
     }
 }
@@ -589,6 +658,15 @@ fn define_param_props(props: &PropertySet, param_name: &str, param_type: &str, s
     if param_type == name(abi::kOfxParamTypeChoice) || param_type == name(abi::kOfxParamTypeStrChoice) {
         open(abi::kOfxParamPropChoiceOption, PropValues::String(Vec::new()));
         open(abi::kOfxParamPropChoiceOrder, PropValues::Int(Vec::new()));
+    }
+    if param_type == name(abi::kOfxParamTypeParametric) {
+        fixed(abi::kOfxParamPropParametricDimension, PropValues::Int(vec![1]));
+        fixed(abi::kOfxParamPropParametricRange, PropValues::Double(vec![0.0, 1.0]));
+        open(abi::kOfxParamPropParametricUIColour, PropValues::Double(Vec::new()));
+        fixed(abi::kOfxParamPropParametricInteractBackground, PropValues::Pointer(vec![0]));
+        fixed(abi::kOfxParamPropAnimates, PropValues::Int(vec![0]));
+        fixed(abi::kOfxParamPropIsAnimating, PropValues::Int(vec![0]));
+        open(abi::kOfxParamPropDimensionLabel, PropValues::String(Vec::new()));
     }
     if param_type == name(abi::kOfxParamTypeGroup) {
         fixed(abi::kOfxParamPropGroupOpen, PropValues::Int(vec![1]));

@@ -100,7 +100,7 @@ fn host_properties() -> PropertySet {
     int(kOfxImageEffectPropSupportsOverlays, 0);
     int(kOfxImageEffectPropSupportsMultiResolution, 0);
     int(kOfxImageEffectPropSupportsTiles, 0);
-    int(kOfxImageEffectPropTemporalClipAccess, 0);
+    int(kOfxImageEffectPropTemporalClipAccess, 1);
     int(kOfxImageEffectPropSupportsMultipleClipDepths, 1);
     int(kOfxImageEffectPropSupportsMultipleClipPARs, 0);
     int(kOfxImageEffectPropSetableFrameRate, 0);
@@ -142,6 +142,7 @@ fn suite(suite_name: &str, version: c_int, offered: HostSuites) -> *const c_void
         1 if is(kOfxPropertySuite) => ptr(&crate::suites::property::SUITE),
         1 if is(kOfxImageEffectSuite) => ptr(&crate::suites::image_effect::SUITE),
         1 if is(kOfxParameterSuite) => ptr(crate::suites::param::suite()),
+        1 if is(kOfxParametricParameterSuite) => ptr(&crate::suites::parametric::SUITE),
         1 if is(kOfxMemorySuite) && offered.memory => ptr(&misc::MEMORY),
         1 if is(kOfxMultiThreadSuite) && offered.multithread => ptr(&misc::MULTI_THREAD),
         1 if is(kOfxMessageSuite) => ptr(misc::message_v1()),
@@ -167,7 +168,7 @@ unsafe extern "C" fn fetch_suite(
         if let Some(suite_name) = unsafe { text(suite_name) } {
             found = suite(suite_name, version, suites_of(host));
             if found.is_null() {
-                crate::report::note(format!("fetchSuite: no suite {suite_name} version {version}"));
+                crate::report::note_allowed(format!("fetchSuite: no suite {suite_name} version {version}"));
             }
         }
         kOfxStatOK

@@ -32,10 +32,12 @@ pub mod node;
 pub mod pixels;
 mod plugin;
 mod props;
+mod regions;
 mod report;
 mod suites;
 #[cfg(feature = "testing")]
 pub mod testing;
+pub mod time;
 mod variadic;
 
 pub use effect::{ParamValue, ValueShape, value_shape};
@@ -46,7 +48,8 @@ pub use plugin::{
     ClipInfo, Context, ContextInfo, ParamInfo, Plugin, PluginInfo, Problem, Scan, load_bundle, scan,
     scan_offering,
 };
-pub use report::take_diagnostics;
+pub use report::{Diagnostics, take_diagnostics, take_diagnostics_by_kind};
+pub use suites::parametric::Curve;
 
 /// Scans the default search path (`OFX_PLUGIN_PATH`, then `/usr/OFX/Plugins`).
 pub fn scan_default() -> Scan {

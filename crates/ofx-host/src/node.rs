@@ -2,9 +2,12 @@
 //! `path`, a folder searched before the default search path, and `context`).
 //!
 //! The plugin's clips become image ports named exactly as the clips (`Source`, `Output`,
-//! `Left`…). In the Filter context, where one clip carries a whole stereo input, a view-aware
-//! plugin also gets a `Source_right` input and an `Output_right` output, so it is given both
-//! views and renders both. Its parameters become node parameters with their
+//! `Left`…). Every input clip also has a `<clip>_right` input and the node an `Output_right`
+//! output: a stereo input is rendered in both views, a view-aware plugin fetching either view
+//! through the Nuke plane suite, any other through the Vegas stereoscopic suite or, simply,
+//! seeing each view in turn. A view-aware General-context plugin (a joiner of Left and Right
+//! clips) makes two views from mono inputs; for any other, `Output_right` of mono inputs is
+//! refused when the graph is checked. Its parameters become node parameters with their
 //! declared defaults and ranges; 2D/3D and colour parameters become one parameter per component
 //! (`offset_x`, `offset_y`; `colour_r` … `colour_a`).
 
@@ -22,16 +25,19 @@ use interaxial_graph::error::NodeError;
 use interaxial_graph::node::{NodeContext, NodeFamily, NodeKind, ParamProblem};
 use interaxial_graph::value::{ParamValue as GraphValue, Params, Value};
 
+use crate::Curve;
 use crate::effect::{ParamValue, ValueShape, lock};
 use crate::instance::{Instance, RenderRequest};
 use crate::plugin::{Context, ContextInfo, ParamInfo, Plugin, Scan, scan};
 use crate::props::c_string;
+use crate::time::{FrameCache, FrameSource};
 
 /// The type name pipeline files use.
 pub const TYPE_NAME: &str = "ofx";
 /// Suffix of the right-view ports of view-aware plugins.
 pub const RIGHT_SUFFIX: &str = "_right";
 const OUTPUT: &str = "Output";
+const OUTPUT_RIGHT: &str = "Output_right";
 
 /// The `ofx` family: resolves each node to the node type of the plugin it names.
 #[derive(Debug)]
@@ -107,6 +113,8 @@ enum MappedKind {
     Bool,
     Choice(Vec<String>),
     Text,
+    /// A parametric parameter: one text parameter per curve (`"x y, x y"`), with its default.
+    Curves(Vec<Curve>),
 }
 
 /// The node type of one plugin in one context.
@@ -120,7 +128,13 @@ pub struct OfxNode {
     clips: Vec<String>,
     /// Idle instances (frames may render in parallel, one instance each).
     pool: Mutex<Vec<Instance>>,
+    /// The inputs of the frames run last, for a plugin reading other frames (temporal clip
+    /// access); `None` for other plugins.
+    history: Option<Arc<FrameCache>>,
 }
+
+/// How many (clip, frame) inputs a temporal plugin's node keeps.
+pub const HISTORY_FRAMES: usize = 16;
 
 impl OfxNode {
     /// The node type of `plugin` in `context` (default: the plugin's preferred context).
@@ -129,11 +143,10 @@ impl OfxNode {
             let offered: Vec<&str> = plugin.info.contexts.iter().map(|c| c.context.short_name()).collect();
             format!("plugin {} offers the contexts {}", plugin.info.identifier, offered.join(", "))
         })?;
-        let view_aware = plugin.info.view_aware && info.context == Context::Filter;
         let clips: Vec<String> =
             info.clips.iter().filter(|c| c.name != OUTPUT).map(|c| c.name.clone()).collect();
         let params = map_params(info, &clips);
-        let declaration = declaration(plugin, info, &params, view_aware);
+        let declaration = declaration(plugin, info, &params);
         Ok(Self {
             plugin: Arc::clone(plugin),
             context: info.context,
@@ -141,6 +154,7 @@ impl OfxNode {
             params,
             clips,
             pool: Mutex::new(Vec::new()),
+            history: plugin.info.temporal.then(|| Arc::new(FrameCache::new(HISTORY_FRAMES))),
         })
     }
 
@@ -156,6 +170,41 @@ impl OfxNode {
             .collect()
     }
 
+    /// Whether the plugin makes a right view of mono inputs: view-aware in the General
+    /// context, where each clip is one view's input (a joiner).
+    fn makes_views(&self) -> bool {
+        self.plugin.info.view_aware && self.context == Context::General
+    }
+
+    /// Keeps this frame's inputs for later frames of a temporal plugin; the frames kept, as
+    /// the render's source of other frames.
+    ///
+    /// The graph gives a node the inputs of its current frame only, so a plugin reading another
+    /// frame finds it here if the node ran that frame before in this run (in frame order with
+    /// one worker thread, every earlier frame within [`HISTORY_FRAMES`]).
+    fn remember(&self, frame: Option<i64>, inputs: &[(String, Vec<Image>)]) -> Option<Arc<dyn FrameSource>> {
+        let history = self.history.as_ref()?;
+        if let Some(frame) = frame {
+            for (clip, views) in inputs {
+                history.insert(clip, frame, Arc::from(views.clone()));
+            }
+        }
+        Some(Arc::clone(history) as Arc<dyn FrameSource>)
+    }
+
+    /// A render error, with the way out when a frame the plugin asked for was not kept.
+    fn explain_time(&self, err: crate::HostError) -> NodeError {
+        let text = err.to_string();
+        let mut error = NodeError::caused_by(err);
+        if self.history.is_some() && text.contains("is not available (frames kept") {
+            error.message.push_str(
+                "; this node serves other frames from those it ran before: run frames in order with one \
+                 worker thread (`threads = 1`), from a first frame the plugin can render alone",
+            );
+        }
+        error
+    }
+
     fn instance(&self) -> Result<Instance, NodeError> {
         if let Some(instance) = lock(&self.pool).pop() {
             return Ok(instance);
@@ -169,9 +218,20 @@ fn map_params(info: &ContextInfo, clips: &[String]) -> Vec<ParamMapping> {
         |name: &str| ["plugin", "path", "context"].contains(&name) || clips.iter().any(|c| c == name);
     info.params
         .iter()
-        .filter(|p| p.has_value() && !p.secret)
+        .filter(|p| (p.has_value() || !p.curves.is_empty()) && !p.secret)
         .map(|p| {
             let base = if reserved(&p.name) { format!("param_{}", p.name) } else { p.name.clone() };
+            if !p.curves.is_empty() {
+                let graph_names =
+                    p.curves.iter().map(|(label, _)| format!("{base}_{}", word(label))).collect();
+                let defaults = p.curves.iter().map(|(_, curve)| curve.clone()).collect();
+                return ParamMapping {
+                    ofx_name: p.name.clone(),
+                    shape: p.shape,
+                    kind: MappedKind::Curves(defaults),
+                    graph_names,
+                };
+            }
             let kind = if p.param_type == "OfxParamTypeBoolean" {
                 MappedKind::Bool
             } else if p.param_type == "OfxParamTypeChoice" {
@@ -197,6 +257,14 @@ fn map_params(info: &ContextInfo, clips: &[String]) -> Vec<ParamMapping> {
         .collect()
 }
 
+/// A curve label as a parameter-name word: lower case, runs of other characters as `_`.
+fn word(label: &str) -> String {
+    let lower = label.to_lowercase();
+    let parts: Vec<&str> =
+        lower.split(|c: char| !c.is_ascii_alphanumeric()).filter(|p| !p.is_empty()).collect();
+    parts.join("_")
+}
+
 /// A declared bound, unless it is the "unbounded" default (±f64::MAX, i32 extremes).
 fn bound(values: &[f64], index: usize) -> Option<f64> {
     values.get(index).copied().filter(|v| v.is_finite() && v.abs() < f64::from(i32::MAX))
@@ -211,6 +279,10 @@ fn graph_params(info: &ParamInfo, mapping: &ParamMapping) -> Vec<ParamDeclaratio
         .enumerate()
         .map(|(i, name)| {
             let (param_type, default, range) = match (&mapping.kind, &info.default) {
+                (MappedKind::Curves(defaults), _) => {
+                    let text = defaults.get(i).map(Curve::text).unwrap_or_default();
+                    (ParamType::Text, DefaultValue::Text(Cow::Owned(text)), None)
+                }
                 (MappedKind::Bool, ParamValue::Int(v)) => {
                     (ParamType::Bool, DefaultValue::Bool(v.first() == Some(&1)), None)
                 }
@@ -257,12 +329,7 @@ fn graph_params(info: &ParamInfo, mapping: &ParamMapping) -> Vec<ParamDeclaratio
         .collect()
 }
 
-fn declaration(
-    plugin: &Plugin,
-    info: &ContextInfo,
-    params: &[ParamMapping],
-    view_aware: bool,
-) -> NodeDeclaration {
+fn declaration(plugin: &Plugin, info: &ContextInfo, params: &[ParamMapping]) -> NodeDeclaration {
     let raster = PortType::Raster;
     let image = PortType::Image(Channels::Any);
     let mut inputs = Vec::new();
@@ -280,26 +347,23 @@ fn declaration(
             required: !clip.optional,
             doc: Cow::Owned(doc),
         });
-        if view_aware {
-            let doc = format!("right view of clip {}: with it the plugin renders both views", clip.label);
-            let name = format!("{}{RIGHT_SUFFIX}", clip.name);
-            inputs.push(PortDeclaration {
-                name: Cow::Owned(name),
-                port_type: raster,
-                required: false,
-                doc: Cow::Owned(doc),
-            });
-        }
+        let doc = format!("right view of clip {}: with it the plugin renders both views", clip.label);
+        inputs.push(PortDeclaration {
+            name: Cow::Owned(format!("{}{RIGHT_SUFFIX}", clip.name)),
+            port_type: raster,
+            required: false,
+            doc: Cow::Owned(doc),
+        });
     }
-    let mut outputs =
-        vec![PortDeclaration::required(OUTPUT, image, "the rendered image (left view of a stereo input)")];
-    if view_aware {
-        outputs.push(PortDeclaration::required(
-            "Output_right",
-            image,
-            "the rendered right view (stereo inputs only)",
-        ));
-    }
+    let right_doc = if plugin.info.view_aware && info.context == Context::General {
+        "the rendered right view (a stereo input, or the plugin's own right view)"
+    } else {
+        "the rendered right view (needs a right-view input)"
+    };
+    let outputs = vec![
+        PortDeclaration::required(OUTPUT, image, "the rendered image (left view of a stereo input)"),
+        PortDeclaration::required(OUTPUT_RIGHT, image, right_doc),
+    ];
     let id = &plugin.info.identifier;
     let contexts: Vec<&'static str> = plugin.info.contexts.iter().map(|c| c.context.short_name()).collect();
     let mut declared = vec![
@@ -350,10 +414,26 @@ fn declaration(
     }
 }
 
-/// The plugin-side value of one mapped parameter.
+/// The curves of a mapped parametric parameter, read from their text parameters.
+fn plugin_curves(mapping: &ParamMapping, params: &Params) -> Result<Vec<Curve>, NodeError> {
+    mapping
+        .graph_names
+        .iter()
+        .map(|name| {
+            Curve::parse(params.text(name)?)
+                .map_err(|why| NodeError::new(format!("parameter `{name}`: {why} (write \"x y, x y, …\")")))
+        })
+        .collect()
+}
+
+/// The plugin-side value of one mapped parameter (`None` for curves: see [`plugin_curves`]).
 fn plugin_value(mapping: &ParamMapping, params: &Params) -> Result<ParamValue, NodeError> {
     let first = &mapping.graph_names[0];
     Ok(match &mapping.kind {
+        MappedKind::Curves(_) => {
+            plugin_curves(mapping, params)?;
+            ParamValue::None
+        }
         MappedKind::Bool => match params.get(first) {
             Some(GraphValue::Bool(b)) => ParamValue::Int(vec![i32::from(*b)]),
             other => return Err(NodeError::new(format!("parameter `{first}` is not a boolean: {other:?}"))),
@@ -418,11 +498,29 @@ impl NodeKind for OfxNode {
         Ok(())
     }
 
+    fn check_outputs(&self, connected: &[&str], used: &[&str]) -> Result<(), String> {
+        let stereo_input = connected.iter().any(|port| port.ends_with(RIGHT_SUFFIX));
+        if used.contains(&OUTPUT_RIGHT) && !stereo_input && !self.makes_views() {
+            let ports: Vec<String> =
+                self.clips.iter().map(|clip| format!("`{clip}{RIGHT_SUFFIX}`")).collect();
+            return Err(format!(
+                "`{OUTPUT_RIGHT}` is used but every input is mono: connect a right view ({}), or use `{OUTPUT}`",
+                ports.join(", ")
+            ));
+        }
+        Ok(())
+    }
+
     fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
         for mapping in &self.params {
-            plugin_value(mapping, params).map_err(|err| ParamProblem {
-                param: Some(mapping.graph_names[0].clone()),
-                message: err.message,
+            plugin_value(mapping, params).map_err(|err| {
+                // The component at fault, when the message names one (`offset_y`, `lookup_blue`).
+                let at_fault =
+                    mapping.graph_names.iter().find(|name| err.message.contains(&format!("`{name}`")));
+                ParamProblem {
+                    param: Some(at_fault.unwrap_or(&mapping.graph_names[0]).clone()),
+                    message: err.message,
+                }
             })?;
         }
         Ok(())
@@ -446,7 +544,12 @@ impl NodeKind for OfxNode {
         }
         let instance = self.instance()?;
         let result = (|| {
-            for (name, value) in values {
+            for mapping in self.params.iter().filter(|m| matches!(m.kind, MappedKind::Curves(_))) {
+                for (index, curve) in plugin_curves(mapping, context.params)?.into_iter().enumerate() {
+                    instance.set_curve(&mapping.ofx_name, index, curve).map_err(NodeError::caused_by)?;
+                }
+            }
+            for (name, value) in values.into_iter().filter(|(_, value)| *value != ParamValue::None) {
                 if instance.param(&name).as_ref() != Some(&value) {
                     instance.set_param(&name, value).map_err(NodeError::caused_by)?;
                 }
@@ -454,7 +557,10 @@ impl NodeKind for OfxNode {
             let borrowed: Vec<(&str, &[Image])> =
                 inputs.iter().map(|(clip, views)| (clip.as_str(), views.as_slice())).collect();
             let time = context.frame.unwrap_or(0) as f64;
-            instance.render(&RenderRequest { time, inputs: &borrowed }).map_err(NodeError::caused_by)
+            let views = if context.is_demanded(OUTPUT_RIGHT) { 2 } else { 1 };
+            let history = self.remember(context.frame, &inputs);
+            let request = RenderRequest { time, inputs: &borrowed };
+            instance.render_with(&request, views, history).map_err(|err| self.explain_time(err))
         })();
         lock(&self.pool).push(instance);
         let mut views = result?.into_iter();
@@ -462,7 +568,7 @@ impl NodeKind for OfxNode {
             context.set_output(OUTPUT, Value::Image(Arc::new(left)));
         }
         if let Some(right) = views.next() {
-            context.set_output("Output_right", Value::Image(Arc::new(right)));
+            context.set_output(OUTPUT_RIGHT, Value::Image(Arc::new(right)));
         }
         Ok(())
     }

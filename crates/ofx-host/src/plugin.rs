@@ -154,6 +154,9 @@ pub struct ParamInfo {
     pub choices: Vec<String>,
     /// Hidden from users.
     pub secret: bool,
+    /// The curves of a parametric parameter, each with its label (the plugin's dimension
+    /// label, else its index) and default control points.
+    pub curves: Vec<(String, crate::Curve)>,
 }
 
 impl ParamInfo {
@@ -196,6 +199,8 @@ pub struct PluginInfo {
     pub depths: Vec<BitDepth>,
     /// Whether it is view-aware (Nuke multi-view extension).
     pub view_aware: bool,
+    /// Whether it reads its clips at other frames (temporal clip access).
+    pub temporal: bool,
     /// Whether it accepts clips of different depths.
     pub multiple_clip_depths: bool,
     /// Render thread safety (`OfxImageEffectRenderFullySafe`…).
@@ -511,6 +516,7 @@ fn describe_info(
         grouping: text(kOfxImageEffectPluginPropGrouping),
         depths,
         view_aware: props.int(name(kFnOfxImageEffectPropViewAware)).unwrap_or(0) != 0,
+        temporal: props.int(name(kOfxImageEffectPropTemporalClipAccess)).unwrap_or(0) != 0,
         multiple_clip_depths: props.int(name(kOfxImageEffectPropSupportsMultipleClipDepths)).unwrap_or(0)
             != 0,
         thread_safety: text(kOfxImageEffectPluginRenderThreadSafety),
@@ -545,8 +551,24 @@ fn context_info(context: Context, effect: &Effect) -> ContextInfo {
                 max: props.doubles(name(kOfxParamPropMax)),
                 choices: props.strings(name(kOfxParamPropChoiceOption)),
                 secret: props.int(name(kOfxParamPropSecret)).unwrap_or(0) != 0,
+                curves: default_curves(param),
             }
         })
         .collect();
     ContextInfo { context, clips, params }
+}
+
+/// The labelled default curves of a parametric parameter (none for other parameters).
+fn default_curves(param: &crate::effect::Param) -> Vec<(String, crate::Curve)> {
+    if param.param_type != name(kOfxParamTypeParametric) {
+        return Vec::new();
+    }
+    let labels = param.props.strings(name(kOfxParamPropDimensionLabel));
+    let curves = lock(&param.curves);
+    (0..crate::suites::parametric::dimension(param))
+        .map(|i| {
+            let label = labels.get(i).filter(|l| !l.is_empty()).cloned().unwrap_or_else(|| i.to_string());
+            (label, curves.get(i).cloned().unwrap_or_default())
+        })
+        .collect()
 }

@@ -179,19 +179,30 @@ pub(crate) fn fetch_plane(
         status_of((|| {
             // SAFETY: used only during this call.
             let clip = unsafe { clip(handle, call) }?;
-            let mut feed = lock(&clip.feed);
-            let Some(feed) = feed.as_mut() else {
+            let mut current = lock(&clip.feed);
+            let mut temporal = lock(&clip.temporal);
+            let Some(current) = current.as_mut() else {
                 return Err(kOfxStatFailed); // not connected, or not rendering
             };
-            if !time.is_finite() || (time - feed.time).abs() > 0.5 {
-                crate::report::note(format!(
-                    "{call} on clip {} at time {time}: only frame {} is available",
-                    clip.name, feed.time
-                ));
-                return Err(kOfxStatFailed);
-            }
+            let other_frame = !time.is_finite() || (time - current.time).abs() > 0.5;
+            let feed = match (other_frame, temporal.as_mut()) {
+                (false, _) => current,
+                (true, Some(temporal)) if time.is_finite() && !current.views.is_empty() => {
+                    temporal.feed(&clip.name, time.round() as i64, current).map_err(|why| {
+                        crate::report::note_allowed(format!("{call} at time {time}: {why}"));
+                        kOfxStatFailed
+                    })?
+                }
+                (true, _) => {
+                    crate::report::note(format!(
+                        "{call} on clip {} at time {time}: only frame {} is available",
+                        clip.name, current.time
+                    ));
+                    return Err(kOfxStatFailed);
+                }
+            };
             let view = view.unwrap_or(feed.current_view);
-            let (width, height, format, layout) = (feed.width, feed.height, feed.format, feed.layout());
+            let (bounds, format, layout) = (feed.bounds(), feed.format, feed.layout());
             let planes = lock(&clip.planes);
             let buffer = match plane {
                 None => feed.buffer(view),
@@ -204,7 +215,7 @@ pub(crate) fn fetch_plane(
             // The bottom row's first pixel: where OpenFX image data points.
             let data = buffer[layout.bottom_row_offset..].as_mut_ptr();
             let image = PropertySet::new(format!("image of clip {}", clip.name), Openness::Closed);
-            let bounds = PropValues::Int(vec![0, 0, width as i32, height as i32]);
+            let bounds = PropValues::Int(bounds.to_vec());
             let define = |key: &std::ffi::CStr, values| image.define(name(key), values, true, false);
             define(kOfxPropType, strings(&[kOfxTypeImage]));
             define(kOfxImageEffectPropPixelDepth, PropValues::strings(&[format.depth.ofx_name()]));
@@ -275,7 +286,10 @@ pub(crate) fn region_of_definition(handle: OfxImageClipHandle, out: *mut OfxRect
             // SAFETY: used only during this call.
             let clip = unsafe { clip(handle, call) }?;
             let rect = match lock(&clip.feed).as_ref() {
-                Some(feed) => OfxRectD { x1: 0.0, y1: 0.0, x2: feed.width as f64, y2: feed.height as f64 },
+                Some(feed) => {
+                    let [x1, y1, x2, y2] = feed.bounds().map(f64::from);
+                    OfxRectD { x1, y1, x2, y2 }
+                }
                 None => OfxRectD::default(),
             };
             put(out, rect)

@@ -109,6 +109,17 @@ typedef struct VegasStereoSuite {
     OfxStatus (*clipGetStereoscopicImage)(Handle clip, OfxTime time, int view, const RectD *region, Handle *image);
 } VegasStereoSuite;
 
+typedef struct ParametricSuite {
+    OfxStatus (*getValue)(Handle param, int curve, OfxTime time, double position, double *value);
+    OfxStatus (*getNControlPoints)(Handle param, int curve, double time, int *count);
+    OfxStatus (*getNthControlPoint)(Handle param, int curve, double time, int nth, double *key, double *value);
+    OfxStatus (*setNthControlPoint)(Handle param, int curve, double time, int nth, double key, double value,
+                                    _Bool add_key);
+    OfxStatus (*addControlPoint)(Handle param, int curve, double time, double key, double value, _Bool add_key);
+    OfxStatus (*deleteControlPoint)(Handle param, int curve, int nth);
+    OfxStatus (*deleteAllControlPoints)(Handle param, int curve);
+} ParametricSuite;
+
 static Host *host;
 static const PropertySuite *props;
 static const ImageEffectSuite *effects;
@@ -116,6 +127,7 @@ static const ParameterSuite *params;
 static const MessageSuiteV2 *messages;
 static const PlaneSuiteV2 *planes;
 static const VegasStereoSuite *vegas;
+static const ParametricSuite *parametric;
 
 HELPER void set_host(Host *h) {
     host = h;
@@ -125,6 +137,7 @@ HELPER void set_host(Host *h) {
     messages = h->fetchSuite(h->host, "OfxMessageSuite", 2);
     planes = h->fetchSuite(h->host, "uk.co.thefoundry.FnOfxImageEffectPlaneSuite", 2);
     vegas = h->fetchSuite(h->host, "OfxVegasStereoscopicImageEffectSuite", 1);
+    parametric = h->fetchSuite(h->host, "OfxParametricParameterSuite", 1);
 }
 
 HELPER int is(const char *a, const char *b) { return strcmp(a, b) == 0; }
@@ -198,6 +211,13 @@ HELPER void store(const View *v, int x, int y, int c, float value) {
         float clamped = value < 0 ? 0 : value > 1 ? 1 : value;
         ((unsigned char *)row)[index] = (unsigned char)(clamped * 255.0f + 0.5f);
     }
+}
+
+/* Copies every pixel of dst's bounds from the same pixel of src. */
+HELPER void copy_pixels(const View *src, const View *dst) {
+    for (int y = dst->bounds.y1; y < dst->bounds.y2; ++y)
+        for (int x = dst->bounds.x1; x < dst->bounds.x2; ++x)
+            for (int c = 0; c < dst->channels; ++c) store(dst, x, y, c, sample(src, x, y, c));
 }
 
 /* Exports the plugin table: one plugin. */
