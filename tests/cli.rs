@@ -74,9 +74,21 @@ fn a_bad_value_on_the_command_line_is_reported_against_its_option() {
         (synth(&["--match", "--alpha", "NaN"]), "--alpha: NaN is outside [0, 1]"),
         (
             synth(&["--match", "--max-disp", "5000", "--alpha", "0.5"]),
-            "--max-disp: 5000 is outside [0, 2047]",
+            "--max-disp: 5000 is outside [-2047, 2047]",
         ),
-        (synth(&["--match", "--max-disp", "-3", "--alpha", "0.5"]), "--max-disp: -3 is outside [0, 2047]"),
+        (
+            synth(&["--match", "--min-disp", "-3000", "--alpha", "0.5"]),
+            "--min-disp: -3000 is outside [-2047, 2047]",
+        ),
+        (
+            synth(&["--match", "--max-disp", "lots", "--alpha", "0.5"]),
+            "--max-disp: parameter `max_disparity`: `lots` is not a whole number or \"auto\"",
+        ),
+        (
+            synth(&["--match", "--min-disp", "10", "--max-disp", "5", "--alpha", "0.5"]),
+            "--min-disp: node `match` (match): `min_disparity` = 10 exceeds `max_disparity` = 5: the range is empty (lower \
+             `min_disparity`, raise `max_disparity`, or set either to \"auto\")",
+        ),
         (given(&["--disp-scale", "0", "--alpha", "0.5"]), "--disp-scale: 0 is outside [1e-6, 1000000]"),
         (demo(&["--alpha", "2"]), "--alpha: 2 is outside [0, 1]"),
         (demo(&["--alpha", "-1"]), "--alpha: -1 is outside [0, 1]"),
@@ -432,4 +444,67 @@ fn a_file_in_place_of_the_output_folder_is_named() {
     assert_eq!(output.status.code(), Some(1));
     let message = stderr(&output);
     assert!(message.contains("out is a file, not a folder"), "{message}");
+}
+
+/// `synth --match` on a small pair with `extra` options: the run's output and `--json` report.
+fn synth_matched(extra: &[&str]) -> (Output, Option<serde_json::Value>) {
+    let dir = tempfile::tempdir().unwrap();
+    let (left, right, _) = pair(dir.path());
+    let args = ["synth", "--left", left.to_str().unwrap(), "--right", right.to_str().unwrap(), "--match"];
+    let tail = ["--alpha", "0.5", "--out", "out.exr", "--json", "report.json"];
+    let output = interaxial(&[&args[..], extra, &tail].concat(), dir.path());
+    let report = std::fs::read_to_string(dir.path().join("report.json")).ok();
+    (output, report.map(|text| serde_json::from_str(&text).unwrap()))
+}
+
+#[test]
+fn synth_reports_the_disparity_range_it_searched_and_how_it_was_chosen() {
+    let (output, report) = synth_matched(&[]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let range = &report.unwrap()["disparity_range"];
+    assert_eq!((&range["min_estimated"], &range["max_estimated"]), (&true.into(), &true.into()), "{range}");
+    assert_eq!(range["method"], "sgm", "{range}");
+    let (min, max) = (range["min"].as_i64().unwrap(), range["max"].as_i64().unwrap());
+    assert!(min <= 0 && (3..48).contains(&max), "the scene's disparities are 0..3 px: {range}");
+    let note = format!("note: node `match`: searched disparities {min}..={max} px (estimated from the pair)");
+    assert!(stderr(&output).contains(&note), "{}", stderr(&output));
+
+    let (output, report) = synth_matched(&["--min-disp", "-4", "--max-disp", "12", "--match-method", "sgm"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let range = &report.unwrap()["disparity_range"];
+    assert_eq!(
+        *range,
+        serde_json::json!({"min": -4, "max": 12, "min_estimated": false, "max_estimated": false, "method": "sgm"})
+    );
+
+    // The paper's block matcher searches from 0 whatever the smallest disparity asked for.
+    let (output, report) = synth_matched(&["--max-disp", "auto", "--match-method", "block"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let range = &report.unwrap()["disparity_range"];
+    assert_eq!((range["min"].as_i64(), &range["method"]), (Some(0), &"block".into()), "{range}");
+}
+
+#[test]
+fn explain_says_an_automatic_range_is_estimated_at_run_time() {
+    let (output, _) = synth_matched(&["--explain"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let plan = stdout(&output);
+    let line = plan.lines().find(|line| line.contains(" match ")).unwrap_or_else(|| panic!("{plan}"));
+    assert!(line.contains("auto..=auto (auto: estimated at run time), method `sgm`"), "{line}");
+    let (output, _) = synth_matched(&["--explain", "--max-disp", "20"]);
+    assert!(
+        stdout(&output).contains("max_disparity = 20; searches disparities auto..=20"),
+        "{}",
+        stdout(&output)
+    );
+}
+
+#[test]
+fn a_range_wider_than_the_image_is_an_error_naming_the_parameter() {
+    let (output, report) = synth_matched(&["--min-disp", "-30", "--max-disp", "30"]);
+    assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
+    let text = stderr(&output);
+    assert!(text.contains("node `match`") && text.contains("max_disparity"), "{text}");
+    assert!(text.contains("wider than the image (48)"), "{text}");
+    assert!(report.is_none(), "no report of a failed run");
 }

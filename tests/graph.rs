@@ -4,11 +4,9 @@
 use std::path::Path;
 
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
-use interaxial_core::colour::perceptual_pair;
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
-use interaxial_core::matcher::{MatchParams, block_match};
-use interaxial_core::refine::{Refinement, refine_pair};
+use interaxial_core::disparities::{Bound, DisparitySettings, compute_disparities};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
 use interaxial_graph::builder::GraphBuilder;
@@ -394,12 +392,8 @@ fn a_graph_run_equals_the_core_functions_bit_for_bit() {
 
     let scene = SyntheticScene::new(48, 32).unwrap();
     let (left, right) = (scene.left(), scene.right());
-    // The match node matches the views' perceptual encoding.
-    let (seen_left, seen_right) = perceptual_pair(&left, &right);
-    let pair =
-        block_match(&seen_left, &seen_right, &MatchParams { max_disparity: 12, ..MatchParams::DEFAULT })
-            .unwrap();
-    let pair = refine_pair(&seen_left, &seen_right, pair, Refinement::DEFAULT).unwrap();
+    let settings = DisparitySettings { max_disparity: Bound::Given(12), ..DisparitySettings::DEFAULT };
+    let (pair, _) = compute_disparities(&left, &right, &settings).unwrap();
     let maps = backward_maps(&pair.left, &pair.right, &BackwardMapParams::DEFAULT).unwrap();
     let view = synthesize(&left, &right, &maps).unwrap();
     let paper = ConfidenceParams { detection: Detection::Paper, ..ConfidenceParams::DEFAULT };

@@ -22,5 +22,6 @@ mod ofx_host;
 mod ofx_plugin;
 mod quality;
 mod robustness;
+mod signed_disparity;
 mod support;
 mod warnings;

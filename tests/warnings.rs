@@ -183,3 +183,46 @@ fn the_synthetic_scenes_disparity_files_do_not_warn() {
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     assert!(!stderr(&output).contains("warning:"), "{}", stderr(&output));
 }
+
+/// `synth --match` on the views `left` and `right` (written as PNGs) with `extra` options:
+/// its stderr, its `--json` report and the new view.
+fn synth_matched(left: &Image, right: &Image, extra: &[&str]) -> (String, serde_json::Value, Image) {
+    let dir = tempfile::tempdir().unwrap();
+    let options = WriteOptions::default();
+    interaxial_io::write_image(&dir.path().join("l.png"), left, &options).unwrap();
+    interaxial_io::write_image(&dir.path().join("r.png"), right, &options).unwrap();
+    let args = ["synth", "--left", "l.png", "--right", "r.png", "--match", "--alpha", "0.5"];
+    let tail = ["--out", "out.exr", "--json", "report.json"];
+    let output = interaxial(&[&args[..], extra, &tail].concat(), dir.path());
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let report = std::fs::read_to_string(dir.path().join("report.json")).unwrap();
+    let view = interaxial_io::read_image(&dir.path().join("out.exr")).unwrap();
+    (stderr(&output), serde_json::from_str(&report).unwrap(), view)
+}
+
+#[test]
+fn a_search_range_too_narrow_for_the_scene_warns_naming_the_node_range_and_parameters() {
+    let scene = SyntheticScene::new(320, 180).unwrap();
+    assert!(scene.disparity_max() > 12.0, "the scene's disparities reach beyond the range below");
+    let (text, report, _) =
+        synth_matched(&scene.left(), &scene.right(), &["--min-disp", "0", "--max-disp", "6"]);
+    let line = text.lines().find(|line| line.contains("sit on a limit")).unwrap_or_else(|| panic!("{text}"));
+    assert!(line.starts_with("warning: node `match`: "), "{line}");
+    assert!(line.contains("given disparity range 0..=6 px") && line.contains("`max_disparity`"), "{line}");
+    assert!(line.contains("--max-disp"), "{line}");
+    let warnings = report["warnings"].as_array().unwrap();
+    assert!(warnings.iter().any(|warning| warning["node"] == "match"), "{report}");
+
+    let (text, _, _) = synth_matched(&scene.left(), &scene.right(), &[]);
+    assert!(!text.contains("sit on a limit"), "the estimated range holds the scene: {text}");
+}
+
+#[test]
+fn a_pair_without_texture_warns_and_still_gets_a_finite_view() {
+    let flat = Image::from_fn(64, 48, 3, |_, _, _| 0.4);
+    let (text, report, view) = synth_matched(&flat, &flat, &[]);
+    assert!(text.contains("warning: node `match`: the views have (almost) no texture"), "{text}");
+    assert!(report["warnings"].as_array().unwrap().iter().any(|w| w["node"] == "match"), "{report}");
+    assert!(view.planes().iter().all(|plane| plane.data().iter().all(|v| v.is_finite())));
+    assert_eq!(view.size(), (64, 48));
+}

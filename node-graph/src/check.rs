@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use crate::builder::{Entry, GraphDescription, NodeDescription, NodeType, Provenance, Role, Written};
 use crate::declaration::{
-    DefaultValue, NodeDeclaration, ParamDeclaration, ParamType, PortDeclaration, list_names,
+    AUTO, DefaultValue, NodeDeclaration, ParamDeclaration, ParamType, PortDeclaration, list_names,
 };
 use crate::error::{Diagnostic, ErrorKind, GraphError, Origin};
 use crate::frames::FrameRange;
@@ -483,6 +483,18 @@ fn or_none(names: String) -> String {
     if names.is_empty() { "none".into() } else { names }
 }
 
+/// Text typed by a user (`--set`, a host's string field) as a value of `param`: its type,
+/// range and choices checked; the error names the parameter.
+pub fn parse_param_text(param: &ParamDeclaration, text: &str) -> Result<ParamValue, String> {
+    param_value(param, &Written::Untyped(text.trim().to_owned())).map_err(|refusal| refusal.message)
+}
+
+/// Whether `value` fits `param` (its range and choices; for an int-or-auto parameter, a
+/// whole number or `auto`); the error names the parameter.
+pub fn check_param_value(param: &ParamDeclaration, value: &ParamValue) -> Result<(), String> {
+    check_value(param, value).map_err(|refusal| refusal.message)
+}
+
 /// A written value as a parameter of the declared type, range and choices checked.
 fn param_value(param: &ParamDeclaration, value: &Written) -> Result<ParamValue, Refusal> {
     let typed = typed_value(param, value).map_err(|why| Refusal::new(ErrorKind::BadParameter, why))?;
@@ -498,12 +510,13 @@ fn typed_value(param: &ParamDeclaration, value: &Written) -> Result<ParamValue, 
         (ParamType::Float, Written::Float { value, text }) => value
             .map(ParamValue::Number)
             .ok_or_else(|| format!("parameter `{name}`: `{text}` is not a number")),
-        (ParamType::Float | ParamType::Int, Written::Integer(integer)) => integer
+        (ParamType::Float | ParamType::Int | ParamType::IntOrAuto, Written::Integer(integer)) => integer
             .map(|value| ParamValue::Number(value as f64))
             .ok_or_else(|| format!("parameter `{name}`: integer too large")),
-        (ParamType::Int, Written::Float { text, .. }) => {
-            Err(format!("parameter `{name}` must be a whole number, not {text}"))
+        (ParamType::Int | ParamType::IntOrAuto, Written::Float { text, .. }) => {
+            Err(format!("parameter `{name}` must be {}, not {text}", describe(&param.param_type)))
         }
+        (ParamType::IntOrAuto, Written::Text(text)) => auto_value(param, text),
         (ParamType::Bool, Written::Bool(value)) => Ok(ParamValue::Bool(*value)),
         (ParamType::Text | ParamType::Path | ParamType::Choice(_), Written::Text(text)) => {
             Ok(ParamValue::Text(text.clone()))
@@ -527,6 +540,10 @@ fn untyped_value(param: &ParamDeclaration, text: &str) -> Result<ParamValue, Str
             .parse::<i64>()
             .map(|value| ParamValue::Number(value as f64))
             .map_err(|_| format!("parameter `{name}`: `{text}` is not a whole number")),
+        ParamType::IntOrAuto => match text.parse::<i64>() {
+            Ok(value) => Ok(ParamValue::Number(value as f64)),
+            Err(_) => auto_value(param, text),
+        },
         ParamType::Bool => text
             .parse::<bool>()
             .map(ParamValue::Bool)
@@ -535,10 +552,19 @@ fn untyped_value(param: &ParamDeclaration, text: &str) -> Result<ParamValue, Str
     }
 }
 
+/// The text of an int-or-auto parameter: [`AUTO`], or a refusal saying what it may be.
+fn auto_value(param: &ParamDeclaration, text: &str) -> Result<ParamValue, String> {
+    match text == AUTO {
+        true => Ok(ParamValue::Text(AUTO.to_owned())),
+        false => Err(format!("parameter `{}`: `{text}` is not {}", param.name, describe(&param.param_type))),
+    }
+}
+
 fn describe(param_type: &ParamType) -> String {
     match param_type {
         ParamType::Float => "a number".into(),
         ParamType::Int => "a whole number".into(),
+        ParamType::IntOrAuto => format!("a whole number or \"{AUTO}\""),
         ParamType::Bool => "`true` or `false`".into(),
         ParamType::Text | ParamType::Path => "a string".into(),
         ParamType::Choice(choices) => format!("one of {}", list_names(choices.iter().copied())),
@@ -573,6 +599,9 @@ fn check_value(param: &ParamDeclaration, value: &ParamValue) -> Result<(), Refus
                 message: format!("parameter `{name}` = {text:?} is not one of {choices}"),
                 short: format!("{text:?} is not one of {choices}"),
             })
+        }
+        (ParamValue::Text(text), ParamType::IntOrAuto) if text != AUTO => {
+            Err(Refusal::new(ErrorKind::BadParameter, auto_value(param, text).unwrap_err()))
         }
         (ParamValue::Text(text), ParamType::Path) if text.is_empty() => Err(Refusal {
             kind: ErrorKind::BadParameter,

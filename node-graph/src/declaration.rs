@@ -108,6 +108,8 @@ pub enum ParamType {
     Float,
     /// A whole number.
     Int,
+    /// A whole number, or the word [`AUTO`]: the node works the value out itself.
+    IntOrAuto,
     /// `true` or `false`.
     Bool,
     /// Free text.
@@ -123,6 +125,7 @@ impl fmt::Display for ParamType {
         match self {
             ParamType::Float => f.write_str("float"),
             ParamType::Int => f.write_str("int"),
+            ParamType::IntOrAuto => write!(f, "int or \"{AUTO}\""),
             ParamType::Bool => f.write_str("bool"),
             ParamType::Text => f.write_str("text"),
             ParamType::Path => f.write_str("path"),
@@ -130,6 +133,9 @@ impl fmt::Display for ParamType {
         }
     }
 }
+
+/// The word of an [`ParamType::IntOrAuto`] parameter that leaves the value to the node.
+pub const AUTO: &str = interaxial_core::disparities::Bound::AUTO;
 
 /// A parameter's default value.
 #[derive(Debug, Clone, PartialEq)]
@@ -215,6 +221,17 @@ impl ParamDeclaration {
             name: Cow::Borrowed(range.name),
             param_type: ParamType::Int,
             default: DefaultValue::Number(default),
+            range: Some(ValueRange::of(range)),
+            doc: Cow::Borrowed(doc),
+        }
+    }
+
+    /// A whole-number parameter with a core range that may also be [`AUTO`], its default.
+    pub const fn int_or_auto(range: ParamRange, doc: &'static str) -> Self {
+        Self {
+            name: Cow::Borrowed(range.name),
+            param_type: ParamType::IntOrAuto,
+            default: DefaultValue::Text(Cow::Borrowed(AUTO)),
             range: Some(ValueRange::of(range)),
             doc: Cow::Borrowed(doc),
         }

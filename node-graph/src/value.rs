@@ -128,6 +128,17 @@ impl Params {
         Ok(value as usize)
     }
 
+    /// A whole-number-or-`auto` parameter: `None` for `auto`.
+    pub fn whole_or_auto(&self, name: &str) -> Result<Option<i64>, NodeError> {
+        match self.values.get(name) {
+            Some(ParamValue::Text(word)) if word == crate::declaration::AUTO => Ok(None),
+            Some(ParamValue::Number(value)) if value.fract() == 0.0 => Ok(Some(*value as i64)),
+            other => {
+                Err(NodeError::new(format!("parameter `{name}` is not a whole number or `auto`: {other:?}")))
+            }
+        }
+    }
+
     /// A text, path or choice parameter.
     pub fn text(&self, name: &str) -> Result<&str, NodeError> {
         match self.values.get(name) {

@@ -37,7 +37,7 @@ fn value_problems(type_name: &str, param: &str, value: String) -> Vec<String> {
 /// The ends of `range` as written, and the nearest values outside it in the parameter's
 /// precision (whole numbers for an int, the core's `f32` for a float).
 fn ends_and_outside(param: &ParamDeclaration, range: ValueRange) -> ([String; 2], [String; 2]) {
-    if param.param_type == ParamType::Int {
+    if matches!(param.param_type, ParamType::Int | ParamType::IntOrAuto) {
         let (min, max) = (range.min as i64, range.max as i64);
         return ([min, max].map(|v| v.to_string()), [min - 1, max + 1].map(|v| v.to_string()));
     }

@@ -7,12 +7,13 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use interaxial_core::nuke::Eye;
 use interaxial_core::{Image, Plane};
+use interaxial_graph::check::parse_param_text;
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType, PortType};
 use interaxial_graph::value::{ParamValue, Value};
 use interaxial_ofx_abi::*;
 use std::sync::{Arc, Mutex};
 
-use crate::compute::{self, FrameSlot, FrameStore, Inputs, Settings};
+use crate::compute::{self, FrameSlot, FrameStore, Inputs, Remarks, Settings};
 use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
 use crate::error::{Failure, Result};
 use crate::host_suites::{self, Clip, Effect, HostImage, HostValue, Props, ValueKind};
@@ -27,7 +28,7 @@ struct Instance {
     context: Context,
     /// The Novel View's planes, reused by the instance's next render.
     frames: FrameStore,
-    /// The warnings posted to the host so far: each is posted once per instance.
+    /// The warnings and notes posted to the host so far: each is posted once per instance.
     warned: Mutex<HashSet<String>>,
 }
 
@@ -215,6 +216,8 @@ fn define_param(params: &host_suites::ParamSet, param: &ParamDeclaration) -> Res
         ParamType::Int => kOfxParamTypeInteger,
         ParamType::Bool => kOfxParamTypeBoolean,
         ParamType::Choice(_) => kOfxParamTypeChoice,
+        // A number or `auto`: a one-line text field, spelled as in TOML.
+        ParamType::IntOrAuto => kOfxParamTypeString,
         // Files are the host's business: no effect has path or text parameters.
         ParamType::Text | ParamType::Path => return Ok(()),
     };
@@ -255,6 +258,10 @@ fn define_param(params: &host_suites::ParamSet, param: &ParamDeclaration) -> Res
         }
         (ParamType::Bool, DefaultValue::Bool(default)) => {
             props.set_int(kOfxParamPropDefault, 0, i32::from(*default))?
+        }
+        (ParamType::IntOrAuto, DefaultValue::Text(default)) => {
+            props.set_string(kOfxParamPropDefault, 0, &cstring(default))?;
+            let _ = props.set_string(kOfxParamPropStringMode, 0, kOfxParamStringIsSingleLine);
         }
         (ParamType::Choice(choices), default) => {
             // The options are the declared words, as pipeline files spell them: a host script
@@ -375,12 +382,15 @@ impl Call<'_> {
                 ParamType::Int | ParamType::Bool | ParamType::Choice(_) => {
                     params.value(&name, ValueKind::Int, time)?
                 }
+                ParamType::IntOrAuto => params.value(&name, ValueKind::String, time)?,
                 ParamType::Text | ParamType::Path => continue,
             };
             let setting = match (&param.param_type, value) {
                 (ParamType::Float, HostValue::Double(value)) => ParamValue::Number(value),
                 (ParamType::Int, HostValue::Int(value)) => ParamValue::Number(f64::from(value)),
                 (ParamType::Bool, HostValue::Int(value)) => ParamValue::Bool(value != 0),
+                (ParamType::IntOrAuto, HostValue::String(text)) => parse_param_text(param, &text)
+                    .map_err(|message| Failure::new(kOfxStatErrValue, message))?,
                 (ParamType::Choice(choices), HostValue::Int(index)) => {
                     let word = usize::try_from(index).ok().and_then(|index| choices.get(index)).ok_or_else(
                         || {
@@ -559,24 +569,31 @@ impl Call<'_> {
         let scale = in_args.doubles::<2>(kOfxImageEffectPropRenderScale).unwrap_or([1.0, 1.0]);
         let view = Self::view(&in_args);
         let settings = self.settings(time)?;
-        let mut warnings = Vec::new();
-        let result = self.render_window(time, window, scale[0], view, &settings, &mut warnings);
-        self.post_warnings(warnings);
+        let mut remarks = Remarks::default();
+        let result = self.render_window(time, window, scale[0], view, &settings, &mut remarks);
+        self.post_remarks(remarks);
         result
     }
 
-    /// Posts each warning this instance has not posted yet, as a warning message.
-    fn post_warnings(&self, warnings: Vec<String>) {
-        let new: Vec<String> = {
-            let mut warned = self.warned.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-            warnings.into_iter().filter(|warning| warned.insert(warning.clone())).collect()
+    /// Posts each warning (as a warning message) and each note (as a log message) this
+    /// instance has not posted yet.
+    fn post_remarks(&self, remarks: Remarks) {
+        let (warnings, notes) = {
+            let mut posted = self.warned.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+            let mut new = |lines: Vec<String>| -> Vec<String> {
+                lines.into_iter().filter(|line| posted.insert(line.clone())).collect()
+            };
+            (new(remarks.warnings), new(remarks.notes))
         };
-        for warning in &new {
+        for warning in &warnings {
             host_suites::post_warning(self.effect.handle.cast(), warning);
+        }
+        for note in &notes {
+            host_suites::post_log(self.effect.handle.cast(), note);
         }
     }
 
-    /// Renders `window` of the output; the nodes' warnings go to `warnings`.
+    /// Renders `window` of the output; the nodes' warnings and notes go to `remarks`.
     fn render_window(
         &self,
         time: f64,
@@ -584,7 +601,7 @@ impl Call<'_> {
         scale: f64,
         view: Option<i32>,
         settings: &Settings,
-        warnings: &mut Vec<String>,
+        remarks: &mut Remarks,
     ) -> Result<()> {
         let output_clip = self.effect.clip(kOfxImageEffectOutputClipName)?;
         let write = |region, value: &Value| {
@@ -601,18 +618,18 @@ impl Call<'_> {
             Kind::NovelView => {
                 let mut frame = self.frames.take();
                 let (region, value) =
-                    self.render_novel_view(time, view, scale, settings, &mut frame, warnings)?;
+                    self.render_novel_view(time, view, scale, settings, &mut frame, remarks)?;
                 let written = write(region, &value);
                 compute::keep_view(&mut frame, value);
                 written
             }
             Kind::PackedStereo => {
                 let (region, value) =
-                    self.render_packed(time, scale, settings, &mut self.frames.take(), warnings)?;
+                    self.render_packed(time, scale, settings, &mut self.frames.take(), remarks)?;
                 write(region, &value)
             }
             Kind::Stage(node) => {
-                let (region, value) = self.render_stage(node, time, window, scale, settings, warnings)?;
+                let (region, value) = self.render_stage(node, time, window, scale, settings, remarks)?;
                 write(region, &value)
             }
         }
@@ -625,7 +642,7 @@ impl Call<'_> {
         scale: f64,
         settings: &Settings,
         frame: &mut FrameSlot<'_>,
-        warnings: &mut Vec<String>,
+        remarks: &mut Remarks,
     ) -> Result<(OfxRectI, Value)> {
         let (left, right) = self.stereo_pair(time)?;
         let region = left.bounds;
@@ -637,7 +654,7 @@ impl Call<'_> {
         let disparities = self.disparities(time, region, scale as f32, settings)?;
         let (left_image, right_image) = (Arc::new(left_image), Arc::new(right_image));
         let image =
-            compute::novel_view(&left_image, &right_image, disparities, settings, scale, frame, warnings)?;
+            compute::novel_view(&left_image, &right_image, disparities, settings, scale, frame, remarks)?;
         Ok((region, Value::Image(Arc::new(image))))
     }
 
@@ -698,7 +715,7 @@ impl Call<'_> {
         scale: f64,
         settings: &Settings,
         planes: &mut FrameSlot<'_>,
-        warnings: &mut Vec<String>,
+        remarks: &mut Remarks,
     ) -> Result<(OfxRectI, Value)> {
         let source = self.effect.clip(kOfxImageEffectSimpleSourceClipName)?;
         let source =
@@ -727,7 +744,7 @@ impl Call<'_> {
             })
         };
         let (left, right) = (Arc::new(view(0, 0)), Arc::new(view(dx, dy)));
-        let new_view = compute::novel_view(&left, &right, None, settings, scale, planes, warnings)?;
+        let new_view = compute::novel_view(&left, &right, None, settings, scale, planes, remarks)?;
         // The same packing out: the original left view, then the new right view.
         let packed = Image::from_fn(width, height, channels, |c, x, y| {
             let in_first = if side_by_side { x < view_width } else { y < view_height };
@@ -744,7 +761,7 @@ impl Call<'_> {
         window: OfxRectI,
         scale: f64,
         settings: &Settings,
-        warnings: &mut Vec<String>,
+        remarks: &mut Remarks,
     ) -> Result<(OfxRectI, Value)> {
         let uses_pair = self.spec.clips.iter().any(|clip| clip.port == "left")
             && self.spec.clips.iter().any(|clip| clip.port == "right");
@@ -780,7 +797,7 @@ impl Call<'_> {
         }
         let region = region.ok_or_else(|| Failure::failed("the effect has no input"))?;
         let (type_name, outputs) = (node.type_name.as_ref(), node.outputs.as_ref());
-        let mut results = compute::run_node(type_name, inputs, settings, scale, warnings)?;
+        let mut results = compute::run_node(type_name, inputs, settings, scale, remarks)?;
         let wanted = if outputs.len() > 1 {
             settings.word(effects::OUTPUT_PARAM)?.to_owned()
         } else {

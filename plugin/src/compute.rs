@@ -11,12 +11,15 @@ use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock, TryLockError};
 
 use interaxial_core::frame::{Frame, FrameParams};
+use interaxial_core::matcher::MatchParams;
 use interaxial_core::{Image, Plane};
-use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType};
+use interaxial_graph::check::check_param_value;
+use interaxial_graph::declaration::{DefaultValue, ParamDeclaration};
 use interaxial_graph::node::{Catalog, NodeContext, ParamProblem};
 use interaxial_graph::nodes::backward_maps::BackwardMapsNode;
 use interaxial_graph::nodes::confidence::Confidence;
 use interaxial_graph::nodes::diffuse::Diffuse;
+use interaxial_graph::nodes::matching::MAX_DISPARITY;
 use interaxial_graph::value::{ParamValue, Params, Value};
 
 use crate::error::{Failure, Result};
@@ -47,22 +50,8 @@ impl Settings {
 
     /// Sets a value after checking it against its declaration.
     pub fn set(&mut self, param: &ParamDeclaration, value: ParamValue) -> Result<()> {
-        if let (ParamValue::Number(number), Some(range)) = (&value, param.range)
-            && !range.contains(*number)
-        {
-            return Err(Failure::new(
-                interaxial_ofx_abi::kOfxStatErrValue,
-                format!("parameter `{}` = {number} is outside {range}", param.name),
-            ));
-        }
-        if let (ParamValue::Text(word), ParamType::Choice(choices)) = (&value, &param.param_type)
-            && !choices.contains(&word.as_str())
-        {
-            return Err(Failure::new(
-                interaxial_ofx_abi::kOfxStatErrValue,
-                format!("parameter `{}` = {word:?} is not a choice", param.name),
-            ));
-        }
+        check_param_value(param, &value)
+            .map_err(|message| Failure::new(interaxial_ofx_abi::kOfxStatErrValue, message))?;
         match self.values.iter_mut().find(|(name, _)| *name == param.name) {
             Some((_, slot)) => *slot = value,
             None => self.values.push((param.name.to_string(), value)),
@@ -94,14 +83,17 @@ impl Settings {
 }
 
 impl Settings {
-    /// The settings as the graph's parameter values. `scale` is the render scale: the
-    /// matcher's search range, in pixels of the full-resolution frame, shrinks with it.
+    /// The settings as the graph's parameter values. `scale` is the render scale: a given
+    /// search range, in pixels of the full-resolution frame, shrinks with it (outwards).
     fn graph_params(&self, scale: f64) -> Params {
         let mut params = Params::default();
         for (name, value) in &self.values {
             let value = match value {
-                ParamValue::Number(number) if name == "max_disparity" => {
+                ParamValue::Number(number) if name == MAX_DISPARITY.name => {
                     ParamValue::Number((number * scale).ceil())
+                }
+                ParamValue::Number(number) if name == MatchParams::MIN_DISPARITY.name => {
+                    ParamValue::Number((number * scale).floor())
                 }
                 other => other.clone(),
             };
@@ -119,14 +111,23 @@ fn catalog() -> &'static Catalog {
 /// The inputs of one node, by port name.
 pub type Inputs = BTreeMap<String, Value>;
 
+/// What the nodes of one render said, each line prefixed with its node type.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Remarks {
+    /// Signs that a result may be wrong: posted as warnings.
+    pub warnings: Vec<String>,
+    /// What a node chose (the disparity range it searched): posted as log messages.
+    pub notes: Vec<String>,
+}
+
 /// Runs the built-in node `type_name` on `inputs`; returns its outputs by port name, and adds
-/// its warnings to `warnings`.
+/// its warnings and notes to `remarks`.
 pub fn run_node(
     type_name: &str,
     inputs: Inputs,
     settings: &Settings,
     scale: f64,
-    warnings: &mut Vec<String>,
+    remarks: &mut Remarks,
 ) -> Result<Vec<(String, Value)>> {
     let kind = catalog()
         .find(type_name)
@@ -136,7 +137,8 @@ pub fn run_node(
     let demanded: Vec<String> = kind.declaration().outputs.iter().map(|port| port.name.to_string()).collect();
     let mut context = NodeContext::new(type_name, None, &params, Path::new("."), &demanded, inputs);
     kind.run(&mut context).map_err(|error| Failure::failed(format!("{type_name}: {error}")))?;
-    warnings.extend(context.warnings.drain(..).map(|warning| format!("{type_name}: {warning}")));
+    remarks.warnings.extend(context.warnings.drain(..).map(|warning| format!("{type_name}: {warning}")));
+    remarks.notes.extend(context.notes.drain(..).map(|note| format!("{type_name}: {note}")));
     Ok(context.take_outputs())
 }
 
@@ -179,7 +181,7 @@ fn disparity(outputs: Vec<(String, Value)>, port: &str) -> Result<Arc<Plane>> {
 /// synthesis, confidence and diffusion through `frame`. Equals the chain of the
 /// `backward_maps`, `synthesize`, `confidence` and `diffuse` nodes bit for bit. Returns the
 /// new right view, its planes taken from `frame`: hand them back with [`keep_view`]. Adds the
-/// stages' warnings to `warnings`.
+/// stages' warnings and notes to `remarks`.
 pub fn novel_view(
     left: &Arc<Image>,
     right: &Arc<Image>,
@@ -187,7 +189,7 @@ pub fn novel_view(
     settings: &Settings,
     scale: f64,
     frame: &mut Frame,
-    warnings: &mut Vec<String>,
+    remarks: &mut Remarks,
 ) -> Result<Image> {
     let params = frame_params(settings, scale)?;
     let (disparity_left, disparity_right) = match disparities {
@@ -197,14 +199,14 @@ pub fn novel_view(
                 ("left".to_owned(), Value::Image(left.clone())),
                 ("right".to_owned(), Value::Image(right.clone())),
             ]);
-            let outputs = run_node("match", inputs, settings, scale, warnings)?;
+            let outputs = run_node("match", inputs, settings, scale, remarks)?;
             (disparity(outputs.clone(), "disparity_left")?, disparity(outputs, "disparity_right")?)
         }
     };
     let stats = frame
         .run(left, right, &disparity_left, &disparity_right, &params)
         .map_err(|error| Failure::failed(format!("novel view: {error}")))?;
-    warnings.extend(stats.warnings.into_iter().map(|warning| format!("diffuse: {warning}")));
+    remarks.warnings.extend(stats.warnings.into_iter().map(|warning| format!("diffuse: {warning}")));
     Ok(std::mem::replace(&mut frame.synthesis.image, Image::zeros(0, 0, 0)))
 }
 
@@ -294,7 +296,7 @@ mod tests {
         let (left, right) = (Value::Image(left.clone()), Value::Image(right.clone()));
         let port = |name: &str, value: &Value| (name.to_owned(), value.clone());
         let run = |node: &str, inputs: Vec<(String, Value)>| {
-            run_node(node, inputs.into_iter().collect(), settings, 1.0, &mut Vec::new()).unwrap()
+            run_node(node, inputs.into_iter().collect(), settings, 1.0, &mut Remarks::default()).unwrap()
         };
         let (disparity_left, disparity_right) = match disparities {
             Some((dl, dr)) => (Value::Disparity(Arc::new(dl)), Value::Disparity(Arc::new(dr))),
@@ -391,9 +393,16 @@ mod tests {
                 if let Some(diffuses) = diffuses {
                     assert_eq!(diffused, diffuses, "{what}: the diffusion changed the view");
                 }
-                let view =
-                    novel_view(&left, &right, disparities, &settings, 1.0, &mut frame, &mut Vec::new())
-                        .unwrap();
+                let view = novel_view(
+                    &left,
+                    &right,
+                    disparities,
+                    &settings,
+                    1.0,
+                    &mut frame,
+                    &mut Remarks::default(),
+                )
+                .unwrap();
                 assert_eq!(view.size(), (width, height), "{what}");
                 assert!(bits(&view) == bits(&expected), "{what}: differs from the node chain");
                 keep_view(&mut frame, Value::Image(Arc::new(view)));
@@ -410,8 +419,8 @@ mod tests {
         bad.values.retain(|(name, _)| name != "iterations");
         bad.values.push(("iterations".to_owned(), ParamValue::Number(2.5)));
         let pair = Some((scene.disparity_left(), scene.disparity_right()));
-        let failure =
-            novel_view(&left, &right, pair, &bad, 1.0, &mut Frame::new(), &mut Vec::new()).unwrap_err();
+        let failure = novel_view(&left, &right, pair, &bad, 1.0, &mut Frame::new(), &mut Remarks::default())
+            .unwrap_err();
         assert_eq!(failure.status, interaxial_ofx_abi::kOfxStatErrValue);
         assert!(failure.message.contains("iterations"), "{}", failure.message);
     }

@@ -110,7 +110,13 @@ pub fn post_warning(effect: *const c_void, text: &str) {
     post_message(effect, kOfxMessageWarning, text);
 }
 
-/// Posts a message of `kind` (`kOfxMessageError`, `kOfxMessageWarning`), if the host has
+/// Posts a log message (what a node chose, e.g. the disparity range it searched) through
+/// the message suite: hosts write it to their log, without interrupting the artist.
+pub fn post_log(effect: *const c_void, text: &str) {
+    post_message(effect, kOfxMessageLog, text);
+}
+
+/// Posts a message of `kind` (`kOfxMessageError`, `kOfxMessageWarning`, …), if the host has
 /// the message suite.
 fn post_message(effect: *const c_void, kind: &CStr, text: &str) {
     let Ok(suites) = suites() else { return };
@@ -351,10 +357,11 @@ pub struct ParamSet {
 }
 
 /// A parameter's value as `paramGetValueAtTime` returns it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum HostValue {
     Double(f64),
     Int(i32),
+    String(String),
 }
 
 /// Which C type a parameter's value travels as.
@@ -362,6 +369,7 @@ pub enum HostValue {
 pub enum ValueKind {
     Double,
     Int,
+    String,
 }
 
 impl ParamSet {
@@ -397,6 +405,19 @@ impl ParamSet {
                 // SAFETY: integer, boolean and choice parameters take one `int*` vararg.
                 check(unsafe { get_value(param, time, &mut value as *mut c_int) }, &what)?;
                 Ok(HostValue::Int(value))
+            }
+            ValueKind::String => {
+                let mut value: *const c_char = ptr::null();
+                // SAFETY: a string parameter takes one `char**` vararg; the host keeps the
+                // string it points to valid until the next call on the parameter, and it is
+                // copied before then.
+                check(unsafe { get_value(param, time, &mut value as *mut *const c_char) }, &what)?;
+                let text = match value.is_null() {
+                    true => String::new(),
+                    // SAFETY: non-null, a NUL-terminated string owned by the host (see above).
+                    false => unsafe { CStr::from_ptr(value) }.to_string_lossy().into_owned(),
+                };
+                Ok(HostValue::String(text))
             }
         }
     }

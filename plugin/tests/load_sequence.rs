@@ -84,6 +84,10 @@ impl Session {
     pub fn set_param(&self, name: &str, value: f64) {
         let value = match self.instance.param(name) {
             Some(ParamValue::Int(_)) => ParamValue::Int(vec![value as i32]),
+            // A number-or-`auto` parameter: a string field.
+            Some(ParamValue::String(_)) => {
+                ParamValue::String(std::ffi::CString::new(value.to_string()).unwrap())
+            }
             _ => ParamValue::Double(vec![value]),
         };
         self.instance.set_param(name, value).unwrap_or_else(|err| panic!("{err}"));
@@ -271,7 +275,9 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
         for declaration in node.params.iter() {
             let defined = param(&declaration.name);
             assert_eq!(defined.hint, declaration.doc, "{}", declaration.name);
-            if let Some(range) = declaration.range {
+            // A number-or-`auto` parameter is a text field: the plugin checks its range.
+            let numeric = declaration.param_type != interaxial_graph::declaration::ParamType::IntOrAuto;
+            if let Some(range) = declaration.range.filter(|_| numeric) {
                 assert_eq!(defined.min, [range.min], "{} ({})", declaration.name, defined.param_type);
                 assert_eq!(defined.max, [range.max], "{} ({})", declaration.name, defined.param_type);
             }
@@ -284,6 +290,10 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
     assert_eq!(scheme.param_type, "OfxParamTypeChoice");
     // The options are the declared words, as pipeline files spell them.
     assert_eq!(scheme.choices, ["paper", "stable", "exact"]);
+    for bound in ["min_disparity", "max_disparity"] {
+        assert_eq!(param(bound).param_type, "OfxParamTypeString", "{bound}");
+        assert_eq!(param(bound).default, ParamValue::String(c"auto".into()), "{bound}: estimated by default");
+    }
     let convention = param("disparity_convention");
     assert_eq!(convention.choices, ["nuke", "interaxial"]);
     assert_eq!(convention.default, ParamValue::Int(vec![0]), "nuke by default");
@@ -536,20 +546,7 @@ fn filter_context_renders_both_views(suites: HostSuites) {
     assert_eq!(output.unwrap(), left, "{suites:?}");
     let (status, output) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), Some(1));
     assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
-    let params = interaxial_core::matcher::MatchParams {
-        max_disparity: full.disparity_max().ceil() as usize + 2,
-        ..interaxial_core::matcher::MatchParams::DEFAULT
-    };
-    // The match node matches the views' perceptual encoding.
-    let (seen_left, seen_right) = interaxial_core::colour::perceptual_pair(&left, &right);
-    let pair = interaxial_core::matcher::block_match(&seen_left, &seen_right, &params).unwrap();
-    let pair = interaxial_core::refine::refine_pair(
-        &seen_left,
-        &seen_right,
-        pair,
-        interaxial_core::refine::Refinement::DEFAULT,
-    )
-    .unwrap();
+    let pair = crate::stages::matched(&left, &right, full.disparity_max().ceil() as i32 + 2);
     assert_eq!(output.unwrap(), core_novel_view(&left, &right, &pair.left, &pair.right), "{suites:?}");
     session.finish();
 }

@@ -2,9 +2,9 @@
 
 use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
 use interaxial_core::diffusion::Scheme;
-use interaxial_core::matcher::{DisparityPair, MatchParams, block_match};
+use interaxial_core::disparities::{Bound, DisparitySettings, compute_disparities};
+use interaxial_core::matcher::DisparityPair;
 use interaxial_core::nuke::Eye;
-use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::pixels::BitDepth;
@@ -113,16 +113,20 @@ fn synthesize_effect_reads_maps_from_a_clip_and_offers_both_outputs() {
     session.finish();
 }
 
-/// The scene's RGBA pair, the matcher's search range for it and the matched, refined pair.
+/// The pair's disparities as the `match` node computes them with its defaults and
+/// `max_disparity` given.
+pub fn matched(left: &Image, right: &Image, max_disparity: i32) -> DisparityPair {
+    let settings =
+        DisparitySettings { max_disparity: Bound::Given(max_disparity), ..DisparitySettings::DEFAULT };
+    compute_disparities(left, right, &settings).unwrap().0
+}
+
+/// The scene's RGBA pair, the matcher's largest disparity for it and the matched pair.
 fn matched_scene() -> (Image, Image, usize, DisparityPair) {
     let scene = scene(WIDTH, HEIGHT);
     let (left, right) = (rgba(scene.left()), rgba(scene.right()));
     let max_disparity = scene.disparity_max().ceil() as usize + 2;
-    // The match node matches the views' perceptual encoding.
-    let (seen_left, seen_right) = interaxial_core::colour::perceptual_pair(&left, &right);
-    let params = MatchParams { max_disparity, ..MatchParams::DEFAULT };
-    let pair = block_match(&seen_left, &seen_right, &params).unwrap();
-    let pair = refine_pair(&seen_left, &seen_right, pair, Refinement::DEFAULT).unwrap();
+    let pair = matched(&left, &right, max_disparity as i32);
     (left, right, max_disparity, pair)
 }
 
@@ -209,5 +213,40 @@ fn match_effect_writes_disparity_in_the_clips_convention() {
             .count();
         assert_eq!(differing, 0, "convention {convention}");
     }
+    session.finish();
+}
+
+/// The match effect with its defaults estimates the range and tells the host which one it
+/// searched, as a log message (once per instance and range); a bound that is neither a whole
+/// number nor `auto` fails the render naming the parameter.
+#[test]
+fn the_searched_range_is_logged_and_a_bad_bound_is_a_value_error() {
+    let _lock = crate::lock();
+    let (left, right, _, _) = matched_scene();
+    let session = Session::start_effect("org.interaxial.match", Context::General, MONO);
+    session.connect("Left", std::slice::from_ref(&left), BitDepth::Float, false);
+    session.connect("Right", std::slice::from_ref(&right), BitDepth::Float, false);
+    let logged = || {
+        let messages = session.instance.messages().into_iter();
+        messages
+            .filter(|(kind, _)| kind == kOfxMessageLog.to_str().unwrap())
+            .map(|(_, text)| text)
+            .collect::<Vec<_>>()
+    };
+    for _ in 0..2 {
+        let (status, _) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
+        assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
+    }
+    let posted = logged();
+    assert_eq!(posted.len(), 1, "once, not once per render: {posted:?}");
+    assert!(posted[0].starts_with("match: searched disparities "), "{posted:?}");
+    assert!(posted[0].contains("(estimated from the pair) with method `sgm`"), "{posted:?}");
+
+    let bad = interaxial_ofx_host::ParamValue::String(c"lots".into());
+    session.instance.set_param("max_disparity", bad).unwrap();
+    session.instance.clear_messages();
+    let (status, _) = session.render(rect((WIDTH, HEIGHT)), 1.0, (WIDTH, HEIGHT), None);
+    assert_eq!(status, kOfxStatErrValue);
+    assert!(session.messages().iter().any(|m| m.contains("max_disparity")), "{:?}", session.messages());
     session.finish();
 }

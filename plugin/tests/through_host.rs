@@ -35,7 +35,9 @@ fn render(scan: &Scan, identifier: &str, context: Context, inputs: &[(&str, &[Im
     let plugin = scan.find(identifier).unwrap();
     let instance = Instance::new(plugin, Some(context)).unwrap_or_else(|err| panic!("{err}"));
     if instance.param("max_disparity").is_some() {
-        instance.set_param("max_disparity", ParamValue::Int(vec![12])).unwrap_or_else(|err| panic!("{err}"));
+        instance
+            .set_param("max_disparity", ParamValue::String(c"12".into()))
+            .unwrap_or_else(|err| panic!("{err}"));
     }
     instance
         .render(&RenderRequest { time: 1.0, inputs })
@@ -170,7 +172,7 @@ type = "ofx"
 plugin = "org.interaxial.NovelView"
 Left = "left.Output"
 Right = "right.Output"
-max_disparity = 16
+max_disparity = "16"
 "#;
 
 fn run_outputs(root: &Path, text: &str, outputs: &[&str]) -> std::collections::BTreeMap<String, Value> {
@@ -254,7 +256,7 @@ fn nuke_planes_on_the_source_equal_nuke_convention_clips_through_a_host_render()
 
     let plugin = scan.find("org.interaxial.NovelView").unwrap();
     let instance = Instance::new(plugin, Some(Context::Filter)).unwrap_or_else(|err| panic!("{err}"));
-    instance.set_param("max_disparity", ParamValue::Int(vec![12])).unwrap();
+    instance.set_param("max_disparity", ParamValue::String(c"12".into())).unwrap();
     let stereo = [left, right];
     let request = RenderRequest { time: 1.0, inputs: &[("Source", &stereo)] };
     let matched = instance.render(&request).unwrap_or_else(|err| panic!("{err}"));

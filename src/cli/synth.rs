@@ -8,8 +8,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
-use interaxial_graph::builder::GraphBuilder;
+use interaxial_core::disparities::Bound;
+use interaxial_core::matcher::MatchParams;
+use interaxial_graph::builder::{GraphBuilder, Written};
 use interaxial_graph::node::Catalog;
+use interaxial_graph::nodes::matching::{MAX_DISPARITY, METHOD, METHODS, Match};
 use interaxial_graph::pipeline::Graph;
 use interaxial_graph::run::{Remark, RunReport};
 use interaxial_graph::value::Value;
@@ -19,7 +22,7 @@ use super::run::{Job, execute, finish, graph_error, parse_overrides, write_atomi
 
 /// The stereo frame and where its disparities come from: `--input SHOT.exr` (views and Nuke
 /// disparity layers) or `--left/--right`, and either `--disp-left/--disp-right
-/// [--disp-scale]` or `--match [--max-disp]`. Shared by `synth` (`REQUIRED`) and `report`
+/// [--disp-scale]` or `--match [--min-disp] [--max-disp] [--match-method]`. Shared by `synth` (`REQUIRED`) and `report`
 /// (flattened as an `Option`, a frame only when one is given: clap would otherwise demand the
 /// required arguments of an optional flattened struct, clap issue 5092).
 #[derive(Debug, Args)]
@@ -52,13 +55,30 @@ pub struct FrameArgs<const REQUIRED: bool> {
     /// Divisor of 8/16-bit disparity PNGs (Middlebury: 1 for full size, 4 for quarter size…).
     #[arg(long, value_name = "S", requires = "disp_left", allow_negative_numbers = true)]
     pub disp_scale: Option<f64>,
-    /// Compute the disparities with the block matcher instead of reading them.
+    /// Compute the disparities with the matcher (the `match` node) instead of reading them.
     #[arg(long = "match", conflicts_with_all = ["disp_left", "disp_right"])]
     pub match_disparities: bool,
-    /// Largest disparity the matcher searches, pixels.
-    #[arg(long, value_name = "N", requires = "match_disparities", allow_negative_numbers = true)]
-    pub max_disp: Option<i64>,
+    /// Smallest disparity the matcher searches, pixels (negative: behind the screen
+    /// plane of a converged plate), or `auto` (the default): estimated from the pair.
+    #[arg(long, value_name = "N|auto", requires = "match_disparities", allow_negative_numbers = true)]
+    pub min_disp: Option<String>,
+    /// Largest disparity the matcher searches, pixels, or `auto` (the default): estimated
+    /// from the pair.
+    #[arg(long, value_name = "N|auto", requires = "match_disparities", allow_negative_numbers = true)]
+    pub max_disp: Option<String>,
+    /// The matcher: `sgm` (semi-global, a signed range; the default) or `block` (the paper's,
+    /// from 0).
+    #[arg(
+        long,
+        value_name = "METHOD",
+        requires = "match_disparities",
+        value_parser = clap::builder::PossibleValuesParser::new(METHODS)
+    )]
+    pub match_method: Option<String>,
 }
+
+/// The name of the matching node of the built-in pipelines.
+pub const MATCH_NODE: &str = "match";
 
 /// The pipeline outputs (`node.port`) of the inputs [`FrameArgs::add_inputs`] declares.
 #[derive(Debug, Clone, Copy)]
@@ -112,9 +132,15 @@ impl<const REQUIRED: bool> FrameArgs<REQUIRED> {
                 ("read_disparity_left.disparity", "read_disparity_right.disparity")
             }
             _ => {
-                builder.node("match", "match").connect("left", left).connect("right", right);
-                if let Some(max) = self.max_disp {
-                    builder.param("max_disparity", max).from_option("--max-disp");
+                builder.node(MATCH_NODE, "match").connect("left", left).connect("right", right);
+                for (param, value, option) in [
+                    (METHOD, &self.match_method, "--match-method"),
+                    (MatchParams::MIN_DISPARITY.name, &self.min_disp, "--min-disp"),
+                    (MAX_DISPARITY.name, &self.max_disp, "--max-disp"),
+                ] {
+                    if let Some(value) = value {
+                        builder.param(param, Written::Untyped(value.clone())).from_option(option);
+                    }
                 }
                 ("match.disparity_left", "match.disparity_right")
             }
@@ -144,7 +170,7 @@ pub struct SynthArgs {
     #[arg(long, value_name = "GT")]
     gt: Option<PathBuf>,
     /// Write a JSON report: `timings_ms`, `confidence_nonzero_fraction`, `psnr`, `ssim`,
-    /// `warnings`, `notes`.
+    /// `disparity_range` (with `--match`), `warnings`, `notes`.
     #[arg(long, value_name = "REPORT.json")]
     json: Option<PathBuf>,
     /// Override a parameter of the built-in pipeline, e.g. `diffuse.scheme=paper` (repeatable).
@@ -172,10 +198,44 @@ pub struct SynthReport {
     /// SSIM against `--gt`, before and after artifact removal.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ssim: Option<BeforeAfter>,
+    /// With `--match`: the disparity range the matcher searched, how it was chosen, the method.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub disparity_range: Option<RangeReport>,
     /// The nodes' warnings (the result may be wrong), as the run report has them.
     pub warnings: Vec<Remark>,
     /// The nodes' notes (short-cuts taken), as the run report has them.
     pub notes: Vec<Remark>,
+}
+
+/// The disparity range a `match` node searched.
+#[derive(Debug, Serialize)]
+pub struct RangeReport {
+    /// Smallest disparity searched, pixels.
+    pub min: i64,
+    /// Largest disparity searched, pixels.
+    pub max: i64,
+    /// Whether the smallest was estimated from the pair (`auto`).
+    pub min_estimated: bool,
+    /// Whether the largest was estimated from the pair (`auto`).
+    pub max_estimated: bool,
+    /// The matcher (`sgm`, `block`).
+    pub method: &'static str,
+}
+
+impl RangeReport {
+    /// The range the node `node` of `graph` searched in the one frame of `report`, if it ran.
+    pub fn of(graph: &Graph, report: &RunReport, node: &str) -> Option<Self> {
+        let settings =
+            Match::settings(&graph.nodes.iter().find(|graph_node| graph_node.name == node)?.params).ok()?;
+        let bound = |name: &str| metric(report, node, name).map(|value| value as i64);
+        Some(Self {
+            min: bound(MatchParams::MIN_DISPARITY.name)?,
+            max: bound(MAX_DISPARITY.name)?,
+            min_estimated: settings.min_disparity == Bound::Auto,
+            max_estimated: settings.max_disparity == Bound::Auto,
+            method: settings.method.name(),
+        })
+    }
 }
 
 /// A metric before and after artifact removal (`null` = infinite PSNR: identical images).
@@ -307,6 +367,7 @@ pub fn main(args: SynthArgs) -> anyhow::Result<ExitCode> {
             confidence_nonzero_fraction: nonzero_fraction(outcome.outputs.get("confidence.confidence")),
             psnr: before_after("psnr"),
             ssim: before_after("ssim"),
+            disparity_range: RangeReport::of(&graph, report, MATCH_NODE),
             warnings: report.warnings.clone(),
             notes: report.notes.clone(),
         };
