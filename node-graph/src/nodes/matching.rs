@@ -170,7 +170,11 @@ pub fn match_warnings(settings: &DisparitySettings, report: &DisparityReport) ->
     let mut warnings = Vec::new();
     let range = report.range;
     if report.stats.range_too_narrow() {
-        let chosen = if settings.estimates_range() { "estimated" } else { "given" };
+        let chosen = match (settings.min_disparity, settings.max_disparity) {
+            (Bound::Given(_), Bound::Given(_)) => "given",
+            (Bound::Auto, Bound::Auto) => "estimated",
+            _ => "partly estimated",
+        };
         warnings.push(format!(
             "{:.1}% of the matches sit on a limit of the {chosen} disparity range {}..={} px: the \
              scene's disparities probably reach beyond it; widen the range (`min_disparity`, \
