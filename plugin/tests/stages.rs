@@ -250,3 +250,41 @@ fn the_searched_range_is_logged_and_a_bad_bound_is_a_value_error() {
     assert!(session.messages().iter().any(|m| m.contains("max_disparity")), "{:?}", session.messages());
     session.finish();
 }
+
+/// A view of the shared Middlebury scene Art, as a host gives it: scene-linear RGBA.
+fn art_view(name: &str) -> Image {
+    let data = std::env::var_os("INTERAXIAL_SHARED_DATA")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data"));
+    let image = interaxial_io::read_image(&data.join("middlebury/Art").join(name)).unwrap();
+    rgba(interaxial_io::ColourSpace::Srgb.to_linear(image))
+}
+
+/// The packed-stereo effect with its defaults on Art (disparities up to about 75 px, beyond
+/// the fixed 0..=64 its matcher once searched): the automatic range covers the scene, and the
+/// new view scores as `synth --match` does with the scene's range given.
+#[test]
+#[ignore = "real data, slow in a debug build: cargo test -p interaxial-ofx --release -- --ignored art"]
+fn packed_stereo_with_its_defaults_covers_arts_disparities() {
+    let _lock = crate::lock();
+    let (left, right, truth) = (art_view("view1.png"), art_view("view5.png"), art_view("view3.png"));
+    let (width, height) = left.size();
+    let packed = Image::from_fn(2 * width, height, 4, |c, x, y| match x < width {
+        true => left.plane(c).get(x, y),
+        false => right.plane(c).get(x - width, y),
+    });
+    let session = Session::start_effect("org.interaxial.NovelViewPacked", Context::Filter, MONO);
+    session.connect("Source", &[packed], BitDepth::Float, false);
+    let (status, output) = session.render(rect((2 * width, height)), 1.0, (2 * width, height), None);
+    assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
+    let output = output.unwrap();
+    let new_view = Image::from_fn(width, height, 3, |c, x, y| output.plane(c).get(x + width, y));
+    let truth = Image::from_planes(truth.planes()[..3].to_vec()).unwrap();
+    let psnr = interaxial_core::metrics::psnr(&truth, &new_view, 1.0).unwrap();
+    let messages = session.messages();
+    eprintln!("Art through the packed-stereo effect: {psnr:.2} dB; {messages:?}");
+    assert!(psnr > 28.0, "{psnr:.2} dB: {messages:?}");
+    assert!(messages.iter().any(|m| m.contains("searched disparities")), "{messages:?}");
+    assert!(!messages.iter().any(|m| m.contains("sit on a limit")), "{messages:?}");
+    session.finish();
+}
