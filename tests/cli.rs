@@ -482,6 +482,16 @@ fn synth_reports_the_disparity_range_it_searched_and_how_it_was_chosen() {
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     let range = &report.unwrap()["disparity_range"];
     assert_eq!((range["min"].as_i64(), &range["method"]), (Some(0), &"block".into()), "{range}");
+    assert!(!stderr(&output).contains("warning:"), "{}", stderr(&output));
+    let (output, _) = synth_matched(&["--min-disp", "-5", "--match-method", "block"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let text = stderr(&output);
+    assert!(
+        text.contains(
+            "warning: node `match`: the block method searches from 0 px, not from `min_disparity` = -5"
+        ),
+        "{text}"
+    );
 }
 
 #[test]

@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::Args;
+use interaxial_core::matcher::MatchMethod;
 use interaxial_core::scene::{self, SyntheticScene};
 use interaxial_graph::builder::GraphBuilder;
 use interaxial_graph::node::Catalog;
@@ -81,10 +82,14 @@ fn pipeline(
     if let Some(alpha) = alpha {
         builder.param("alpha", alpha).from_option("--alpha");
     }
+    // The paper's block matcher over the scene's own range, as the demo's table names it
+    // (`--set match.method=sgm` shows the default matcher).
     builder
         .node("match", "match")
         .connect("left", "scene.left")
         .connect("right", "scene.right")
+        .param("method", MatchMethod::Block.name())
+        .param("min_disparity", 0)
         .param("max_disparity", max_disparity);
     for (suffix, source) in [("", "match"), ("_gt", "scene")] {
         let node = |name: &str| format!("{name}{suffix}");

@@ -165,7 +165,7 @@ pub fn range_note(settings: &DisparitySettings, report: &DisparityReport) -> Str
 }
 
 /// The warnings of a match: a range whose limits hold more than 1% of the winners, a pair
-/// without texture, and a negative range the block method cannot search.
+/// without texture, and a given negative bound the block method cannot search.
 pub fn match_warnings(settings: &DisparitySettings, report: &DisparityReport) -> Vec<String> {
     let mut warnings = Vec::new();
     let range = report.range;
@@ -191,16 +191,13 @@ pub fn match_warnings(settings: &DisparitySettings, report: &DisparityReport) ->
                 .to_owned(),
         );
     }
-    let lowest = match settings.min_disparity {
-        Bound::Given(min) => Some(min),
-        Bound::Auto => report.estimate.map(|estimate| estimate.range.min),
-    };
-    if let (MatchMethod::Block, Some(lowest)) = (report.method, lowest)
+    // An estimated bound carries a safety margin: only a given one says the scene has them.
+    if let (MatchMethod::Block, Bound::Given(lowest)) = (report.method, settings.min_disparity)
         && lowest < 0
     {
         warnings.push(format!(
-            "the block method searches from 0 px, but the disparities reach down to {lowest} px \
-             (`min_disparity`): those pixels are mismatched; use `method = \"sgm\"`"
+            "the block method searches from 0 px, not from `min_disparity` = {lowest}: negative \
+             disparities are mismatched; use `method = \"sgm\"`"
         ));
     }
     warnings
