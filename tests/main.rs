@@ -22,6 +22,7 @@ mod ofx_host;
 mod ofx_plugin;
 mod quality;
 mod robustness;
+mod signed_disparity;
 mod support;
 mod temporal;
 mod warnings;
