@@ -69,17 +69,17 @@ fn a_bad_value_on_the_command_line_is_reported_against_its_option() {
         ["demo", "--size", "48x32"].iter().chain(args).map(|arg| (*arg).to_owned()).collect::<Vec<_>>()
     };
     for (args, message) in [
-        (synth(&["--match", "--alpha", "1.5"]), "--alpha: 1.5 is outside [0, 1]"),
-        (synth(&["--match", "--alpha", "-1"]), "--alpha: -1 is outside [0, 1]"),
-        (synth(&["--match", "--alpha", "NaN"]), "--alpha: NaN is outside [0, 1]"),
+        (synth(&["--match", "--alpha", "2.5"]), "--alpha: 2.5 is outside [-1, 2]"),
+        (synth(&["--match", "--alpha", "-1.5"]), "--alpha: -1.5 is outside [-1, 2]"),
+        (synth(&["--match", "--alpha", "NaN"]), "--alpha: NaN is outside [-1, 2]"),
         (
             synth(&["--match", "--max-disp", "5000", "--alpha", "0.5"]),
             "--max-disp: 5000 is outside [0, 2047]",
         ),
         (synth(&["--match", "--max-disp", "-3", "--alpha", "0.5"]), "--max-disp: -3 is outside [0, 2047]"),
         (given(&["--disp-scale", "0", "--alpha", "0.5"]), "--disp-scale: 0 is outside [1e-6, 1000000]"),
-        (demo(&["--alpha", "2"]), "--alpha: 2 is outside [0, 1]"),
-        (demo(&["--alpha", "-1"]), "--alpha: -1 is outside [0, 1]"),
+        (demo(&["--alpha", "3"]), "--alpha: 3 is outside [-1, 2]"),
+        (demo(&["--alpha", "-2"]), "--alpha: -2 is outside [-1, 2]"),
     ] {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let output = interaxial(&args, dir.path());
@@ -126,7 +126,7 @@ fn nodes_documents_every_declared_type() {
     }
     let one = stdout(&interaxial(&["nodes", "backward_maps"], dir.path()));
     assert!(
-        one.contains("alpha") && one.contains("in [0, 1], default 0.5") && !one.contains("diffuse —"),
+        one.contains("alpha") && one.contains("in [-1, 2], default 0.5") && !one.contains("diffuse —"),
         "{one}"
     );
 }

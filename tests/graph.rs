@@ -98,11 +98,11 @@ fn unknown_parameter_is_located_at_its_key() {
 
 #[test]
 fn out_of_range_parameter_names_the_range() {
-    let text = CHAIN.replace("alpha = 0.5", "alpha = 1.5");
+    let text = CHAIN.replace("alpha = 0.5", "alpha = 2.5");
     let line = text.lines().position(|l| l.starts_with("alpha")).unwrap() + 1;
     let (kind, found_line, column, message) = single_error(&text);
     assert_eq!((kind, found_line, column), (ErrorKind::OutOfRange, line, 9));
-    assert!(message.contains("`alpha` = 1.5") && message.contains("[0, 1]"), "{message}");
+    assert!(message.contains("`alpha` = 2.5") && message.contains("[-1, 2]"), "{message}");
 }
 
 #[test]
@@ -200,7 +200,7 @@ fn overrides_apply_and_are_checked() {
     let maps = &graph.nodes[graph.index_of("maps").unwrap()];
     assert_eq!(maps.params.number("alpha").unwrap(), 0.25);
     for (text, kind, needle) in [
-        ("maps.alpha=2", ErrorKind::OutOfRange, "[0, 1]"),
+        ("maps.alpha=3", ErrorKind::OutOfRange, "[-1, 2]"),
         ("maps.alhpa=0.1", ErrorKind::UnknownParameter, "`alhpa`"),
         ("mpas.alpha=0.1", ErrorKind::MissingNode, "`mpas`"),
         ("clean.iterations=2.5", ErrorKind::BadParameter, "whole number"),
@@ -258,9 +258,9 @@ fn a_built_graph_is_the_graph_its_pipeline_file_describes() {
 fn a_built_graph_reports_every_problem_against_its_origin() {
     let mut builder = chain();
     builder.node("maps_far", "backward_maps").connect("disparity_left", "scene.disparity_left");
-    builder.connect("disparity_right", "scene.disparity_right").param("alpha", 1.5).from_option("--alpha");
+    builder.connect("disparity_right", "scene.disparity_right").param("alpha", 2.5).from_option("--alpha");
     builder.node("maps_near", "backward_maps").connect("disparity_left", "scene.disparity_left");
-    builder.connect("disparity_right", "scene.nothing").param("alpha", 1.5).from_option("--alpha");
+    builder.connect("disparity_right", "scene.nothing").param("alpha", 2.5).from_option("--alpha");
     builder.overrides(&[Override::parse("clean.iterations=-2").unwrap()]);
     let err = builder.build(&Catalog::builtin()).unwrap_err();
     let found: Vec<(ErrorKind, String)> =
@@ -268,7 +268,7 @@ fn a_built_graph_reports_every_problem_against_its_origin() {
     assert_eq!(
         found[..2],
         [
-            (ErrorKind::OutOfRange, "--alpha: 1.5 is outside [0, 1]".to_owned()),
+            (ErrorKind::OutOfRange, "--alpha: 2.5 is outside [-1, 2]".to_owned()),
             (
                 ErrorKind::OutOfRange,
                 "--set clean.iterations=-2: node `clean`: parameter `iterations` = -2 is out of range [0, 1000]"

@@ -15,10 +15,10 @@
 //!     .node("maps", "backward_maps")
 //!     .connect("disparity_left", "scene.disparity_left")
 //!     .connect("disparity_right", "scene.disparity_right")
-//!     .param("alpha", 1.5)
+//!     .param("alpha", 2.5)
 //!     .from_option("--alpha");
 //! let err = builder.build(&Catalog::builtin()).unwrap_err();
-//! assert_eq!(err.to_string(), "--alpha: 1.5 is outside [0, 1]");
+//! assert_eq!(err.to_string(), "--alpha: 2.5 is outside [-1, 2]");
 //! ```
 //!
 //! Both go through the one checker ([`crate::check`]), which reports every problem at its origin.

@@ -3,7 +3,7 @@
 //! references to missing nodes or ports, type mismatches, cycles, required inputs left
 //! unconnected. Every problem is reported at once, at the origin of the value at fault: a
 //! value a command-line option gave (`--alpha`) in the option's own words
-//! (`--alpha: 1.5 is outside [0, 1]`).
+//! (`--alpha: 2.5 is outside [-1, 2]`).
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -65,9 +65,9 @@ struct Read {
 /// Why a parameter value is refused, in a pipeline's words and in a command-line option's.
 struct Refusal {
     kind: ErrorKind,
-    /// `parameter `alpha` = 1.5 is out of range [0, 1]`.
+    /// `parameter `alpha` = 2.5 is out of range [-1, 2]`.
     message: String,
-    /// `1.5 is outside [0, 1]`.
+    /// `2.5 is outside [-1, 2]`.
     short: String,
 }
 

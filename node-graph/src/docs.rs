@@ -102,7 +102,7 @@ mod tests {
         assert!(text.contains("  inputs:\n    image            Raster (image or map)  optional "), "{text}");
         assert!(!text.contains("outputs:"), "{text}");
         let text = reference(registry::find("backward_maps"), Style::Text);
-        assert!(text.contains("    alpha                float in [0, 1], default 0.5\n"), "{text}");
+        assert!(text.contains("    alpha                float in [-1, 2], default 0.5\n"), "{text}");
     }
 
     #[test]

@@ -52,7 +52,8 @@ pub struct EvalArgs {
     #[arg(long, value_parser = parse_oracle_threshold)]
     oracle_mask: Option<f32>,
     /// The mode without these improvements (comma-separated: foreground_growth,
-    /// keep_nearer, cubic_sampling, background_fill, edge_smoothing), to measure each one.
+    /// keep_nearer, cubic_sampling, background_fill, background_beyond, texture_fill,
+    /// edge_smoothing), to measure each one.
     #[arg(long, value_delimiter = ',')]
     without: Vec<String>,
     /// The mode plus these improvements (same names).

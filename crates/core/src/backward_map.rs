@@ -5,10 +5,12 @@
 //!
 //! A segment between source pixels `x` and `x+1` exists iff `0 < φ(x+1) − φ(x) < e` (both
 //! ends finite); every integer `x_α` of the closed interval `[φ(x), φ(x+1)]` inside the image
-//! gets the source coordinate `x + (x_α − φ(x)) / (φ(x+1) − φ(x))`. The left map is swept left
-//! to right and the right map right to left, later writes winning: in both sweep orders a
-//! later segment is nearer to the camera, so this equals a z-buffer on the interpolated
-//! disparity.
+//! gets the source coordinate `x + (x_α − φ(x)) / (φ(x+1) − φ(x))`. A map `x + s·d(x)` is
+//! swept left to right when `s < 0` and right to left when `s > 0`, later writes winning: in
+//! that order a later segment is nearer to the camera, so this equals a z-buffer on the
+//! interpolated disparity. Between the cameras the left map (`s = −α`) is swept left to right
+//! and the right map (`s = 1−α`) right to left; extrapolating beyond the right camera
+//! (`α > 1`) reverses the right map's order, beyond the left camera (`α < 0`) the left map's.
 //!
 //! **Leave out what the view does not need.** At `alpha = 0` the new view *is* the left view
 //! (the right view's blending weight is 0), so [`BackwardMaps::right`] is `None` and the left
@@ -50,7 +52,8 @@ pub use self::mode::{DISAGREEMENT_PX, Enhancements, SynthesisMode};
 /// Parameters of [`backward_maps`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BackwardMapParams {
-    /// Position of the new view: 0 = left camera, 1 = right camera.
+    /// Position of the new view: 0 = left camera, 1 = right camera; below 0 and above 1
+    /// the view is extrapolated beyond a camera (see [`Self::ALPHA`]).
     pub alpha: f32,
     /// A forward-map segment at least this long (pixels) is a depth discontinuity, not a
     /// surface. Must exceed 1, or fronto-parallel surfaces (segments of exactly 1 px) vanish.
@@ -63,8 +66,10 @@ pub struct BackwardMapParams {
 impl BackwardMapParams {
     /// The paper's values: `alpha = 0.5`, `expansion_threshold = 2` px, enhanced mode.
     pub const DEFAULT: Self = Self { alpha: 0.5, expansion_threshold: 2.0, mode: SynthesisMode::DEFAULT };
-    /// Valid `alpha`: between the two cameras.
-    pub const ALPHA: ParamRange = ParamRange::new("alpha", 0.0, 1.0);
+    /// Valid `alpha`: from one baseline beyond the left camera (−1) to one beyond the right
+    /// camera (2). Outside `[0, 1]` the view is extrapolated: the disocclusions grow with the
+    /// distance from the nearer camera and are filled from the background side.
+    pub const ALPHA: ParamRange = ParamRange::new("alpha", -1.0, 2.0);
     /// Valid `expansion_threshold`, in pixels.
     pub const EXPANSION_THRESHOLD: ParamRange = ParamRange::new("expansion_threshold", 1.01, 1000.0);
 
@@ -115,17 +120,34 @@ impl BackwardMaps {
         self.left.as_ref().or(self.right.as_ref()).map(Plane::size)
     }
 
-    /// Blending weight of the left view, `1 − alpha`.
+    /// Blending weight of the left view (see [`blend_weights`]).
     pub fn left_weight(&self) -> f32 {
-        1.0 - self.alpha
+        blend_weights(self.alpha).0
     }
 
-    /// Blending weight of the right view, `alpha`.
+    /// Blending weight of the right view (see [`blend_weights`]).
     pub fn right_weight(&self) -> f32 {
-        self.alpha
+        blend_weights(self.alpha).1
     }
 }
 
+/// The blending weights `(left, right)` of a pixel both views see, at `alpha`: `(1−α, α)`
+/// between the cameras. Beyond a camera the nearer view's sample is taken alone (weights
+/// clamped to `[0, 1]`): beyond the right camera `(0, 1)`, beyond the left one `(1, 0)`. The
+/// unclamped weights would extrapolate the colours too (a negative weight amplifies every
+/// difference between the views' samples, noise and exposure alike); the farther view still
+/// fills what the nearer one does not see.
+pub fn blend_weights(alpha: f32) -> (f32, f32) {
+    ((1.0 - alpha).clamp(0.0, 1.0), alpha.clamp(0.0, 1.0))
+}
+
+/// Whether a forward map `x + sign·d(x)` is swept left to right (nearer segments come later
+/// in the sweep order; see the module docs).
+pub(crate) fn sweeps_left_to_right(sign: f32) -> bool {
+    sign < 0.0
+}
+
+#[cfg(test)]
 /// Which forward map a sweep inverts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Side {
@@ -177,7 +199,7 @@ fn check_inputs(
 }
 
 /// [`backward_maps`] with an explicit choice of improvements (to measure each one); only
-/// `foreground_growth` and `keep_nearer` act here.
+/// `foreground_growth`, `keep_nearer` and `background_beyond` act here.
 pub fn backward_maps_with(
     disparity_left: &Plane,
     disparity_right: &Plane,
@@ -209,18 +231,34 @@ fn write_backward_maps(
         write_identity_map(Plane::reshape_slot(&mut maps.right, width, height));
     } else {
         let sweeps = [
-            Sweep { disparity: disparity_left, grow, sign: -alpha, threshold, side: Side::Left },
-            Sweep { disparity: disparity_right, grow, sign: 1.0 - alpha, threshold, side: Side::Right },
+            Sweep { disparity: disparity_left, grow, sign: -alpha, threshold },
+            Sweep { disparity: disparity_right, grow, sign: 1.0 - alpha, threshold },
         ];
         let mut left = maps.left.take();
         let mut right = maps.right.take();
         let outputs =
             [Plane::reshape_slot(&mut left, width, height), Plane::reshape_slot(&mut right, width, height)];
         invert_both(sweeps, enhancements.keep_nearer.then_some(alpha), outputs);
+        if enhancements.background_beyond {
+            leave_out_farther_view(left.as_mut(), right.as_mut(), alpha);
+        }
         (maps.left, maps.right) = (left, right);
     }
     (maps.alpha, maps.mode) = (alpha, params.mode);
     Ok(())
+}
+
+/// Beyond a camera ([`Enhancements::background_beyond`]), makes the farther view's map
+/// unseen everywhere: the left map beyond the right camera, the right map beyond the left.
+pub(crate) fn leave_out_farther_view(left: Option<&mut Plane>, right: Option<&mut Plane>, alpha: f32) {
+    let farther = match alpha {
+        a if a > 1.0 => left,
+        a if a < 0.0 => right,
+        _ => None,
+    };
+    if let Some(map) = farther {
+        map.data_mut().fill(f32::NAN);
+    }
 }
 
 /// Writes the map of a view at its own camera into `map`: every pixel is its own source,
@@ -236,7 +274,8 @@ fn write_identity_map(map: &mut Plane) {
     });
 }
 
-/// One forward map to invert: `φ(x) = x + sign·d(x)`, swept in the order of `side`.
+/// One forward map to invert: `φ(x) = x + sign·d(x)`, swept in the order of `sign`
+/// ([`sweeps_left_to_right`]).
 #[derive(Clone, Copy)]
 struct Sweep<'a> {
     disparity: &'a Plane,
@@ -244,7 +283,6 @@ struct Sweep<'a> {
     grow: bool,
     sign: f32,
     threshold: f32,
-    side: Side,
 }
 
 /// Inverts both forward maps into `outputs` (the left and right map, of the disparities'
@@ -357,15 +395,10 @@ fn invert_row(disparity: &[f32], sweep: &Sweep, scratch: &mut InvertScratch, out
     phi.extend(disparity.iter().enumerate().map(|(x, &d)| x as u32 as f32 + sweep.sign * d));
     let last = (width - 1) as f32;
     let segments = phi.windows(2).enumerate();
-    match sweep.side {
-        Side::Left => {
-            segments.for_each(|(x, ends)| write_segment(x, ends[0], ends[1], sweep.threshold, last, out))
-        }
-        Side::Right => {
-            segments
-                .rev()
-                .for_each(|(x, ends)| write_segment(x, ends[0], ends[1], sweep.threshold, last, out));
-        }
+    if sweeps_left_to_right(sweep.sign) {
+        segments.for_each(|(x, ends)| write_segment(x, ends[0], ends[1], sweep.threshold, last, out));
+    } else {
+        segments.rev().for_each(|(x, ends)| write_segment(x, ends[0], ends[1], sweep.threshold, last, out));
     }
 }
 
@@ -423,9 +456,10 @@ fn invert_row_short_segments(disparity: &[f32], sweep: &Sweep, scratch: &mut Inv
         row[first as usize] = first_sample;
         row[second as usize] = second_sample;
     };
-    match sweep.side {
-        Side::Left => writes.for_each(&mut write),
-        Side::Right => writes.rev().for_each(&mut write),
+    if sweeps_left_to_right(sweep.sign) {
+        writes.for_each(&mut write);
+    } else {
+        writes.rev().for_each(&mut write);
     }
     out.copy_from_slice(&row[..width]);
 }
@@ -659,9 +693,12 @@ mod tests {
         #[test]
         fn painter_sweep_equals_a_z_buffer(
             row in proptest::collection::vec(0u8..24, 2..40),
-            alpha_steps in 1u8..8,
+            alpha_steps in -8i8..=16,
         ) {
-            // Quarter-pixel disparities with large jumps (occlusions and disocclusions).
+            // Quarter-pixel disparities with large jumps (occlusions and disocclusions), at
+            // alphas on an eighth grid from −1 to 2 (extrapolation included), the cameras
+            // (identity maps) aside.
+            proptest::prop_assume!(alpha_steps != 0 && alpha_steps != 8);
             let disparity: Vec<f32> = row.iter().map(|&v| f32::from(v) * 0.75).collect();
             let alpha = f32::from(alpha_steps) / 8.0;
             let plane = Plane::from_vec(disparity.len(), 1, disparity.clone()).unwrap();

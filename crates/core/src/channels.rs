@@ -17,7 +17,7 @@
 //! `x_l = map_l(x)`, it is `(x_l − x)/α`; from the right at `x_r = map_r(x)`, `(x − x_r)/(1−α)`.
 //! The new pair (left, new right) has `α` times the old disparities: [`Sources::new_right_disparity`].
 
-use crate::backward_map::BackwardMaps;
+use crate::backward_map::{BackwardMaps, blend_weights};
 use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
 use crate::synthesis::{Visibility, synthesize};
@@ -87,7 +87,7 @@ impl Sources {
     pub fn resample(&self, kind: ChannelKind, left: &Plane, right: &Plane) -> Result<Plane> {
         left.expect_size("left channel", self.width, self.height)?;
         right.expect_size("right channel", self.width, self.height)?;
-        let (weight_left, weight_right) = (1.0 - self.alpha, self.alpha);
+        let (weight_left, weight_right) = blend_weights(self.alpha);
         let values = self.picks.iter().enumerate().map(|(index, pick)| {
             let y = index / self.width;
             match *pick {

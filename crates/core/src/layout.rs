@@ -1,7 +1,7 @@
 //! The crate's layout, checked on its own source: the stages depend on each other in one
 //! direction, in the order they run ([`STAGES`]: each uses only those before it), the
-//! matchers, their search range and their refinement sit beside that line ([`BESIDE`]: they use no stage after
-//! `backward_map`), and the shared basics ([`BASICS`]) use neither.
+//! matchers, their search range and their refinement, and the retargeting plan, sit beside
+//! that line ([`BESIDE`]: they use no stage after `backward_map`), and the shared basics ([`BASICS`]) use neither.
 //!
 //! A module uses another when its code (comments aside) names a path `crate::other…`, also
 //! inside a `crate::{…}` group, or `super::other…`. Every file of the crate is listed here,
@@ -10,7 +10,7 @@
 /// The stages, in the order they run: each may use only the stages before it.
 const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", "confidence", "diffusion"];
 /// Beside the stages: they may use the first stage (its disparity filling), no later one.
-const BESIDE: [&str; 5] = ["matcher", "refine", "sgm", "search_range", "disparities"];
+const BESIDE: [&str; 6] = ["matcher", "refine", "sgm", "search_range", "disparities", "retarget"];
 /// What every module may use; they use no stage and nothing beside the stages.
 const BASICS: [&str; 9] =
     ["error", "image", "param", "small_float", "scene", "metrics", "disparity_check", "nuke", "colour"];
@@ -42,6 +42,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("sgm.rs", include_str!("sgm.rs")),
     ("search_range.rs", include_str!("search_range.rs")),
     ("disparities.rs", include_str!("disparities.rs")),
+    ("retarget.rs", include_str!("retarget.rs")),
     ("frame.rs", include_str!("frame.rs")),
     ("error.rs", include_str!("error.rs")),
     ("image.rs", include_str!("image.rs")),

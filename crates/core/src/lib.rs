@@ -21,7 +21,8 @@
 //!
 //! [`matcher`] holds the paper's block matcher and [`match_pair`](matcher::match_pair), which
 //! runs it or [`sgm`] (semi-global matching over a signed range); [`search_range`] estimates
-//! that range; [`refine`] is the matchers' post-processing, [`scene`] a procedural stereo
+//! that range; [`refine`] is the matchers' post-processing, [`retarget`] the plan that moves a
+//! shot to another screen (which eye is the hero, vergence, the depth budget), [`scene`] a procedural stereo
 //! scene with exact ground truth, [`metrics`] PSNR and SSIM, [`disparity_check`] whether a
 //! disparity map's values are plausible for its image, [`nuke`] Nuke's disparity layers in the
 //! core's convention, [`colour`] the sRGB transfer function. This crate does no I/O and has no
@@ -75,6 +76,7 @@ pub mod metrics;
 pub mod nuke;
 pub mod param;
 pub mod refine;
+pub mod retarget;
 pub mod sampling;
 pub mod scene;
 pub mod search_range;

@@ -6,7 +6,7 @@
 //! consecutive). The fast paths reproduce `Taps::apply`, one pixel's weighted sum, bit for
 //! bit; the tests here check it.
 
-use crate::backward_map::BackwardMaps;
+use crate::backward_map::{BackwardMapParams, BackwardMaps};
 use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
 use crate::small_float::{SMALL_LIMIT, round_small, small_index};
@@ -30,16 +30,10 @@ impl<'a> Views<'a> {
         }
         left.expect_same_shape("right image", right)?;
         let alpha = maps.alpha;
-        if !(0.0..=1.0).contains(&alpha) {
-            return Err(CoreError::InvalidParameter {
-                name: "alpha",
-                value: alpha.to_string(),
-                reason: "must be a finite number in [0, 1]".into(),
-            });
-        }
+        BackwardMapParams::ALPHA.check_f32(alpha)?;
         let needed = [
-            ("left backward map", &maps.left, alpha < 1.0),
-            ("right backward map", &maps.right, alpha > 0.0),
+            ("left backward map", &maps.left, alpha != 1.0),
+            ("right backward map", &maps.right, alpha != 0.0),
         ];
         for (what, map, needed) in needed {
             match map {

@@ -28,7 +28,7 @@
 
 use rayon::prelude::*;
 
-use crate::backward_map::{BackwardMaps, Enhancements};
+use crate::backward_map::{BackwardMaps, Enhancements, blend_weights};
 use crate::error::Result;
 use crate::image::{Image, Plane, rows_per_band, written};
 use crate::sampling::{RowTaps, Views, sample_row_taps};
@@ -212,7 +212,7 @@ fn sample_pixels<const N: usize, const C: usize>(
     let mut right_rows: [&mut [f32]; C] =
         std::array::from_fn(|_| &mut samples.next().expect("at most four channels")[..width]);
     sample_row_taps(right_taps, rights, right_rows.each_mut().map(|row| &mut **row));
-    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
+    let (weight_left, weight_right) = blend_weights(views.alpha);
     for (output, right) in outputs.iter_mut().zip(&right_rows) {
         for ((value, &right), &visibility) in output[..width].iter_mut().zip(&right[..width]).zip(visibility)
         {
@@ -382,7 +382,7 @@ fn synthesize_row<const N: usize>(
         *code = visibility.code();
         any_visible |= *visibility != Visibility::Hole;
     }
-    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
+    let (weight_left, weight_right) = blend_weights(views.alpha);
     if !any_visible {
         for (c, out) in channel_rows.iter_mut().enumerate() {
             let (left_row, right_row) = (views.left.plane(c).row(y), views.right.plane(c).row(y));
@@ -396,7 +396,8 @@ fn synthesize_row<const N: usize>(
         return;
     }
     find_holes(&scratch.visibility, &mut scratch.holes);
-    let needs_disparity = enhancements.background_fill || disparity.is_some();
+    let fill = HoleFill::of(enhancements, views.alpha);
+    let needs_disparity = fill != HoleFill::Interpolate || disparity.is_some();
     let disparity = disparity.unwrap_or(&mut scratch.disparity[..]);
     if needs_disparity {
         implied_disparity_row(views.alpha, left_sources, right_sources, disparity);
@@ -414,13 +415,7 @@ fn synthesize_row<const N: usize>(
         }
     }
     for out in channel_rows.iter_mut() {
-        if enhancements.background_fill {
-            fill_holes_background(out, &scratch.holes, disparity);
-        } else {
-            for &(start, end) in &scratch.holes {
-                interpolate_hole(out, start, end);
-            }
-        }
+        fill_holes(fill, out, &scratch.holes, disparity);
     }
     if needs_disparity {
         fill_disparity_holes(disparity, &scratch.holes);
@@ -431,7 +426,7 @@ fn synthesize_row<const N: usize>(
 /// view `x = s − α·d`, from the right one `x = s + (1−α)·d`. The nearer of the two when both
 /// see it; NaN when neither does (or at a camera, where it is not defined).
 fn implied_disparity_row(alpha: f32, left: &[f32], right: &[f32], disparity: &mut [f32]) {
-    let (use_left, use_right) = (alpha > 0.0, alpha < 1.0);
+    let (use_left, use_right) = (alpha != 0.0, alpha != 1.0);
     let right_scale = 1.0 - alpha;
     for (x, ((value, &left), &right)) in disparity.iter_mut().zip(left).zip(right).enumerate() {
         let x = x as u32 as f32;
@@ -463,16 +458,89 @@ fn find_holes(visibility: &[Visibility], holes: &mut Vec<(usize, usize)>) {
     }
 }
 
-/// Fills holes from the background side: across a hole whose two sides lie within
-/// [`SIMILAR_DEPTH_PX`] of each other, linear interpolation; otherwise the farther side's
-/// value (smaller disparity) extends over the whole hole. Row ends extend the nearest pixel.
-fn fill_holes_background(row: &mut [f32], holes: &[(usize, usize)], disparity: &[f32]) {
-    for &(start, end) in holes {
-        fill_hole_background(row, start, end, disparity);
+/// How a row's holes are filled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum HoleFill {
+    /// Linear interpolation across the row (the paper's rule).
+    Interpolate,
+    /// [`Enhancements::background_fill`]: the farther side's value.
+    Background,
+    /// [`Enhancements::texture_fill`], beyond a camera: the farther side's texture mirrored.
+    Texture,
+}
+
+impl HoleFill {
+    /// The rule `enhancements` give at `alpha`: beyond a camera (`alpha` outside `[0, 1]`)
+    /// the texture or the value of the background side when asked; else, anywhere, the
+    /// background side's value when asked; else interpolation.
+    pub(crate) fn of(enhancements: Enhancements, alpha: f32) -> Self {
+        let beyond = !(0.0..=1.0).contains(&alpha);
+        if beyond && enhancements.texture_fill {
+            Self::Texture
+        } else if enhancements.background_fill || (beyond && enhancements.background_beyond) {
+            Self::Background
+        } else {
+            Self::Interpolate
+        }
     }
 }
 
-/// [`fill_holes_background`] for the one hole `start..end`.
+/// Fills the row's holes `holes` (its maximal runs, in order) by `fill`; `disparity` is the
+/// row's implied disparity (NaN in holes), unused by [`HoleFill::Interpolate`].
+pub(crate) fn fill_holes(fill: HoleFill, row: &mut [f32], holes: &[(usize, usize)], disparity: &[f32]) {
+    for (index, &(start, end)) in holes.iter().enumerate() {
+        match fill {
+            HoleFill::Interpolate => interpolate_hole(row, start, end),
+            HoleFill::Background => fill_hole_background(row, start, end, disparity),
+            HoleFill::Texture => fill_hole_texture(row, holes, index, disparity),
+        }
+    }
+}
+
+/// How far (pixels of disparity) the background run [`fill_hole_texture`] copies from may
+/// depart from the disparity at the hole's border: a slanted background stays one surface.
+pub const BACKGROUND_RUN_PX: f32 = 4.0;
+
+/// Fills hole `holes[index]` by extending the texture of the background side: the pixels
+/// beside the hole on its farther side (smaller disparity; at a row end, the one side), as far
+/// as they are no hole and stay within [`BACKGROUND_RUN_PX`] of the border pixel's disparity,
+/// are mirrored across the border (back and forth when that run is shorter than the hole), so
+/// the texture continues without a seam. A hole whose sides lie within [`SIMILAR_DEPTH_PX`] of
+/// each other is one surface: interpolated.
+fn fill_hole_texture(row: &mut [f32], holes: &[(usize, usize)], index: usize, disparity: &[f32]) {
+    let (start, end) = holes[index];
+    let width = row.len();
+    let background_after = match (start.checked_sub(1), (end < width).then_some(end)) {
+        (Some(b), Some(a)) if (disparity[b] - disparity[a]).abs() <= SIMILAR_DEPTH_PX => {
+            return interpolate_hole(row, start, end);
+        }
+        (Some(b), Some(a)) => disparity[a] < disparity[b],
+        (Some(_), None) => false,
+        (None, Some(_)) => true,
+        (None, None) => return,
+    };
+    let same_surface =
+        |x: usize, border: usize| (disparity[x] - disparity[border]).abs() <= BACKGROUND_RUN_PX;
+    if background_after {
+        let limit = holes.get(index + 1).map_or(width, |&(next, _)| next);
+        let run = (end..limit).take_while(|&x| same_surface(x, end)).count().max(1);
+        for x in start..end {
+            row[x] = row[end + (end - 1 - x) % run];
+        }
+    } else {
+        let limit = index.checked_sub(1).map_or(0, |previous| holes[previous].1);
+        let border = start - 1;
+        let run = (limit..start).rev().take_while(|&x| same_surface(x, border)).count().max(1);
+        for x in (start..end).rev() {
+            row[x] = row[border - (x - start) % run];
+        }
+    }
+}
+
+/// [`fill_holes`]' background rule for the one hole `start..end`: across a hole whose two
+/// sides lie within [`SIMILAR_DEPTH_PX`] of each other, linear interpolation; otherwise the
+/// farther side's value (smaller disparity) extends over the whole hole. Row ends extend the
+/// nearest pixel.
 fn fill_hole_background(row: &mut [f32], start: usize, end: usize, disparity: &[f32]) {
     let before = start.checked_sub(1);
     let after = (end < row.len()).then_some(end);

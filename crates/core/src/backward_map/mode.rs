@@ -69,6 +69,16 @@ pub struct Enhancements {
     /// Fill holes from the background side: interpolate across a hole only when both sides
     /// lie at similar depth ([`SIMILAR_DEPTH_PX`](crate::synthesis::SIMILAR_DEPTH_PX)), otherwise extend the farther side.
     pub background_fill: bool,
+    /// Beyond a camera (`alpha` outside `[0, 1]`), where extrapolation uncovers wide strips
+    /// of background, fill holes from the background side (as `background_fill` does) and
+    /// leave the farther view out: it would only show what the nearer view hides, which it
+    /// sees even less (mostly matching errors). Measured +0.2 dB at alpha 2 with matched
+    /// disparities.
+    pub background_beyond: bool,
+    /// Beyond a camera, fill holes with the background side's texture mirrored across the
+    /// hole's border ([`BACKGROUND_RUN_PX`](crate::synthesis::BACKGROUND_RUN_PX)) instead of
+    /// its one value: texture instead of a smear, but measured 0.7–0.9 dB lower PSNR, so off.
+    pub texture_fill: bool,
     /// A light 3×3 smoothing ([`EDGE_CENTRE_WEIGHT`](crate::synthesis::EDGE_CENTRE_WEIGHT)) restricted to the 2-px line along the
     /// new view's depth edges (jumps above [`EDGE_JUMP_PX`](crate::synthesis::EDGE_JUMP_PX)), one pixel on each side.
     pub edge_smoothing: bool,
@@ -81,6 +91,8 @@ impl Enhancements {
         keep_nearer: false,
         cubic_sampling: false,
         background_fill: false,
+        background_beyond: false,
+        texture_fill: false,
         edge_smoothing: false,
     };
     /// Enhanced mode: every improvement that measured a gain. Background-side hole filling
@@ -90,11 +102,20 @@ impl Enhancements {
         keep_nearer: true,
         cubic_sampling: true,
         background_fill: false,
+        background_beyond: true,
+        texture_fill: false,
         edge_smoothing: true,
     };
     /// The switch names, as [`Enhancements::set`] spells them.
-    pub const NAMES: [&'static str; 5] =
-        ["foreground_growth", "keep_nearer", "cubic_sampling", "background_fill", "edge_smoothing"];
+    pub const NAMES: [&'static str; 7] = [
+        "foreground_growth",
+        "keep_nearer",
+        "cubic_sampling",
+        "background_fill",
+        "background_beyond",
+        "texture_fill",
+        "edge_smoothing",
+    ];
 
     /// Turns the improvement called `name` on or off; errors on an unknown name.
     pub fn set(&mut self, name: &str, on: bool) -> Result<()> {
@@ -103,6 +124,8 @@ impl Enhancements {
             "keep_nearer" => &mut self.keep_nearer,
             "cubic_sampling" => &mut self.cubic_sampling,
             "background_fill" => &mut self.background_fill,
+            "background_beyond" => &mut self.background_beyond,
+            "texture_fill" => &mut self.texture_fill,
             "edge_smoothing" => &mut self.edge_smoothing,
             _ => {
                 return Err(CoreError::InvalidParameter {

@@ -5,12 +5,13 @@ use rayon::prelude::*;
 
 use super::{
     BackwardMapParams, BackwardMaps, DISAGREEMENT_PX, Enhancements, Side, check_inputs, fill_row_farther,
+    leave_out_farther_view, sweeps_left_to_right,
 };
 use crate::error::Result;
 use crate::image::Plane;
 
 /// [`backward_maps`] with an explicit choice of improvements (to measure each one); only
-/// `foreground_growth` and `keep_nearer` act here.
+/// `foreground_growth`, `keep_nearer` and `background_beyond` act here.
 pub fn backward_maps_with(
     disparity_left: &Plane,
     disparity_right: &Plane,
@@ -27,11 +28,14 @@ pub fn backward_maps_with(
         (disparity_left, disparity_right)
     };
     let mut left =
-        (alpha < 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
+        (alpha != 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
     let mut right =
-        (alpha > 0.0).then(|| invert(disparity_right, 1.0 - alpha, params.expansion_threshold, Side::Right));
+        (alpha != 0.0).then(|| invert(disparity_right, 1.0 - alpha, params.expansion_threshold, Side::Right));
     if let (true, Some(left), Some(right)) = (enhancements.keep_nearer, left.as_mut(), right.as_mut()) {
         keep_nearer(left, right, alpha);
+    }
+    if enhancements.background_beyond {
+        leave_out_farther_view(left.as_mut(), right.as_mut(), alpha);
     }
     Ok(BackwardMaps { left, right, alpha, mode: params.mode })
 }
@@ -80,12 +84,12 @@ fn invert(disparity: &Plane, scale: f32, threshold: f32, side: Side) -> Plane {
     map.data_mut()
         .par_chunks_mut(width)
         .zip(disparity.data().par_chunks(width))
-        .for_each(|(out, row)| invert_row(row, sign, threshold, side, out));
+        .for_each(|(out, row)| invert_row(row, sign, threshold, out));
     map
 }
 
 /// Inverts `φ(x) = x + sign·d(x)` on one row into `out` (pre-filled with NaN).
-fn invert_row(disparity: &[f32], sign: f32, threshold: f32, side: Side, out: &mut [f32]) {
+fn invert_row(disparity: &[f32], sign: f32, threshold: f32, out: &mut [f32]) {
     let width = disparity.len();
     let phi = |x: usize| x as f32 + sign * disparity[x];
     let mut write_segment = |x: usize| {
@@ -106,9 +110,10 @@ fn invert_row(disparity: &[f32], sign: f32, threshold: f32, side: Side, out: &mu
     if width < 2 {
         return;
     }
-    match side {
-        Side::Left => (0..width - 1).for_each(&mut write_segment),
-        Side::Right => (0..width - 1).rev().for_each(&mut write_segment),
+    if sweeps_left_to_right(sign) {
+        (0..width - 1).for_each(&mut write_segment);
+    } else {
+        (0..width - 1).rev().for_each(&mut write_segment);
     }
 }
 
@@ -255,7 +260,7 @@ pub(crate) mod tests {
     #[test]
     fn fast_maps_equal_the_reference_on_the_scene() {
         let (left, right) = scene_disparities(131, 47);
-        for alpha in [0.0, 0.25, 0.5, 0.8, 1.0] {
+        for alpha in [-1.0, -0.5, 0.0, 0.25, 0.5, 0.8, 1.0, 1.5, 2.0] {
             for expansion_threshold in [1.0101, 2.0, 3.5, 1000.0] {
                 for enhancements in enhancement_sets() {
                     let params = BackwardMapParams { alpha, expansion_threshold, mode: SynthesisMode::Paper };
@@ -288,7 +293,7 @@ pub(crate) mod tests {
     fn band_growth_equals_enhance_disparities_then_inversion() {
         let (left, right) = scene_disparities(131, 47);
         let (grown_left, grown_right) = fast::enhance_disparities(&left, &right);
-        for alpha in [0.0, 0.3, 0.5, 1.0] {
+        for alpha in [-0.5, 0.0, 0.3, 0.5, 1.0, 1.5] {
             for keep_nearer in [false, true] {
                 let params =
                     BackwardMapParams { alpha, expansion_threshold: 2.0, mode: SynthesisMode::Paper };
@@ -327,11 +332,11 @@ pub(crate) mod tests {
 
     proptest::proptest! {
         /// Quarter-pixel disparities with jumps and unknowns: segment lengths land exactly on
-        /// the threshold (and on 0) often, at alphas on an eighth grid.
+        /// the threshold (and on 0) often, at alphas on an eighth grid from −1 to 2.
         #[test]
         fn fast_maps_equal_the_reference_on_random_rows(
             rows in proptest::collection::vec(proptest::collection::vec(0u8..40, 24), 1..4),
-            alpha_steps in 0u8..=8,
+            alpha_steps in -8i8..=16,
             threshold_steps in 0u8..4,
             enhanced in proptest::bool::ANY,
         ) {

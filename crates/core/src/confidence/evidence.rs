@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 use super::select::{Histogram, key};
 use super::{TEXTURE_RATIO, larger, sanitised};
-use crate::backward_map::SynthesisMode;
+use crate::backward_map::{SynthesisMode, blend_weights};
 use crate::image::{Image, Plane};
 use crate::sampling::{RowTaps, sample_row_taps};
 
@@ -506,7 +506,7 @@ fn terms_of_row<const N: usize, const CONSISTENCY: bool>(
         let seen = if left_valid & right_valid { both } else { one };
         if left_valid | right_valid { seen } else { none }
     };
-    let (left_weight, right_weight) = (1.0 - alpha, alpha);
+    let (left_weight, right_weight) = blend_weights(alpha);
     for x in 0..n {
         let (left_valid, right_valid) = (av[x] != 0, bv[x] != 0);
         let blend =

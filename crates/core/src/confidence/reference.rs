@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use super::{
     ConfidenceParams, ConfidenceTerms, DISAGREEMENT_SIGMAS, Detection, MIN_COMPONENT, TEXTURE_RATIO,
 };
-use crate::backward_map::{BackwardMaps, SynthesisMode};
+use crate::backward_map::{BackwardMaps, SynthesisMode, blend_weights};
 use crate::error::Result;
 use crate::image::{Image, Plane};
 use crate::sampling::{Taps, Views};
@@ -181,7 +181,7 @@ impl<'a> Evidence<'a> {
     /// (with `N` taps) through the backward maps.
     fn differences<const N: usize, const M: usize>(&self, measures: [[&Plane; 3]; M]) -> [Plane; M] {
         let (width, height) = self.synthesized.size();
-        let alpha = self.views.alpha;
+        let weights = blend_weights(self.views.alpha);
         let mut outputs: [Plane; M] = std::array::from_fn(|_| Plane::zeros(width, height));
         let mut rows: Vec<(usize, Vec<&mut [f32]>)> =
             (0..height).map(|y| (y, Vec::with_capacity(M))).collect();
@@ -203,7 +203,7 @@ impl<'a> Evidence<'a> {
                     let left = from_left.map(|taps| (value - taps.apply(measure[1].row(y))).abs());
                     let right = from_right.map(|taps| (value - taps.apply(measure[2].row(y))).abs());
                     out[x] = match (left, right) {
-                        (Some(l), Some(r)) => (1.0 - alpha) * l + alpha * r,
+                        (Some(l), Some(r)) => weights.0 * l + weights.1 * r,
                         (Some(l), None) => l,
                         (None, Some(r)) => r,
                         (None, None) => 0.0,

@@ -4,10 +4,8 @@
 
 use rayon::prelude::*;
 
-use super::{
-    EDGE_CENTRE_WEIGHT, EDGE_JUMP_PX, Synthesis, Visibility, fill_hole_background, interpolate_hole,
-};
-use crate::backward_map::{BackwardMaps, Enhancements};
+use super::{EDGE_CENTRE_WEIGHT, EDGE_JUMP_PX, HoleFill, Synthesis, Visibility, fill_holes};
+use crate::backward_map::{BackwardMaps, Enhancements, blend_weights};
 use crate::error::Result;
 use crate::image::{Image, Plane};
 use crate::sampling::{Taps, Views};
@@ -42,8 +40,8 @@ pub fn synthesize_with(
 #[inline]
 fn implied_disparity(x: usize, alpha: f32, left: Option<f32>, right: Option<f32>) -> f32 {
     let x = x as f32;
-    let from_left = left.filter(|_| alpha > 0.0).map(|s| (s - x) / alpha);
-    let from_right = right.filter(|_| alpha < 1.0).map(|s| (x - s) / (1.0 - alpha));
+    let from_left = left.filter(|_| alpha != 0.0).map(|s| (s - x) / alpha);
+    let from_right = right.filter(|_| alpha != 1.0).map(|s| (x - s) / (1.0 - alpha));
     match (from_left, from_right) {
         (Some(a), Some(b)) => a.max(b),
         (Some(a), None) | (None, Some(a)) => a,
@@ -117,7 +115,8 @@ impl<const N: usize> RowPlan<N> {
 /// Samples, blends and fills every row.
 fn synthesize_rows<const N: usize>(views: &Views, rows: Vec<OutputRow>, enhancements: Enhancements) {
     let width = views.left.width();
-    let (weight_left, weight_right) = (1.0 - views.alpha, views.alpha);
+    let (weight_left, weight_right) = blend_weights(views.alpha);
+    let fill = HoleFill::of(enhancements, views.alpha);
     rows.into_par_iter().for_each_init(
         || RowPlan::<N>::new(width),
         |plan, (y, mask_row, disparity_row, mut channel_rows)| {
@@ -144,24 +143,15 @@ fn synthesize_rows<const N: usize>(views: &Views, rows: Vec<OutputRow>, enhancem
                         Visibility::Hole => 0.0,
                     };
                 }
-                if enhancements.background_fill {
-                    fill_holes_background(out, &plan.visibility, disparity_row);
-                } else {
-                    fill_holes_linear(out, &plan.visibility);
-                }
+                let mut holes = Vec::new();
+                for_each_hole(&plan.visibility, |start, end| holes.push((start, end)));
+                fill_holes(fill, out, &holes, disparity_row);
             }
-            if enhancements.background_fill || enhancements.edge_smoothing {
+            if fill != HoleFill::Interpolate || enhancements.edge_smoothing {
                 fill_disparity_holes(disparity_row, &plan.visibility);
             }
         },
     );
-}
-
-/// Fills holes from the background side: across a hole whose two sides lie within
-/// [`SIMILAR_DEPTH_PX`](super::SIMILAR_DEPTH_PX) of each other, linear interpolation; otherwise the farther side's
-/// value (smaller disparity) extends over the whole hole. Row ends extend the nearest pixel.
-fn fill_holes_background(row: &mut [f32], visibility: &[Visibility], disparity: &[f32]) {
-    for_each_hole(visibility, |start, end| fill_hole_background(row, start, end, disparity));
 }
 
 /// The new view's disparity in holes: the farther of the two sides (the surface a
@@ -219,12 +209,6 @@ fn smooth_depth_edges(image: &mut Image, disparity: &Plane) {
     }
 }
 
-/// Fills the holes of `row` by linear interpolation between the nearest valid pixels, the
-/// nearest one at the row ends. Rows without any valid pixel are left as they are.
-fn fill_holes_linear(row: &mut [f32], visibility: &[Visibility]) {
-    for_each_hole(visibility, |start, end| interpolate_hole(row, start, end));
-}
-
 /// The fast implementation against this reference.
 #[cfg(test)]
 mod tests {
@@ -257,7 +241,7 @@ mod tests {
         // A non-finite input sample spreads the same way through both.
         left.plane_mut(1).set(60, 20, f32::NAN);
         let (disparity_left, disparity_right) = scene_disparities(width, height);
-        for alpha in [0.0, 0.3, 0.5, 0.75, 1.0] {
+        for alpha in [-1.0, -0.4, 0.0, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0] {
             for map_enhancements in [Enhancements::NONE, Enhancements::ENHANCED] {
                 let params = BackwardMapParams { alpha, ..BackwardMapParams::DEFAULT };
                 let maps =
