@@ -12,6 +12,7 @@ mod nodes;
 mod ofx;
 mod ofx_list;
 mod report;
+mod retarget;
 mod run;
 mod run_farm;
 mod stage;
@@ -38,6 +39,8 @@ enum Command {
     Nodes(nodes::NodesArgs),
     /// Run one node on files.
     Stage(stage::StageArgs),
+    /// Fit a shot's depth into a target screen's budget: print the plan and apply it.
+    Retarget(retarget::RetargetArgs),
     /// Measure the pipeline against real captured views (PSNR/SSIM tables).
     Eval(eval::EvalArgs),
     /// Error against run time of each diffusion scheme, and the stiff cases; CSV and SVG.
@@ -67,6 +70,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(args) => run::main(args),
         Command::Nodes(args) => nodes::main(args),
         Command::Stage(args) => stage::main(args),
+        Command::Retarget(args) => retarget::main(args),
         Command::Eval(args) => eval::run(args),
         Command::Report(args) => report::run(args),
         Command::Ofx(command) => ofx::run(command),

@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
+use interaxial_core::retarget::Hero;
 
 use super::plane;
 use crate::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
@@ -16,12 +17,23 @@ pub const MODE: &str = "mode";
 /// The words of `mode`.
 pub const SYNTHESIS_MODES: &[&str] = choice_names!(SynthesisMode);
 
+/// `hero`: which view of the new pair is an original.
+pub const HERO: &str = "hero";
+/// The words of `hero`.
+pub const HEROES: &[&str] = choice_names!(Hero);
+/// `eye`: which view of the new pair these maps build.
+pub const EYE: &str = "eye";
+/// The words of `eye`.
+pub const EYES: &[&str] = &["left", "right"];
+
 /// The declaration of `backward_maps`.
 pub static DECLARATION: NodeDeclaration = node!(
     "backward_maps",
     "Backward maps",
     "Inverts the forward maps x − α·d_l and x + (1−α)·d_r per scanline (expansion threshold, \
-     painter's algorithm): for each pixel of the new view, where it comes from in each original.",
+     painter's algorithm): for each pixel of the new view, where it comes from in each original. \
+     `hero` and `eye` place the view: hero left, the right view at alpha; hero right, the left \
+     view at 1 − alpha; hero none, both views at (1 ∓ alpha)/2 (one node per eye).",
     &[
         PortDeclaration::required("disparity_left", PortType::Disparity, "d_l on left pixels"),
         PortDeclaration::required("disparity_right", PortType::Disparity, "d_r on right pixels"),
@@ -31,7 +43,20 @@ pub static DECLARATION: NodeDeclaration = node!(
         ParamDeclaration::float(
             BackwardMapParams::ALPHA,
             BackwardMapParams::DEFAULT.alpha as f64,
-            "position of the new view: 0 = left camera, 1 = right camera",
+            "the new baseline over the original (with hero left: the new right view's position, \
+             0 = left camera, 1 = right camera); beyond [0, 1] the view is extrapolated",
+        ),
+        ParamDeclaration::choice(
+            HERO,
+            HEROES,
+            Hero::DEFAULT.name(),
+            "the view kept as it is: `left`, `right`, or `none` (both synthesized symmetrically)",
+        ),
+        ParamDeclaration::choice(
+            EYE,
+            EYES,
+            "right",
+            "the view of the new pair these maps build (not the hero's)",
         ),
         ParamDeclaration::float(
             BackwardMapParams::EXPANSION_THRESHOLD,
@@ -52,10 +77,26 @@ pub static DECLARATION: NodeDeclaration = node!(
 pub struct BackwardMapsNode;
 
 impl BackwardMapsNode {
+    /// The position of the view the node builds: its `eye` of the pair that `hero` and the
+    /// baseline `alpha` give; errors when that eye is the hero's.
+    pub fn position(params: &Params) -> Result<f32, ParamProblem> {
+        let hero = Hero::from_name(params.text(HERO)?)?;
+        let eye = params.text(EYE)?;
+        let [left, right] = hero.positions(params.float(BackwardMapParams::ALPHA.name)?)?;
+        let position = if eye == "left" { left } else { right };
+        position.ok_or_else(|| {
+            ParamProblem::from(interaxial_core::CoreError::InvalidParameter {
+                name: "eye",
+                value: eye.to_owned(),
+                reason: format!("is the hero's view with hero {}: the other eye is synthesized", hero.name()),
+            })
+        })
+    }
+
     /// The core parameters of a node (validated by the core).
     pub fn core_params(params: &Params) -> Result<BackwardMapParams, ParamProblem> {
         let core = BackwardMapParams {
-            alpha: params.float(BackwardMapParams::ALPHA.name)?,
+            alpha: Self::position(params)?,
             expansion_threshold: params.float(BackwardMapParams::EXPANSION_THRESHOLD.name)?,
             mode: SynthesisMode::from_name(params.text(MODE)?)?,
         };
@@ -74,7 +115,7 @@ impl NodeKind for BackwardMapsNode {
     }
 
     fn facts(&self, input: &PlanInput<'_>) -> Vec<(&'static str, Fact)> {
-        let alpha = input.params.number(BackwardMapParams::ALPHA.name).ok();
+        let alpha = Self::position(input.params).ok().map(f64::from);
         vec![("maps", Fact { alpha, all_zero: false })]
     }
 

@@ -58,6 +58,7 @@ pub mod confidence;
 pub mod diffuse;
 pub mod matching;
 pub mod read;
+pub mod retarget;
 pub mod scene;
 pub mod side_by_side;
 pub mod synthesize;
@@ -73,6 +74,7 @@ pub static BUILTIN: &[&dyn NodeKind] = &[
     &synthesize::Synthesize,
     &confidence::Confidence,
     &diffuse::Diffuse,
+    &retarget::Retarget,
     &compare::Compare,
     &side_by_side::SideBySide,
 ];

@@ -1,0 +1,149 @@
+//! Retargeting a shot to another screen, checked on the synthetic scene, whose geometry is
+//! known: the plan is applied with the four stages and the vergence shift, the new pair is
+//! matched, and its measured parallax on the target screen must land within 2% of the budget
+//! at both ends. The command line prints the plan, writes both views, and refuses budgets it
+//! cannot meet, saying what is possible.
+
+use std::process::Command;
+
+use interaxial_core::backward_map::BackwardMapParams;
+use interaxial_core::disparities::{DisparitySettings, compute_disparities};
+use interaxial_core::frame::{Frame, FrameParams};
+use interaxial_core::retarget::{Budget, Edges, Hero, Parallax, Viewing, plan, shot_depth, translate};
+use interaxial_core::scene::SyntheticScene;
+use interaxial_core::{Image, Plane};
+
+const CINEMA: Viewing = Viewing { screen_width: 12.0, distance: 15.0, interocular: Viewing::INTEROCULAR };
+const TELEVISION: Viewing = Viewing { screen_width: 1.44, distance: 3.0, interocular: Viewing::INTEROCULAR };
+
+#[test]
+fn the_retargeted_pair_measures_the_budget_within_two_percent() {
+    let scene = SyntheticScene::new(480, 270).unwrap();
+    let (left, right) = (scene.left(), scene.right());
+    let depth = shot_depth([&scene.disparity_left()], 1.0).unwrap();
+    let plan = plan(depth, &CINEMA, &TELEVISION, &Budget::DEFAULT).unwrap();
+    // Hero left: the right view at the planned baseline, then the vergence shift.
+    let [_, position] = Hero::Left.positions(plan.scale as f32).unwrap();
+    let params = FrameParams {
+        maps: BackwardMapParams { alpha: position.unwrap(), ..BackwardMapParams::DEFAULT },
+        ..FrameParams::default()
+    };
+    let mut frame = Frame::new();
+    frame.run(&left, &right, &scene.disparity_left(), &scene.disparity_right(), &params).unwrap();
+    let shifts = Hero::Left.shifts(plan.shift as f32);
+    let [new_left, new_right] = translate([&left, frame.view()], shifts, Edges::Extend).unwrap();
+    let (matched, _) = compute_disparities(&new_left, &new_right, &DisparitySettings::DEFAULT).unwrap();
+    let measured = shot_depth([&sub_pixel(&new_left, &new_right, &matched.left)], 1.0).unwrap();
+    let parallax =
+        Parallax::of(f64::from(measured.far), f64::from(measured.near), measured.width, &TELEVISION);
+    let (behind, in_front) = plan.budget;
+    let error = |got: f64, want: f64| (got - want).abs() / want;
+    println!(
+        "budget {:.1} / {:.1} mm; measured {:.1} / {:.1} mm (errors {:.2}%, {:.2}%)",
+        behind * 1e3,
+        in_front * 1e3,
+        parallax.behind * 1e3,
+        parallax.in_front * 1e3,
+        error(parallax.behind, behind) * 100.0,
+        error(parallax.in_front, in_front) * 100.0
+    );
+    assert!(error(parallax.behind, behind) < 0.02, "behind: {parallax:?} against {behind}");
+    assert!(error(parallax.in_front, in_front) < 0.02, "in front: {parallax:?} against {in_front}");
+}
+
+/// The matched (whole-pixel) disparities refined to sub-pixel: the parabola through the sum
+/// of squared differences over a 7×7 window at the match and its two neighbours.
+fn sub_pixel(left: &Image, right: &Image, matched: &Plane) -> Plane {
+    let (width, height) = left.size();
+    let cost = |x: usize, y: usize, d: i64| -> Option<f64> {
+        let mut sum = 0.0;
+        for dy in -3i64..=3 {
+            for dx in -3i64..=3 {
+                let (xl, yy) = (x as i64 + dx, y as i64 + dy);
+                let xr = xl - d;
+                if xl < 0
+                    || xr < 0
+                    || xl >= width as i64
+                    || xr >= width as i64
+                    || yy < 0
+                    || yy >= height as i64
+                {
+                    return None;
+                }
+                for plane in 0..left.channels() {
+                    let a = left.plane(plane).get(xl as usize, yy as usize);
+                    let b = right.plane(plane).get(xr as usize, yy as usize);
+                    sum += f64::from(a - b).powi(2);
+                }
+            }
+        }
+        Some(sum)
+    };
+    Plane::from_fn(width, height, |x, y| {
+        let d = matched.get(x, y);
+        if !d.is_finite() {
+            return f32::NAN;
+        }
+        let d = d.round() as i64;
+        match (cost(x, y, d - 1), cost(x, y, d), cost(x, y, d + 1)) {
+            (Some(a), Some(b), Some(c)) if a + c - 2.0 * b > 0.0 => {
+                (d as f64 + 0.5 * (a - c) / (a + c - 2.0 * b)).clamp(d as f64 - 0.5, d as f64 + 0.5) as f32
+            }
+            _ => d as f32,
+        }
+    })
+}
+
+fn retarget(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let scene = |file: &str| dir.join(file).to_string_lossy().into_owned();
+    Command::new(env!("CARGO_BIN_EXE_interaxial"))
+        .args(["stage", "scene", "--set", "width=160", "--set", "height=90"])
+        .args([
+            "--out",
+            &format!("left={}", scene("left.exr")),
+            "--out",
+            &format!("right={}", scene("right.exr")),
+        ])
+        .args(["--out", &format!("disparity_left={}", scene("dl.exr"))])
+        .args(["--out", &format!("disparity_right={}", scene("dr.exr"))])
+        .output()
+        .unwrap();
+    Command::new(env!("CARGO_BIN_EXE_interaxial"))
+        .args(["retarget", "--left", "left.exr", "--right", "right.exr", "--disp-left", "dl.exr"])
+        .args(["--disp-right", "dr.exr", "--source-width", "12", "--source-distance", "15"])
+        .args(["--target-width", "1.44", "--target-distance", "3"])
+        .args(extra)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_command_prints_the_plan_and_writes_the_new_pair() {
+    let dir = tempfile::tempdir().unwrap();
+    let output = retarget(dir.path(), &["--hero", "none", "--out-left", "l.exr", "--out-right", "r.exr"]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(stdout.contains("plan: baseline x") && stdout.contains("target, after:"), "{stdout}");
+    assert!(stdout.contains("65.0 mm behind"), "{stdout}");
+    for file in ["l.exr", "r.exr"] {
+        assert!(dir.path().join(file).is_file(), "{file}");
+    }
+}
+
+#[test]
+fn an_impossible_budget_says_what_is_possible_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    // A shot 160 px wide has little depth in pixels: a full television budget needs a
+    // baseline far beyond twice the original.
+    let output = retarget(dir.path(), &["--near-degrees", "5", "--out-left", "l.exr"]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(
+        stderr.contains("needs a baseline scale of") && stderr.contains("possible is up to 2"),
+        "{stderr}"
+    );
+    assert!(!dir.path().join("l.exr").exists());
+    let output = retarget(dir.path(), &["--hero", "both"]);
+    assert!(String::from_utf8_lossy(&output.stderr).contains("left, right, none"));
+}
