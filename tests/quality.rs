@@ -145,7 +145,7 @@ fn eval_errors_name_the_problem_and_write_nothing() {
     let output = run(&["--data", data.to_str().unwrap(), "--oracle-mask=-1"]);
     assert_eq!(output.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&output.stderr).contains("oracle threshold"));
-    let output = run(&["--data", data.to_str().unwrap(), "--alpha", "1.5"]);
+    let output = run(&["--data", data.to_str().unwrap(), "--alpha", "2.5"]);
     assert_eq!(output.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&output.stderr).contains("`alpha`"));
     assert!(!out.exists(), "no output on error");

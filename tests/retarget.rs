@@ -147,3 +147,35 @@ fn an_impossible_budget_says_what_is_possible_and_writes_nothing() {
     let output = retarget(dir.path(), &["--hero", "both"]);
     assert!(String::from_utf8_lossy(&output.stderr).contains("left, right, none"));
 }
+
+#[test]
+fn synth_places_either_hero_and_the_convergence() {
+    let dir = tempfile::tempdir().unwrap();
+    retarget(dir.path(), &["--percentile", "1"]);
+    let synth = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_interaxial"))
+            .args(["synth", "--left", "left.exr", "--right", "right.exr", "--disp-left", "dl.exr"])
+            .args(["--disp-right", "dr.exr"])
+            .args(extra)
+            .current_dir(dir.path())
+            .output()
+            .unwrap()
+    };
+    let output = synth(&["--alpha", "1.5", "--hero", "none", "--out", "r.exr"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("--out-left"));
+    let both = ["--alpha", "1.5", "--hero", "none", "--out", "r.exr", "--out-left", "l.exr"];
+    let output = synth(&[&both[..], &["--convergence", "2%", "--edges", "scale"]].concat());
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let left = interaxial_io::read_image(&dir.path().join("l.exr")).unwrap();
+    let right = interaxial_io::read_image(&dir.path().join("r.exr")).unwrap();
+    assert_ne!(left, right);
+    let output = synth(&["--alpha", "0.5", "--out", "x.exr", "--convergence", "5qq"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("`convergence`"));
+    // Hero right: the right view is kept, so the new left view differs from the original left.
+    let output = synth(&["--alpha", "0.5", "--hero", "right", "--out", "l2.exr"]);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let original = interaxial_io::read_image(&dir.path().join("left.exr")).unwrap();
+    assert_ne!(interaxial_io::read_image(&dir.path().join("l2.exr")).unwrap(), original);
+}

@@ -18,7 +18,7 @@ use interaxial_graph::value::Value;
 
 use super::UsageError;
 use super::run::{Job, execute, finish, graph_error, write_atomically};
-use super::synth::{FrameArgs, FramePorts, add_write};
+use super::synth::{Eye, FrameArgs, add_eye, add_write};
 
 /// Arguments of `interaxial retarget`.
 #[derive(Debug, Args)]
@@ -136,39 +136,14 @@ fn describe(plan: &Plan) -> String {
 /// removal, then the vergence shift on the pair and the writes.
 fn pipeline(args: &RetargetArgs, plan: &Plan, hero: Hero) -> GraphBuilder {
     let mut builder = Graph::builder("interaxial retarget");
-    let FramePorts { left, right, disparity_left, disparity_right } = args.frame.add_inputs(&mut builder);
-    let [left_position, right_position] = [0, 1].map(|eye| hero_views(hero)[eye]);
-    let mut views = [left.to_owned(), right.to_owned()];
-    for (eye, synthesized) in [("left", left_position), ("right", right_position)] {
-        if !synthesized {
-            continue;
+    let ports = args.frame.add_inputs(&mut builder);
+    let mut views = [ports.left.to_owned(), ports.right.to_owned()];
+    for (index, eye) in ["left", "right"].into_iter().enumerate() {
+        if hero_views(hero)[index] {
+            let suffix = format!("_{eye}");
+            let spec = Eye { alpha: plan.scale, alpha_option: None, hero, eye, suffix: &suffix };
+            views[index] = add_eye(&mut builder, &ports, spec);
         }
-        let node = |stage: &str| format!("{stage}_{eye}");
-        builder
-            .node(&node("backward_maps"), "backward_maps")
-            .connect("disparity_left", disparity_left)
-            .connect("disparity_right", disparity_right)
-            .param("alpha", plan.scale)
-            .param("hero", hero.name())
-            .param("eye", eye);
-        let maps = format!("{}.maps", node("backward_maps"));
-        builder
-            .node(&node("synthesize"), "synthesize")
-            .connect("left", left)
-            .connect("right", right)
-            .connect("maps", &maps);
-        let image = format!("{}.image", node("synthesize"));
-        builder
-            .node(&node("confidence"), "confidence")
-            .connect("image", &image)
-            .connect("left", left)
-            .connect("right", right)
-            .connect("maps", &maps);
-        builder
-            .node(&node("diffuse"), "diffuse")
-            .connect("image", &image)
-            .connect("confidence", &format!("{}.confidence", node("confidence")));
-        views[usize::from(eye == "right")] = format!("{}.image", node("diffuse"));
     }
     builder
         .node("retarget", "retarget")
@@ -176,6 +151,8 @@ fn pipeline(args: &RetargetArgs, plan: &Plan, hero: Hero) -> GraphBuilder {
         .connect("right", &views[1])
         .param("convergence", format!("{}px", plan.shift))
         .param("hero", hero.name())
+        .connect("disparity", ports.disparity_left)
+        .param("disparity_scale", plan.scale)
         .param("edges", args.edges.as_str())
         .from_option("--edges");
     if let Some(path) = &args.out_left {

@@ -15,6 +15,9 @@ use interaxial_graph::run::{Remark, RunReport};
 use interaxial_graph::value::Value;
 use serde::Serialize;
 
+use interaxial_core::retarget::Hero;
+
+use super::UsageError;
 use super::run::{Job, execute, finish, graph_error, parse_overrides, write_atomically};
 
 /// The stereo frame and where its disparities come from: `--input SHOT.exr` (views and Nuke
@@ -128,9 +131,25 @@ impl<const REQUIRED: bool> FrameArgs<REQUIRED> {
 pub struct SynthArgs {
     #[command(flatten)]
     frame: FrameArgs<true>,
-    /// Position of the new view: 0 = left camera, 1 = right camera.
+    /// Position of the new view: 0 = left camera, 1 = right camera, −1..2 (beyond [0, 1]
+    /// extrapolated); with `--hero right` or `none`, the new baseline over the original.
     #[arg(long, value_name = "A", allow_negative_numbers = true)]
     alpha: f64,
+    /// The view kept as it is: `left` (OUT is the new right view), `right` (OUT is the new
+    /// left view, at 1 − alpha) or `none` (both synthesized at (1 ∓ alpha)/2: OUT the right
+    /// one, `--out-left` the left one).
+    #[arg(long, value_name = "EYE", default_value = "left")]
+    hero: String,
+    /// Vergence: the disparity put on the screen plane, `12px`, `1.5%` (of the width) or
+    /// `at:x,y` (a left pixel); the synthesized view moves, the hero stays.
+    #[arg(long, value_name = "C", allow_hyphen_values = true)]
+    convergence: Option<String>,
+    /// With `--convergence`: what fills the uncovered strips (`extend`, `crop`, `scale`).
+    #[arg(long, value_name = "EDGES", requires = "convergence")]
+    edges: Option<String>,
+    /// The new pair's left view (needed with `--hero none`).
+    #[arg(long, value_name = "L")]
+    out_left: Option<PathBuf>,
     /// The new view after artifact removal.
     #[arg(long, value_name = "OUT")]
     out: PathBuf,
@@ -187,32 +206,101 @@ pub struct BeforeAfter {
     pub after: Option<f64>,
 }
 
-/// The built-in pipeline of `synth`.
-fn pipeline(args: &SynthArgs) -> GraphBuilder {
-    let mut builder = Graph::builder("interaxial synth");
-    let FramePorts { left, right, disparity_left, disparity_right } = args.frame.add_inputs(&mut builder);
+/// The eye `--out` gets and, with `--hero none`, the second synthesized eye.
+fn synthesized_eyes(hero: Hero) -> (&'static str, Option<&'static str>) {
+    match hero {
+        Hero::Left => ("right", None),
+        Hero::Right => ("left", None),
+        Hero::None => ("right", Some("left")),
+    }
+}
+
+/// One synthesized eye of a new pair: the baseline `alpha` (given by the command-line option
+/// `alpha_option`, if any), the `hero`, the `eye` built, and the suffix of its nodes' names.
+#[derive(Debug, Clone, Copy)]
+pub struct Eye<'a> {
+    /// The new baseline over the original.
+    pub alpha: f64,
+    /// The option that gave `alpha`, for error messages.
+    pub alpha_option: Option<&'a str>,
+    /// The view kept as it is.
+    pub hero: Hero,
+    /// The view built: `left` or `right`.
+    pub eye: &'a str,
+    /// Appended to each stage's node name (`backward_maps` + suffix…).
+    pub suffix: &'a str,
+}
+
+/// Adds one synthesized eye's four stages (maps, synthesis, artifact map, removal); returns
+/// the `node.port` of its view after artifact removal.
+pub fn add_eye(builder: &mut GraphBuilder, ports: &FramePorts, eye: Eye<'_>) -> String {
+    let FramePorts { left, right, disparity_left, disparity_right } = *ports;
+    let [maps, synthesize, confidence, diffuse] = ["backward_maps", "synthesize", "confidence", "diffuse"]
+        .map(|stage| format!("{stage}{}", eye.suffix));
     builder
-        .node("backward_maps", "backward_maps")
+        .node(&maps, "backward_maps")
         .connect("disparity_left", disparity_left)
         .connect("disparity_right", disparity_right)
-        .param("alpha", args.alpha)
-        .from_option("--alpha");
+        .param("alpha", eye.alpha);
+    if let Some(option) = eye.alpha_option {
+        builder.from_option(option);
+    }
+    builder.param("hero", eye.hero.name()).param("eye", eye.eye);
+    let maps = format!("{maps}.maps");
     builder
-        .node("synthesize", "synthesize")
+        .node(&synthesize, "synthesize")
         .connect("left", left)
         .connect("right", right)
-        .connect("maps", "backward_maps.maps");
+        .connect("maps", &maps);
+    let image = format!("{synthesize}.image");
     builder
-        .node("confidence", "confidence")
-        .connect("image", "synthesize.image")
+        .node(&confidence, "confidence")
+        .connect("image", &image)
         .connect("left", left)
         .connect("right", right)
-        .connect("maps", "backward_maps.maps");
+        .connect("maps", &maps);
     builder
-        .node("diffuse", "diffuse")
-        .connect("image", "synthesize.image")
-        .connect("confidence", "confidence.confidence");
-    add_write(&mut builder, "write_out", "diffuse.image", &args.out, "--out");
+        .node(&diffuse, "diffuse")
+        .connect("image", &image)
+        .connect("confidence", &format!("{confidence}.confidence"));
+    format!("{diffuse}.image")
+}
+
+/// The built-in pipeline of `synth`.
+fn pipeline(args: &SynthArgs, hero: Hero) -> GraphBuilder {
+    let mut builder = Graph::builder("interaxial synth");
+    let ports = args.frame.add_inputs(&mut builder);
+    let (first, second) = synthesized_eyes(hero);
+    let eye = |eye, suffix| Eye { alpha: args.alpha, alpha_option: Some("--alpha"), hero, eye, suffix };
+    let out = add_eye(&mut builder, &ports, eye(first, ""));
+    let other = second.map(|second| add_eye(&mut builder, &ports, eye(second, "_left")));
+    // The new pair, `[left, right]`, before the vergence shift.
+    let mut pair = match hero {
+        Hero::Left => [ports.left.to_owned(), out.clone()],
+        Hero::Right => [out.clone(), ports.right.to_owned()],
+        Hero::None => [other.unwrap_or_default(), out.clone()],
+    };
+    let mut out = out;
+    if let Some(convergence) = &args.convergence {
+        builder
+            .node("retarget", "retarget")
+            .connect("left", &pair[0])
+            .connect("right", &pair[1])
+            .param("convergence", convergence.as_str())
+            .from_option("--convergence")
+            .param("hero", hero.name())
+            .connect("disparity", ports.disparity_left)
+            .param("disparity_scale", args.alpha);
+        if let Some(edges) = &args.edges {
+            builder.param("edges", edges.as_str()).from_option("--edges");
+        }
+        pair = ["retarget.left".to_owned(), "retarget.right".to_owned()];
+        out = pair[usize::from(first == "right")].clone();
+    }
+    add_write(&mut builder, "write_out", &out, &args.out, "--out");
+    if let Some(path) = &args.out_left {
+        add_write(&mut builder, "write_left", &pair[0], path, "--out-left");
+    }
     if let Some(input) = &args.frame.input {
         builder.param(interaxial_graph::registry::WRITE_TEMPLATE, input).from_option("--input");
         builder.connect("maps", "backward_maps.maps").connect("mask", "synthesize.mask");
@@ -279,8 +367,19 @@ pub fn metric(report: &RunReport, node: &str, name: &str) -> Option<f64> {
 
 pub fn main(args: SynthArgs) -> anyhow::Result<ExitCode> {
     let overrides = parse_overrides(&args.set)?;
+    let hero = Hero::from_name(&args.hero).map_err(|err| UsageError(format!("--hero: {err}")))?;
+    if hero != Hero::Left && args.frame.input.is_some() {
+        return Err(UsageError(format!(
+            "--hero {}: a stereo EXR keeps its left view; give --left/--right",
+            hero.name()
+        ))
+        .into());
+    }
+    if hero == Hero::None && args.out_left.is_none() {
+        return Err(UsageError("--hero none synthesizes both views: give --out-left too".to_owned()).into());
+    }
     let cwd = std::env::current_dir()?;
-    let graph = pipeline(&args)
+    let graph = pipeline(&args, hero)
         .base_dir(&cwd)
         .overrides(&overrides)
         .build(&Catalog::builtin())

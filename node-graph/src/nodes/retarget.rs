@@ -11,11 +11,14 @@ use crate::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, Por
 use crate::error::NodeError;
 use crate::node::{NodeContext, NodeKind, ParamProblem};
 use crate::value::{Params, Value};
+use interaxial_core::ParamRange;
 
 /// `convergence`: the disparity that goes onto the screen plane.
 pub const CONVERGENCE: &str = "convergence";
 /// `edges`: what fills the strips the translation uncovers.
 pub const EDGES: &str = "edges";
+/// `disparity_scale`: from the `disparity` input to the new pair's disparity.
+pub const DISPARITY_SCALE: ParamRange = ParamRange::new("disparity_scale", -1.0, 2.0);
 /// The words of `edges`.
 pub const EDGE_CHOICES: &[&str] = choice_names!(Edges);
 
@@ -33,7 +36,8 @@ pub static DECLARATION: NodeDeclaration = node!(
         PortDeclaration::optional(
             "disparity",
             PortType::Disparity,
-            "the new pair's disparity on left pixels (for `at:x,y` and the edge report)",
+            "disparity on left pixels, times `disparity_scale` the new pair's (for `at:x,y` and the \
+             edge report)",
         ),
     ],
     &[
@@ -52,6 +56,12 @@ pub static DECLARATION: NodeDeclaration = node!(
             HEROES,
             Hero::DEFAULT.name(),
             "the view that stays in place (`none`: both move by half)",
+        ),
+        ParamDeclaration::float(
+            DISPARITY_SCALE,
+            1.0,
+            "the new pair's disparity over the `disparity` input's (the baseline scale when the \
+             input is the original pair's)",
         ),
         ParamDeclaration::choice(
             EDGES,
@@ -100,11 +110,12 @@ impl NodeKind for Retarget {
             Some(Value::Disparity(plane)) => Some(plane.clone()),
             _ => None,
         };
-        let pixels = convergence.pixels(left.width(), disparity.as_deref(), 1.0)?;
+        let scale = context.params.float(DISPARITY_SCALE.name)?;
+        let pixels = convergence.pixels(left.width(), disparity.as_deref(), scale)?;
         let [new_left, new_right] = translate([&left, &right], hero.shifts(pixels), edges)?;
         if let Some(disparity) = disparity {
             let mut moved = (*disparity).clone();
-            moved.data_mut().iter_mut().for_each(|d| *d -= pixels);
+            moved.data_mut().iter_mut().for_each(|d| *d = scale * *d - pixels);
             let cut = edge_violations(&moved, 0.5);
             for (edge, fraction) in [("left", cut.left), ("right", cut.right)] {
                 if fraction > VIOLATION_WARNING {
