@@ -14,8 +14,8 @@ use std::str::FromStr;
 use exr::compression::Compression as ExrCompression;
 use exr::image::{AnyChannel, AnyChannels, FlatImage, FlatSamples, Layer};
 use exr::meta::attribute::Text;
+use exr::prelude::Vec2;
 use exr::prelude::f16;
-use exr::prelude::{Vec2, WritableImage as _};
 use interaxial_core::{Image, Plane};
 
 use crate::atomic::write_atomically;
@@ -279,6 +279,12 @@ impl ExrFile {
                 })
             })
             .collect();
+    }
+
+    /// The same file, named `path` in errors.
+    pub(crate) fn named(mut self, path: &Path) -> Self {
+        path.clone_into(&mut self.path);
+        self
     }
 
     /// The file this was read from (or will be named after in errors).
@@ -637,13 +643,7 @@ impl ExrFile {
     /// Writes the whole file atomically; see [`ExrWriteOptions`] (its `sample_type` does not
     /// apply here: channels keep their types).
     pub fn write(&self, path: &Path, options: &ExrWriteOptions) -> Result<()> {
-        let mut image = self.image.clone();
-        for layer in &mut image.layer_data {
-            if let Some(compression) = options.compression {
-                layer.encoding.compression = compression.to_exr();
-            }
-        }
-        write_flat_image(path, image)
+        write_image_with(path, &self.image, options.compression)
     }
 }
 
@@ -657,11 +657,17 @@ pub(crate) fn new_file_encoding(compression: Option<Compression>) -> exr::image:
     }
 }
 
-/// Writes an `exr` image atomically, single-threaded, catching encoder panics.
+/// Writes an `exr` image atomically, catching encoder panics.
 pub(crate) fn write_flat_image(path: &Path, image: FlatImage) -> Result<()> {
+    write_image_with(path, &image, None)
+}
+
+/// Writes an `exr` image atomically with every part's compression replaced when given,
+/// chunks compressed in parallel on the caller's rayon pool, catching encoder panics.
+fn write_image_with(path: &Path, image: &FlatImage, compression: Option<Compression>) -> Result<()> {
     write_atomically(path, |out| {
         crate::exr_guard::catch_encoder_panic(path, || {
-            image.write().non_parallel().to_buffered(out).map_err(|e| IoError::exr(path, e))
+            crate::exr_chunks::encode(image, compression, out).map_err(|e| IoError::exr(path, e))
         })
     })
 }

@@ -5,8 +5,8 @@
 //!    window of bounded size), and every layer's decoded size is checked against what the
 //!    file's size can hold under its compression ([`check_plausible_size`]), before any pixel
 //!    buffer is allocated;
-//! 2. the pixels are decoded single-threaded (parallelism comes from rows and frames, and the
-//!    crate's parallel decoder would build a thread pool per file);
+//! 2. the pixels are decoded chunk by chunk, in parallel on the caller's rayon pool
+//!    ([`crate::exr_chunks`]; the crate's own parallel decoder would build a pool per file);
 //! 3. a panic inside the decoder is caught here, at the I/O boundary, and becomes
 //!    [`IoError::DecoderPanic`] naming the file.
 
@@ -18,8 +18,6 @@ use exr::compression::Compression as ExrCompression;
 use exr::image::FlatImage;
 use exr::meta::MetaData;
 use exr::meta::header::Header;
-use exr::prelude::ReadChannels as _;
-use exr::prelude::ReadLayers as _;
 
 use crate::error::{IoError, Result};
 
@@ -158,17 +156,7 @@ pub(crate) fn decode_exr(path: &Path) -> Result<FlatImage> {
     let headers = read_headers(path, &bytes)?;
     crate::exr_header::check_headers(path, &bytes, &headers)?;
     check_plausible_size(path, bytes.len() as u64, &headers)?;
-    catch_decoder_panic(path, || {
-        exr::prelude::read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .all_channels()
-            .all_layers()
-            .all_attributes()
-            .non_parallel()
-            .from_buffered(Cursor::new(&bytes))
-            .map_err(|e| IoError::exr(path, e))
-    })
+    catch_decoder_panic(path, || crate::exr_chunks::decode(&bytes).map_err(|e| IoError::exr(path, e)))
 }
 
 #[cfg(test)]

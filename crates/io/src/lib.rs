@@ -18,8 +18,9 @@
 //! Every output is written atomically (temporary file in the same folder, then rename); a
 //! program that calls [`remove_temporary_files_on_termination`] removes its temporary files
 //! when SIGINT or SIGTERM stops it. Only regular files are read (not devices or pipes). EXR
-//! files are decoded single-threaded, after their headers are checked against the file's size,
-//! and a decoder panic becomes an error: damaged files give an [`IoError`] naming the file.
+//! chunks are decoded and encoded in parallel on the caller's rayon pool, a file's pixels only
+//! after its headers are checked against its size, and a decoder panic becomes an error:
+//! damaged files give an [`IoError`] naming the file.
 //!
 //! One frame of a stereo shot, in and out (a stereo EXR with Nuke disparity layers written,
 //! read back, and copied with a new right view):
@@ -57,6 +58,7 @@
 mod atomic;
 mod colour;
 mod error;
+mod exr_chunks;
 mod exr_file;
 mod exr_guard;
 mod exr_header;
