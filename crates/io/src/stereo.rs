@@ -16,7 +16,9 @@
 //! each replaced channel keeps its data window (so the synthesized view's data window is the
 //! right view's), and its pixels outside the display window are written as 0.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
+use std::time::SystemTime;
 
 use exr::image::{AnyChannel, AnyChannels, FlatImage, Layer};
 use exr::meta::attribute::Text;
@@ -107,7 +109,7 @@ pub struct StereoFrame {
 /// EXR. The views must exist and have finite colour; disparity is read when both layers'
 /// `.x` channels exist (a missing `.y` reads as 0), and may be NaN but not infinite.
 pub fn read_stereo_frame(path: &Path, options: &StereoReadOptions) -> Result<StereoFrame> {
-    let file = ExrFile::read(path)?;
+    let file = read_exr_kept_once(path)?;
     let left = file.colour(Some(&options.left_view))?;
     let right = file.colour(Some(&options.right_view))?;
     if left.channels() != right.channels() {
@@ -128,6 +130,49 @@ pub fn read_stereo_frame(path: &Path, options: &StereoReadOptions) -> Result<Ste
         right,
         disparity,
     })
+}
+
+/// The size and modification time of a file at its canonical path: a file read again with
+/// the same stamp has not been rewritten in between.
+#[derive(Debug, PartialEq, Eq)]
+struct FileStamp {
+    path: PathBuf,
+    bytes: u64,
+    modified: SystemTime,
+}
+
+impl FileStamp {
+    fn of(path: &Path) -> Option<Self> {
+        let metadata = std::fs::metadata(path).ok()?;
+        Some(Self {
+            path: path.canonicalize().ok()?,
+            bytes: metadata.len(),
+            modified: metadata.modified().ok()?,
+        })
+    }
+}
+
+/// The last stereo EXR [`read_stereo_frame`] decoded, kept for the next read of that file:
+/// a frame's input that is also the template of its output (`synth --input`) is decoded once.
+static LAST_STEREO_FILE: Mutex<Option<(FileStamp, ExrFile)>> = Mutex::new(None);
+
+/// Reads `path`, or takes it from [`LAST_STEREO_FILE`] when that holds it unchanged (and
+/// empties it: a file is decoded at most once for two reads); keeps a copy of what it decodes.
+fn read_exr_kept_once(path: &Path) -> Result<ExrFile> {
+    let stamp = FileStamp::of(path);
+    let last = || LAST_STEREO_FILE.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some(stamp) = &stamp {
+        let mut last = last();
+        if last.as_ref().is_some_and(|(kept, _)| kept == stamp) {
+            let (_, file) = last.take().expect("checked");
+            return Ok(file.named(path));
+        }
+    }
+    let file = ExrFile::read(path)?;
+    if let Some(stamp) = stamp {
+        *last() = Some((stamp, file.clone()));
+    }
+    Ok(file)
 }
 
 /// Errors unless every colour sample of `image` is finite (NaN colour would poison a comp).
@@ -498,4 +543,28 @@ pub fn write_stereo(
     let mut image = FlatImage::from_layers(exr::meta::header::ImageAttributes::new(window.to_exr()), layers);
     image.attributes.pixel_aspect = 1.0;
     crate::exr_file::write_flat_image(path, image)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A file read twice is decoded once and both reads agree; a file rewritten in between is
+    /// read anew.
+    #[test]
+    fn a_stereo_file_read_twice_is_the_same_and_a_rewritten_one_is_read_anew() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("shot.exr");
+        let grey = |value: f32| Image::from_planes(vec![Plane::filled(6, 4, value); 3]).unwrap();
+        let options = StereoWriteOptions::default();
+        write_stereo(&path, &grey(0.25), &grey(0.5), None, &options).unwrap();
+        let first = read_stereo_frame(&path, &StereoReadOptions::default()).unwrap();
+        assert!(LAST_STEREO_FILE.lock().unwrap().is_some(), "a copy is kept for the next read");
+        let second = read_stereo_frame(&path, &StereoReadOptions::default()).unwrap();
+        assert_eq!((first.left.clone(), first.right.clone()), (second.left, second.right));
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        write_stereo(&path, &grey(0.75), &grey(0.5), None, &options).unwrap();
+        let rewritten = read_stereo_frame(&path, &StereoReadOptions::default()).unwrap();
+        assert_eq!(rewritten.left, grey(0.75));
+    }
 }
