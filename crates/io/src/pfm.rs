@@ -88,16 +88,25 @@ pub fn read_pfm(path: &Path) -> Result<Image> {
             ),
         });
     }
-    let data = &bytes[header.data_offset..];
-    let sample = |index: usize| {
-        let raw: [u8; 4] = data[index * 4..index * 4 + 4].try_into().expect("4 bytes");
-        if header.little_endian { f32::from_le_bytes(raw) } else { f32::from_be_bytes(raw) }
-    };
     let (width, height, channels) = (header.width, header.height, header.channels);
-    let planes = (0..channels)
-        .map(|c| Plane::from_fn(width, height, |x, y| sample(((height - 1 - y) * width + x) * channels + c)))
-        .collect();
-    Image::from_planes(planes).map_err(|source| IoError::Core { path: path.to_owned(), source })
+    let data = &bytes[header.data_offset..header.data_offset + samples * 4];
+    let decode = if header.little_endian { f32::from_le_bytes } else { f32::from_be_bytes };
+    let mut planes = vec![vec![0.0f32; width * height]; channels];
+    // File rows run bottom to top; each holds `channels` interleaved samples per pixel.
+    for (file_row, row) in data.chunks_exact(width * channels * 4).enumerate() {
+        let y = height - 1 - file_row;
+        for (x, pixel) in row.chunks_exact(channels * 4).enumerate() {
+            for (c, sample) in pixel.chunks_exact(4).enumerate() {
+                planes[c][y * width + x] = decode(sample.try_into().expect("4 bytes"));
+            }
+        }
+    }
+    planes
+        .into_iter()
+        .map(|data| Plane::from_vec(width, height, data))
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .and_then(Image::from_planes)
+        .map_err(|source| IoError::Core { path: path.to_owned(), source })
 }
 
 /// Writes a 1- or 3-channel image as PFM (little-endian), atomically.
