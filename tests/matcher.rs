@@ -1,8 +1,13 @@
 //! The block matcher and the synthetic scene, end to end: accuracy against the scene's exact
 //! disparities, the scene's own consistency, and the matcher's errors.
 
+use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
+use interaxial_core::confidence::{ConfidenceParams, confidence};
+use interaxial_core::diffusion::{DiffusionParams, diffuse};
+use interaxial_core::disparities::{DisparitySettings, compute_disparities};
 use interaxial_core::matcher::{MatchParams, block_match};
 use interaxial_core::scene::{self, SyntheticScene};
+use interaxial_core::synthesis::synthesize;
 use interaxial_core::{CoreError, Image, Plane};
 
 /// Small enough for debug-build tests, large enough for 9×9 windows to see texture.
@@ -172,4 +177,76 @@ fn matcher_rejects_bad_input_with_clear_errors() {
     damaged.plane_mut(1).set(5, 3, f32::NAN);
     let err = block_match(&image, &damaged, &ok).unwrap_err().to_string();
     assert!(err.contains("right image") && err.contains("x=5, y=3") && err.contains("channel 1"), "{err}");
+}
+
+/// Wider than `sgm::FULL_RESOLUTION_WIDTH`: the default matcher works at half size there.
+const WIDE: (usize, usize) = (1440, 180);
+
+#[test]
+fn default_disparities_of_a_wide_frame_are_within_one_pixel_on_most_of_the_visible_scene() {
+    let scene = SyntheticScene::new(WIDE.0, WIDE.1).unwrap();
+    let (pair, report) =
+        compute_disparities(&scene.left(), &scene.right(), &DisparitySettings::DEFAULT).unwrap();
+    assert!(report.range.max as f32 >= scene.disparity_max(), "{:?}", report.range);
+    let left = fraction_within_one_pixel(&pair.left, &scene.disparity_left(), &scene.occlusion_left());
+    let right = fraction_within_one_pixel(&pair.right, &scene.disparity_right(), &scene.occlusion_right());
+    // Measured: 89.3% of d_l.
+    assert!(left >= 0.87, "d_l within 1 px on {:.1}% of unoccluded pixels", 100.0 * left);
+    assert!(right >= 0.87, "d_r within 1 px on {:.1}% of unoccluded pixels", 100.0 * right);
+}
+
+#[test]
+fn a_pair_without_texture_is_flagged_with_finite_default_disparities() {
+    let flat = Image::from_fn(WIDTH, HEIGHT, 3, |c, _, _| 0.3 + 0.05 * c as f32);
+    let (pair, report) = compute_disparities(&flat, &flat, &DisparitySettings::DEFAULT).unwrap();
+    assert!(report.stats.textureless, "{report:?}");
+    assert!(pair.left.data().iter().chain(pair.right.data()).all(|d| d.is_finite()));
+}
+
+/// Peak resident memory (kB, `VmHWM`) of a process, polled until it exits; `None` once gone.
+fn peak_memory_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// The child of [`an_hd_frame_is_matched_and_synthesized_in_less_than_a_gibibyte`]: the
+/// default disparities of an HD frame, then the four stages on them.
+#[test]
+#[ignore = "the child process of the HD memory test"]
+fn hd_frame_through_the_default_disparities_and_the_stages() {
+    let scene = SyntheticScene::new(1920, 1080).unwrap();
+    let (left, right) = (scene.left(), scene.right());
+    let (pair, _) = compute_disparities(&left, &right, &DisparitySettings::DEFAULT).unwrap();
+    let maps = backward_maps(&pair.left, &pair.right, &BackwardMapParams::DEFAULT).unwrap();
+    let view = synthesize(&left, &right, &maps).unwrap().image;
+    let map = confidence(&view, &left, &right, &maps, &ConfidenceParams::DEFAULT).unwrap();
+    let removed = diffuse(&view, &map, &DiffusionParams::DEFAULT).unwrap().image;
+    assert!(removed.planes().iter().all(|plane| plane.data().iter().all(|v| v.is_finite())));
+}
+
+/// An HD frame through the default disparities and the four stages, in a child process (this
+/// test binary running the ignored test above) whose peak resident memory is read while it
+/// runs (Linux; `--nocapture` prints the figure).
+#[test]
+#[cfg(target_os = "linux")]
+fn an_hd_frame_is_matched_and_synthesized_in_less_than_a_gibibyte() {
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "matcher::hd_frame_through_the_default_disparities_and_the_stages"])
+        .args(["--ignored", "--test-threads=1"])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut peak = 0;
+    let status = loop {
+        peak = peak.max(peak_memory_kb(child.id()).unwrap_or(0));
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
+    assert!(status.success(), "{status}");
+    assert!(peak > 0, "no memory figure read");
+    println!("HD frame: peak resident memory {} MiB", peak / 1024);
+    assert!(peak < 1024 * 1024, "peak resident memory {} MiB", peak / 1024);
 }

@@ -4,8 +4,9 @@
 //!
 //! "Block" is the paper's block matcher over `0 ..=` the ground-truth maximum rounded up to 16
 //! (the range `interaxial eval --disparity match` uses), then the weighted-median refinement;
-//! "default" is the default method over the automatically estimated range, then the same
-//! refinement. The quick test runs a few small scenes; the ignored one
+//! "default" is [`compute_disparities`] with [`DisparitySettings::DEFAULT`] (the default method
+//! over the automatically estimated range, then the default refinement), "true range" the same
+//! over the ground truth's own range. The quick test runs a few small scenes; the ignored one
 //! (`cargo test --test integration every_scene -- --ignored --nocapture`) prints
 //! the table of all scenes, with the fixed true range and a ±40 px translation of the right
 //! view, and checks the targets.
@@ -13,9 +14,8 @@
 use interaxial_core::backward_map::{BackwardMapParams, backward_maps, fill_unknown_disparity};
 use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
-use interaxial_core::matcher::{
-    DisparityPair, MatchMethod, MatchParams, block_match, match_auto, match_pair,
-};
+use interaxial_core::disparities::{Bound, DisparitySettings, compute_disparities};
+use interaxial_core::matcher::{DisparityPair, MatchParams, block_match};
 use interaxial_core::metrics::psnr;
 use interaxial_core::refine::{Refinement, refine_pair};
 use interaxial_core::search_range::DisparityRange;
@@ -81,11 +81,21 @@ fn block_then_refine(pair: &Pair) -> DisparityPair {
     refined(pair, block_match(&pair.left, &pair.right, &params).unwrap())
 }
 
-/// The default matcher over the estimated range, refined; also the estimated range.
-fn default_then_refine(left: &Image, right: &Image) -> (DisparityPair, DisparityRange) {
-    let (matched, estimate) = match_auto(left, right, MatchMethod::DEFAULT, &MatchParams::DEFAULT).unwrap();
-    assert!(!estimate.textureless);
-    (refine_pair(left, right, matched.pair, Refinement::WeightedMedian).unwrap(), matched.range)
+/// The default disparities (estimated range); also the range searched.
+fn default_disparities(left: &Image, right: &Image) -> (DisparityPair, DisparityRange) {
+    let (pair, report) = compute_disparities(left, right, &DisparitySettings::DEFAULT).unwrap();
+    assert!(!report.stats.textureless);
+    (pair, report.range)
+}
+
+/// The default settings over `range`.
+fn disparities_over(pair: &Pair, range: DisparityRange) -> DisparityPair {
+    let settings = DisparitySettings {
+        min_disparity: Bound::Given(range.min),
+        max_disparity: Bound::Given(range.max),
+        ..DisparitySettings::DEFAULT
+    };
+    compute_disparities(&pair.left, &pair.right, &settings).unwrap().0
 }
 
 /// `image` translated right by `shift` pixels (edges replicated).
@@ -127,18 +137,16 @@ struct Figures {
 fn measure(name: &str, with_translation: bool) -> Figures {
     let pair = load(name);
     let block = psnr_through_stages(&pair, &block_then_refine(&pair));
-    let (default_pair, estimated) = default_then_refine(&pair.left, &pair.right);
+    let (default_pair, estimated) = default_disparities(&pair.left, &pair.right);
     let default = psnr_through_stages(&pair, &default_pair);
     let truth = true_range(&pair);
     let mut figures =
         Figures { block, default, true_range: f64::NAN, translated: [f64::NAN; 2], estimated, truth };
     if with_translation {
-        let params = MatchParams::DEFAULT.with_range(truth);
-        let fixed = match_pair(&pair.left, &pair.right, MatchMethod::DEFAULT, &params).unwrap().pair;
-        figures.true_range = psnr_through_stages(&pair, &refined(&pair, fixed));
+        figures.true_range = psnr_through_stages(&pair, &disparities_over(&pair, truth));
         for (slot, shift) in figures.translated.iter_mut().zip([-40, 40]) {
             let right = translated(&pair.right, shift);
-            let (shifted, _) = default_then_refine(&pair.left, &right);
+            let (shifted, _) = default_disparities(&pair.left, &right);
             *slot = psnr_through_stages(&pair, &untranslated(shifted, shift));
         }
     }
@@ -158,7 +166,7 @@ fn scenes_with_a_middle_view() -> Vec<String> {
 }
 
 /// Two scenes where the block matcher is far from the ground truth (measured: Monopoly
-/// 32.90 → 37.19 dB, Plastic 33.30 → 43.05 dB).
+/// 32.90 → 37.10 dB, Plastic 33.30 → 43.11 dB).
 #[test]
 fn default_matcher_beats_the_block_matcher_where_it_struggles() {
     for name in ["Monopoly", "Plastic"] {
@@ -173,9 +181,9 @@ fn default_matcher_beats_the_block_matcher_where_it_struggles() {
 }
 
 /// The measured figures (README, quality section) with floors a little below them: the mean
-/// gain (+1.37 dB), the worst scene against the block matcher (Aloe −0.82 dB), the worst
-/// scene against the true range (Bowling2 −1.03 dB), the ±40 px translations (−1.58 and
-/// −1.88 dB of the mean).
+/// gain (+1.40 dB: 34.60 against 33.20), the worst scene against the block matcher (Aloe
+/// −0.98 dB), the worst scene against the true range (Lampshade1 −0.32 dB), the ±40 px
+/// translations of the right view (−1.67 and −1.94 dB of the mean).
 #[test]
 #[ignore = "all 22 scenes, several matches each: run with --ignored --nocapture"]
 fn every_scene_keeps_its_measured_matcher_figures() {
@@ -211,9 +219,9 @@ fn every_scene_keeps_its_measured_matcher_figures() {
     );
     assert!(default >= block + 1.2, "default {default:.2} dB, block {block:.2} dB");
     for (name, f) in names.iter().zip(&all) {
-        assert!(f.default >= f.block - 1.0, "{name}: default {:.2} < block {:.2} − 1", f.default, f.block);
+        assert!(f.default >= f.block - 1.1, "{name}: default {:.2} < block {:.2} − 1.1", f.default, f.block);
         let (auto, fixed) = (f.default, f.true_range);
-        assert!(auto >= fixed - 1.2, "{name}: automatic range {auto:.2} < true range {fixed:.2} − 1.2");
+        assert!(auto >= fixed - 0.4, "{name}: automatic range {auto:.2} < true range {fixed:.2} − 0.4");
     }
     for value in translated {
         assert!(value >= default - 2.1, "translated {value:.2} dB vs {default:.2} dB");

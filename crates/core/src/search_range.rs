@@ -8,9 +8,11 @@
 //! [`MIN_TEXTURED_FRACTION`] of its pixels next to a grey step) has no usable matches: it is
 //! flagged, and the range is `0..=0`.
 
+use rayon::prelude::*;
+
 use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
-use crate::sgm::checked_disparities;
+use crate::sgm::{Winners, checked_disparities};
 
 /// A closed, signed range of disparities `min ..= max`, in pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,11 +85,15 @@ pub struct RangeEstimate {
 pub const COARSE_WIDTH: usize = 256;
 /// Fraction of the confident coarse matches cut from each end of their distribution.
 pub const TAIL_FRACTION: f64 = 0.005;
-/// Margin added on each side, as a fraction of the estimated span (besides two coarse pixels).
-pub const MARGIN_FRACTION: f64 = 0.15;
+/// Margin added on each side, as a fraction of the estimated span (besides one coarse pixel).
+/// Measured against 0.15 and two coarse pixels: the same mean over the shared scenes, a
+/// third fewer candidates.
+pub const MARGIN_FRACTION: f64 = 0.1;
 /// Uniqueness margin of the coarse matches: the winner's cost must be this fraction below
 /// every candidate more than 1 px away.
 pub const COARSE_UNIQUENESS: f32 = 0.1;
+/// How the coarse winners are picked: unique, whole pixels.
+const COARSE_WINNERS: Winners = Winners { uniqueness: COARSE_UNIQUENESS, subpixel: false };
 /// Below this fraction of textured pixels a pair counts as textureless.
 pub const MIN_TEXTURED_FRACTION: f64 = 0.005;
 /// Grey step (of 255 levels) between horizontal neighbours that counts as texture.
@@ -114,7 +120,7 @@ pub fn estimate_range(left: &Image, right: &Image) -> Result<RangeEstimate> {
     let coarse_width = coarse_left.width() as i32;
     let reach = (coarse_width / 3).max(1);
     let search = DisparityRange { min: -reach, max: reach };
-    let checked = checked_disparities(&coarse_left, &coarse_right, search, 1.0, COARSE_UNIQUENESS)?;
+    let checked = checked_disparities(&coarse_left, &coarse_right, search, 1.0, COARSE_WINNERS)?;
     // Matches on the search limits are no evidence of where the range ends.
     // A lone match is not a surface: only supported matches count.
     let mut confident: Vec<f32> = supported(&checked.left)
@@ -129,7 +135,7 @@ pub fn estimate_range(left: &Image, right: &Image) -> Result<RangeEstimate> {
     let at = |fraction: f64| confident[((confident.len() - 1) as f64 * fraction).round() as usize];
     let (low, high) =
         (f64::from(at(TAIL_FRACTION)) * factor as f64, f64::from(at(1.0 - TAIL_FRACTION)) * factor as f64);
-    let margin = 2.0 * factor as f64 + MARGIN_FRACTION * (high - low);
+    let margin = factor as f64 + MARGIN_FRACTION * (high - low);
     let limit = width as f64 - 1.0;
     let min = (low - margin).floor().max(-limit);
     let max = (high + margin).ceil().min(limit).max(min);
@@ -186,33 +192,41 @@ fn textured_pixels(image: &Image) -> Vec<bool> {
         return vec![false; width * height];
     }
     let grey: Vec<f32> = (0..width * height)
+        .into_par_iter()
         .map(|i| (0..channels).map(|c| image.plane(c).data()[i]).sum::<f32>() / channels as f32)
         .collect();
-    let peak = grey.iter().copied().fold(0.0f32, f32::max).max(1.0);
+    let peak = grey.par_iter().copied().reduce(|| 0.0f32, f32::max).max(1.0);
     let step = TEXTURE_STEP * peak / 255.0;
-    (0..width * height).map(|i| i % width + 1 < width && (grey[i] - grey[i + 1]).abs() > step).collect()
+    (0..width * height)
+        .into_par_iter()
+        .map(|i| i % width + 1 < width && (grey[i] - grey[i + 1]).abs() > step)
+        .collect()
 }
 
 /// `image` box-averaged over `factor × factor` blocks (partial blocks at the edges average
 /// what they hold).
-fn downsample(image: &Image, factor: usize) -> Image {
+pub(crate) fn downsample(image: &Image, factor: usize) -> Image {
     if factor == 1 {
         return image.clone();
     }
     let (width, height) = image.size();
     let (coarse_width, coarse_height) = (width.div_ceil(factor), height.div_ceil(factor));
+    let block = |cell: usize, len: usize| cell * factor..((cell + 1) * factor).min(len);
     let planes = image
         .planes()
         .iter()
         .map(|plane| {
-            Plane::from_fn(coarse_width, coarse_height, |cx, cy| {
-                let (xs, ys) = (
-                    cx * factor..((cx + 1) * factor).min(width),
-                    cy * factor..((cy + 1) * factor).min(height),
-                );
-                let count = (xs.len() * ys.len()) as f32;
-                ys.flat_map(|y| xs.clone().map(move |x| plane.get(x, y))).sum::<f32>() / count
-            })
+            let mut coarse = vec![0.0f32; coarse_width * coarse_height];
+            coarse.par_chunks_mut(coarse_width).enumerate().for_each(|(cy, out)| {
+                let rows = block(cy, height);
+                for (cx, value) in out.iter_mut().enumerate() {
+                    let columns = block(cx, width);
+                    let count = (rows.len() * columns.len()) as f32;
+                    let sum = rows.clone().flat_map(|y| &plane.row(y)[columns.clone()]).sum::<f32>();
+                    *value = sum / count;
+                }
+            });
+            Plane::from_vec(coarse_width, coarse_height, coarse).expect("coarse size")
         })
         .collect();
     Image::from_planes(planes).expect("planes of one size")

@@ -1,5 +1,5 @@
 //! Semi-global matching (method `sgm`): census costs, five aggregation paths in one downward
-//! pass, sub-pixel winners, a left-right check, and holes filled along the scanline.
+//! pass, whole-pixel winners, a left-right check, and holes filled along the scanline.
 //!
 //! 1. **Cost.** A 7×7 census transform of each view's grey level (the mean of the first three
 //!    channels, scaled by the pair's peak): 48 bits saying which neighbours are darker than the
@@ -19,12 +19,17 @@
 //!    run in parallel; each band starts [`WARM_UP_ROWS`] above its first row so that its
 //!    vertical paths have history.
 //! 4. **Winners.** Per left pixel and per right pixel (the right view's costs are the left
-//!    view's, read along the diagonal `x_l = x_r + d`), the cheapest candidate, refined to a
-//!    sub-pixel position by a parabola through it and its two neighbours.
+//!    view's, read along the diagonal `x_l = x_r + d`), the cheapest candidate (a parabola's
+//!    sub-pixel position measured worse before the weighted-median refinement).
 //! 5. **Left-right check** within the tolerance, then unknown pixels are filled from the same
 //!    scanline ([`fill_unknown_disparity`]): inside the frame with the farther neighbour (an
 //!    occluded pixel belongs to the background), at a frame border with the only neighbour
 //!    there is, the interior surface that the border continues.
+//!
+//! Views wider than [`FULL_RESOLUTION_WIDTH`] (HD and beyond) are matched at half size over
+//! half the range and the doubled disparities upsampled: an eighth of the work, for detail the
+//! full-resolution refinement restores at depth edges (measured on the Middlebury scenes
+//! forced through that path, 0.7 dB lower; at HD each half-size pixel still sees 960 columns).
 
 use rayon::prelude::*;
 
@@ -33,7 +38,7 @@ use crate::error::Result;
 use crate::image::{Image, Plane};
 use crate::matcher::{DisparityPair, fraction_at_limits, peak_sample};
 use crate::refine::cross_check_within;
-use crate::search_range::DisparityRange;
+use crate::search_range::{DisparityRange, downsample};
 
 /// Aggregated costs: signed 16 bits (they stay below 5 × ([`CENSUS_BITS`] + [`P2`])), whose
 /// minimum is a SIMD instruction on every x86-64.
@@ -51,23 +56,36 @@ const P2: Cost = 96;
 const P2_AT_EDGE: Cost = 32;
 /// Grey step (of 255 levels) above which neighbours count as across an intensity edge.
 const EDGE_STEP: f32 = 12.0;
-/// Uniqueness margin of the full-resolution winners (see [`checked_disparities`]).
-const FULL_UNIQUENESS: f32 = 0.0;
-/// Whether winners are refined to sub-pixel positions.
-const SUBPIXEL: bool = false;
+/// How the matched disparities' winners are picked: no uniqueness test, whole pixels. Both
+/// measured best before the weighted-median refinement, at full and at half resolution
+/// (whole-pixel maps also take the refinement's fast histogram path).
+const MATCH_WINNERS: Winners = Winners { uniqueness: 0.0, subpixel: false };
+/// Widest view matched at full resolution: wider pairs (HD and beyond) are matched at half
+/// resolution over half the range, and the doubled disparities upsampled; the refinement
+/// then works at full resolution.
+pub const FULL_RESOLUTION_WIDTH: usize = 1280;
+
+/// How winners are picked from the aggregated costs.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Winners {
+    /// A winner must be cheaper than every candidate more than 1 px away by this fraction
+    /// of its cost (0: no uniqueness test).
+    pub uniqueness: f32,
+    /// Whether winners are refined to sub-pixel positions by a parabola.
+    pub subpixel: bool,
+}
 /// Rows each band aggregates before its first output row.
 pub const WARM_UP_ROWS: usize = 24;
 
 /// Cross-checked disparities of both views, NaN where unknown (see the [module docs](self)).
-/// With `uniqueness > 0`, a winner that some candidate more than 1 px away nearly ties
-/// (within that fraction of its cost) is unknown too.
+/// Winners that fail the uniqueness test of `winners` are unknown too.
 /// The images must share shape and hold finite samples; `range` must fit the width.
 pub(crate) fn checked_disparities(
     left: &Image,
     right: &Image,
     range: DisparityRange,
     tolerance: f32,
-    uniqueness: f32,
+    winners: Winners,
 ) -> Result<Checked> {
     let channels = left.channels().min(3);
     let peak = peak_sample(left, "left image", channels)?.max(peak_sample(right, "right image", channels)?);
@@ -78,7 +96,7 @@ pub(crate) fn checked_disparities(
     let views = Views {
         width,
         range,
-        uniqueness,
+        winners,
         grey: &grey_left,
         census_left: &census_left,
         census_right: &census_right,
@@ -151,7 +169,11 @@ pub(crate) fn semi_global_match(
     range: DisparityRange,
     tolerance: f32,
 ) -> Result<(DisparityPair, f64)> {
-    let checked = checked_disparities(left, right, range, tolerance, FULL_UNIQUENESS)?;
+    let checked = if left.width() > FULL_RESOLUTION_WIDTH {
+        half_resolution_checked(left, right, range, tolerance)?
+    } else {
+        checked_disparities(left, right, range, tolerance, MATCH_WINNERS)?
+    };
     let fallback = range.clamp(0.0);
     let complete = |checked: &Plane| {
         let mut filled = fill_unknown_disparity(checked);
@@ -161,6 +183,24 @@ pub(crate) fn semi_global_match(
     };
     let (left, right) = rayon::join(|| complete(&checked.left), || complete(&checked.right));
     Ok((DisparityPair { left, right }, checked.at_range_limit))
+}
+
+/// [`checked_disparities`] of the pair box-averaged to half size, over half the range
+/// (widened outwards to whole pixels), doubled and upsampled to full size (each half-size
+/// pixel's disparity on its 2×2 block).
+fn half_resolution_checked(
+    left: &Image,
+    right: &Image,
+    range: DisparityRange,
+    tolerance: f32,
+) -> Result<Checked> {
+    let (half_left, half_right) = rayon::join(|| downsample(left, 2), || downsample(right, 2));
+    let half_range = DisparityRange { min: range.min.div_euclid(2), max: (range.max + 1).div_euclid(2) };
+    let half = checked_disparities(&half_left, &half_right, half_range, tolerance, MATCH_WINNERS)?;
+    let (width, height) = left.size();
+    let upsample = |plane: &Plane| Plane::from_fn(width, height, |x, y| 2.0 * plane.get(x / 2, y / 2));
+    let (left, right) = rayon::join(|| upsample(&half.left), || upsample(&half.right));
+    Ok(Checked { left, right, at_range_limit: half.at_range_limit })
 }
 
 /// Grey levels in `[0, 255]`: the mean of the first three channels, scaled by `peak`.
@@ -205,9 +245,7 @@ fn census(grey: &[f32], width: usize, height: usize) -> Vec<u64> {
 struct Views<'a> {
     width: usize,
     range: DisparityRange,
-    /// A winner must be cheaper than every candidate more than 1 px away by this fraction
-    /// (0: no uniqueness test).
-    uniqueness: f32,
+    winners: Winners,
     grey: &'a [f32],
     census_left: &'a [u64],
     census_right: &'a [u64],
@@ -346,7 +384,7 @@ impl Views<'_> {
         for (x, out) in left_row.iter_mut().enumerate() {
             let (lo, hi) = self.valid_candidates(x);
             let cost = |k: usize| sums[x * n + k];
-            *out = best_candidate(lo, hi, n, self.uniqueness, cost).map_or(f32::NAN, |k| min + k);
+            *out = best_candidate(lo, hi, n, self.winners, cost).map_or(f32::NAN, |k| min + k);
         }
         for (x_right, out) in right_row.iter_mut().enumerate() {
             // Right pixel x_r at disparity d = min + k is left pixel x_r + d, in the image
@@ -358,8 +396,8 @@ impl Views<'_> {
                 continue;
             }
             let cost = |k: usize| sums[(k as i64 - shift) as usize * n + k];
-            *out = best_candidate(lo as usize, hi as usize, n, self.uniqueness, cost)
-                .map_or(f32::NAN, |k| min + k);
+            *out =
+                best_candidate(lo as usize, hi as usize, n, self.winners, cost).map_or(f32::NAN, |k| min + k);
         }
     }
 }
@@ -371,7 +409,7 @@ fn best_candidate(
     lo: usize,
     hi: usize,
     n: usize,
-    uniqueness: f32,
+    winners: Winners,
     cost: impl Fn(usize) -> Cost,
 ) -> Option<f32> {
     if hi <= lo {
@@ -382,14 +420,14 @@ fn best_candidate(
     if cut_by_border {
         return None;
     }
-    if uniqueness > 0.0 {
+    if winners.uniqueness > 0.0 {
         let rival = (lo..hi).filter(|k| k.abs_diff(best) > 1).map(&cost).min();
-        let threshold = f32::from(cost(best)) * (1.0 + uniqueness);
+        let threshold = f32::from(cost(best)) * (1.0 + winners.uniqueness);
         if rival.is_some_and(|rival| f32::from(rival) <= threshold) {
             return None;
         }
     }
-    if !SUBPIXEL || best == lo || best + 1 == hi {
+    if !winners.subpixel || best == lo || best + 1 == hi {
         return Some(best as f32);
     }
     let (before, at, after) = (f32::from(cost(best - 1)), f32::from(cost(best)), f32::from(cost(best + 1)));
@@ -484,10 +522,26 @@ mod tests {
     }
 
     #[test]
+    fn a_wide_pair_is_matched_at_half_size_to_the_same_disparity() {
+        // right(x) = left(x − 10) on a pair wider than FULL_RESOLUTION_WIDTH: half size sees a
+        // shift of 5, doubled back to 10 on every 2×2 block.
+        let width = FULL_RESOLUTION_WIDTH + 20;
+        let (left, right) = (textured(width, 24, 0), textured(width, 24, 10));
+        let (pair, _) = semi_global_match(&left, &right, DisparityRange { min: 0, max: 16 }, 1.0).unwrap();
+        for y in 4..20 {
+            for x in 24..width - 8 {
+                assert_eq!(pair.left.get(x, y), 10.0, "left {x},{y}");
+                assert_eq!(pair.right.get(x - 10, y), 10.0, "right {},{y}", x - 10);
+            }
+        }
+    }
+
+    #[test]
     fn pixels_whose_match_leaves_the_other_view_are_unknown_before_filling() {
         let (left, right) = (textured(64, 24, 0), textured(64, 24, 9));
         let checked =
-            checked_disparities(&left, &right, DisparityRange { min: 0, max: 16 }, 1.0, 0.0).unwrap();
+            checked_disparities(&left, &right, DisparityRange { min: 0, max: 16 }, 1.0, MATCH_WINNERS)
+                .unwrap();
         let checked = checked.left;
         for y in 0..24 {
             // Left pixels 0..9 see what the right camera does not (columns 0..3, whose census
@@ -504,7 +558,7 @@ mod tests {
         let views = Views {
             width: 10,
             range: DisparityRange { min: -3, max: 4 },
-            uniqueness: 0.0,
+            winners: MATCH_WINNERS,
             grey: &[],
             census_left: &[],
             census_right: &[],
