@@ -5,7 +5,7 @@ use interaxial_core::backward_map::{BackwardMapParams, backward_maps};
 use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::disparities::{DisparitySettings, compute_disparities};
-use interaxial_core::matcher::{MatchParams, block_match};
+use interaxial_core::matcher::{DisparityPair, MatchParams, block_match};
 use interaxial_core::scene::{self, SyntheticScene};
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{CoreError, Image, Plane};
@@ -41,10 +41,16 @@ fn matcher_is_within_one_pixel_on_nine_tenths_of_the_visible_scene() {
     // The default scene size: the acceptance figure of the matcher.
     let scene = SyntheticScene::new(scene::DEFAULT_WIDTH, scene::DEFAULT_HEIGHT).unwrap();
     let pair = block_match(&scene.left(), &scene.right(), &params_for(&scene)).unwrap();
+    assert_within_one_pixel_on(&pair, &scene, 0.90);
+}
+
+/// Both maps of `pair` are within 1 px of `scene`'s on at least `fraction` of the unoccluded
+/// pixels.
+fn assert_within_one_pixel_on(pair: &DisparityPair, scene: &SyntheticScene, fraction: f64) {
     let left = fraction_within_one_pixel(&pair.left, &scene.disparity_left(), &scene.occlusion_left());
     let right = fraction_within_one_pixel(&pair.right, &scene.disparity_right(), &scene.occlusion_right());
-    assert!(left >= 0.90, "d_l within 1 px on {:.1}% of unoccluded pixels", 100.0 * left);
-    assert!(right >= 0.90, "d_r within 1 px on {:.1}% of unoccluded pixels", 100.0 * right);
+    assert!(left >= fraction, "d_l within 1 px on {:.1}% of unoccluded pixels", 100.0 * left);
+    assert!(right >= fraction, "d_r within 1 px on {:.1}% of unoccluded pixels", 100.0 * right);
 }
 
 #[test]
@@ -188,11 +194,8 @@ fn default_disparities_of_a_wide_frame_are_within_one_pixel_on_most_of_the_visib
     let (pair, report) =
         compute_disparities(&scene.left(), &scene.right(), &DisparitySettings::DEFAULT).unwrap();
     assert!(report.range.max as f32 >= scene.disparity_max(), "{:?}", report.range);
-    let left = fraction_within_one_pixel(&pair.left, &scene.disparity_left(), &scene.occlusion_left());
-    let right = fraction_within_one_pixel(&pair.right, &scene.disparity_right(), &scene.occlusion_right());
     // Measured: 89.3% of d_l.
-    assert!(left >= 0.87, "d_l within 1 px on {:.1}% of unoccluded pixels", 100.0 * left);
-    assert!(right >= 0.87, "d_r within 1 px on {:.1}% of unoccluded pixels", 100.0 * right);
+    assert_within_one_pixel_on(&pair, &scene, 0.87);
 }
 
 #[test]

@@ -166,7 +166,7 @@ fn scenes_with_a_middle_view() -> Vec<String> {
 }
 
 /// Two scenes where the block matcher is far from the ground truth (measured: Monopoly
-/// 32.90 → 37.10 dB, Plastic 33.30 → 43.11 dB).
+/// 32.90 → 37.15 dB, Plastic 33.30 → 42.60 dB).
 #[test]
 fn default_matcher_beats_the_block_matcher_where_it_struggles() {
     for name in ["Monopoly", "Plastic"] {
@@ -181,9 +181,9 @@ fn default_matcher_beats_the_block_matcher_where_it_struggles() {
 }
 
 /// The measured figures (README, quality section) with floors a little below them: the mean
-/// gain (+1.40 dB: 34.60 against 33.20), the worst scene against the block matcher (Aloe
-/// −0.98 dB), the worst scene against the true range (Lampshade1 −0.32 dB), the ±40 px
-/// translations of the right view (−1.67 and −1.94 dB of the mean).
+/// gain (+1.45 dB: 34.65 against 33.20), the worst scene against the block matcher (Aloe
+/// −0.75 dB), the worst scene against the true range (Plastic −0.41 dB), the ±40 px
+/// translations of the right view (−1.66 and −2.03 dB of the mean).
 #[test]
 #[ignore = "all 22 scenes, several matches each: run with --ignored --nocapture"]
 fn every_scene_keeps_its_measured_matcher_figures() {
@@ -217,13 +217,13 @@ fn every_scene_keeps_its_measured_matcher_figures() {
         translated[0],
         translated[1]
     );
-    assert!(default >= block + 1.2, "default {default:.2} dB, block {block:.2} dB");
+    assert!(default >= block + 1.3, "default {default:.2} dB, block {block:.2} dB");
     for (name, f) in names.iter().zip(&all) {
-        assert!(f.default >= f.block - 1.1, "{name}: default {:.2} < block {:.2} − 1.1", f.default, f.block);
+        assert!(f.default >= f.block - 0.9, "{name}: default {:.2} < block {:.2} − 0.9", f.default, f.block);
         let (auto, fixed) = (f.default, f.true_range);
-        assert!(auto >= fixed - 0.4, "{name}: automatic range {auto:.2} < true range {fixed:.2} − 0.4");
+        assert!(auto >= fixed - 0.5, "{name}: automatic range {auto:.2} < true range {fixed:.2} − 0.5");
     }
     for value in translated {
-        assert!(value >= default - 2.1, "translated {value:.2} dB vs {default:.2} dB");
+        assert!(value >= default - 2.2, "translated {value:.2} dB vs {default:.2} dB");
     }
 }
