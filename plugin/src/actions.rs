@@ -416,7 +416,13 @@ impl Call<'_> {
         if !matches!(self.spec.kind, Kind::NovelView | Kind::PackedStereo) {
             return None;
         }
-        self.settings(time).ok()?.number("alpha").ok()
+        let settings = self.settings(time).ok()?;
+        // Only with the left view as the hero is alpha the right view's position: any other
+        // hero moves a view at every alpha, so no identity is claimed for it.
+        if settings.word("hero").is_ok_and(|hero| hero != "left") {
+            return None;
+        }
+        settings.number("alpha").ok()
     }
 
     /// Whether both views come from one clip (`Source`, or `Left` with `Right` unconnected),

@@ -8,6 +8,7 @@ use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_m
 use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::nuke::Eye;
+use interaxial_core::retarget::Hero;
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::synthesis::synthesize;
 use interaxial_core::{Image, Plane};
@@ -350,6 +351,16 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
         );
         assert_eq!(out.string("OfxPropName").as_deref(), Some(clip));
     }
+    // With the right view as the hero, alpha 0 moves the left view: no identity.
+    let hero_right = Hero::ALL.iter().position(|&hero| hero == Hero::Right).unwrap();
+    session.set_param("hero", hero_right as f64);
+    session.set_param("alpha", 0.0);
+    let out = Args::new();
+    assert_eq!(
+        session.action(kOfxImageEffectActionIsIdentity, Some(&identity_in), Some(&out)),
+        kOfxStatReplyDefault
+    );
+    session.set_param("hero", 0.0);
     session.set_param("alpha", f64::from(BackwardMapParams::DEFAULT.alpha));
 
     // Full scale: equal to the core pipeline, bit for bit.

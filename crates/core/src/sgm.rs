@@ -78,6 +78,9 @@ pub(crate) struct Winners {
 }
 /// Rows each band aggregates before its first output row.
 pub const WARM_UP_ROWS: usize = 24;
+/// Output rows of a band. Fixed, not derived from the thread count, so that a result does
+/// not depend on how many workers computed it (a farm's chunks and a whole run agree).
+pub const BAND_ROWS: usize = 96;
 
 /// Cross-checked disparities of both views, NaN where unknown (see the [module docs](self)).
 /// Winners that fail the uniqueness test of `winners` are unknown too.
@@ -103,7 +106,7 @@ pub(crate) fn checked_disparities(
         census_left: &census_left,
         census_right: &census_right,
     };
-    let band = height.div_ceil(2 * rayon::current_num_threads()).max(16);
+    let band = BAND_ROWS;
     let mut raw_left = vec![f32::NAN; width * height];
     let mut raw_right = vec![f32::NAN; width * height];
     raw_left
@@ -521,6 +524,25 @@ mod tests {
                 assert!((pair.right.get(x, y) + 6.0).abs() < 0.5, "right {x},{y}: {}", pair.right.get(x, y));
             }
         }
+    }
+
+    #[test]
+    fn the_result_does_not_depend_on_the_number_of_threads() {
+        // Texture in the top rows only: below them the vertical paths carry the disparity
+        // down, so a band that started its aggregation elsewhere would choose otherwise.
+        let (width, height) = (96, 2 * BAND_ROWS + 37);
+        let flat_below = |image: Image| {
+            Image::from_fn(width, height, 3, |c, x, y| if y < 8 { image.plane(c).get(x, y) } else { 0.5 })
+        };
+        let (left, right) = (flat_below(textured(width, height, 0)), flat_below(textured(width, height, 5)));
+        let range = DisparityRange { min: -4, max: 12 };
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| semi_global_match(&left, &right, range, 1.0).unwrap())
+        };
+        let (one, three) = (on(1), on(3));
+        assert_eq!(one.0, three.0);
+        assert_eq!(one.1, three.1);
     }
 
     #[test]
