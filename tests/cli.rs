@@ -265,6 +265,8 @@ fn stage_runs_one_node_on_files() {
             "--in",
             &r,
             "--set",
+            "min_disparity=0",
+            "--set",
             "max_disparity=8",
             "--out",
             "disparity_left=dl.pfm",
