@@ -16,6 +16,7 @@ mod farm;
 mod fuzz;
 mod graph;
 mod io_errors;
+mod keyframes;
 mod matcher;
 mod matcher_quality;
 mod numerics;

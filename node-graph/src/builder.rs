@@ -77,8 +77,24 @@ pub enum Written {
     },
     /// Command-line text (`--set`), read as whatever type the parameter declares.
     Untyped(String),
-    /// A value of no type a parameter takes (a TOML array, table or date), by its type's name.
+    /// An inline table (`{ 1001 = 0.2, 1010 = 0.5 }`: a float parameter's keyframes), its
+    /// entries in file order.
+    Table(Vec<TableEntry>),
+    /// A value of no type a parameter takes (a TOML array or date), by its type's name.
     Other(String),
+}
+
+/// One `key = value` of an inline table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableEntry {
+    /// The key as written.
+    pub key: String,
+    /// Where the key is.
+    pub key_at: Provenance,
+    /// The value.
+    pub value: Written,
+    /// Where the value is.
+    pub value_at: Provenance,
 }
 
 impl Written {
@@ -89,6 +105,7 @@ impl Written {
             Written::Bool(_) => "boolean",
             Written::Integer(_) => "integer",
             Written::Float { .. } => "float",
+            Written::Table(_) => "table",
             Written::Other(name) => name,
         }
     }

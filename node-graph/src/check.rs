@@ -8,7 +8,9 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use crate::builder::{Entry, GraphDescription, NodeDescription, NodeType, Provenance, Role, Written};
+use crate::builder::{
+    Entry, GraphDescription, NodeDescription, NodeType, Provenance, Role, TableEntry, Written,
+};
 use crate::declaration::{
     AUTO, DefaultValue, NodeDeclaration, ParamDeclaration, ParamType, PortDeclaration, list_names,
 };
@@ -17,7 +19,7 @@ use crate::frames::FrameRange;
 use crate::node::{Catalog, NodeKind};
 use crate::pipeline::{Graph, GraphNode, Source};
 use crate::run::MAX_THREADS;
-use crate::value::{ParamValue, Params};
+use crate::value::{Interpolation, Keys, ParamValue, Params};
 
 /// Checks `description` against the node types of `catalog`.
 pub fn check(description: &GraphDescription, catalog: &Catalog) -> Result<Graph, GraphError> {
@@ -245,7 +247,12 @@ impl Checker<'_> {
 
     /// A parameter's value; a refused one is reported in the words of where it came from.
     fn param(&mut self, read: &mut Read, param: &ParamDeclaration, entry: &Entry) {
-        match param_value(param, &entry.value) {
+        let value = match (&param.param_type, &entry.value) {
+            (ParamType::Float, Written::Table(table)) => self.keyed(&read.name, param, table),
+            (_, value) => Some(param_value(param, value)),
+        };
+        let Some(value) = value else { return };
+        match value {
             Ok(value) => {
                 read.params.insert(entry.key.as_str(), value);
                 read.param_origins.insert(entry.key.clone(), entry.value_at.origin());
@@ -258,6 +265,40 @@ impl Checker<'_> {
                 self.error(refusal.kind, entry.value_at.origin(), message);
             }
         }
+    }
+
+    /// Keyframes written as an inline table (`{ 1001 = 0.2, 1010 = 0.5, interpolation =
+    /// "constant" }`), each problem reported at its key or value; `None` when one was.
+    fn keyed(
+        &mut self,
+        node: &str,
+        param: &ParamDeclaration,
+        table: &[TableEntry],
+    ) -> Option<Result<ParamValue, Refusal>> {
+        let mut keys = Vec::new();
+        let mut interpolation = Interpolation::default();
+        let mut refused = false;
+        for item in table {
+            let found = match item.key.as_str() {
+                "interpolation" => interpolation_of(param, &item.value)
+                    .map(|how| interpolation = how)
+                    .map_err(|why| (&item.value_at, why)),
+                _ => keyframe(param, item).map(|key| keys.push(key)),
+            };
+            if let Err((at, refusal)) = found {
+                refused = true;
+                self.error(refusal.kind, at.origin(), format!("node `{node}`: {}", refusal.message));
+            }
+        }
+        if refused {
+            return None;
+        }
+        let name = &param.name;
+        Some(
+            Keys::new(keys, interpolation)
+                .map(ParamValue::Keyed)
+                .map_err(|why| Refusal::new(ErrorKind::BadParameter, format!("parameter `{name}`: {why}"))),
+        )
     }
 
     fn unknown_key(&mut self, read: &Read, declaration: &NodeDeclaration, entry: &Entry) {
@@ -356,7 +397,12 @@ impl Checker<'_> {
             let connected: Vec<&str> =
                 node.references.iter().map(|reference| reference.input.as_str()).collect();
             // A node's own checks read its parameters: not when a required one is missing.
-            let checked = if node.missing_param { Ok(()) } else { kind.check(&connected, &node.params) };
+            // At every key of an animated parameter (once when none is).
+            let at_keys = node.params.at_key_frames();
+            let checked = match node.missing_param {
+                true => Ok(()),
+                false => at_keys.iter().try_for_each(|params| kind.check(&connected, params)),
+            };
             if let Err(why) = checked {
                 self.error(
                     ErrorKind::Unconnected,
@@ -377,7 +423,10 @@ impl Checker<'_> {
                     format!("node `{}` ({}): {why}", node.name, declaration.type_name),
                 );
             }
-            let checked = if node.missing_param { Ok(()) } else { kind.check_params(&node.params) };
+            let checked = match node.missing_param {
+                true => Ok(()),
+                false => at_keys.iter().try_for_each(|params| kind.check_params(params)),
+            };
             if let Err(problem) = checked {
                 let origin = problem.param.as_ref().and_then(|param| node.param_origins.get(param));
                 self.error(
@@ -541,6 +590,65 @@ fn typed_value(param: &ParamDeclaration, value: &Written) -> Result<ParamValue, 
     }
 }
 
+/// The `interpolation` of a keyframe table.
+fn interpolation_of(param: &ParamDeclaration, value: &Written) -> Result<Interpolation, Refusal> {
+    let name = &param.name;
+    let message = match value {
+        Written::Text(word) => match Interpolation::named(word) {
+            Some(how) => return Ok(how),
+            None => {
+                let names = list_names(Interpolation::NAMES.iter().copied());
+                format!("parameter `{name}`: interpolation {word:?} is not one of {names}")
+            }
+        },
+        other => format!(
+            "parameter `{name}`: `interpolation` must be a string, not {}",
+            crate::declaration::with_article(other.type_name())
+        ),
+    };
+    Err(Refusal::new(ErrorKind::BadParameter, message))
+}
+
+/// One `frame = value` of a keyframe table, typed and checked like a plain value; a refusal
+/// comes with where it is (the key or the value).
+fn keyframe<'e>(
+    param: &ParamDeclaration,
+    item: &'e TableEntry,
+) -> Result<(i64, f64), (&'e Provenance, Refusal)> {
+    let frame = key_frame(param, &item.key).map_err(|why| (&item.key_at, why))?;
+    let at_value = |refusal| (&item.value_at, at_key(frame, refusal));
+    let value = typed_value(param, &item.value)
+        .map_err(|why| at_value(Refusal::new(ErrorKind::BadParameter, why)))?;
+    check_value(param, &value).map_err(at_value)?;
+    match value {
+        ParamValue::Number(value) => Ok((frame, value)),
+        _ => Err(at_value(Refusal::new(
+            ErrorKind::BadParameter,
+            format!("parameter `{}` must be a number", param.name),
+        ))),
+    }
+}
+
+/// A refusal of the value at key `frame`, saying so.
+fn at_key(frame: i64, refusal: Refusal) -> Refusal {
+    Refusal { message: format!("{} (key {frame})", refusal.message), ..refusal }
+}
+
+/// A keyframe table's key as a frame number.
+fn key_frame(param: &ParamDeclaration, key: &str) -> Result<i64, Refusal> {
+    let name = &param.name;
+    key.parse::<i64>().map_err(|_| {
+        let whole = !key.is_empty() && key.trim_start_matches('-').chars().all(|c| c.is_ascii_digit());
+        match whole {
+            true => Refusal::new(ErrorKind::OutOfRange, format!("parameter `{name}`: key frame {key} is too large")),
+            false => Refusal::new(
+                ErrorKind::BadParameter,
+                format!("parameter `{name}`: key `{key}` is not a frame number (keys are whole frame numbers, or `interpolation`)"),
+            ),
+        }
+    })
+}
+
 /// Command-line text (`--set`) read as the declared type.
 fn untyped_value(param: &ParamDeclaration, text: &str) -> Result<ParamValue, String> {
     let name = &param.name;
@@ -605,6 +713,19 @@ fn check_value(param: &ParamDeclaration, value: &ParamValue) -> Result<(), Refus
             }
             Ok(())
         }
+        (ParamValue::Keyed(keys), ParamType::Float) => {
+            for (frame, value) in keys.keys() {
+                check_value(param, &ParamValue::Number(*value)).map_err(|refusal| Refusal {
+                    message: format!("{} (key {frame})", refusal.message),
+                    ..refusal
+                })?;
+            }
+            Ok(())
+        }
+        (ParamValue::Keyed(_), _) => Err(Refusal::new(
+            ErrorKind::BadParameter,
+            format!("parameter `{name}` cannot animate: only float parameters take keyframes"),
+        )),
         (ParamValue::Text(text), ParamType::Choice(choices)) if !choices.contains(&text.as_str()) => {
             let choices = list_names(choices.iter().copied());
             Err(Refusal {

@@ -287,6 +287,13 @@ pub trait NodeKind: Send + Sync + fmt::Debug {
         Vec::new()
     }
 
+    /// Whether the node is handed animated parameters as keyframes ([`crate::value::Keys`],
+    /// an OpenFX plugin reading values at other times); otherwise (the default) it sees each
+    /// animated parameter's number at the frame it runs on.
+    fn takes_keys(&self) -> bool {
+        false
+    }
+
     /// Runs on one frame: reads inputs from `context`, sets its demanded outputs.
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError>;
 }
@@ -331,6 +338,9 @@ impl<K: NodeKind + ?Sized> NodeKind for &'static K {
     }
     fn output_files(&self, params: &Params, frame: Option<i64>, base_dir: &Path) -> Vec<PathBuf> {
         (**self).output_files(params, frame, base_dir)
+    }
+    fn takes_keys(&self) -> bool {
+        (**self).takes_keys()
     }
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
         (**self).run(context)

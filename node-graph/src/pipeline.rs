@@ -32,7 +32,9 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 pub use crate::builder::Override;
-use crate::builder::{Entry, GraphDescription, NodeDescription, NodeType, Provenance, Role, Written};
+use crate::builder::{
+    Entry, GraphDescription, NodeDescription, NodeType, Provenance, Role, TableEntry, Written,
+};
 use crate::declaration::NodeDeclaration;
 use crate::error::{Diagnostic, ErrorKind, GraphError, Origin};
 use crate::frames::FrameRange;
@@ -175,7 +177,7 @@ impl Reader<'_> {
 
     fn document(&mut self, document: &DeTable<'_>) {
         for (key, value) in sorted(document) {
-            let written = (written(value.get_ref()), self.at(value.span()));
+            let written = (self.written(value.get_ref()), self.at(value.span()));
             match key.get_ref().as_ref() {
                 "frames" => self.description.frames.push(written),
                 "threads" => self.description.threads.push(written),
@@ -206,6 +208,33 @@ impl Reader<'_> {
         }
     }
 
+    /// A TOML value as written (an inline table's entries each located).
+    fn written(&self, value: &DeValue<'_>) -> Written {
+        match value {
+            DeValue::String(text) => Written::Text(text.to_string()),
+            DeValue::Boolean(value) => Written::Bool(*value),
+            DeValue::Integer(integer) => Written::Integer(
+                i64::from_str_radix(&integer.as_str().replace('_', ""), integer.radix()).ok(),
+            ),
+            DeValue::Float(float) => Written::Float {
+                value: float.as_str().replace('_', "").parse::<f64>().ok(),
+                text: float.as_str().to_owned(),
+            },
+            DeValue::Table(table) => Written::Table(
+                sorted(table)
+                    .into_iter()
+                    .map(|(key, value)| TableEntry {
+                        key: key.get_ref().to_string(),
+                        key_at: self.at(key.span()),
+                        value: self.written(value.get_ref()),
+                        value_at: self.at(value.span()),
+                    })
+                    .collect(),
+            ),
+            other => Written::Other(other.type_str().to_owned()),
+        }
+    }
+
     fn node(&mut self, name: &Spanned<Cow<'_, str>>, value: &Spanned<DeValue<'_>>) -> NodeDescription {
         let mut node = NodeDescription {
             name: name.get_ref().to_string(),
@@ -233,7 +262,7 @@ impl Reader<'_> {
             node.entries.push(Entry {
                 key: key.get_ref().to_string(),
                 role: Role::Either,
-                value: written(value.get_ref()),
+                value: self.written(value.get_ref()),
                 key_at: self.at(key.span()),
                 value_at: self.at(value.span()),
             });
@@ -247,20 +276,4 @@ fn sorted<'a, 'd>(table: &'a DeTable<'d>) -> Vec<(&'a Spanned<Cow<'d, str>>, &'a
     let mut entries: Vec<_> = table.iter().collect();
     entries.sort_by_key(|(key, _)| key.span().start);
     entries
-}
-
-/// A TOML value as written.
-fn written(value: &DeValue<'_>) -> Written {
-    match value {
-        DeValue::String(text) => Written::Text(text.to_string()),
-        DeValue::Boolean(value) => Written::Bool(*value),
-        DeValue::Integer(integer) => {
-            Written::Integer(i64::from_str_radix(&integer.as_str().replace('_', ""), integer.radix()).ok())
-        }
-        DeValue::Float(float) => Written::Float {
-            value: float.as_str().replace('_', "").parse::<f64>().ok(),
-            text: float.as_str().to_owned(),
-        },
-        other => Written::Other(other.type_str().to_owned()),
-    }
 }

@@ -97,6 +97,10 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
             })
             .collect();
         let input = PlanInput { params: &node.params, facts: &input_facts };
+        // An animated node runs on every frame, and what it gives is not known ahead.
+        if node.params.is_animated() {
+            continue;
+        }
         let decision = node.kind.decide(&input);
         let mut output_facts: BTreeMap<String, Fact> =
             node.kind.facts(&input).into_iter().map(|(port, fact)| (port.to_owned(), fact)).collect();

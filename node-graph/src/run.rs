@@ -475,8 +475,16 @@ fn run_node(
     let node = &graph.nodes[index];
     let step = &plan.steps[index];
     let started = Instant::now();
+    let at_frame;
+    let params = match node.kind.takes_keys() || !node.params.is_animated() {
+        true => &node.params,
+        false => {
+            at_frame = node.params.at_frame(frame);
+            &at_frame
+        }
+    };
     let mut context =
-        NodeContext::new(&node.name, frame, &node.params, &graph.base_dir, &step.demanded_outputs, inputs);
+        NodeContext::new(&node.name, frame, params, &graph.base_dir, &step.demanded_outputs, inputs);
     let (status, result) = match &step.action {
         Action::Shortcut { outputs, .. } => {
             ("shortcut", apply_shortcuts(&mut context, outputs, node.declaration()))

@@ -23,14 +23,14 @@ use interaxial_graph::declaration::{
 };
 use interaxial_graph::error::NodeError;
 use interaxial_graph::node::{NodeContext, NodeFamily, NodeKind, ParamProblem};
-use interaxial_graph::value::{ParamValue as GraphValue, Params, Value};
+use interaxial_graph::value::{Interpolation as GraphInterpolation, ParamValue as GraphValue, Params, Value};
 
 use crate::Curve;
 use crate::effect::{ParamValue, ValueShape, lock};
 use crate::instance::{Instance, RenderRequest};
 use crate::plugin::{Context, ContextInfo, ParamInfo, Plugin, Scan, scan};
 use crate::props::c_string;
-use crate::time::{FrameCache, FrameSource};
+use crate::time::{FrameCache, FrameSource, Interpolation, Keyframes};
 
 /// The type name pipeline files use.
 pub const TYPE_NAME: &str = "ofx";
@@ -168,6 +168,37 @@ impl OfxNode {
             .iter()
             .map(|mapping| Ok((mapping.ofx_name.clone(), plugin_value(mapping, params)?)))
             .collect()
+    }
+
+    /// The keyframes of every animated number parameter, by plugin name: each component at
+    /// every frame any component has a key, so a component that is not animated holds.
+    fn plugin_keys(&self, params: &Params) -> Result<Vec<(String, Keyframes)>, NodeError> {
+        let mut animated = Vec::new();
+        for mapping in self.params.iter().filter(|m| matches!(m.kind, MappedKind::Number)) {
+            let keyed: Vec<_> = mapping.graph_names.iter().filter_map(|name| params.keys(name)).collect();
+            let Some(first) = keyed.first() else { continue };
+            let interpolation = match first.interpolation() {
+                GraphInterpolation::Linear => Interpolation::Linear,
+                GraphInterpolation::Constant => Interpolation::Constant,
+            };
+            let mut frames: Vec<i64> =
+                keyed.iter().flat_map(|keys| keys.keys().iter().map(|(f, _)| *f)).collect();
+            frames.sort_unstable();
+            frames.dedup();
+            let keys = frames
+                .into_iter()
+                .map(|frame| {
+                    let at = params.at_frame(Some(frame));
+                    let values =
+                        mapping.graph_names.iter().map(|name| at.number(name)).collect::<Result<_, _>>()?;
+                    Ok((frame as f64, values))
+                })
+                .collect::<Result<Vec<_>, NodeError>>()?;
+            let keys = Keyframes::new(keys, interpolation)
+                .map_err(|why| NodeError::new(format!("parameter `{}`: {why}", mapping.graph_names[0])))?;
+            animated.push((mapping.ofx_name.clone(), keys));
+        }
+        Ok(animated)
     }
 
     /// Whether the plugin makes a right view of mono inputs: view-aware in the General
@@ -530,8 +561,13 @@ impl NodeKind for OfxNode {
         Some(format!("OpenFX plugin {} ({})", self.plugin.info.identifier, self.plugin.info.binary.display()))
     }
 
+    fn takes_keys(&self) -> bool {
+        true
+    }
+
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
-        let values = self.plugin_values(context.params)?;
+        let values = self.plugin_values(&context.params.at_frame(context.frame))?;
+        let animated = self.plugin_keys(context.params)?;
         let mut inputs: Vec<(String, Vec<Image>)> = Vec::new();
         for clip in &self.clips {
             let Some(left) = context.input(clip) else { continue };
@@ -550,7 +586,10 @@ impl NodeKind for OfxNode {
                 }
             }
             for (name, value) in values.into_iter().filter(|(_, value)| *value != ParamValue::None) {
-                if instance.param(&name).as_ref() != Some(&value) {
+                let keys = animated.iter().find(|(animated, _)| *animated == name);
+                if let Some((_, keys)) = keys {
+                    instance.set_param_keys(&name, keys.clone()).map_err(NodeError::caused_by)?;
+                } else if instance.param(&name).as_ref() != Some(&value) {
                     instance.set_param(&name, value).map_err(NodeError::caused_by)?;
                 }
             }

@@ -2,6 +2,7 @@
 //! folder per test. All in one binary.
 
 mod curves;
+mod keyframes;
 mod loading;
 mod node_errors;
 mod params;
