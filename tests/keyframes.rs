@@ -1,5 +1,6 @@
 //! Animated parameters in a pipeline file: a built-in node's keyframed parameter takes its
-//! value at each frame, exactly as a run with that value written as a number.
+//! value at each frame, exactly as a run with that value written as a number; a plugin's, read
+//! through the parameter suite, too.
 
 use std::path::Path;
 
@@ -66,4 +67,65 @@ fn an_animated_alpha_gives_each_frame_the_view_at_its_value() {
         let scalar = run_in(dir.path(), &pipeline("0.0"), &frame.to_string(), &set);
         assert!(animated[frame - 1] == scalar[0], "frame {frame}: not the view at alpha {alpha}");
     }
+}
+
+/// The test plugin `params` on a 40×2 input over frames 1-3, its `gain` set to `gain`: the
+/// file `params.toml` in `dir`.
+fn plugin_pipeline(dir: &Path, gain: &str) -> std::process::Output {
+    let text = format!(
+        r#"
+frames = "1-3"
+
+[nodes.scene]
+type = "scene"
+width = 40
+height = 2
+
+[nodes.fx]
+type = "ofx"
+plugin = "org.interaxial.test.params"
+path = "plugins"
+Source = "scene.left"
+gain = {gain}
+
+[nodes.out]
+type = "write"
+image = "fx.Output"
+path = "values.%04d.exr"
+"#
+    );
+    std::fs::write(dir.join("params.toml"), text).unwrap();
+    std::process::Command::new(env!("CARGO_BIN_EXE_interaxial"))
+        .args(["run", "params.toml"])
+        .current_dir(dir)
+        .env_remove("OFX_PLUGIN_PATH")
+        .output()
+        .expect("runs interaxial")
+}
+
+#[test]
+fn a_plugin_reads_keyframes_from_a_pipeline_file_at_each_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let plugins = dir.path().join("plugins");
+    interaxial_ofx_host::testing::build_plugin("params", "params", &[], &plugins)
+        .unwrap_or_else(|err| panic!("{err}"));
+    let output = plugin_pipeline(dir.path(), "{ 1 = 0.5, 3 = 1.5 }");
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let gains: Vec<f32> = (1..=3)
+        .map(|frame| {
+            let image = read_image(&dir.path().join(format!("values.{frame:04}.exr"))).unwrap();
+            // The plugin writes its values on the bottom row, gain second.
+            image.plane(0).row(1)[1]
+        })
+        .collect();
+    assert_eq!(gains, [0.5, 1.0, 1.5]);
+
+    // Keys are checked against the plugin's declared range before any frame runs.
+    let output = plugin_pipeline(dir.path(), "{ 1 = 0.5, 3 = 2.5 }");
+    assert!(!output.status.success());
+    let text = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        text.contains("params.toml:14:23: node `fx`: parameter `gain` = 2.5 is out of range [0, 2] (key 3)"),
+        "{text}"
+    );
 }

@@ -51,35 +51,33 @@ fn a_table_of_frames_is_an_animated_number() {
 
 #[test]
 fn bad_keyframes_are_located_errors_naming_node_and_parameter() {
-    let err = check("alpha = { 1001 = 0.2, frame = 0.5 }").unwrap_err();
-    assert!(
-        err.contains("t.toml:3:23: node `maps`: parameter `alpha`: key `frame` is not a frame number"),
-        "{err}"
-    );
-    let err = check("alpha = { 1001 = \"half\" }").unwrap_err();
-    assert!(
-        err.contains("t.toml:3:18: node `maps`: parameter `alpha` must be a number, not a string (key 1001)"),
-        "{err}"
-    );
-    let err = check("alpha = { 1001 = 0.2, 1010 = 2.5 }").unwrap_err();
-    assert!(
-        err.contains("t.toml:3:30: node `maps`: parameter `alpha` = 2.5 is out of range [-1, 2] (key 1010)"),
-        "{err}"
-    );
-    let err = check("alpha = { 99999999999999999999 = 0.2 }").unwrap_err();
-    assert!(
-        err.contains(
-            "t.toml:3:11: node `maps`: parameter `alpha`: key frame 99999999999999999999 is too large"
+    let cases = [
+        (
+            "alpha = { 1001 = 0.2, frame = 0.5 }",
+            "3:23: node `maps`: parameter `alpha`: key `frame` is not a frame number",
         ),
-        "{err}"
-    );
-    let err = check("alpha = { 1 = 0.2, interpolation = \"cubic\" }").unwrap_err();
-    assert!(
-        err.contains("t.toml:3:36: node `maps`: parameter `alpha`: interpolation \"cubic\" is not one of"),
-        "{err}"
-    );
-    let err = check("alpha = {}").unwrap_err();
-    assert!(err.contains("t.toml:3:9: node `maps`: parameter `alpha`: no keyframes"), "{err}");
+        (
+            "alpha = { 1001 = \"half\" }",
+            "3:18: node `maps`: parameter `alpha` must be a number, not a string (key 1001)",
+        ),
+        (
+            "alpha = { 1001 = 0.2, 1010 = 2.5 }",
+            "3:30: node `maps`: parameter `alpha` = 2.5 is out of range [-1, 2] (key 1010)",
+        ),
+        (
+            "alpha = { 99999999999999999999 = 0.2 }",
+            "3:11: node `maps`: parameter `alpha`: key frame 99999999999999999999 is too large",
+        ),
+        (
+            "alpha = { 1 = 0.2, interpolation = \"cubic\" }",
+            "3:36: node `maps`: parameter `alpha`: interpolation \"cubic\" is not one of",
+        ),
+        ("alpha = {}", "3:9: node `maps`: parameter `alpha`: no keyframes"),
+    ];
+    for (line, expected) in cases {
+        let err = check(line).unwrap_err();
+        assert!(err.contains(&format!("t.toml:{expected}")), "{line}: {err}");
+    }
     // Every problem at once.
     let err = check("alpha = { a = 0.2, 1010 = 9 }").unwrap_err();
     assert!(err.contains("key `a`") && err.contains("= 9 is out of range"), "{err}");
