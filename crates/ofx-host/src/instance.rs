@@ -551,7 +551,8 @@ impl Instance {
         let status = self.action(kOfxImageEffectActionIsIdentity, Some(&args), Some(&identity_out), true)?;
         if status == kOfxStatOK {
             let clip = identity_out.string(name(kOfxPropName)).unwrap_or_default();
-            return self.identity_image(&clip, view, output_format, rod);
+            let at = identity_out.doubles(name(kOfxPropTime)).first().copied().unwrap_or(time);
+            return self.identity_image(&clip, at, view, output_format, rod);
         }
 
         self.regions_of_interest(time, view, view_count, rod)?;
@@ -588,18 +589,44 @@ impl Instance {
         lock(&self.effect.views).current = view;
     }
 
-    /// The image of `clip` for `view`, as the plugin would have seen it, for an identity
-    /// answer; an unconnected optional clip passes transparent black of the output's `rod`.
+    /// The image of `clip` at `time` for `view`, as the plugin would have seen it, for an
+    /// identity answer (a frame hold or a time offset names another frame, served as
+    /// `clipGetImage` would serve it); an unconnected optional clip passes transparent black of
+    /// the output's `rod`.
     fn identity_image(
         &self,
         clip: &str,
+        time: f64,
         view: usize,
         output_format: PixelFormat,
         rod: [i32; 4],
     ) -> Result<Image> {
         let image = self.effect.with_clip(clip, |c| {
-            lock(&c.feed).as_ref().filter(|f| !f.is_output).map(|f| f.view_image(view).cloned())
+            let mut feed = lock(&c.feed);
+            let current = feed.as_mut().filter(|f| !f.is_output)?;
+            if !time.is_finite() || (time - current.time).abs() <= 0.5 || current.views.is_empty() {
+                return Some(Ok(current.view_image(view).cloned()));
+            }
+            let mut temporal = lock(&c.temporal);
+            let served = match temporal.as_mut() {
+                Some(temporal) => temporal.feed(clip, time.round() as i64, current),
+                None => Err(format!("only frame {} is available", current.time)),
+            };
+            Some(served.map(|feed| feed.view_image(view).cloned()))
         });
+        let image = match image.flatten() {
+            Some(Ok(image)) => Some(image),
+            Some(Err(why)) => {
+                return Err(HostError::Plugin {
+                    plugin: self.id().to_owned(),
+                    reason: format!(
+                        "{} named clip {clip:?} at frame {time}, which the host cannot serve: {why}",
+                        name(kOfxImageEffectActionIsIdentity)
+                    ),
+                });
+            }
+            None => None,
+        };
         let not_input = || HostError::Plugin {
             plugin: self.id().to_owned(),
             reason: format!(
@@ -607,7 +634,7 @@ impl Instance {
                 name(kOfxImageEffectActionIsIdentity)
             ),
         };
-        let Some(image) = image.flatten().ok_or_else(not_input)? else {
+        let Some(image) = image.ok_or_else(not_input)? else {
             let [x1, y1, x2, y2] = rod;
             let channels = output_format.components.count();
             return Ok(Image::zeros((x2 - x1) as usize, (y2 - y1) as usize, channels));

@@ -84,12 +84,16 @@ pub struct Scan {
 }
 
 impl Scan {
-    /// The first plugin with `identifier` (search order wins, as in other hosts).
+    /// The plugin with `identifier`: search order wins (as in other hosts), and among the versions
+    /// one binary holds, the highest (openfx-misc's Misc holds Shuffle 2.0 and 3.0).
     pub fn find(&self, identifier: &str) -> Result<&Arc<Plugin>> {
-        self.plugins.iter().find(|p| p.info.identifier == identifier).ok_or_else(|| HostError::NotFound {
+        let mut matches = self.plugins.iter().filter(|p| p.info.identifier == identifier);
+        let first = matches.next().ok_or_else(|| HostError::NotFound {
             identifier: identifier.to_owned(),
             searched: self.roots.clone(),
-        })
+        })?;
+        let same_binary = matches.filter(|p| Arc::ptr_eq(&p._binary, &first._binary));
+        Ok(same_binary.fold(first, |best, p| if p.info.version > best.info.version { p } else { best }))
     }
 }
 

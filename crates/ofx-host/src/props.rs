@@ -275,8 +275,8 @@ impl PropertySet {
             return Err(PropError::WrongType { found, asked: value.prop_type() });
         }
         let len = property.values.len();
-        let limit = property.dimension.unwrap_or(len + 1);
-        let slot = usize::try_from(index).ok().filter(|&i| i < limit && i <= len);
+        let limit = property.dimension.unwrap_or(MAX_VARIABLE_DIMENSION);
+        let slot = usize::try_from(index).ok().filter(|&i| i < limit);
         let Some(slot) = slot else {
             return Err(PropError::BadIndex { index: index.into(), dimension: len });
         };
@@ -367,13 +367,18 @@ pub enum RawValue {
     Int(i32),
 }
 
+/// The largest index + 1 a plugin may write in a variable-dimension property.
+const MAX_VARIABLE_DIMENSION: usize = 4096;
+
+/// Writes one value at `slot`; a write past the end of a variable-dimension property grows it,
+/// filling any skipped slots with zeros, empty strings or null pointers (plugins such as
+/// openfx-misc's ColorLookup set the colour of curve 1 before that of curve 0).
 fn store(values: &mut PropValues, slot: usize, value: PropValue<'_>) {
-    fn put<T>(v: &mut Vec<T>, slot: usize, item: T) {
-        if slot < v.len() {
-            v[slot] = item;
-        } else {
-            v.push(item);
+    fn put<T: Clone + Default>(v: &mut Vec<T>, slot: usize, item: T) {
+        if slot >= v.len() {
+            v.resize(slot + 1, T::default());
         }
+        v[slot] = item;
     }
     match (values, value) {
         (PropValues::Pointer(v), PropValue::Pointer(x)) => put(v, slot, x),
@@ -418,8 +423,11 @@ mod tests {
         open.plugin_set("Mine", 0, PropValue::Int(3)).unwrap();
         open.plugin_set("Mine", 1, PropValue::Int(4)).unwrap();
         assert_eq!(open.ints("Mine"), vec![3, 4]);
-        // Skipping an index is refused rather than leaving a hole.
-        assert!(matches!(open.plugin_set("Mine", 5, PropValue::Int(0)), Err(PropError::BadIndex { .. })));
+        // Skipping indices grows the property, filling the gap with zeros.
+        open.plugin_set("Mine", 4, PropValue::Int(7)).unwrap();
+        assert_eq!(open.ints("Mine"), vec![3, 4, 0, 0, 7]);
+        let far = open.plugin_set("Mine", MAX_VARIABLE_DIMENSION as i32, PropValue::Int(0));
+        assert!(matches!(far, Err(PropError::BadIndex { .. })));
         assert!(matches!(open.plugin_set("Mine", -1, PropValue::Int(0)), Err(PropError::BadIndex { .. })));
     }
 

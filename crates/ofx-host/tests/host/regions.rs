@@ -1,7 +1,10 @@
 //! Regions of definition size and place the output; identity answers pass a clip through;
 //! an unconnected optional clip reads as transparent black.
 
+use std::sync::Arc;
+
 use interaxial_core::Image;
+use interaxial_ofx_host::time::FrameCache;
 use interaxial_ofx_host::{Instance, ParamValue, RenderRequest};
 
 use crate::{load_one, scan_built};
@@ -61,4 +64,24 @@ fn an_identity_passes_its_clip_and_an_unconnected_optional_clip_is_transparent_b
     assert_eq!(out.size(), image.size());
     assert_eq!(out.channels(), 4);
     assert!((0..4).all(|c| out.plane(c).data().iter().all(|v| *v == 0.0)), "transparent black");
+}
+
+#[test]
+fn an_identity_at_another_frame_passes_that_frame_of_its_clip() {
+    let (_dir, plugin) = load_one("identity", "org.interaxial.test.identity");
+    let instance = Instance::new(&plugin, None).unwrap();
+    instance.set_param("pass", ParamValue::Int(vec![2])).unwrap();
+    let previous = Image::from_fn(8, 3, 4, |c, x, y| (c + x + y) as f32 / 16.0);
+    let cache = Arc::new(FrameCache::new(4));
+    cache.insert("Source", 1, Arc::from(vec![previous.clone()]));
+    let current = [ramp()];
+    let request = RenderRequest { time: 2.0, inputs: &[("Source", &current[..])] };
+    let out = instance.render_with(&request, 1, Some(cache.clone())).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(out[0], previous, "frame 1 passed through at frame 2");
+    // A frame the host cannot serve is an error naming the clip and the frame, not the
+    // current frame passed off as it.
+    let request = RenderRequest { time: 5.0, inputs: &[("Source", &current[..])] };
+    let err = instance.render_with(&request, 1, Some(cache)).unwrap_err().to_string();
+    assert!(err.contains("\"Source\" at frame 4"), "{err}");
+    assert!(instance.render(&request).is_err(), "without a frame source only the current frame exists");
 }
