@@ -9,7 +9,9 @@ use std::process::Command;
 use interaxial_core::backward_map::BackwardMapParams;
 use interaxial_core::disparities::{DisparitySettings, compute_disparities};
 use interaxial_core::frame::{Frame, FrameParams};
-use interaxial_core::retarget::{Budget, Edges, Hero, Parallax, Viewing, plan, shot_depth, translate};
+use interaxial_core::retarget::{
+    Budget, Edges, Hero, Parallax, Plan, Viewing, plan, plan_nonlinear, shot_depth, translate,
+};
 use interaxial_core::scene::SyntheticScene;
 use interaxial_core::{Image, Plane};
 
@@ -19,21 +21,77 @@ const TELEVISION: Viewing = Viewing { screen_width: 1.44, distance: 3.0, interoc
 #[test]
 fn the_retargeted_pair_measures_the_budget_within_two_percent() {
     let scene = SyntheticScene::new(480, 270).unwrap();
-    let (left, right) = (scene.left(), scene.right());
     let depth = shot_depth([&scene.disparity_left()], 1.0).unwrap();
     let plan = plan(depth, &CINEMA, &TELEVISION, &Budget::DEFAULT).unwrap();
-    // Hero left: the right view at the planned baseline, then the vergence shift.
+    assert_lands_on_the_budget(&plan, &retargeted(&scene, &plan, &DisparitySettings::DEFAULT));
+}
+
+#[test]
+fn the_nonlinear_plan_lands_on_the_budget_and_keeps_the_subject_gradient() {
+    let scene = SyntheticScene::new(480, 270).unwrap();
+    let truth = scene.disparity_left();
+    let depth = shot_depth([&truth], 1.0).unwrap();
+    // The subject: the nearest quarter of the shot's disparities.
+    let subject = [shot_depth([&truth], 25.0).unwrap().near, depth.near];
+    let linear = plan(depth, &CINEMA, &TELEVISION, &Budget::DEFAULT).unwrap();
+    let nonlinear = plan_nonlinear(depth, &CINEMA, &TELEVISION, &Budget::DEFAULT, subject).unwrap();
+    assert!(nonlinear.curve.is_some(), "{nonlinear:?}");
+    let settings = DisparitySettings::DEFAULT;
+    let measured = retargeted(&scene, &nonlinear, &settings);
+    let measured = without_gross_errors(&truth, &measured, &nonlinear);
+    assert_lands_on_the_budget(&nonlinear, &measured);
+    // The disparity gradient over the subject: the least-squares slope of the new pair's
+    // measured disparity against the original's, on the subject's pixels.
+    let gradient = |measured: &Plane| subject_slope(&truth, measured, subject);
+    let (kept, scaled) = (
+        gradient(&measured),
+        gradient(&without_gross_errors(&truth, &retargeted(&scene, &linear, &settings), &linear)),
+    );
+    println!("subject gradient: nonlinear {kept:.3}, linear {scaled:.3} (the original's is 1)");
+    assert!((kept - 1.0).abs() < 0.1, "nonlinear {kept}");
+    assert!((kept - 1.0).abs() < (scaled - 1.0).abs() / 2.0, "nonlinear {kept}, linear {scaled}");
+}
+
+/// The left disparity (sub-pixel, measured by matching) of the scene's pair after `plan`,
+/// hero left: the right view at the planned baseline (or curve), then the vergence shift.
+fn retargeted(scene: &SyntheticScene, plan: &Plan, settings: &DisparitySettings) -> Plane {
+    let (left, right) = (scene.left(), scene.right());
     let [_, position] = Hero::Left.positions(plan.scale as f32).unwrap();
+    let remap = plan.view_remap(Hero::Left, true).unwrap();
     let params = FrameParams {
-        maps: BackwardMapParams { alpha: position.unwrap(), ..BackwardMapParams::DEFAULT },
+        maps: BackwardMapParams { alpha: position.unwrap(), remap, ..BackwardMapParams::DEFAULT },
         ..FrameParams::default()
     };
     let mut frame = Frame::new();
     frame.run(&left, &right, &scene.disparity_left(), &scene.disparity_right(), &params).unwrap();
     let shifts = Hero::Left.shifts(plan.shift as f32);
     let [new_left, new_right] = translate([&left, frame.view()], shifts, Edges::Extend).unwrap();
-    let (matched, _) = compute_disparities(&new_left, &new_right, &DisparitySettings::DEFAULT).unwrap();
-    let measured = shot_depth([&sub_pixel(&new_left, &new_right, &matched.left)], 1.0).unwrap();
+    let (matched, _) = compute_disparities(&new_left, &new_right, settings).unwrap();
+    sub_pixel(&new_left, &new_right, &matched.left)
+}
+
+/// `measured` without its gross matching errors: samples more than 3 px from what `plan` maps
+/// the true disparity to (the strip the vergence shift uncovers, 6% of the width, occlusions,
+/// and the stripe pattern matched a period off). Asserts they are under 10%.
+fn without_gross_errors(truth: &Plane, measured: &Plane, plan: &Plan) -> Plane {
+    let mut kept = measured.clone();
+    let mut gross = 0usize;
+    for (value, &d) in kept.data_mut().iter_mut().zip(truth.data()) {
+        if (f64::from(*value) - plan.remap(f64::from(d))).abs() > 3.0 {
+            *value = f32::NAN;
+            gross += 1;
+        }
+    }
+    let share = gross as f64 / truth.data().len() as f64;
+    println!("gross matching errors left out: {:.2}% of the pixels", share * 100.0);
+    assert!(share < 0.1, "{share}");
+    kept
+}
+
+/// Asserts the measured disparities' parallax on the television is within 2% of the
+/// plan's budget at both ends.
+fn assert_lands_on_the_budget(plan: &Plan, disparity: &Plane) {
+    let measured = shot_depth([disparity], 1.0).unwrap();
     let parallax =
         Parallax::of(f64::from(measured.far), f64::from(measured.near), measured.width, &TELEVISION);
     let (behind, in_front) = plan.budget;
@@ -49,6 +107,23 @@ fn the_retargeted_pair_measures_the_budget_within_two_percent() {
     );
     assert!(error(parallax.behind, behind) < 0.02, "behind: {parallax:?} against {behind}");
     assert!(error(parallax.in_front, in_front) < 0.02, "in front: {parallax:?} against {in_front}");
+}
+
+/// The least-squares slope of `measured` against `truth` over the pixels whose true disparity
+/// lies within `subject`.
+fn subject_slope(truth: &Plane, measured: &Plane, subject: [f32; 2]) -> f64 {
+    let pairs: Vec<(f64, f64)> = truth
+        .data()
+        .iter()
+        .zip(measured.data())
+        .filter(|(d, m)| (subject[0]..=subject[1]).contains(*d) && m.is_finite())
+        .map(|(&d, &m)| (f64::from(d), f64::from(m)))
+        .collect();
+    let n = pairs.len() as f64;
+    let (mean_d, mean_m) = pairs.iter().fold((0.0, 0.0), |(a, b), (d, m)| (a + d / n, b + m / n));
+    let covariance: f64 = pairs.iter().map(|(d, m)| (d - mean_d) * (m - mean_m)).sum();
+    let variance: f64 = pairs.iter().map(|(d, _)| (d - mean_d).powi(2)).sum();
+    covariance / variance
 }
 
 /// The matched (whole-pixel) disparities refined to sub-pixel: the parabola through the sum

@@ -10,7 +10,10 @@ use std::process::ExitCode;
 
 use clap::Args;
 use interaxial_core::Plane;
-use interaxial_core::retarget::{Budget, Hero, NearLimit, Plan, Viewing, edge_violations, plan, shot_depth};
+use interaxial_core::retarget::{
+    Budget, Hero, Mapping, NearLimit, Plan, ShotDepth, Viewing, edge_violations, plan, plan_nonlinear,
+    shot_depth,
+};
 use interaxial_graph::builder::GraphBuilder;
 use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::Graph;
@@ -52,6 +55,14 @@ pub struct RetargetArgs {
     /// Percent of the disparities ignored at each end (outliers).
     #[arg(long, value_name = "P", default_value_t = 1.0)]
     percentile: f32,
+    /// How the disparities are mapped: `linear` (one baseline scale) or `nonlinear` (a
+    /// monotone curve that keeps the subject's disparity gradient and compresses the rest).
+    #[arg(long, value_name = "MAPPING", default_value = "linear")]
+    mapping: String,
+    /// The subject's disparities (pixels, `LOW:HIGH`) the non-linear mapping keeps at slope 1;
+    /// by default the nearest quarter of the shot's (its 75th percentile to the near end).
+    #[arg(long, value_name = "LOW:HIGH")]
+    subject: Option<String>,
     /// The view kept as it is: left, right or none (both synthesized).
     #[arg(long, value_name = "EYE", default_value = "left")]
     hero: String,
@@ -112,6 +123,17 @@ fn describe(plan: &Plan) -> String {
         "plan: baseline x{:.3}, vergence shift {:.2} px (d' = {:.3}·d − {:.2})",
         plan.scale, plan.shift, plan.scale, plan.shift
     );
+    if let Some(curve) = plan.curve {
+        let knots: Vec<String> = curve.knots().iter().map(|[d, r]| format!("{d:.2} -> {r:.2}")).collect();
+        let slopes: Vec<String> = curve.slopes().map(|slope| format!("{slope:.3}")).collect();
+        let _ = writeln!(
+            text,
+            "mapping: nonlinear, d' = r(d) − {:.2} through {} px (slopes {})",
+            plan.shift,
+            knots.join(", "),
+            slopes.join(", ")
+        );
+    }
     let _ = writeln!(
         text,
         "budget on the target: {:.1} mm behind, {:.1} mm in front",
@@ -132,6 +154,26 @@ fn describe(plan: &Plan) -> String {
     text
 }
 
+/// The subject's disparities: `text` (`LOW:HIGH`), or the nearest quarter of `frames`'.
+fn subject<'a>(
+    text: Option<&str>,
+    frames: impl IntoIterator<Item = &'a Plane>,
+    depth: ShotDepth,
+) -> anyhow::Result<[f32; 2]> {
+    let Some(text) = text else {
+        return Ok([shot_depth(frames, 25.0)?.near, depth.near]);
+    };
+    let refuse =
+        || UsageError(format!("--subject: `{text}` must be two disparities `LOW:HIGH` (pixels), low first"));
+    let (low, high) = text.split_once(':').ok_or_else(refuse)?;
+    let number = |v: &str| v.trim().parse::<f32>().ok().filter(|v| v.is_finite()).ok_or_else(refuse);
+    let (low, high) = (number(low)?, number(high)?);
+    if low >= high {
+        return Err(refuse().into());
+    }
+    Ok([low, high])
+}
+
 /// The pipeline that applies `plan`: each synthesized view's maps, synthesis, artifact
 /// removal, then the vergence shift on the pair and the writes.
 fn pipeline(args: &RetargetArgs, plan: &Plan, hero: Hero) -> GraphBuilder {
@@ -141,7 +183,9 @@ fn pipeline(args: &RetargetArgs, plan: &Plan, hero: Hero) -> GraphBuilder {
     for (index, eye) in ["left", "right"].into_iter().enumerate() {
         if hero_views(hero)[index] {
             let suffix = format!("_{eye}");
-            let spec = Eye { alpha: plan.scale, alpha_option: None, hero, eye, suffix: &suffix };
+            let curve = plan.curve.map(|curve| curve.text()).unwrap_or_default();
+            let spec =
+                Eye { alpha: plan.scale, alpha_option: None, hero, eye, suffix: &suffix, curve: &curve };
             views[index] = add_eye(&mut builder, &ports, spec);
         }
     }
@@ -250,7 +294,14 @@ pub fn main(args: RetargetArgs) -> anyhow::Result<ExitCode> {
     let target = RetargetArgs::viewing(args.target_width, args.target_distance, args.interocular);
     let disparity = left_disparity(&args, &cwd)?;
     let depth = shot_depth([&disparity], args.percentile)?;
-    let plan = plan(depth, &source, &target, &args.budget())?;
+    let plan =
+        match Mapping::from_name(&args.mapping).map_err(|err| UsageError(format!("--mapping: {err}")))? {
+            Mapping::Linear => plan(depth, &source, &target, &args.budget())?,
+            Mapping::Nonlinear => {
+                let subject = subject(args.subject.as_deref(), [&disparity], depth)?;
+                plan_nonlinear(depth, &source, &target, &args.budget(), subject)?
+            }
+        };
     print!("{}", describe(&plan));
     let mut moved = disparity.clone();
     moved.data_mut().iter_mut().for_each(|d| *d = plan.remap(f64::from(*d)) as f32);

@@ -289,6 +289,8 @@ pub struct Eye<'a> {
     pub eye: &'a str,
     /// Appended to each stage's node name (`backward_maps` + suffix…).
     pub suffix: &'a str,
+    /// The maps' non-linear `curve` (empty: linear).
+    pub curve: &'a str,
 }
 
 /// Adds one synthesized eye's four stages (maps, synthesis, artifact map, removal); returns
@@ -306,6 +308,9 @@ pub fn add_eye(builder: &mut GraphBuilder, ports: &FramePorts, eye: Eye<'_>) -> 
         builder.from_option(option);
     }
     builder.param("hero", eye.hero.name()).param("eye", eye.eye);
+    if !eye.curve.is_empty() {
+        builder.param("curve", eye.curve);
+    }
     let maps = format!("{maps}.maps");
     builder
         .node(&synthesize, "synthesize")
@@ -331,7 +336,8 @@ fn pipeline(args: &SynthArgs, hero: Hero) -> GraphBuilder {
     let mut builder = Graph::builder("interaxial synth");
     let ports = args.frame.add_inputs(&mut builder);
     let (first, second) = synthesized_eyes(hero);
-    let eye = |eye, suffix| Eye { alpha: args.alpha, alpha_option: Some("--alpha"), hero, eye, suffix };
+    let eye =
+        |eye, suffix| Eye { alpha: args.alpha, alpha_option: Some("--alpha"), hero, eye, suffix, curve: "" };
     let out = add_eye(&mut builder, &ports, eye(first, ""));
     let other = second.map(|second| add_eye(&mut builder, &ports, eye(second, "_left")));
     // The new pair, `[left, right]`, before the vergence shift.

@@ -38,6 +38,7 @@ use rayon::prelude::*;
 use crate::error::{CoreError, Result};
 use crate::image::{Plane, rows_per_band, written};
 use crate::param::ParamRange;
+use crate::retarget::Remap;
 use crate::small_float::{SMALL_LIMIT, round_small, small_index};
 
 mod growth;
@@ -61,11 +62,16 @@ pub struct BackwardMapParams {
     /// `Paper` inverts the disparities as given; `Enhanced` first fills unknowns and grows
     /// the foreground of both maps (see [`SynthesisMode`]).
     pub mode: SynthesisMode,
+    /// `None`: the forward maps `x − α·d_l` and `x + (1−α)·d_r`. `Some`: a non-linear
+    /// disparity mapping, `x − p(d_l)` and `x + d_r − p(d_r)` (see [`Remap`]), `alpha` its
+    /// nominal position (blending weights, which camera is farther, the sweep order).
+    pub remap: Option<Remap>,
 }
 
 impl BackwardMapParams {
     /// The paper's values: `alpha = 0.5`, `expansion_threshold = 2` px, enhanced mode.
-    pub const DEFAULT: Self = Self { alpha: 0.5, expansion_threshold: 2.0, mode: SynthesisMode::DEFAULT };
+    pub const DEFAULT: Self =
+        Self { alpha: 0.5, expansion_threshold: 2.0, mode: SynthesisMode::DEFAULT, remap: None };
     /// Valid `alpha`: from one baseline beyond the left camera (−1) to one beyond the right
     /// camera (2). Outside `[0, 1]` the view is extrapolated: the disocclusions grow with the
     /// distance from the nearer camera and are filled from the background side.
@@ -76,7 +82,8 @@ impl BackwardMapParams {
     /// Errors naming the first parameter outside its range (NaN included).
     pub fn validate(&self) -> Result<()> {
         Self::ALPHA.check_f32(self.alpha)?;
-        Self::EXPANSION_THRESHOLD.check_f32(self.expansion_threshold)
+        Self::EXPANSION_THRESHOLD.check_f32(self.expansion_threshold)?;
+        self.remap.map_or(Ok(()), |remap| remap.check(self.alpha))
     }
 }
 
@@ -230,6 +237,22 @@ fn write_backward_maps(
         maps.left = None;
         write_identity_map(Plane::reshape_slot(&mut maps.right, width, height));
     } else {
+        // A remap becomes the disparities whose linear maps at `alpha` are its maps: `p(d)/α`
+        // and `(d − p(d))/(1 − α)`, increasing in `d` ([`Remap::check`]), so filling, growth
+        // and the sweep order treat them as disparities. The two no longer agree on a surface
+        // seen by both views, so `keep_nearer` does not apply.
+        let remapped = params.remap.map(|remap| {
+            let mapped = |plane: &Plane, f: &dyn Fn(f32) -> f32| {
+                let mut mapped = plane.clone();
+                mapped.data_mut().iter_mut().for_each(|d| *d = f(*d));
+                mapped
+            };
+            let left = mapped(disparity_left, &|d| remap.position(d) / alpha);
+            let right = mapped(disparity_right, &|d| (d - remap.position(d)) / (1.0 - alpha));
+            (left, right)
+        });
+        let (disparity_left, disparity_right) =
+            remapped.as_ref().map_or((disparity_left, disparity_right), |(left, right)| (left, right));
         let sweeps = [
             Sweep { disparity: disparity_left, grow, sign: -alpha, threshold },
             Sweep { disparity: disparity_right, grow, sign: 1.0 - alpha, threshold },
@@ -238,7 +261,8 @@ fn write_backward_maps(
         let mut right = maps.right.take();
         let outputs =
             [Plane::reshape_slot(&mut left, width, height), Plane::reshape_slot(&mut right, width, height)];
-        invert_both(sweeps, enhancements.keep_nearer.then_some(alpha), outputs);
+        let keep_nearer = enhancements.keep_nearer && params.remap.is_none();
+        invert_both(sweeps, keep_nearer.then_some(alpha), outputs);
         if enhancements.background_beyond {
             leave_out_farther_view(left.as_mut(), right.as_mut(), alpha);
         }

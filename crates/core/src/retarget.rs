@@ -91,6 +91,23 @@ impl Hero {
         [-left * convergence, right * convergence]
     }
 
+    /// The [`Remap::weights`] of the view `eye_right` (or the left one) of this hero's pair
+    /// whose disparity is `r(d)`: hero left, the right view at `r`; hero right, the left view at
+    /// `d − r`; hero none, `(d ∓ r)/2`. Errors naming `eye` when the eye is the hero's.
+    pub fn remap_weights(self, eye_right: bool) -> Result<[f32; 2]> {
+        match (self, eye_right) {
+            (Self::Left, true) => Ok([0.0, 1.0]),
+            (Self::Right, false) => Ok([1.0, -1.0]),
+            (Self::None, false) => Ok([0.5, -0.5]),
+            (Self::None, true) => Ok([0.5, 0.5]),
+            _ => Err(CoreError::InvalidParameter {
+                name: "eye",
+                value: if eye_right { "right" } else { "left" }.to_owned(),
+                reason: format!("is the hero's view with hero {}", self.name()),
+            }),
+        }
+    }
+
     /// Valid baseline scales: every hero puts its views within [`BackwardMapParams::ALPHA`]
     /// over `[-1, 2]` except [`Hero::None`], which reaches its ends at `[-1, 2]` too (`(1 ∓ 2)/2`
     /// is −0.5 and 1.5).
@@ -345,6 +362,125 @@ pub fn shot_depth<'a>(frames: impl IntoIterator<Item = &'a Plane>, percentile: f
     Ok(ShotDepth { far: at(fraction), near: at(1.0 - fraction), width: width.unwrap_or(0) })
 }
 
+/// The most knots a [`Curve`] has.
+pub const CURVE_KNOTS: usize = 4;
+
+/// A monotone piecewise-linear disparity mapping `r(d)` (Lang et al., "Nonlinear Disparity
+/// Mapping for Stereoscopic 3D", 2010): through 2 to [`CURVE_KNOTS`] knots `(d, r(d))`,
+/// increasing in both, continued beyond the end knots with the end segments' slopes. Used in
+/// place of `α·d` ([`Remap`]) to compress the background and keep the subject's depth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Curve {
+    knots: [[f32; 2]; CURVE_KNOTS],
+    len: usize,
+}
+
+impl Curve {
+    /// The curve through `knots`; errors (naming `curve`) unless there are 2 to
+    /// [`CURVE_KNOTS`] finite knots, strictly increasing in both coordinates.
+    pub fn new(knots: &[[f32; 2]]) -> Result<Self> {
+        let refuse = |reason: &str| CoreError::InvalidParameter {
+            name: "curve",
+            value: format!("{knots:?}"),
+            reason: reason.to_owned(),
+        };
+        if !(2..=CURVE_KNOTS).contains(&knots.len()) {
+            return Err(refuse("needs 2 to 4 knots `d:r`"));
+        }
+        if knots.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(refuse("has a knot that is not a finite number"));
+        }
+        if knots.windows(2).any(|pair| !(pair[1][0] > pair[0][0] && pair[1][1] > pair[0][1])) {
+            return Err(refuse("must increase in both d and r from knot to knot (a monotone mapping)"));
+        }
+        let mut curve = Self { knots: [[0.0; 2]; CURVE_KNOTS], len: knots.len() };
+        curve.knots[..knots.len()].copy_from_slice(knots);
+        Ok(curve)
+    }
+
+    /// Parses `d:r,d:r,…` (pixels), as the `curve` parameter holds it.
+    pub fn parse(text: &str) -> Result<Self> {
+        let refuse = || CoreError::InvalidParameter {
+            name: "curve",
+            value: text.to_owned(),
+            reason: "must be 2 to 4 knots `d:r` separated by commas (pixels), e.g. `-30:-40,20:10,60:50`"
+                .to_owned(),
+        };
+        let knot = |pair: &str| -> Result<[f32; 2]> {
+            let (d, r) = pair.split_once(':').ok_or_else(refuse)?;
+            let number = |v: &str| v.trim().parse::<f32>().map_err(|_| refuse());
+            Ok([number(d)?, number(r)?])
+        };
+        let knots = text.split(',').map(knot).collect::<Result<Vec<_>>>()?;
+        Self::new(&knots)
+    }
+
+    /// The knots, `(d, r(d))`.
+    pub fn knots(&self) -> &[[f32; 2]] {
+        &self.knots[..self.len]
+    }
+
+    /// The text [`Curve::parse`] reads back.
+    pub fn text(&self) -> String {
+        let knots: Vec<String> = self.knots().iter().map(|[d, r]| format!("{d}:{r}")).collect();
+        knots.join(",")
+    }
+
+    /// The slope of each segment, in order.
+    pub fn slopes(&self) -> impl Iterator<Item = f32> + '_ {
+        self.knots().windows(2).map(|pair| (pair[1][1] - pair[0][1]) / (pair[1][0] - pair[0][0]))
+    }
+
+    /// `r(d)`; NaN stays NaN.
+    pub fn apply(&self, d: f32) -> f32 {
+        let knots = self.knots();
+        let segment = knots[1..knots.len() - 1].iter().take_while(|knot| d > knot[0]).count();
+        let ([d0, r0], [d1, r1]) = (knots[segment], knots[segment + 1]);
+        r0 + (d - d0) * (r1 - r0) / (d1 - d0)
+    }
+}
+
+/// A non-linear view position for [`BackwardMapParams`]: the new view lands at
+/// `x − p(d)` of the left view's pixel `x`, with `p(d) = weights[0]·d + weights[1]·r(d)` and
+/// `r` the new pair's disparity ([`Hero::remap_weights`] places each eye). With `r(d) = α·d`
+/// this is the linear position `α` of the hero-left right view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Remap {
+    /// The new pair's disparity as a function of the original's.
+    pub curve: Curve,
+    /// `p(d) = weights[0]·d + weights[1]·r(d)`.
+    pub weights: [f32; 2],
+}
+
+impl Remap {
+    /// `p(d)`: how far left of its left-view pixel a surface of disparity `d` lands.
+    pub fn position(&self, d: f32) -> f32 {
+        self.weights[0] * d + self.weights[1] * self.curve.apply(d)
+    }
+
+    /// The slopes of `p` over the curve's segments.
+    fn position_slopes(&self) -> impl Iterator<Item = f32> + '_ {
+        self.curve.slopes().map(|slope| self.weights[0] + self.weights[1] * slope)
+    }
+
+    /// Errors (naming `curve`) unless both forward maps of a view at nominal position `alpha`
+    /// keep their painter's order: `p(d)/α` and `(d − p(d))/(1 − α)` never decrease, i.e.
+    /// every slope of `p` lies between 0 and 1 on the sides `alpha` does.
+    pub fn check(&self, alpha: f32) -> Result<()> {
+        let fits = |slope: f32| slope * alpha >= 0.0 && (1.0 - slope) * (1.0 - alpha) >= 0.0;
+        if self.position_slopes().all(fits) {
+            return Ok(());
+        }
+        Err(CoreError::InvalidParameter {
+            name: "curve",
+            value: self.curve.text(),
+            reason: format!(
+                "moves the view inconsistently with alpha {alpha}: each segment must widen the baseline                  if alpha does (slopes all at least 1 above alpha 1, all at most 1 below), or occlusions                  would reverse"
+            ),
+        })
+    }
+}
+
 /// Viewing conditions: a screen and where its audience sits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Viewing {
@@ -484,13 +620,94 @@ pub struct Plan {
     pub after: Parallax,
     /// The budget asked for, metres behind and in front.
     pub budget: (f64, f64),
+    /// `None`: the linear mapping `scale·d`. `Some`: the non-linear `r(d)` in its place
+    /// ([`plan_nonlinear`]), with the same ends (`scale` stays the nominal baseline).
+    pub curve: Option<Curve>,
 }
 
 impl Plan {
     /// The disparity after retargeting of disparity `d` (pixels).
     pub fn remap(&self, d: f64) -> f64 {
-        self.scale * d - self.shift
+        match self.curve {
+            None => self.scale * d - self.shift,
+            Some(curve) => f64::from(curve.apply(d as f32)) - self.shift,
+        }
     }
+
+    /// The maps' [`Remap`] of the view `eye_right` (or the left one) of `hero`'s pair; `None`
+    /// for a linear plan.
+    pub fn view_remap(&self, hero: Hero, eye_right: bool) -> Result<Option<Remap>> {
+        self.curve.map(|curve| Ok(Remap { curve, weights: hero.remap_weights(eye_right)? })).transpose()
+    }
+}
+
+/// How a plan maps the shot's disparities.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mapping {
+    /// `scale·d − shift` ([`plan`]).
+    Linear,
+    /// A monotone curve that keeps the subject's disparity gradient and compresses the rest
+    /// ([`plan_nonlinear`]).
+    Nonlinear,
+}
+
+impl Mapping {
+    /// Every choice, in declaration order.
+    pub const ALL: [Self; 2] = [Self::Linear, Self::Nonlinear];
+
+    /// The name the CLI uses.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Linear => "linear",
+            Self::Nonlinear => "nonlinear",
+        }
+    }
+
+    /// The choice called `name`; errors (naming parameter `mapping`) on anything else.
+    pub fn from_name(name: &str) -> Result<Self> {
+        crate::param::choice("mapping", Self::ALL, Self::name, name)
+    }
+}
+
+/// The least slope of a non-linear plan's compressed segments, as a share of the linear plan's
+/// scale (they flatten no further, or depth would vanish there).
+pub const LEAST_SLOPE_SHARE: f64 = 0.25;
+
+/// The non-linear plan (Lang et al. 2010): the same budget at both ends and the same vergence
+/// shift as [`plan`], but through a piecewise-linear `r(d)` that keeps slope 1 (the original
+/// disparity gradient) over the `subject`'s disparities (pixels, `[low, high]`) and stretches or
+/// compresses the rest of the shot's range. When slope 1 would flatten the rest below
+/// [`LEAST_SLOPE_SHARE`] of the linear scale or steepen it beyond the widest baseline, the
+/// subject's slope gives way just enough; with no room at all, the linear plan is returned.
+pub fn plan_nonlinear(
+    depth: ShotDepth,
+    source: &Viewing,
+    target: &Viewing,
+    budget: &Budget,
+    subject: [f32; 2],
+) -> Result<Plan> {
+    let linear = plan(depth, source, target, budget)?;
+    let (far, near) = (f64::from(depth.far), f64::from(depth.near));
+    let low = f64::from(subject[0]).clamp(far, near);
+    let high = f64::from(subject[1]).clamp(low, near);
+    let (span, kept) = (near - far, high - low);
+    let (new_span, rest) = (linear.scale * span, span - kept);
+    if kept <= 0.0 || rest <= 0.0 {
+        return Ok(linear);
+    }
+    let (least, most) = (LEAST_SLOPE_SHARE * linear.scale, Hero::BASELINE.max);
+    let rest_slope = ((new_span - kept) / rest).clamp(least, most);
+    let subject_slope = (new_span - rest_slope * rest) / kept;
+    if !(subject_slope > 0.0 && subject_slope <= most) {
+        return Ok(linear);
+    }
+    let r_far = linear.scale * far;
+    let r_low = r_far + rest_slope * (low - far);
+    let r_high = r_low + subject_slope * kept;
+    let mut knots = vec![[far, r_far], [low, r_low], [high, r_high], [near, linear.scale * near]];
+    knots.dedup_by(|next, previous| next[0] <= previous[0]);
+    let knots: Vec<[f32; 2]> = knots.iter().map(|[d, r]| [*d as f32, *r as f32]).collect();
+    Ok(Plan { curve: Some(Curve::new(&knots)?), ..linear })
 }
 
 /// The plan that fills `budget` on `target` at both ends: the shot's farthest disparity
@@ -538,6 +755,7 @@ pub fn plan(depth: ShotDepth, source: &Viewing, target: &Viewing, budget: &Budge
         before: Parallax::of(far, near, width, target),
         after,
         budget: (behind, in_front),
+        curve: None,
     })
 }
 
@@ -629,5 +847,42 @@ mod tests {
         let flat = ShotDepth { far: -0.1, near: 0.1, width: 1920 };
         let err = super::plan(flat, &cinema, &tv, &Budget::DEFAULT).unwrap_err().to_string();
         assert!(err.contains("possible is up to 2"), "{err}");
+    }
+
+    #[test]
+    fn curves_parse_apply_and_refuse_what_is_not_monotone() {
+        let curve = Curve::parse("-10:-20, 0:0, 10:5").unwrap();
+        assert_eq!(curve.apply(-20.0), -40.0);
+        assert_eq!(curve.apply(4.0), 2.0);
+        assert_eq!(curve.apply(30.0), 15.0);
+        assert_eq!(Curve::parse(&curve.text()).unwrap(), curve);
+        for bad in ["", "1:1", "0:0,1", "0:0,1:-1", "0:0,0:1", "0:0,1:1,2:2,3:3,4:4", "0:nan,1:1"] {
+            assert!(Curve::parse(bad).unwrap_err().to_string().contains("`curve`"), "{bad}");
+        }
+        // Hero left beyond the right camera: slopes at least 1 keep the order, 0.5 would not.
+        let widen = Remap { curve: Curve::parse("0:0,10:10,20:30").unwrap(), weights: [0.0, 1.0] };
+        assert!(widen.check(1.5).is_ok());
+        let mixed = Remap { curve: Curve::parse("0:0,10:5,20:30").unwrap(), weights: [0.0, 1.0] };
+        assert!(mixed.check(1.5).unwrap_err().to_string().contains("`curve`"));
+    }
+
+    #[test]
+    fn a_nonlinear_plan_keeps_the_ends_and_the_subject_slope() {
+        let cinema = Viewing { screen_width: 12.0, distance: 15.0, interocular: Viewing::INTEROCULAR };
+        let tv = Viewing { screen_width: 1.44, distance: 3.0, interocular: Viewing::INTEROCULAR };
+        let depth = ShotDepth { far: -30.0, near: 60.0, width: 1920 };
+        let linear = plan(depth, &cinema, &tv, &Budget::DEFAULT).unwrap();
+        let curved = plan_nonlinear(depth, &cinema, &tv, &Budget::DEFAULT, [50.0, 60.0]).unwrap();
+        for d in [-30.0, 60.0] {
+            assert!((curved.remap(d) - linear.remap(d)).abs() < 1e-3, "{d}: {curved:?}");
+        }
+        let slopes: Vec<f32> = curved.curve.unwrap().slopes().collect();
+        assert!((slopes[1] - 1.0).abs() < 1e-4, "{slopes:?}");
+        assert!(curved.view_remap(Hero::Left, true).unwrap().unwrap().check(linear.scale as f32).is_ok());
+        assert!(curved.view_remap(Hero::Left, false).is_err());
+        // A subject too deep for slope 1 (the rest would pass the widest baseline) gives way.
+        let wide = plan_nonlinear(depth, &cinema, &tv, &Budget::DEFAULT, [30.0, 60.0]).unwrap();
+        let slopes: Vec<f32> = wide.curve.unwrap().slopes().collect();
+        assert!(slopes[0] == 2.0 && slopes[1] > 1.0 && slopes[1] < linear.scale as f32, "{slopes:?}");
     }
 }

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
-use interaxial_core::retarget::Hero;
+use interaxial_core::retarget::{Curve, Hero, Remap};
 
 use super::plane;
 use crate::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
@@ -25,6 +25,8 @@ pub const HEROES: &[&str] = choice_names!(Hero);
 pub const EYE: &str = "eye";
 /// The words of `eye`.
 pub const EYES: &[&str] = &["left", "right"];
+/// `curve`: a non-linear disparity mapping in place of the baseline's `alpha·d`.
+pub const CURVE: &str = "curve";
 
 /// The declaration of `backward_maps`.
 pub static DECLARATION: NodeDeclaration = node!(
@@ -69,6 +71,13 @@ pub static DECLARATION: NodeDeclaration = node!(
             BackwardMapParams::DEFAULT.mode.name(),
             "`paper`: the disparities as given; `enhanced`: unknowns filled, foreground grown by 1 px",
         ),
+        ParamDeclaration::text(
+            CURVE,
+            "",
+            "empty: the new pair's disparity is alpha·d; else knots `d:r,d:r,…` (2 to 4, pixels, \
+             increasing) of a monotone r(d) in its place (Lang et al. 2010; `interaxial retarget \
+             --mapping nonlinear` plans one), alpha staying the nominal baseline",
+        ),
     ],
 );
 
@@ -93,12 +102,24 @@ impl BackwardMapsNode {
         })
     }
 
+    /// The non-linear mapping of the view the node builds, if `curve` holds one.
+    fn remap(params: &Params) -> Result<Option<Remap>, ParamProblem> {
+        let text = params.text(CURVE)?.trim();
+        if text.is_empty() {
+            return Ok(None);
+        }
+        let hero = Hero::from_name(params.text(HERO)?)?;
+        let weights = hero.remap_weights(params.text(EYE)? == "right")?;
+        Ok(Some(Remap { curve: Curve::parse(text)?, weights }))
+    }
+
     /// The core parameters of a node (validated by the core).
     pub fn core_params(params: &Params) -> Result<BackwardMapParams, ParamProblem> {
         let core = BackwardMapParams {
             alpha: Self::position(params)?,
             expansion_threshold: params.float(BackwardMapParams::EXPANSION_THRESHOLD.name)?,
             mode: SynthesisMode::from_name(params.text(MODE)?)?,
+            remap: Self::remap(params)?,
         };
         core.validate()?;
         Ok(core)

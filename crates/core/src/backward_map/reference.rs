@@ -263,7 +263,12 @@ pub(crate) mod tests {
         for alpha in [-1.0, -0.5, 0.0, 0.25, 0.5, 0.8, 1.0, 1.5, 2.0] {
             for expansion_threshold in [1.0101, 2.0, 3.5, 1000.0] {
                 for enhancements in enhancement_sets() {
-                    let params = BackwardMapParams { alpha, expansion_threshold, mode: SynthesisMode::Paper };
+                    let params = BackwardMapParams {
+                        alpha,
+                        expansion_threshold,
+                        mode: SynthesisMode::Paper,
+                        remap: None,
+                    };
                     assert_maps_identical(&left, &right, &params, enhancements);
                 }
             }
@@ -295,8 +300,12 @@ pub(crate) mod tests {
         let (grown_left, grown_right) = fast::enhance_disparities(&left, &right);
         for alpha in [-0.5, 0.0, 0.3, 0.5, 1.0, 1.5] {
             for keep_nearer in [false, true] {
-                let params =
-                    BackwardMapParams { alpha, expansion_threshold: 2.0, mode: SynthesisMode::Paper };
+                let params = BackwardMapParams {
+                    alpha,
+                    expansion_threshold: 2.0,
+                    mode: SynthesisMode::Paper,
+                    remap: None,
+                };
                 let mut grown = Enhancements { keep_nearer, ..Enhancements::NONE };
                 let plain = fast::backward_maps_with(&grown_left, &grown_right, &params, grown).unwrap();
                 grown.foreground_growth = true;
@@ -345,7 +354,7 @@ pub(crate) mod tests {
             let plane = Plane::from_vec(24, height, values).unwrap();
             let alpha = f32::from(alpha_steps) / 8.0;
             let expansion_threshold = [1.0101, 1.5, 2.0, 3.0][usize::from(threshold_steps)];
-            let params = BackwardMapParams { alpha, expansion_threshold, mode: SynthesisMode::Paper };
+            let params = BackwardMapParams { alpha, expansion_threshold, mode: SynthesisMode::Paper, remap: None };
             let enhancements = if enhanced { Enhancements::ENHANCED } else { Enhancements::NONE };
             assert_maps_identical(&plane, &plane, &params, enhancements);
         }
