@@ -13,6 +13,7 @@ use interaxial_core::retarget::{
     Budget, Edges, Hero, Parallax, Plan, Viewing, plan, plan_nonlinear, shot_depth, translate,
 };
 use interaxial_core::scene::SyntheticScene;
+use interaxial_core::scene::sequence::SceneSequence;
 use interaxial_core::{Image, Plane};
 
 const CINEMA: Viewing = Viewing { screen_width: 12.0, distance: 15.0, interocular: Viewing::INTEROCULAR };
@@ -253,4 +254,53 @@ fn synth_places_either_hero_and_the_convergence() {
     assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
     let original = interaxial_io::read_image(&dir.path().join("left.exr")).unwrap();
     assert_ne!(interaxial_io::read_image(&dir.path().join("l2.exr")).unwrap(), original);
+}
+
+/// Over a shot of 3 frames given as patterns, one plan from the percentiles of every frame's
+/// disparities (not the first frame's), applied to each frame; here non-linear.
+#[test]
+fn a_shot_of_three_frames_gets_one_plan_from_all_of_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let writes: String = [("left", "l"), ("right", "r"), ("disparity_left", "dl"), ("disparity_right", "dr")]
+        .iter()
+        .map(|(port, file)| {
+            format!(
+                "[nodes.{file}]\ntype = \"write\"\nimage = \"scene.{port}\"\npath = \"{file}.####.exr\"\n\n"
+            )
+        })
+        .collect();
+    let pipeline = format!(
+        "frames = \"0-2\"\n\n[nodes.scene]\ntype = \"scene\"\nwidth = 160\nheight = 90\nmotion = \"moving\"\n\n{writes}"
+    );
+    std::fs::write(dir.path().join("shot.toml"), pipeline).unwrap();
+    let made = Command::new(env!("CARGO_BIN_EXE_interaxial"))
+        .args(["run", "shot.toml"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let output = Command::new(env!("CARGO_BIN_EXE_interaxial"))
+        .args(["retarget", "--left", "l.####.exr", "--right", "r.####.exr", "--disp-left", "dl.####.exr"])
+        .args(["--disp-right", "dr.####.exr", "--frames", "0-2", "--mapping", "nonlinear"])
+        .args(["--source-width", "12", "--source-distance", "15", "--target-width", "1.44"])
+        .args(["--target-distance", "3", "--out-left", "nl.####.exr", "--out-right", "nr.####.exr"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "{}", String::from_utf8_lossy(&output.stderr));
+    let sequence = SceneSequence::new(160, 90).unwrap();
+    let frames: Vec<Plane> = (0..=2).map(|t| sequence.frame(t).unwrap().disparity_left()).collect();
+    let line = |depth: interaxial_core::retarget::ShotDepth| {
+        format!("shot disparity: {:.2} px (far) .. {:.2} px (near)", depth.far, depth.near)
+    };
+    let shot = line(shot_depth(&frames, 1.0).unwrap());
+    assert!(stdout.contains(&shot), "{shot}\n{stdout}");
+    assert!(!stdout.contains(&line(shot_depth(&frames[..1], 1.0).unwrap())), "{stdout}");
+    assert!(stdout.contains("mapping: nonlinear"), "{stdout}");
+    for frame in 0..=2 {
+        for view in ["nl", "nr"] {
+            assert!(dir.path().join(format!("{view}.{frame:04}.exr")).is_file(), "{view} {frame}");
+        }
+    }
 }

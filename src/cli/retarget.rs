@@ -15,6 +15,7 @@ use interaxial_core::retarget::{
     shot_depth,
 };
 use interaxial_graph::builder::GraphBuilder;
+use interaxial_graph::frames::FrameRange;
 use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::Graph;
 use interaxial_graph::value::Value;
@@ -63,6 +64,10 @@ pub struct RetargetArgs {
     /// by default the nearest quarter of the shot's (its 75th percentile to the near end).
     #[arg(long, value_name = "LOW:HIGH")]
     subject: Option<String>,
+    /// The shot's frames (`1001-1100`, `1,3,7-9`) for inputs given as frame patterns (`####`):
+    /// the percentiles are taken over all of them, one plan applied to each.
+    #[arg(long, value_name = "RANGE")]
+    frames: Option<String>,
     /// The view kept as it is: left, right or none (both synthesized).
     #[arg(long, value_name = "EYE", default_value = "left")]
     hero: String,
@@ -94,10 +99,29 @@ impl RetargetArgs {
     }
 }
 
-/// The left disparity of the frame, through the same inputs the pipeline reads.
-fn left_disparity(args: &RetargetArgs, cwd: &Path) -> anyhow::Result<Plane> {
+/// The shot's frames (`--frames`); `None`: one frame, the inputs as given.
+fn shot_frames(args: &RetargetArgs) -> anyhow::Result<Option<Vec<i64>>> {
+    let Some(text) = &args.frames else { return Ok(None) };
+    let range = FrameRange::parse(text).map_err(|why| UsageError(format!("--frames: {why}")))?;
+    Ok(Some(range.frames().to_vec()))
+}
+
+/// The left disparity of each of the shot's `frames` (or of the one frame), through the same
+/// inputs the pipeline reads.
+fn left_disparities(args: &RetargetArgs, cwd: &Path, frames: Option<&[i64]>) -> anyhow::Result<Vec<Plane>> {
+    match frames {
+        None => Ok(vec![left_disparity(args, cwd, None)?]),
+        Some(frames) => frames.iter().map(|&frame| left_disparity(args, cwd, Some(frame))).collect(),
+    }
+}
+
+/// The left disparity of `frame` (or of the inputs as given).
+fn left_disparity(args: &RetargetArgs, cwd: &Path, frame: Option<i64>) -> anyhow::Result<Plane> {
     let mut builder = Graph::builder("interaxial retarget: disparities");
     let ports = args.frame.add_inputs(&mut builder);
+    if let Some(frame) = frame {
+        builder.frames(&frame.to_string());
+    }
     let graph = builder.base_dir(cwd).build(&Catalog::builtin()).map_err(graph_error)?;
     let job = Job { requested: vec![ports.disparity_left.into()], quiet: true, ..Job::default() };
     let outcome = execute(&graph, &job)?.ok_or_else(|| anyhow::anyhow!("no disparities"))?;
@@ -179,6 +203,9 @@ fn subject<'a>(
 fn pipeline(args: &RetargetArgs, plan: &Plan, hero: Hero) -> GraphBuilder {
     let mut builder = Graph::builder("interaxial retarget");
     let ports = args.frame.add_inputs(&mut builder);
+    if let Some(range) = &args.frames {
+        builder.frames(range);
+    }
     let mut views = [ports.left.to_owned(), ports.right.to_owned()];
     for (index, eye) in ["left", "right"].into_iter().enumerate() {
         if hero_views(hero)[index] {
@@ -292,17 +319,20 @@ pub fn main(args: RetargetArgs) -> anyhow::Result<ExitCode> {
     let cwd = std::env::current_dir()?;
     let source = RetargetArgs::viewing(args.source_width, args.source_distance, args.interocular);
     let target = RetargetArgs::viewing(args.target_width, args.target_distance, args.interocular);
-    let disparity = left_disparity(&args, &cwd)?;
-    let depth = shot_depth([&disparity], args.percentile)?;
+    let frames = shot_frames(&args)?;
+    let disparities = left_disparities(&args, &cwd, frames.as_deref())?;
+    let depth = shot_depth(&disparities, args.percentile)?;
     let plan =
         match Mapping::from_name(&args.mapping).map_err(|err| UsageError(format!("--mapping: {err}")))? {
             Mapping::Linear => plan(depth, &source, &target, &args.budget())?,
             Mapping::Nonlinear => {
-                let subject = subject(args.subject.as_deref(), [&disparity], depth)?;
+                let subject = subject(args.subject.as_deref(), &disparities, depth)?;
                 plan_nonlinear(depth, &source, &target, &args.budget(), subject)?
             }
         };
     print!("{}", describe(&plan));
+    // The report and the histogram show the shot's first frame.
+    let disparity = &disparities[0];
     let mut moved = disparity.clone();
     moved.data_mut().iter_mut().for_each(|d| *d = plan.remap(f64::from(*d)) as f32);
     let cut = edge_violations(&moved, 0.5);
@@ -312,7 +342,7 @@ pub fn main(args: RetargetArgs) -> anyhow::Result<ExitCode> {
         cut.right * 100.0
     );
     if let Some(path) = &args.histogram {
-        write_atomically(path, histogram(&plan, &target, &disparity).as_bytes())?;
+        write_atomically(path, histogram(&plan, &target, disparity).as_bytes())?;
     }
     if args.out_left.is_none() && args.out_right.is_none() {
         return Ok(ExitCode::SUCCESS);

@@ -467,7 +467,9 @@ impl Remap {
     /// keep their painter's order: `p(d)/α` and `(d − p(d))/(1 − α)` never decrease, i.e.
     /// every slope of `p` lies between 0 and 1 on the sides `alpha` does.
     pub fn check(&self, alpha: f32) -> Result<()> {
-        let fits = |slope: f32| slope * alpha >= 0.0 && (1.0 - slope) * (1.0 - alpha) >= 0.0;
+        // A slope of 1 (or 0) rounded to the wrong side by a few ulps is no reversal.
+        const ROUNDING: f32 = 1e-4;
+        let fits = |slope: f32| slope * alpha >= -ROUNDING && (1.0 - slope) * (1.0 - alpha) >= -ROUNDING;
         if self.position_slopes().all(fits) {
             return Ok(());
         }
@@ -475,7 +477,9 @@ impl Remap {
             name: "curve",
             value: self.curve.text(),
             reason: format!(
-                "moves the view inconsistently with alpha {alpha}: each segment must widen the baseline                  if alpha does (slopes all at least 1 above alpha 1, all at most 1 below), or occlusions                  would reverse"
+                "moves the view inconsistently with alpha {alpha}: each segment must widen the baseline if \
+                 alpha does (slopes all at least 1 above alpha 1, all at most 1 below), or occlusions \
+                 would reverse"
             ),
         })
     }
