@@ -214,10 +214,10 @@ fn define_param(params: &host_suites::ParamSet, param: &ParamDeclaration) -> Res
         ParamType::Int => kOfxParamTypeInteger,
         ParamType::Bool => kOfxParamTypeBoolean,
         ParamType::Choice(_) => kOfxParamTypeChoice,
-        // A number or `auto`: a one-line text field, spelled as in TOML.
-        ParamType::IntOrAuto => kOfxParamTypeString,
-        // Files are the host's business: no effect has path or text parameters.
-        ParamType::Text | ParamType::Path => return Ok(()),
+        // A number or `auto`, or text (the maps' `curve`): a one-line text field, as in TOML.
+        ParamType::IntOrAuto | ParamType::Text => kOfxParamTypeString,
+        // Files are the host's business: no effect has path parameters.
+        ParamType::Path => return Ok(()),
     };
     let props = params.define(param_type, &name)?;
     // Cosmetic properties a host may not know are set on a best-effort basis.
@@ -257,7 +257,7 @@ fn define_param(params: &host_suites::ParamSet, param: &ParamDeclaration) -> Res
         (ParamType::Bool, DefaultValue::Bool(default)) => {
             props.set_int(kOfxParamPropDefault, 0, i32::from(*default))?
         }
-        (ParamType::IntOrAuto, DefaultValue::Text(default)) => {
+        (ParamType::IntOrAuto | ParamType::Text, DefaultValue::Text(default)) => {
             props.set_string(kOfxParamPropDefault, 0, &cstring(default))?;
             let _ = props.set_string(kOfxParamPropStringMode, 0, kOfxParamStringIsSingleLine);
         }
@@ -380,8 +380,8 @@ impl Call<'_> {
                 ParamType::Int | ParamType::Bool | ParamType::Choice(_) => {
                     params.value(&name, ValueKind::Int, time)?
                 }
-                ParamType::IntOrAuto => params.value(&name, ValueKind::String, time)?,
-                ParamType::Text | ParamType::Path => continue,
+                ParamType::IntOrAuto | ParamType::Text => params.value(&name, ValueKind::String, time)?,
+                ParamType::Path => continue,
             };
             let setting = match (&param.param_type, value) {
                 (ParamType::Float, HostValue::Double(value)) => ParamValue::Number(value),
@@ -389,6 +389,7 @@ impl Call<'_> {
                 (ParamType::Bool, HostValue::Int(value)) => ParamValue::Bool(value != 0),
                 (ParamType::IntOrAuto, HostValue::String(text)) => parse_param_text(param, &text)
                     .map_err(|message| Failure::new(kOfxStatErrValue, message))?,
+                (ParamType::Text, HostValue::String(text)) => ParamValue::Text(text),
                 (ParamType::Choice(choices), HostValue::Int(index)) => {
                     let word = usize::try_from(index).ok().and_then(|index| choices.get(index)).ok_or_else(
                         || {
