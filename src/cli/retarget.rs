@@ -142,11 +142,11 @@ fn describe(plan: &Plan) -> String {
         "shot disparity: {:.2} px (far) .. {:.2} px (near), image {} px wide",
         depth.far, depth.near, depth.width
     );
-    let _ = writeln!(
-        text,
-        "plan: baseline x{:.3}, vergence shift {:.2} px (d' = {:.3}·d − {:.2})",
-        plan.scale, plan.shift, plan.scale, plan.shift
-    );
+    let mapping = match plan.curve {
+        None => format!(" (d' = {:.3}·d − {:.2})", plan.scale, plan.shift),
+        Some(_) => String::new(),
+    };
+    let _ = writeln!(text, "plan: baseline x{:.3}, vergence shift {:.2} px{mapping}", plan.scale, plan.shift);
     if let Some(curve) = plan.curve {
         let knots: Vec<String> = curve.knots().iter().map(|[d, r]| format!("{d:.2} -> {r:.2}")).collect();
         let slopes: Vec<String> = curve.slopes().map(|slope| format!("{slope:.3}")).collect();
