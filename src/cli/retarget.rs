@@ -223,9 +223,11 @@ fn pipeline(args: &RetargetArgs, plan: &Plan, hero: Hero) -> GraphBuilder {
         .param("convergence", format!("{}px", plan.shift))
         .param("hero", hero.name())
         .connect("disparity", ports.disparity_left)
-        .param("disparity_scale", plan.scale)
-        .param("edges", args.edges.as_str())
-        .from_option("--edges");
+        .param("disparity_scale", plan.scale);
+    if let Some(curve) = plan.curve {
+        builder.param("curve", curve.text());
+    }
+    builder.param("edges", args.edges.as_str()).from_option("--edges");
     if let Some(path) = &args.out_left {
         add_write(&mut builder, "write_left", "retarget.left", path, "--out-left");
     }

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use interaxial_core::retarget::{Convergence, Edges, Hero, edge_violations, translate};
+use interaxial_core::retarget::{Convergence, Curve, Edges, Hero, edge_violations, translate};
 
 use super::backward_maps::{HERO, HEROES};
 use super::{IMAGE, image};
@@ -19,6 +19,8 @@ pub const CONVERGENCE: &str = "convergence";
 pub const EDGES: &str = "edges";
 /// `disparity_scale`: from the `disparity` input to the new pair's disparity.
 pub const DISPARITY_SCALE: ParamRange = ParamRange::new("disparity_scale", -1.0, 2.0);
+/// `curve`: a non-linear mapping from the `disparity` input to the new pair's disparity.
+pub const CURVE: &str = "curve";
 /// The words of `edges`.
 pub const EDGE_CHOICES: &[&str] = choice_names!(Edges);
 
@@ -63,6 +65,12 @@ pub static DECLARATION: NodeDeclaration = node!(
             "the new pair's disparity over the `disparity` input's (the baseline scale when the \
              input is the original pair's)",
         ),
+        ParamDeclaration::text(
+            CURVE,
+            "",
+            "empty: `disparity_scale` maps the `disparity` input; else the knots `d:r,…` of the \
+             non-linear mapping in its place (as on `backward_maps`), for the edge report",
+        ),
         ParamDeclaration::choice(
             EDGES,
             EDGE_CHOICES,
@@ -81,6 +89,12 @@ pub struct Retarget;
 const VIOLATION_WARNING: f64 = 0.01;
 
 impl Retarget {
+    /// The mapping from the `disparity` input to the new pair's: `curve`, else the scale.
+    fn mapping(params: &Params) -> Result<Option<Curve>, ParamProblem> {
+        let text = params.text(CURVE)?.trim();
+        Ok(if text.is_empty() { None } else { Some(Curve::parse(text)?) })
+    }
+
     fn choices(params: &Params) -> Result<(Convergence, Hero, Edges), ParamProblem> {
         Ok((
             Convergence::parse(params.text(CONVERGENCE)?)?,
@@ -96,6 +110,7 @@ impl NodeKind for Retarget {
     }
 
     fn check_params(&self, params: &Params) -> Result<(), ParamProblem> {
+        Self::mapping(params)?;
         Self::choices(params).map(|_| ())
     }
 
@@ -115,7 +130,9 @@ impl NodeKind for Retarget {
         let [new_left, new_right] = translate([&left, &right], hero.shifts(pixels), edges)?;
         if let Some(disparity) = disparity {
             let mut moved = (*disparity).clone();
-            moved.data_mut().iter_mut().for_each(|d| *d = scale * *d - pixels);
+            let curve = Self::mapping(context.params)?;
+            let mapped = |d: f32| curve.map_or(scale * d, |curve| curve.apply(d));
+            moved.data_mut().iter_mut().for_each(|d| *d = mapped(*d) - pixels);
             let cut = edge_violations(&moved, 0.5);
             for (edge, fraction) in [("left", cut.left), ("right", cut.right)] {
                 if fraction > VIOLATION_WARNING {
