@@ -10,8 +10,12 @@ use std::process::ExitCode;
 
 use clap::Args;
 use interaxial_core::Plane;
-use interaxial_core::retarget::{Budget, Hero, NearLimit, Plan, Viewing, edge_violations, plan, shot_depth};
+use interaxial_core::retarget::{
+    Budget, Hero, Mapping, NearLimit, Plan, ShotDepth, Viewing, edge_violations, plan, plan_nonlinear,
+    shot_depth,
+};
 use interaxial_graph::builder::GraphBuilder;
+use interaxial_graph::frames::FrameRange;
 use interaxial_graph::node::Catalog;
 use interaxial_graph::pipeline::Graph;
 use interaxial_graph::value::Value;
@@ -52,6 +56,18 @@ pub struct RetargetArgs {
     /// Percent of the disparities ignored at each end (outliers).
     #[arg(long, value_name = "P", default_value_t = 1.0)]
     percentile: f32,
+    /// How the disparities are mapped: `linear` (one baseline scale) or `nonlinear` (a
+    /// monotone curve that keeps the subject's disparity gradient and compresses the rest).
+    #[arg(long, value_name = "MAPPING", default_value = "linear")]
+    mapping: String,
+    /// The subject's disparities (pixels, `LOW:HIGH`) the non-linear mapping keeps at slope 1;
+    /// by default the nearest quarter of the shot's (its 75th percentile to the near end).
+    #[arg(long, value_name = "LOW:HIGH")]
+    subject: Option<String>,
+    /// The shot's frames (`1001-1100`, `1,3,7-9`) for inputs given as frame patterns (`####`):
+    /// the percentiles are taken over all of them, one plan applied to each.
+    #[arg(long, value_name = "RANGE")]
+    frames: Option<String>,
     /// The view kept as it is: left, right or none (both synthesized).
     #[arg(long, value_name = "EYE", default_value = "left")]
     hero: String,
@@ -83,10 +99,29 @@ impl RetargetArgs {
     }
 }
 
-/// The left disparity of the frame, through the same inputs the pipeline reads.
-fn left_disparity(args: &RetargetArgs, cwd: &Path) -> anyhow::Result<Plane> {
+/// The shot's frames (`--frames`); `None`: one frame, the inputs as given.
+fn shot_frames(args: &RetargetArgs) -> anyhow::Result<Option<Vec<i64>>> {
+    let Some(text) = &args.frames else { return Ok(None) };
+    let range = FrameRange::parse(text).map_err(|why| UsageError(format!("--frames: {why}")))?;
+    Ok(Some(range.frames().to_vec()))
+}
+
+/// The left disparity of each of the shot's `frames` (or of the one frame), through the same
+/// inputs the pipeline reads.
+fn left_disparities(args: &RetargetArgs, cwd: &Path, frames: Option<&[i64]>) -> anyhow::Result<Vec<Plane>> {
+    match frames {
+        None => Ok(vec![left_disparity(args, cwd, None)?]),
+        Some(frames) => frames.iter().map(|&frame| left_disparity(args, cwd, Some(frame))).collect(),
+    }
+}
+
+/// The left disparity of `frame` (or of the inputs as given).
+fn left_disparity(args: &RetargetArgs, cwd: &Path, frame: Option<i64>) -> anyhow::Result<Plane> {
     let mut builder = Graph::builder("interaxial retarget: disparities");
     let ports = args.frame.add_inputs(&mut builder);
+    if let Some(frame) = frame {
+        builder.frames(&frame.to_string());
+    }
     let graph = builder.base_dir(cwd).build(&Catalog::builtin()).map_err(graph_error)?;
     let job = Job { requested: vec![ports.disparity_left.into()], quiet: true, ..Job::default() };
     let outcome = execute(&graph, &job)?.ok_or_else(|| anyhow::anyhow!("no disparities"))?;
@@ -107,11 +142,22 @@ fn describe(plan: &Plan) -> String {
         "shot disparity: {:.2} px (far) .. {:.2} px (near), image {} px wide",
         depth.far, depth.near, depth.width
     );
-    let _ = writeln!(
-        text,
-        "plan: baseline x{:.3}, vergence shift {:.2} px (d' = {:.3}·d − {:.2})",
-        plan.scale, plan.shift, plan.scale, plan.shift
-    );
+    let mapping = match plan.curve {
+        None => format!(" (d' = {:.3}·d − {:.2})", plan.scale, plan.shift),
+        Some(_) => String::new(),
+    };
+    let _ = writeln!(text, "plan: baseline x{:.3}, vergence shift {:.2} px{mapping}", plan.scale, plan.shift);
+    if let Some(curve) = plan.curve {
+        let knots: Vec<String> = curve.knots().iter().map(|[d, r]| format!("{d:.2} -> {r:.2}")).collect();
+        let slopes: Vec<String> = curve.slopes().map(|slope| format!("{slope:.3}")).collect();
+        let _ = writeln!(
+            text,
+            "mapping: nonlinear, d' = r(d) − {:.2} through {} px (slopes {})",
+            plan.shift,
+            knots.join(", "),
+            slopes.join(", ")
+        );
+    }
     let _ = writeln!(
         text,
         "budget on the target: {:.1} mm behind, {:.1} mm in front",
@@ -132,16 +178,41 @@ fn describe(plan: &Plan) -> String {
     text
 }
 
+/// The subject's disparities: `text` (`LOW:HIGH`), or the nearest quarter of `frames`'.
+fn subject<'a>(
+    text: Option<&str>,
+    frames: impl IntoIterator<Item = &'a Plane>,
+    depth: ShotDepth,
+) -> anyhow::Result<[f32; 2]> {
+    let Some(text) = text else {
+        return Ok([shot_depth(frames, 25.0)?.near, depth.near]);
+    };
+    let refuse =
+        || UsageError(format!("--subject: `{text}` must be two disparities `LOW:HIGH` (pixels), low first"));
+    let (low, high) = text.split_once(':').ok_or_else(refuse)?;
+    let number = |v: &str| v.trim().parse::<f32>().ok().filter(|v| v.is_finite()).ok_or_else(refuse);
+    let (low, high) = (number(low)?, number(high)?);
+    if low >= high {
+        return Err(refuse().into());
+    }
+    Ok([low, high])
+}
+
 /// The pipeline that applies `plan`: each synthesized view's maps, synthesis, artifact
 /// removal, then the vergence shift on the pair and the writes.
 fn pipeline(args: &RetargetArgs, plan: &Plan, hero: Hero) -> GraphBuilder {
     let mut builder = Graph::builder("interaxial retarget");
     let ports = args.frame.add_inputs(&mut builder);
+    if let Some(range) = &args.frames {
+        builder.frames(range);
+    }
     let mut views = [ports.left.to_owned(), ports.right.to_owned()];
     for (index, eye) in ["left", "right"].into_iter().enumerate() {
         if hero_views(hero)[index] {
             let suffix = format!("_{eye}");
-            let spec = Eye { alpha: plan.scale, alpha_option: None, hero, eye, suffix: &suffix };
+            let curve = plan.curve.map(|curve| curve.text()).unwrap_or_default();
+            let spec =
+                Eye { alpha: plan.scale, alpha_option: None, hero, eye, suffix: &suffix, curve: &curve };
             views[index] = add_eye(&mut builder, &ports, spec);
         }
     }
@@ -152,9 +223,11 @@ fn pipeline(args: &RetargetArgs, plan: &Plan, hero: Hero) -> GraphBuilder {
         .param("convergence", format!("{}px", plan.shift))
         .param("hero", hero.name())
         .connect("disparity", ports.disparity_left)
-        .param("disparity_scale", plan.scale)
-        .param("edges", args.edges.as_str())
-        .from_option("--edges");
+        .param("disparity_scale", plan.scale);
+    if let Some(curve) = plan.curve {
+        builder.param("curve", curve.text());
+    }
+    builder.param("edges", args.edges.as_str()).from_option("--edges");
     if let Some(path) = &args.out_left {
         add_write(&mut builder, "write_left", "retarget.left", path, "--out-left");
     }
@@ -248,10 +321,20 @@ pub fn main(args: RetargetArgs) -> anyhow::Result<ExitCode> {
     let cwd = std::env::current_dir()?;
     let source = RetargetArgs::viewing(args.source_width, args.source_distance, args.interocular);
     let target = RetargetArgs::viewing(args.target_width, args.target_distance, args.interocular);
-    let disparity = left_disparity(&args, &cwd)?;
-    let depth = shot_depth([&disparity], args.percentile)?;
-    let plan = plan(depth, &source, &target, &args.budget())?;
+    let frames = shot_frames(&args)?;
+    let disparities = left_disparities(&args, &cwd, frames.as_deref())?;
+    let depth = shot_depth(&disparities, args.percentile)?;
+    let plan =
+        match Mapping::from_name(&args.mapping).map_err(|err| UsageError(format!("--mapping: {err}")))? {
+            Mapping::Linear => plan(depth, &source, &target, &args.budget())?,
+            Mapping::Nonlinear => {
+                let subject = subject(args.subject.as_deref(), &disparities, depth)?;
+                plan_nonlinear(depth, &source, &target, &args.budget(), subject)?
+            }
+        };
     print!("{}", describe(&plan));
+    // The report and the histogram show the shot's first frame.
+    let disparity = &disparities[0];
     let mut moved = disparity.clone();
     moved.data_mut().iter_mut().for_each(|d| *d = plan.remap(f64::from(*d)) as f32);
     let cut = edge_violations(&moved, 0.5);
@@ -261,7 +344,7 @@ pub fn main(args: RetargetArgs) -> anyhow::Result<ExitCode> {
         cut.right * 100.0
     );
     if let Some(path) = &args.histogram {
-        write_atomically(path, histogram(&plan, &target, &disparity).as_bytes())?;
+        write_atomically(path, histogram(&plan, &target, disparity).as_bytes())?;
     }
     if args.out_left.is_none() && args.out_right.is_none() {
         return Ok(ExitCode::SUCCESS);
