@@ -67,8 +67,6 @@ type = "match"
 left = "plate.left"
 right = "plate.right"
 max_disparity = {max_disparity}
-# The block method: its result does not depend on the worker count the runs compare.
-method = "block"
 
 [nodes.maps]
 type = "backward_maps"
