@@ -37,7 +37,7 @@ use crate::error::{CoreError, Result};
 use crate::image::{Image, Plane};
 use crate::param::ParamRange;
 use crate::search_range::{
-    DisparityRange, MIN_TEXTURED_FRACTION, RangeEstimate, estimate_range, textured_fraction,
+    DisparityRange, MIN_TEXTURED_FRACTION, RangeEstimate, estimate_range, textured_fraction, textured_pixels,
 };
 use crate::sgm::semi_global_match;
 
@@ -176,8 +176,8 @@ impl Default for MatchMethod {
 /// How a match went: what a caller should warn about.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MatchStats {
-    /// Fraction of left-view disparities on a limit of the searched range (that limit a
-    /// real bound, not 0 of a range starting there; the semi-global method counts its
+    /// Fraction of the textured left-view pixels (flat areas have no evidence of depth) whose
+    /// disparity is on a limit of the searched range (that limit a real bound, not 0 of a range starting there; the semi-global method counts its
     /// winners before the left-right check, the block method its output): above [`MatchStats::LIMIT_WARNING`] the
     /// range is probably too narrow.
     pub at_range_limit: f64,
@@ -217,7 +217,7 @@ pub fn match_pair(left: &Image, right: &Image, method: MatchMethod, params: &Mat
     let (pair, at_range_limit) = match method {
         MatchMethod::Block => {
             let pair = block_match(left, right, params)?;
-            let at_range_limit = fraction_at_limits(&pair.left, params.range());
+            let at_range_limit = fraction_at_limits(&pair.left, params.range(), &textured_pixels(left));
             (pair, at_range_limit)
         }
         MatchMethod::SemiGlobal => {
@@ -247,13 +247,17 @@ pub fn match_auto(
     Ok((matched, estimate))
 }
 
-/// Fraction of `disparity` within half a pixel of a limit of `range` (0 counts only when it
-/// is not the range's lower bound).
-pub(crate) fn fraction_at_limits(disparity: &Plane, range: DisparityRange) -> f64 {
+/// Fraction of the textured pixels (`textured`, one flag a pixel) whose `disparity` is within
+/// half a pixel of a limit of `range` (0 counts only when it is not the range's lower bound).
+/// Flat areas (a sky, the black outside a data window) have no evidence of depth, and their
+/// arbitrary winners would raise a false alarm.
+pub(crate) fn fraction_at_limits(disparity: &Plane, range: DisparityRange, textured: &[bool]) -> f64 {
     let (low, high) = (range.min as f32, range.max as f32);
     let on_limit = |d: f32| (range.min != 0 && d <= low + 0.5) || d >= high - 0.5;
-    let count = disparity.data().iter().filter(|&&d| on_limit(d)).count();
-    count as f64 / disparity.data().len().max(1) as f64
+    let seen = disparity.data().iter().zip(textured).filter(|&(_, &textured)| textured);
+    let (count, total) =
+        seen.fold((0usize, 0usize), |(count, total), (&d, _)| (count + usize::from(on_limit(d)), total + 1));
+    count as f64 / total.max(1) as f64
 }
 
 /// Largest `max_disparity`: disparities are packed into the low bits of the cost keys.
@@ -684,6 +688,16 @@ fn median3(a: u16, b: u16, c: u16) -> u16 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_textured_pixels_count_towards_the_range_limit() {
+        let range = DisparityRange { min: -8, max: 8 };
+        // Four pixels on the upper limit, two inside; only the first three are textured.
+        let disparity = Plane::from_vec(6, 1, vec![8.0, 8.0, 0.0, 8.0, 8.0, 3.0]).unwrap();
+        let textured = [true, true, true, false, false, false];
+        assert!((fraction_at_limits(&disparity, range, &textured) - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!(fraction_at_limits(&disparity, range, &[false; 6]), 0.0);
+    }
 
     #[test]
     fn holes_take_the_farther_neighbour_and_empty_rows_the_farthest_depth() {

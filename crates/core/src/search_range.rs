@@ -185,7 +185,7 @@ pub fn textured_fraction(image: &Image) -> f64 {
 
 /// Per pixel, whether its grey level (the mean of the first three channels) differs from its
 /// right neighbour's by more than [`TEXTURE_STEP`] of 255 levels of the image's peak.
-fn textured_pixels(image: &Image) -> Vec<bool> {
+pub(crate) fn textured_pixels(image: &Image) -> Vec<bool> {
     let (width, height) = image.size();
     let channels = image.channels().min(3);
     if width < 2 || channels == 0 {

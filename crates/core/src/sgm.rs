@@ -38,7 +38,7 @@ use crate::error::Result;
 use crate::image::{Image, Plane};
 use crate::matcher::{DisparityPair, fraction_at_limits, peak_sample};
 use crate::refine::cross_check_within;
-use crate::search_range::{DisparityRange, downsample};
+use crate::search_range::{DisparityRange, downsample, textured_pixels};
 
 /// Aggregated costs: signed 16 bits (they stay below 5 × ([`CENSUS_BITS`] + [`P2`])), whose
 /// minimum is a SIMD instruction on every x86-64.
@@ -106,6 +106,7 @@ pub(crate) fn checked_disparities(
         census_left: &census_left,
         census_right: &census_right,
     };
+    let textured = textured_pixels(left);
     let band = BAND_ROWS;
     let mut raw_left = vec![f32::NAN; width * height];
     let mut raw_right = vec![f32::NAN; width * height];
@@ -121,7 +122,8 @@ pub(crate) fn checked_disparities(
         || cross_check_within(&raw_right, &raw_left, 1.0, tolerance),
     );
     rayon::join(|| forget_unseen_borders(&mut left, -1.0), || forget_unseen_borders(&mut right, 1.0));
-    Ok(Checked { left, right, at_range_limit: fraction_at_limits(&raw_left, range) })
+    let at_range_limit = fraction_at_limits(&raw_left, range, &textured);
+    Ok(Checked { left, right, at_range_limit })
 }
 
 /// Marks unknown, per row, the frame-border pixels that the other camera does not see: going
