@@ -17,7 +17,7 @@
 //! right view's), and its pixels outside the display window are written as 0.
 
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, PoisonError};
+use std::sync::{Arc, Mutex, PoisonError};
 use std::time::SystemTime;
 
 use exr::image::{AnyChannel, AnyChannels, FlatImage, Layer};
@@ -91,8 +91,9 @@ pub struct NukeDisparity {
 /// and the whole file to write the result back with every untouched channel.
 #[derive(Debug, Clone)]
 pub struct StereoFrame {
-    /// The file, all parts and channels.
-    pub file: ExrFile,
+    /// The file, all parts and channels (shared with the reader's copy of the last file, see
+    /// [`read_stereo_frame`]; a write copies it once to change it).
+    pub file: Arc<ExrFile>,
     /// Name of the left view in the file.
     pub left_view: String,
     /// Name of the right view in the file.
@@ -152,25 +153,26 @@ impl FileStamp {
     }
 }
 
-/// The last stereo EXR [`read_stereo_frame`] decoded, kept for the next read of that file:
-/// a frame's input that is also the template of its output (`synth --input`) is decoded once.
-static LAST_STEREO_FILE: Mutex<Option<(FileStamp, ExrFile)>> = Mutex::new(None);
+/// The last stereo EXR [`read_stereo_frame`] decoded, shared for the next read of that file:
+/// a frame's input that is also the template of its output (`synth --input`) is decoded once,
+/// and nothing is copied to keep it.
+static LAST_STEREO_FILE: Mutex<Option<(FileStamp, Arc<ExrFile>)>> = Mutex::new(None);
 
 /// Reads `path`, or takes it from [`LAST_STEREO_FILE`] when that holds it unchanged (and
-/// empties it: a file is decoded at most once for two reads); keeps a copy of what it decodes.
-fn read_exr_kept_once(path: &Path) -> Result<ExrFile> {
+/// empties it: a file is decoded at most once for two reads); shares what it decodes there.
+fn read_exr_kept_once(path: &Path) -> Result<Arc<ExrFile>> {
     let stamp = FileStamp::of(path);
     let last = || LAST_STEREO_FILE.lock().unwrap_or_else(PoisonError::into_inner);
     if let Some(stamp) = &stamp {
         let mut last = last();
         if last.as_ref().is_some_and(|(kept, _)| kept == stamp) {
             let (_, file) = last.take().expect("checked");
-            return Ok(file.named(path));
+            return Ok(if file.path() == path { file } else { Arc::new((*file).clone().named(path)) });
         }
     }
-    let file = ExrFile::read(path)?;
+    let file = Arc::new(ExrFile::read(path)?);
     if let Some(stamp) = stamp {
-        *last() = Some((stamp, file.clone()));
+        *last() = Some((stamp, Arc::clone(&file)));
     }
     Ok(file)
 }
@@ -255,7 +257,7 @@ impl StereoFrame {
         options: &ExrWriteOptions,
     ) -> Result<()> {
         check_colour(path, "the new view", new_right)?;
-        let mut file = self.file.clone();
+        let mut file = ExrFile::clone(&self.file);
         file.replace_colour(Some(&self.right_view), new_right, options.sample_type)?;
         if let Some(with) = resynthesis {
             self.resynthesize_channels(&mut file, with)?;
@@ -368,7 +370,7 @@ impl StereoFrame {
         options: &ExrWriteOptions,
     ) -> Result<()> {
         check_colour(path, &format!("view {view}"), image)?;
-        let mut file = self.file.clone();
+        let mut file = ExrFile::clone(&self.file);
         file.add_view(view, image, options.sample_type)?;
         file.write(path, options)
     }
