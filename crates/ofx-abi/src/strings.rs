@@ -290,6 +290,10 @@ ofx_strings! {
     kFnOfxImageEffectActionGetFrameViewsNeeded = c"uk.co.thefoundry.OfxImageEffectActionGetFrameViewsNeeded";
     kFnOfxImageEffectPropMultiPlanar = c"uk.co.thefoundry.OfxImageEffectPropMultiPlanar";
     kFnOfxImageEffectActionGetClipComponents = c"uk.co.thefoundry.OfxImageEffectActionGetClipComponents";
+    kFnOfxImageEffectPropPassThroughComponents = c"uk.co.thefoundry.OfxImageEffectPropPassThroughComponents";
+    kOfxImageEffectPropRenderPlanes = c"OfxImageEffectPropRenderPlanes";
+    // Natron extension (`ofxNatron.h`): a plugin may rebuild a choice's options on an instance
+    kNatronOfxParamHostPropSupportsDynamicChoices = c"NatronOfxParamHostPropSupportsDynamicChoices";
     kFnOfxImagePlaneColour = c"uk.co.thefoundry.OfxImagePlaneColour";
     kFnOfxImagePlaneStereoDisparityLeft = c"uk.co.thefoundry.OfxImagePlaneStereoDisparityLeft";
     kFnOfxImagePlaneStereoDisparityRight = c"uk.co.thefoundry.OfxImagePlaneStereoDisparityRight";
@@ -365,6 +369,10 @@ ofx_strings! {
     kFnOfxImageEffectPlaneSuite = c"uk.co.thefoundry.FnOfxImageEffectPlaneSuite";
     /// Prefix of the Nuke get-clip-components outArgs (`+ clip name`).
     kFnOfxImageEffectActionGetClipComponentsPropString = c"uk.co.thefoundry.OfxNeededComp_";
+    kFnOfxImageEffectPropComponentsPresent = c"uk.co.thefoundry.OfxImageEffectClipPropPlanesPresent";
+    kFnOfxImageEffectPropPassThroughClip = c"uk.co.thefoundry.ImageEffectPropPassThroughClip";
+    kFnOfxImageEffectPropPassThroughTime = c"uk.co.thefoundry.ImageEffectPropPassThroughTime";
+    kFnOfxImageEffectPropPassThroughView = c"uk.co.thefoundry.ImageEffectPropPassThroughView";
     /// Prefix of the Nuke frame-views-needed outArgs (`+ clip name`); triples `[start, end, view]`.
     kFnOfxImageClipPropFrameRangeView = c"OfxImageClipPropFrameRangeView_";
     /// Prefix of the clip-preferences components outArgs (`+ clip name`); no C macro.
@@ -413,6 +421,10 @@ pub const EXCEPTIONS: &[(&str, &str)] = &[
     ("kFnOfxImagePlaneBackwardMotionVector", "uk.co.thefoundry.OfxImagePlaneBackMotionVector"),
     ("kFnOfxImageEffectPlaneSuite", "uk.co.thefoundry.FnOfxImageEffectPlaneSuite"),
     ("kFnOfxImageEffectActionGetClipComponentsPropString", "uk.co.thefoundry.OfxNeededComp_"),
+    ("kFnOfxImageEffectPropComponentsPresent", "uk.co.thefoundry.OfxImageEffectClipPropPlanesPresent"),
+    ("kFnOfxImageEffectPropPassThroughClip", "uk.co.thefoundry.ImageEffectPropPassThroughClip"),
+    ("kFnOfxImageEffectPropPassThroughTime", "uk.co.thefoundry.ImageEffectPropPassThroughTime"),
+    ("kFnOfxImageEffectPropPassThroughView", "uk.co.thefoundry.ImageEffectPropPassThroughView"),
     ("kFnOfxImageClipPropFrameRangeView", "OfxImageClipPropFrameRangeView_"),
     ("kOfxImageClipPropComponents", "OfxImageClipPropComponents_"),
     ("kOfxImageClipPropDepth", "OfxImageClipPropDepth_"),

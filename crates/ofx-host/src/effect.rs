@@ -394,6 +394,7 @@ impl Clip {
         host(abi::kOfxImageClipPropFieldOrder, one_string(abi::kOfxImageFieldNone));
         host(abi::kOfxImageClipPropConnected, PropValues::Int(vec![0]));
         host(abi::kOfxImageClipPropContinuousSamples, PropValues::Int(vec![0]));
+        host(abi::kFnOfxImageEffectPropComponentsPresent, one_string(abi::kFnOfxImagePlaneColour));
         Self {
             name: descriptor.name.clone(),
             props: Owned::new(props),
@@ -426,6 +427,22 @@ impl Clip {
             abi::kOfxImageUnPreMultiplied
         };
         self.props.set_all(name(abi::kOfxImageEffectPropPreMultiplication), one_string(premultiplication));
+    }
+
+    /// The frame served when a plugin asks for this clip at `time`: with a source of other
+    /// frames, `time` clamped to the clip's frame range (`OfxImageEffectPropFrameRange`), as
+    /// Nuke and Natron hold the first or last frame of an input outside its range (a frame hold
+    /// of frame 0 on a sequence starting at 1 holds frame 1); without one, `time` (only the
+    /// current frame exists, and another is an error). Non-finite times are left as they are.
+    /// Call it before locking the clip's feeds.
+    pub(crate) fn served_time(&self, time: f64) -> f64 {
+        if lock(&self.temporal).is_none() {
+            return time;
+        }
+        match self.props.doubles(name(abi::kOfxImageEffectPropFrameRange))[..] {
+            [first, last] if time.is_finite() && first <= last => time.clamp(first, last),
+            _ => time,
+        }
     }
 
     pub(crate) fn set_connected(&self, connected: bool, time: f64) {

@@ -85,8 +85,11 @@ pub(crate) fn host_props() -> &'static PropertySet {
     &description(HostSuites::ALL).props
 }
 
+/// What the host property set calls itself (in diagnostics).
+pub(crate) const HOST_DESCRIPTION: &str = "the host description";
+
 fn host_properties() -> PropertySet {
-    let props = PropertySet::new("the host description", Openness::Closed);
+    let props = PropertySet::new(HOST_DESCRIPTION, Openness::Closed);
     let define = |key: &CStr, values: PropValues| props.define(name(key), values, true, false);
     let int = |key: &CStr, value: i32| define(key, PropValues::Int(vec![value]));
     define(kOfxPropType, strings(&[kOfxTypeImageEffectHost]));
@@ -128,7 +131,8 @@ fn host_properties() -> PropertySet {
     int(kOfxParamHostPropMaxPages, 0);
     define(kOfxParamHostPropPageRowColumnCount, PropValues::Int(vec![0, 0]));
     define(kOfxPropHostOSHandle, PropValues::Pointer(vec![0]));
-    int(kFnOfxImageEffectPropMultiPlanar, 0);
+    int(kFnOfxImageEffectPropMultiPlanar, 1);
+    int(kNatronOfxParamHostPropSupportsDynamicChoices, 1);
     props
 }
 
@@ -169,6 +173,7 @@ unsafe extern "C" fn fetch_suite(
             found = suite(suite_name, version, suites_of(host));
             if found.is_null() {
                 crate::report::note_allowed(format!("fetchSuite: no suite {suite_name} version {version}"));
+                crate::report::lacking(crate::report::missing_suite(suite_name, version));
             }
         }
         kOfxStatOK

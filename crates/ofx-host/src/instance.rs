@@ -222,6 +222,8 @@ impl Instance {
         let mut planes = lock(&found.planes);
         planes.retain(|(known, _)| known != plane);
         planes.push((plane.to_owned(), image));
+        drop(planes);
+        crate::planes::publish_planes_present(found);
         Ok(())
     }
 
@@ -526,6 +528,7 @@ impl Instance {
         define(kOfxImageEffectPropFrameRange, PropValues::Double(vec![time, time]));
         define(kOfxImageEffectPropFrameStep, PropValues::Double(vec![1.0]));
         define(kOfxPropIsInteractive, PropValues::Int(vec![0]));
+        crate::planes::define_render_planes(&args);
         args
     }
 
@@ -557,6 +560,7 @@ impl Instance {
 
         self.regions_of_interest(time, view, view_count, rod)?;
         self.frames_needed(time, view, view_count)?;
+        self.check_clip_components(time, view, view_count)?;
         self.action(kOfxImageEffectActionBeginSequenceRender, Some(&args), None, true)?;
         let rendered =
             self.action(kOfxImageEffectActionRender, Some(&args), None, false).map_err(|err| match err {
@@ -602,6 +606,7 @@ impl Instance {
         rod: [i32; 4],
     ) -> Result<Image> {
         let image = self.effect.with_clip(clip, |c| {
+            let time = c.served_time(time);
             let mut feed = lock(&c.feed);
             let current = feed.as_mut().filter(|f| !f.is_output)?;
             if !time.is_finite() || (time - current.time).abs() <= 0.5 || current.views.is_empty() {

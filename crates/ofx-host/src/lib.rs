@@ -4,6 +4,7 @@
 //! - [`discovery`]: `OFX_PLUGIN_PATH` then `/usr/OFX/Plugins`, bundle layout, `@` folders skipped.
 //! - [`scan`] / [`Plugin`]: load, describe and describe-in-context; failures are [`Problem`]s.
 //! - [`Instance`]: parameters, depth and component negotiation, isIdentity and render per view.
+//! - `planes`: multi-planar plugins (the planes present on each clip, get-clip-components).
 //! - The host suites (property, image effect, parameter, memory, multithread, message v1/v2,
 //!   progress v1/v2, timeline, Nuke plane suite v1/v2, Vegas stereoscopic) live in `suites`;
 //!   the C-variadic entries of the parameter and message suites in a small C shim (`csrc/`).
@@ -30,6 +31,7 @@ mod handles;
 mod instance;
 pub mod node;
 pub mod pixels;
+mod planes;
 mod plugin;
 mod props;
 mod regions;

@@ -1,5 +1,6 @@
 //! The `ofx` node type of the graph: `type = "ofx"`, `plugin = "<identifier>"` (optionally
-//! `path`, a folder searched before the default search path, and `context`).
+//! `path`, a folder searched before the default search path, `context`, and `version` when a
+//! binary holds several versions of one plugin).
 //!
 //! The plugin's clips become image ports named exactly as the clips (`Source`, `Output`,
 //! `Left`…). Every input clip also has a `<clip>_right` input and the node an `Output_right`
@@ -81,7 +82,7 @@ impl NodeFamily for OfxFamily {
         }
         roots.extend(self.roots.iter().cloned());
         let scan = self.scan(&roots);
-        let plugin = scan.find(&identifier).map_err(|err| {
+        let plugin = scan.find_version(&identifier, setting("version").as_deref()).map_err(|err| {
             let known: Vec<&str> = scan.plugins.iter().map(|p| p.info.identifier.as_str()).collect();
             let known = if known.is_empty() { "none".to_owned() } else { known.join(", ") };
             format!("{err}; plugins found: {known}")
@@ -245,11 +246,12 @@ impl OfxNode {
 }
 
 fn map_params(info: &ContextInfo, clips: &[String]) -> Vec<ParamMapping> {
-    let reserved =
-        |name: &str| ["plugin", "path", "context"].contains(&name) || clips.iter().any(|c| c == name);
+    let reserved = |name: &str| {
+        ["plugin", "path", "context", "version"].contains(&name) || clips.iter().any(|c| c == name)
+    };
     info.params
         .iter()
-        .filter(|p| (p.has_value() || !p.curves.is_empty()) && !p.secret)
+        .filter(|p| (p.has_value() || !p.curves.is_empty()) && !p.secret && !p.is_dynamic_choice())
         .map(|p| {
             let base = if reserved(&p.name) { format!("param_{}", p.name) } else { p.name.clone() };
             if !p.curves.is_empty() {
@@ -413,6 +415,16 @@ fn declaration(plugin: &Plugin, info: &ContextInfo, params: &[ParamMapping]) -> 
             doc: Cow::Borrowed("folder searched for the plugin before OFX_PLUGIN_PATH and /usr/OFX/Plugins"),
         },
         ParamDeclaration {
+            name: Cow::Borrowed("version"),
+            param_type: ParamType::Text,
+            default: DefaultValue::Text(Cow::Owned(format!(
+                "{}.{}",
+                plugin.info.version.0, plugin.info.version.1
+            ))),
+            range: None,
+            doc: Cow::Borrowed("plugin version, MAJOR or MAJOR.MINOR (default: the highest found)"),
+        },
+        ParamDeclaration {
             name: Cow::Borrowed("context"),
             param_type: ParamType::Choice(Cow::Owned(contexts)),
             default: DefaultValue::Text(Cow::Borrowed(info.context.short_name())),
@@ -430,6 +442,9 @@ fn declaration(plugin: &Plugin, info: &ContextInfo, params: &[ParamMapping]) -> 
     let mut doc = format!("OpenFX plugin {id} {major}.{minor}, {} context", info.context.short_name());
     if plugin.info.view_aware {
         doc.push_str(", view-aware");
+    }
+    if plugin.info.multi_planar {
+        doc.push_str(", multi-planar");
     }
     if !plugin.info.description.is_empty() {
         doc.push_str(": ");

@@ -95,6 +95,32 @@ impl Scan {
         let same_binary = matches.filter(|p| Arc::ptr_eq(&p._binary, &first._binary));
         Ok(same_binary.fold(first, |best, p| if p.info.version > best.info.version { p } else { best }))
     }
+
+    /// [`Scan::find`], or with `version` (`"2"`, `"2.1"`) the first plugin of that identifier
+    /// whose major (and minor, when given) version match.
+    pub fn find_version(&self, identifier: &str, version: Option<&str>) -> Result<&Arc<Plugin>> {
+        let Some(text) = version.filter(|v| !v.trim().is_empty()) else { return self.find(identifier) };
+        let best = self.find(identifier)?;
+        let plugin_error = |reason: String| HostError::Plugin { plugin: identifier.to_owned(), reason };
+        let wanted = parse_version(text)
+            .ok_or_else(|| plugin_error(format!("version {text:?} is not MAJOR or MAJOR.MINOR")))?;
+        let versions = || self.plugins.iter().filter(|p| p.info.identifier == identifier);
+        let fits =
+            |p: &&Arc<Plugin>| p.info.version.0 == wanted.0 && wanted.1.is_none_or(|m| p.info.version.1 == m);
+        versions().find(fits).or(Some(best).filter(|p| fits(p))).ok_or_else(|| {
+            let found: Vec<String> =
+                versions().map(|p| format!("{}.{}", p.info.version.0, p.info.version.1)).collect();
+            plugin_error(format!("no version {text} (found {})", found.join(", ")))
+        })
+    }
+}
+
+/// `"2"` → `(2, None)`, `"2.1"` → `(2, Some(1))`.
+fn parse_version(text: &str) -> Option<(u32, Option<u32>)> {
+    let mut parts = text.trim().splitn(2, '.');
+    let major = parts.next()?.parse().ok()?;
+    let minor = parts.next().map(str::parse).transpose().ok()?;
+    Some((major, minor))
 }
 
 /// Scans `roots` (see [`crate::discovery`]) and loads every plugin found, offering every suite.
@@ -173,6 +199,13 @@ impl ParamInfo {
     pub fn has_value(&self) -> bool {
         self.shape != ValueShape::None
     }
+
+    /// Whether it is a choice whose options the plugin only builds on an instance (a host with
+    /// dynamic choices; multi-planar plugins list the planes present on a clip): such a choice
+    /// keeps its default and is not a graph parameter.
+    pub fn is_dynamic_choice(&self) -> bool {
+        self.param_type == name(kOfxParamTypeChoice) && self.choices.is_empty()
+    }
 }
 
 /// The clips and parameters of one context.
@@ -205,6 +238,8 @@ pub struct PluginInfo {
     pub view_aware: bool,
     /// Whether it reads its clips at other frames (temporal clip access).
     pub temporal: bool,
+    /// Whether it is multi-planar (Nuke extension): it asks for the planes it needs per clip.
+    pub multi_planar: bool,
     /// Whether it accepts clips of different depths.
     pub multiple_clip_depths: bool,
     /// Render thread safety (`OfxImageEffectRenderFullySafe`…).
@@ -416,6 +451,9 @@ fn read_entry(path: &Path, get_fn: OfxGetPluginFn, index: i32) -> Result<Entry, 
     Ok(Entry { identifier, version: (plugin.pluginVersionMajor, plugin.pluginVersionMinor), set_host, main })
 }
 
+/// The most host features a failed load lists.
+const MAX_LACKING_LISTED: usize = 6;
+
 fn load_plugin(
     binary: &Arc<Binary>,
     path: &Path,
@@ -424,6 +462,34 @@ fn load_plugin(
     suites: HostSuites,
 ) -> Result<Plugin, Problem> {
     let entry = read_entry(path, get_fn, index)?;
+    let (loaded, lacking) = crate::report::lacking_during(|| load_entry(binary, path, &entry, suites));
+    loaded.map_err(|mut problem| {
+        problem.reason.push_str(&lacking_reason(&lacking));
+        problem
+    })
+}
+
+/// Why a load failed, in host features: what the plugin asked for that this host lacks, or
+/// that it asked for nothing this host lacks.
+fn lacking_reason(lacking: &[String]) -> String {
+    if lacking.is_empty() {
+        return "; it asked for no suite or host property this host lacks (so it needs a host capability \
+                this host describes as off, or fails on its own)"
+            .to_owned();
+    }
+    let mut listed = lacking[..lacking.len().min(MAX_LACKING_LISTED)].join("; ");
+    if lacking.len() > MAX_LACKING_LISTED {
+        listed.push_str(&format!("; and {} more", lacking.len() - MAX_LACKING_LISTED));
+    }
+    format!("; it asked for what this host lacks: {listed}")
+}
+
+fn load_entry(
+    binary: &Arc<Binary>,
+    path: &Path,
+    entry: &Entry,
+    suites: HostSuites,
+) -> Result<Plugin, Problem> {
     let id = entry.identifier.as_str();
     let fail = |action: &CStr, status: OfxStatus, effect: Option<&Effect>| {
         let message =
@@ -457,8 +523,8 @@ fn load_plugin(
         if succeeded(status) {
             descriptors.push((context, descriptor));
         } else {
-            context_failures
-                .push(fail(kOfxImageEffectActionDescribeInContext, status, Some(&descriptor)).reason);
+            let reason = fail(kOfxImageEffectActionDescribeInContext, status, Some(&descriptor)).reason;
+            context_failures.push((context.short_name(), reason));
         }
     }
     if descriptors.is_empty() {
@@ -466,11 +532,11 @@ fn load_plugin(
         let reason = if context_failures.is_empty() {
             format!("supports none of the contexts this host offers (it lists {})", supported.join(", "))
         } else {
-            context_failures.join("; ")
+            grouped_by_reason(&context_failures)
         };
         return Err(problem(path, Some(id), reason));
     }
-    let info = describe_info(&entry, path, &describe, &descriptors);
+    let info = describe_info(entry, path, &describe, &descriptors);
     Ok(Plugin {
         info,
         entry: entry.main,
@@ -479,6 +545,23 @@ fn load_plugin(
         describe,
         _binary: Arc::clone(binary),
     })
+}
+
+/// `(context, reason)` pairs as one text, each reason once with its contexts:
+/// `"… returned kOfxStatFailed (general, filter)"`.
+fn grouped_by_reason(failures: &[(&str, String)]) -> String {
+    let mut reasons: Vec<(&str, Vec<&str>)> = Vec::new();
+    for (context, reason) in failures {
+        match reasons.iter_mut().find(|(known, _)| known == reason) {
+            Some((_, contexts)) => contexts.push(context),
+            None => reasons.push((reason, vec![context])),
+        }
+    }
+    let parts: Vec<String> = reasons
+        .iter()
+        .map(|(reason, contexts)| format!("{reason} (context {})", contexts.join(", ")))
+        .collect();
+    parts.join("; ")
 }
 
 /// Runs describe-in-context for `context` on a fresh descriptor made from `describe`.
@@ -521,6 +604,7 @@ fn describe_info(
         depths,
         view_aware: props.int(name(kFnOfxImageEffectPropViewAware)).unwrap_or(0) != 0,
         temporal: props.int(name(kOfxImageEffectPropTemporalClipAccess)).unwrap_or(0) != 0,
+        multi_planar: props.int(name(kFnOfxImageEffectPropMultiPlanar)).unwrap_or(0) != 0,
         multiple_clip_depths: props.int(name(kOfxImageEffectPropSupportsMultipleClipDepths)).unwrap_or(0)
             != 0,
         thread_safety: text(kOfxImageEffectPluginRenderThreadSafety),

@@ -4,6 +4,7 @@
 //! `interaxial ofx list --verbose` and error messages. Nothing a plugin does through the suites
 //! is fatal to the host.
 
+use std::cell::RefCell;
 use std::collections::HashSet;
 use std::sync::{LazyLock, Mutex};
 
@@ -33,6 +34,45 @@ pub(crate) fn note(text: String) {
 /// Records something the API allows but a user may want to know (a missing optional suite).
 pub(crate) fn note_allowed(text: String) {
     record(false, text);
+}
+
+thread_local! {
+    /// The host features a plugin asked for and this host lacks, while [`lacking_during`] runs.
+    static LACKING: RefCell<Option<Vec<String>>> = const { RefCell::new(None) };
+}
+
+/// Records that a plugin asked for a host feature this host lacks (said in words), for the
+/// reason of a load that fails.
+pub(crate) fn lacking(feature: String) {
+    LACKING.with(|lacking| {
+        if let Some(list) = lacking.borrow_mut().as_mut().filter(|list| !list.contains(&feature)) {
+            list.push(feature);
+        }
+    });
+}
+
+/// Runs `f` (a plugin's load and describe actions, on this thread) and returns what the plugin
+/// asked for that this host lacks meanwhile, in order.
+pub(crate) fn lacking_during<R>(f: impl FnOnce() -> R) -> (R, Vec<String>) {
+    let outer = LACKING.with(|lacking| lacking.borrow_mut().replace(Vec::new()));
+    let result = f();
+    let found = LACKING.with(|lacking| std::mem::replace(&mut *lacking.borrow_mut(), outer));
+    (result, found.unwrap_or_default())
+}
+
+/// A suite this host lacks, in words: what it is for, then its name and version.
+pub(crate) fn missing_suite(suite: &str, version: i32) -> String {
+    let what = match suite {
+        "OfxInteractSuite" => "on-screen interacts (overlays), deliberately absent: this host has no viewer",
+        "OfxDrawSuite" => "overlay drawing, deliberately absent: this host has no viewer",
+        "OfxImageEffectOpenGLRenderSuite" => {
+            "OpenGL rendering, deliberately absent: this host renders on the CPU"
+        }
+        "OfxOpenCLProgramSuite" => "OpenCL rendering, deliberately absent: this host renders on the CPU",
+        "NukeOfxCameraSuite" | "uk.co.thefoundry.NukeOfxCameraSuite" => "Nuke's 3D cameras",
+        _ => "a suite this host does not offer",
+    };
+    format!("{what} (suite {suite} v{version})")
 }
 
 /// The diagnostics recorded since the last take, by kind.

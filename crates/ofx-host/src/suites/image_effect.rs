@@ -179,6 +179,7 @@ pub(crate) fn fetch_plane(
         status_of((|| {
             // SAFETY: used only during this call.
             let clip = unsafe { clip(handle, call) }?;
+            let time = clip.served_time(time);
             let mut current = lock(&clip.feed);
             let mut temporal = lock(&clip.temporal);
             let Some(current) = current.as_mut() else {

@@ -60,6 +60,8 @@ fn status(result: Result<(), PropError>, props: &PropertySet, name: &str, call: 
             let probing = matches!(err, PropError::Unknown) && call.starts_with("propGet");
             if !probing {
                 crate::report::note(format!("{call}(\"{name}\") on {}: {err}", props.what()));
+            } else if props.what() == crate::environment::HOST_DESCRIPTION {
+                crate::report::lacking(format!("the host property {name}, which this host does not define"));
             }
             match err {
                 PropError::Unknown => kOfxStatErrUnknown,

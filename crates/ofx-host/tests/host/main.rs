@@ -6,6 +6,7 @@ mod keyframes;
 mod loading;
 mod node_errors;
 mod params;
+mod planes;
 mod regions;
 mod render;
 mod time;

@@ -93,11 +93,17 @@ fn a_temporal_plugin_node_reads_the_frame_it_ran_before() {
             NodeContext::new("previous", Some(number), &params, Path::new("."), &demanded, inputs);
         node.run(&mut context).map(|()| context.take_outputs())
     };
-    let err = run(1).unwrap_err().to_string();
-    assert!(err.contains("frame 0 of clip Source is not available") && err.contains("threads = 1"), "{err}");
-    let outputs = run(2).unwrap_or_else(|err| panic!("{err}"));
-    match outputs.first() {
-        Some((port, Value::Image(image))) if port == "Output" => assert_eq!(**image, frame(1.0 / 8.0)),
-        other => panic!("{other:?}"),
+    // Frame 0 lies before the clip's first frame: the host serves frame 1, as a hold does.
+    for (number, previous) in [(1, 1.0), (2, 1.0), (3, 2.0)] {
+        let outputs = run(number).unwrap_or_else(|err| panic!("{err}"));
+        match outputs.first() {
+            Some((port, Value::Image(image))) if port == "Output" => {
+                assert_eq!(**image, frame(previous / 8.0), "frame {number}")
+            }
+            other => panic!("{other:?}"),
+        }
     }
+    // A frame inside the range that the node never ran is an error with the advice to run in order.
+    let err = run(6).unwrap_err().to_string();
+    assert!(err.contains("frame 5 of clip Source is not available") && err.contains("threads = 1"), "{err}");
 }
