@@ -191,7 +191,7 @@ fn define_instance_props(props: &PropertySet, context: &CStr) {
         true,
         true,
     );
-    host(abi::kOfxImageEffectPropFrameRate, PropValues::Double(vec![24.0]));
+    host(abi::kOfxImageEffectPropFrameRate, PropValues::Double(vec![crate::instance::DEFAULT_FRAME_RATE]));
     host(abi::kOfxPropIsInteractive, PropValues::Int(vec![0]));
 }
 
@@ -387,8 +387,9 @@ impl Clip {
         host(abi::kOfxImageClipPropUnmappedComponents, one_string(abi::kOfxImageComponentNone));
         host(abi::kOfxImageEffectPropPreMultiplication, one_string(abi::kOfxImageUnPreMultiplied));
         host(abi::kOfxImagePropPixelAspectRatio, PropValues::Double(vec![1.0]));
-        host(abi::kOfxImageEffectPropFrameRate, PropValues::Double(vec![24.0]));
-        host(abi::kOfxImageEffectPropUnmappedFrameRate, PropValues::Double(vec![24.0]));
+        for key in [abi::kOfxImageEffectPropFrameRate, abi::kOfxImageEffectPropUnmappedFrameRate] {
+            host(key, PropValues::Double(vec![crate::instance::DEFAULT_FRAME_RATE]));
+        }
         host(abi::kOfxImageEffectPropFrameRange, PropValues::Double(vec![0.0, 0.0]));
         host(abi::kOfxImageEffectPropUnmappedFrameRange, PropValues::Double(vec![0.0, 0.0]));
         host(abi::kOfxImageClipPropFieldOrder, one_string(abi::kOfxImageFieldNone));

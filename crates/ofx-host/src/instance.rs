@@ -19,6 +19,11 @@ use crate::props::{Openness, PropValues, PropertySet, c_string};
 use crate::suites::parametric::Curve;
 use crate::time::{FrameSource, Keyframes};
 
+/// The frame rate clips and the effect have unless told otherwise ([`Instance::set_frame_rate`]).
+pub const DEFAULT_FRAME_RATE: f64 = 24.0;
+/// The highest frame rate accepted.
+pub const MAX_FRAME_RATE: f64 = 1000.0;
+
 /// The views of a stereo input, in OFX view order.
 pub const STEREO_VIEW_NAMES: [&str; 2] = ["left", "right"];
 
@@ -69,6 +74,33 @@ impl Instance {
         };
         instance.action(kOfxActionCreateInstance, None, None, true)?;
         Ok(instance)
+    }
+
+    /// Sets the frame rate (frames per second) of the effect and of every clip
+    /// (`OfxImageEffectPropFrameRate`, the clips' unmapped rate, the clip-preferences default);
+    /// it must lie in `(0, MAX_FRAME_RATE]`.
+    pub fn set_frame_rate(&self, fps: f64) -> Result<()> {
+        if !(fps > 0.0 && fps <= MAX_FRAME_RATE) {
+            return Err(HostError::Param {
+                plugin: self.id().to_owned(),
+                param: "frame_rate".to_owned(),
+                reason: format!("{fps} frames per second is not in (0, {MAX_FRAME_RATE}]"),
+            });
+        }
+        let rate = PropValues::Double(vec![fps]);
+        self.effect.props.set_all(name(kOfxImageEffectPropFrameRate), rate.clone());
+        for clip in lock(&self.effect.clips).iter() {
+            for key in [kOfxImageEffectPropFrameRate, kOfxImageEffectPropUnmappedFrameRate] {
+                clip.props.set_all(name(key), rate.clone());
+            }
+        }
+        Ok(())
+    }
+
+    /// The effect's frame rate.
+    pub fn frame_rate(&self) -> f64 {
+        let rate = self.effect.props.doubles(name(kOfxImageEffectPropFrameRate));
+        rate.first().copied().unwrap_or(DEFAULT_FRAME_RATE)
     }
 
     /// The plugin.
@@ -379,7 +411,7 @@ impl Instance {
             );
             out_args.set_all(&format!("{}{clip}", name(kOfxImageClipPropPAR)), PropValues::Double(vec![1.0]));
         }
-        out_args.set_all(name(kOfxImageEffectPropFrameRate), PropValues::Double(vec![24.0]));
+        out_args.set_all(name(kOfxImageEffectPropFrameRate), PropValues::Double(vec![self.frame_rate()]));
         out_args.set_all(name(kOfxImageClipPropFieldOrder), strings(&[kOfxImageFieldNone]));
         out_args.set_all(name(kOfxImageEffectPropPreMultiplication), strings(&[kOfxImageUnPreMultiplied]));
         out_args.set_all(name(kOfxImageClipPropContinuousSamples), PropValues::Int(vec![0]));

@@ -45,7 +45,7 @@ mod variadic;
 pub use effect::{ParamValue, ValueShape, value_shape};
 pub use environment::{HOST_NAME, HostSuites};
 pub use error::{HostError, Result};
-pub use instance::{Instance, RenderRequest, STEREO_VIEW_NAMES};
+pub use instance::{DEFAULT_FRAME_RATE, Instance, MAX_FRAME_RATE, RenderRequest, STEREO_VIEW_NAMES};
 pub use plugin::{
     ClipInfo, Context, ContextInfo, ParamInfo, Plugin, PluginInfo, Problem, Scan, load_bundle, scan,
     scan_offering,

@@ -247,7 +247,8 @@ impl OfxNode {
 
 fn map_params(info: &ContextInfo, clips: &[String]) -> Vec<ParamMapping> {
     let reserved = |name: &str| {
-        ["plugin", "path", "context", "version"].contains(&name) || clips.iter().any(|c| c == name)
+        ["plugin", "path", "context", "version", "frame_rate"].contains(&name)
+            || clips.iter().any(|c| c == name)
     };
     info.params
         .iter()
@@ -425,6 +426,13 @@ fn declaration(plugin: &Plugin, info: &ContextInfo, params: &[ParamMapping]) -> 
             doc: Cow::Borrowed("plugin version, MAJOR or MAJOR.MINOR (default: the highest found)"),
         },
         ParamDeclaration {
+            name: Cow::Borrowed("frame_rate"),
+            param_type: ParamType::Float,
+            default: DefaultValue::Number(crate::DEFAULT_FRAME_RATE),
+            range: Some(ValueRange { min: 0.001, max: crate::MAX_FRAME_RATE }),
+            doc: Cow::Borrowed("frames per second of the effect and its clips (OfxImageEffectPropFrameRate)"),
+        },
+        ParamDeclaration {
             name: Cow::Borrowed("context"),
             param_type: ParamType::Choice(Cow::Owned(contexts)),
             default: DefaultValue::Text(Cow::Borrowed(info.context.short_name())),
@@ -595,6 +603,11 @@ impl NodeKind for OfxNode {
         }
         let instance = self.instance()?;
         let result = (|| {
+            let fps = match context.params.get("frame_rate") {
+                Some(_) => context.params.number("frame_rate")?,
+                None => crate::DEFAULT_FRAME_RATE,
+            };
+            instance.set_frame_rate(fps).map_err(NodeError::caused_by)?;
             for mapping in self.params.iter().filter(|m| matches!(m.kind, MappedKind::Curves(_))) {
                 for (index, curve) in plugin_curves(mapping, context.params)?.into_iter().enumerate() {
                     instance.set_curve(&mapping.ofx_name, index, curve).map_err(NodeError::caused_by)?;

@@ -39,6 +39,34 @@ fn a_multi_planar_plugin_renders_the_colour_plane_from_the_planes_it_asks_for() 
 }
 
 #[test]
+fn clips_have_the_frame_rate_the_host_is_given() {
+    let (_dir, plugin) = load_one("planes", "org.interaxial.test.planes");
+    let instance = Instance::new(&plugin, None).unwrap();
+    let views = [Image::from_fn(2, 2, 4, |_, _, _| 0.5)];
+    let request = RenderRequest { time: 1.0, inputs: &[("Source", &views[..])] };
+    let logged =
+        |instance: &Instance| instance.messages().into_iter().map(|(_, text)| text).collect::<Vec<_>>();
+    instance.render(&request).unwrap();
+    assert!(
+        logged(&instance).contains(&"Source at 24 frames per second".to_owned()),
+        "{:?}",
+        logged(&instance)
+    );
+    instance.set_frame_rate(25.0).unwrap();
+    instance.render(&request).unwrap();
+    assert!(
+        logged(&instance).contains(&"Source at 25 frames per second".to_owned()),
+        "{:?}",
+        logged(&instance)
+    );
+    for nonsense in [0.0, -24.0, f64::NAN, 1e6] {
+        let err = instance.set_frame_rate(nonsense).unwrap_err().to_string();
+        assert!(err.contains("frame_rate"), "{err}");
+    }
+    assert_eq!(instance.frame_rate(), 25.0);
+}
+
+#[test]
 fn a_plugin_needing_a_missing_host_feature_is_skipped_with_the_feature_named() {
     let (_dir, scan) = scan_built(&[("lacking", "lacking", &[])]);
     assert!(scan.plugins.is_empty());

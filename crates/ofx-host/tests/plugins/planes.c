@@ -3,7 +3,7 @@
  * plane of Source (and, with its `disparity` parameter on, the left disparity plane) and makes
  * the colour plane of Output; refuses to render unless told to render the colour plane; and
  * premultiplies: Output = Source colour × alpha (+ the disparity plane's first channel in R),
- * every image fetched through the plane suite v2. */
+ * every image fetched through the plane suite v2. It logs its Source clip's frame rate. */
 #include "test_plugin.h"
 
 #define COLOUR "uk.co.thefoundry.OfxImagePlaneColour"
@@ -52,6 +52,13 @@ static OfxStatus render(Handle effect, Handle in_args) {
         return ST_FAILED;
     }
     props->getDouble(in_args, "OfxPropTime", 0, &time);
+    {
+        Handle clip, clip_props;
+        double rate = 0.0;
+        effects->clipGetHandle(effect, "Source", &clip, &clip_props);
+        props->getDouble(clip_props, "OfxImageEffectPropFrameRate", 0, &rate);
+        messages->message(effect, "OfxMessageLog", NULL, "Source at %g frames per second", rate);
+    }
     if (fetch_plane(effect, "Source", COLOUR, time, &src) != ST_OK) return ST_FAILED;
     if (fetch_plane(effect, "Output", COLOUR, time, &dst) != ST_OK) return ST_FAILED;
     if (with_disparity && fetch_plane(effect, "Source", DISPARITY, time, &disparity) != ST_OK) {
