@@ -76,3 +76,18 @@ fn describe_records_contexts_clips_and_depths() {
             .contains("no OpenFX plugin org.interaxial.test.nothing")
     );
 }
+
+#[test]
+fn a_version_picks_one_of_several_versions_of_an_identifier() {
+    let (_dir, scan) = scan_built(&[("invert", "Invert", &[]), ("invert", "Invert2", &["PLUGIN_MAJOR=2"])]);
+    assert!(scan.problems.is_empty(), "{:?}", scan.problems);
+    let id = "org.interaxial.test.invert";
+    let version = |wanted: Option<&str>| scan.find_version(id, wanted).map(|p| p.info.version);
+    assert_eq!(version(Some("2")).unwrap(), (2, 0));
+    assert_eq!(version(Some("1.0")).unwrap(), (1, 0));
+    assert_eq!(version(None).unwrap(), version(Some("")).unwrap(), "no version: as find");
+    let err = version(Some("3")).unwrap_err().to_string();
+    assert!(err.contains("no version 3") && err.contains("1.0") && err.contains("2.0"), "{err}");
+    let err = version(Some("two")).unwrap_err().to_string();
+    assert!(err.contains("MAJOR or MAJOR.MINOR"), "{err}");
+}

@@ -74,24 +74,27 @@ static OfxStatus render(Handle effect, Handle in_args) {
             }
             store(&dst, x, y, 3, alpha);
         }
-    effects->clipReleaseImage(src.image);
-    effects->clipReleaseImage(dst.image);
-    if (with_disparity) effects->clipReleaseImage(disparity.image);
+    {
+        const View *fetched[] = {&src, &dst, &disparity};
+        for (int i = 0; i < 2 + with_disparity; ++i) effects->clipReleaseImage(fetched[i]->image);
+    }
     return ST_OK;
+}
+
+/* Describes the plugin, multi-planar, if the host is multi-planar and has the plane suite. */
+static OfxStatus describe(Handle effect) {
+    static const char *const contexts[] = {"OfxImageEffectContextFilter"};
+    Handle p;
+    if (!host_int("uk.co.thefoundry.OfxImageEffectPropMultiPlanar") || !planes) return ST_FAILED;
+    describe_common(effect, "Planes", depths, 1, contexts, 1);
+    effects->getPropertySet(effect, &p);
+    return props->setInt(p, "uk.co.thefoundry.OfxImageEffectPropMultiPlanar", 0, 1);
 }
 
 static OfxStatus main_entry(const char *action, const void *handle, Handle in_args, Handle out_args) {
     Handle effect = (Handle)handle;
+    if (is(action, "OfxActionDescribe")) return describe(effect);
     if (is(action, "OfxActionLoad") || is(action, "OfxActionUnload")) return ST_OK;
-    if (is(action, "OfxActionDescribe")) {
-        static const char *const contexts[] = {"OfxImageEffectContextFilter"};
-        Handle p;
-        if (!host_int("uk.co.thefoundry.OfxImageEffectPropMultiPlanar") || !planes) return ST_FAILED;
-        describe_common(effect, "Planes", depths, 1, contexts, 1);
-        effects->getPropertySet(effect, &p);
-        props->setInt(p, "uk.co.thefoundry.OfxImageEffectPropMultiPlanar", 0, 1);
-        return ST_OK;
-    }
     if (is(action, "OfxImageEffectActionDescribeInContext")) {
         static const char *const rgba[] = {"OfxImageComponentRGBA"};
         Handle set, p;

@@ -220,9 +220,12 @@ HELPER void copy_pixels(const View *src, const View *dst) {
             for (int c = 0; c < dst->channels; ++c) store(dst, x, y, c, sample(src, x, y, c));
 }
 
-/* Exports the plugin table: one plugin. */
+/* Exports the plugin table: one plugin, version PLUGIN_MAJOR.0 (1.0 unless defined). */
+#ifndef PLUGIN_MAJOR
+#define PLUGIN_MAJOR 1
+#endif
 #define EXPORT_PLUGIN(identifier)                                                                  \
-    static Plugin plugin_struct = {"OfxImageEffectPluginAPI", 1, identifier, 1, 0, set_host, main_entry}; \
+    static Plugin plugin_struct = {"OfxImageEffectPluginAPI", 1, identifier, PLUGIN_MAJOR, 0, set_host, main_entry}; \
     __attribute__((visibility("default"))) int OfxGetNumberOfPlugins(void) { return 1; }           \
     __attribute__((visibility("default"))) Plugin *OfxGetPlugin(int nth) { return nth == 0 ? &plugin_struct : NULL; }
 
