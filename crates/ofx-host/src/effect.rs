@@ -191,7 +191,7 @@ fn define_instance_props(props: &PropertySet, context: &CStr) {
         true,
         true,
     );
-    host(abi::kOfxImageEffectPropFrameRate, PropValues::Double(vec![24.0]));
+    host(abi::kOfxImageEffectPropFrameRate, PropValues::Double(vec![crate::instance::DEFAULT_FRAME_RATE]));
     host(abi::kOfxPropIsInteractive, PropValues::Int(vec![0]));
 }
 
@@ -387,13 +387,15 @@ impl Clip {
         host(abi::kOfxImageClipPropUnmappedComponents, one_string(abi::kOfxImageComponentNone));
         host(abi::kOfxImageEffectPropPreMultiplication, one_string(abi::kOfxImageUnPreMultiplied));
         host(abi::kOfxImagePropPixelAspectRatio, PropValues::Double(vec![1.0]));
-        host(abi::kOfxImageEffectPropFrameRate, PropValues::Double(vec![24.0]));
-        host(abi::kOfxImageEffectPropUnmappedFrameRate, PropValues::Double(vec![24.0]));
+        for key in [abi::kOfxImageEffectPropFrameRate, abi::kOfxImageEffectPropUnmappedFrameRate] {
+            host(key, PropValues::Double(vec![crate::instance::DEFAULT_FRAME_RATE]));
+        }
         host(abi::kOfxImageEffectPropFrameRange, PropValues::Double(vec![0.0, 0.0]));
         host(abi::kOfxImageEffectPropUnmappedFrameRange, PropValues::Double(vec![0.0, 0.0]));
         host(abi::kOfxImageClipPropFieldOrder, one_string(abi::kOfxImageFieldNone));
         host(abi::kOfxImageClipPropConnected, PropValues::Int(vec![0]));
         host(abi::kOfxImageClipPropContinuousSamples, PropValues::Int(vec![0]));
+        host(abi::kFnOfxImageEffectPropComponentsPresent, one_string(abi::kFnOfxImagePlaneColour));
         Self {
             name: descriptor.name.clone(),
             props: Owned::new(props),
@@ -426,6 +428,22 @@ impl Clip {
             abi::kOfxImageUnPreMultiplied
         };
         self.props.set_all(name(abi::kOfxImageEffectPropPreMultiplication), one_string(premultiplication));
+    }
+
+    /// The frame served when a plugin asks for this clip at `time`: with a source of other
+    /// frames, `time` clamped to the clip's frame range (`OfxImageEffectPropFrameRange`), as
+    /// Nuke and Natron hold the first or last frame of an input outside its range (a frame hold
+    /// of frame 0 on a sequence starting at 1 holds frame 1); without one, `time` (only the
+    /// current frame exists, and another is an error). Non-finite times are left as they are.
+    /// Call it before locking the clip's feeds.
+    pub(crate) fn served_time(&self, time: f64) -> f64 {
+        if lock(&self.temporal).is_none() {
+            return time;
+        }
+        match self.props.doubles(name(abi::kOfxImageEffectPropFrameRange))[..] {
+            [first, last] if time.is_finite() && first <= last => time.clamp(first, last),
+            _ => time,
+        }
     }
 
     pub(crate) fn set_connected(&self, connected: bool, time: f64) {
