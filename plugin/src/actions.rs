@@ -122,11 +122,15 @@ fn describe(spec: &EffectSpec, effect: Effect) -> Result<()> {
     props.set_string(kOfxPropLabel, 0, &spec.label)?;
     props.set_string(kOfxImageEffectPluginPropGrouping, 0, c"Interaxial")?;
     let _ = props.set_string(kOfxPropPluginDescription, 0, &spec.description);
+    // The version hosts show (MLT lists it with the effect; without it, its own module's).
+    let _ = props.set_string(kOfxPropVersionLabel, 0, &cstring(env!("CARGO_PKG_VERSION")));
+    let _ = props.set_int(kOfxPropVersion, 0, crate::VERSION.0 as i32);
+    let _ = props.set_int(kOfxPropVersion, 1, crate::VERSION.1 as i32);
     let mut contexts = Vec::new();
     if spec.general {
         contexts.push(kOfxImageEffectContextGeneral);
     }
-    if spec.filter {
+    if spec.offers_filter(host_suites::suites()?.has_views()) {
         contexts.push(kOfxImageEffectContextFilter);
     }
     props.set_strings(kOfxImageEffectPropSupportedContexts, &contexts)?;
@@ -154,7 +158,7 @@ fn describe(spec: &EffectSpec, effect: Effect) -> Result<()> {
 fn describe_in_context(spec: &EffectSpec, effect: Effect, context: &str) -> Result<()> {
     let general = context.as_bytes() == kOfxImageEffectContextGeneral.to_bytes();
     let filter = context.as_bytes() == kOfxImageEffectContextFilter.to_bytes();
-    if !(general && spec.general || filter && spec.filter) {
+    if !(general && spec.general || filter && spec.offers_filter(host_suites::suites()?.has_views())) {
         // Hosts describe every effect in each context they have: a refusal is no error.
         return Err(Failure::quiet(kOfxStatErrUnsupported));
     }
@@ -281,7 +285,8 @@ fn define_param(params: &host_suites::ParamSet, param: &ParamDeclaration) -> Res
 fn create_instance(spec: &EffectSpec, effect: Effect) -> Result<()> {
     let props = effect.props()?;
     let context = props.string(kOfxImageEffectPropContext, 0)?;
-    let context = if context.as_bytes() == kOfxImageEffectContextFilter.to_bytes() && spec.filter {
+    let filter = spec.offers_filter(host_suites::suites()?.has_views());
+    let context = if context.as_bytes() == kOfxImageEffectContextFilter.to_bytes() && filter {
         Context::Filter
     } else if context.as_bytes() == kOfxImageEffectContextGeneral.to_bytes() && spec.general {
         Context::General
@@ -433,6 +438,16 @@ impl Call<'_> {
             Context::Filter => true,
             Context::General => !self.effect.clip(c"Right").is_ok_and(|clip| clip.connected()),
         }
+    }
+
+    /// Whether the host's pixels are display-encoded (sRGB), by the `colour_space` parameter
+    /// (`auto`: by the host, [`effects::display_encoded_host`]).
+    fn display_encoded(&self, settings: &Settings) -> Result<bool> {
+        Ok(match settings.word(effects::COLOUR_SPACE)? {
+            "srgb" => true,
+            "linear" => false,
+            _ => host_suites::suites()?.display_encoded,
+        })
     }
 
     /// The view being rendered (Nuke extension, or the Vegas render view).
@@ -664,10 +679,14 @@ impl Call<'_> {
         }
         let right_image = pixels::read_image(&right, region);
         let disparities = self.disparities(time, region, scale as f32, settings)?;
-        let (left_image, right_image) = (Arc::new(left_image), Arc::new(right_image));
+        let encoded = self.display_encoded(settings)?;
+        let (left_image, right_image) = (
+            Arc::new(compute::decoded(left_image, encoded)),
+            Arc::new(compute::decoded(right_image, encoded)),
+        );
         let image =
             compute::novel_view(&left_image, &right_image, disparities, settings, scale, frame, remarks)?;
-        Ok((region, Value::Image(Arc::new(image))))
+        Ok((region, Value::Image(Arc::new(compute::encoded(image, encoded)))))
     }
 
     /// The disparities, in preference order: both disparity clips when connected (read in the
@@ -750,17 +769,22 @@ impl Call<'_> {
         }
         let (dx, dy) = if side_by_side { (view_width, 0) } else { (0, view_height) };
         let channels = frame.channels();
+        let encoded = self.display_encoded(settings)?;
         let view = |offset_x: usize, offset_y: usize| {
-            Image::from_fn(view_width, view_height, channels, |c, x, y| {
+            let view = Image::from_fn(view_width, view_height, channels, |c, x, y| {
                 frame.plane(c).get(x + offset_x, y + offset_y)
-            })
+            });
+            Arc::new(compute::decoded(view, encoded))
         };
-        let (left, right) = (Arc::new(view(0, 0)), Arc::new(view(dx, dy)));
-        let new_view = compute::novel_view(&left, &right, None, settings, scale, planes, remarks)?;
-        // The same packing out: the original left view, then the new right view.
+        let (left, right) = (view(0, 0), view(dx, dy));
+        let new_view = compute::encoded(
+            compute::novel_view(&left, &right, None, settings, scale, planes, remarks)?,
+            encoded,
+        );
+        // The same packing out: the original left view as the host gave it, then the new view.
         let packed = Image::from_fn(width, height, channels, |c, x, y| {
             let in_first = if side_by_side { x < view_width } else { y < view_height };
-            if in_first { left.plane(c).get(x, y) } else { new_view.plane(c).get(x - dx, y - dy) }
+            if in_first { frame.plane(c).get(x, y) } else { new_view.plane(c).get(x - dx, y - dy) }
         });
         compute::keep_view(planes, Value::Image(Arc::new(new_view)));
         Ok((region, Value::Image(Arc::new(packed))))

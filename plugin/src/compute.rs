@@ -10,6 +10,7 @@ use std::ops::{Deref, DerefMut};
 use std::path::Path;
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock, TryLockError};
 
+use interaxial_core::colour::{srgb_decode, srgb_encode};
 use interaxial_core::frame::{Frame, FrameParams};
 use interaxial_core::matcher::MatchParams;
 use interaxial_core::{Image, Plane};
@@ -208,6 +209,26 @@ pub fn novel_view(
         .map_err(|error| Failure::failed(format!("novel view: {error}")))?;
     remarks.warnings.extend(stats.warnings.into_iter().map(|warning| format!("diffuse: {warning}")));
     Ok(std::mem::replace(&mut frame.synthesis.image, Image::zeros(0, 0, 0)))
+}
+
+/// `image` in scene-linear values: its colour channels (the first three of RGB or RGBA; alpha
+/// and Alpha-only images stay) sRGB-decoded when `encoded`, else as it is.
+pub fn decoded(image: Image, encoded: bool) -> Image {
+    map_colour(image, encoded, srgb_decode)
+}
+
+/// The inverse of [`decoded`]: a linear image back in the host's encoding.
+pub fn encoded(image: Image, encoded: bool) -> Image {
+    map_colour(image, encoded, srgb_encode)
+}
+
+fn map_colour(mut image: Image, apply: bool, curve: fn(f32) -> f32) -> Image {
+    if apply && image.channels() >= 3 {
+        for plane in image.planes_mut().iter_mut().take(3) {
+            plane.data_mut().iter_mut().for_each(|value| *value = curve(*value));
+        }
+    }
+    image
 }
 
 /// Gives a view [`novel_view`] took from `frame` back to it: its planes are the next

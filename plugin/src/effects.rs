@@ -99,6 +99,30 @@ fn has_disparity_ports<'a>(mut ports: impl Iterator<Item = &'a PortDeclaration>)
     ports.any(|port| port.port_type == PortType::Disparity)
 }
 
+/// The plugin-only parameter of the Novel View effects saying how the host's pixels are
+/// encoded, and its choices (the first is the default): `auto` (`srgb` in a host whose frames
+/// are display-encoded video, [`display_encoded_host`]; else `linear`), `linear`, `srgb`.
+pub const COLOUR_SPACE: &str = "colour_space";
+pub const COLOUR_SPACES: &[&str] = &["auto", "linear", "srgb"];
+
+fn colour_space_param() -> ParamDeclaration {
+    ParamDeclaration::choice(
+        COLOUR_SPACE,
+        COLOUR_SPACES,
+        COLOUR_SPACES[0],
+        "encoding of the host's pixels: linear (compositing hosts), srgb (display-encoded video frames: decoded \
+         before matching and synthesis, the new view encoded again), auto = srgb in MLT (Shotcut, Kdenlive), \
+         linear elsewhere",
+    )
+}
+
+/// Whether a host named `name` (its `OfxPropName`) hands effects display-encoded video frames
+/// rather than scene-linear ones: MLT, the framework of Shotcut and Kdenlive, which names
+/// itself `MLT`.
+pub fn display_encoded_host(name: &str) -> bool {
+    name == "MLT"
+}
+
 fn packing_param() -> ParamDeclaration {
     ParamDeclaration::choice(
         "packing",
@@ -223,7 +247,10 @@ fn novel_view() -> EffectSpec {
              the Filter context the Source clip must carry both views (view-aware hosts).",
         ),
         clips,
-        params: novel_view_params().into_iter().chain([disparity_convention_param()]).collect(),
+        params: novel_view_params()
+            .into_iter()
+            .chain([disparity_convention_param(), colour_space_param()])
+            .collect(),
         filter: true,
         general: true,
     }
@@ -232,18 +259,29 @@ fn novel_view() -> EffectSpec {
 fn packed_stereo() -> EffectSpec {
     let mut params = vec![packing_param()];
     params.extend(novel_view_params());
+    params.push(colour_space_param());
     EffectSpec {
         kind: Kind::PackedStereo,
         identifier: c("org.interaxial.NovelViewPacked"),
         label: c("Novel View, packed stereo (Interaxial)"),
         description: c(
             "Novel View on one frame holding both views side by side (left | right) or top-bottom (left above \
-             right); disparities come from the block matcher and the output keeps the packing.",
+             right); disparities come from the matcher (`method`) and the output keeps the packing.",
         ),
         clips: Vec::new(),
         params,
         filter: true,
         general: false,
+    }
+}
+
+impl EffectSpec {
+    /// Whether the effect offers the Filter context in a host with (`host_views`) or without a
+    /// view suite (Nuke plane suite v2, Vegas stereoscopic suite). Every Filter-context effect
+    /// but the packed-stereo one reads both views of its one Source clip, which a host without
+    /// views (MLT) cannot give: there it is not offered, so the host lists only effects that run.
+    pub fn offers_filter(&self, host_views: bool) -> bool {
+        self.filter && (host_views || self.kind == Kind::PackedStereo)
     }
 }
 
@@ -382,6 +420,37 @@ mod tests {
         assert_eq!(clips, ["Image"]);
         let output = effect.params.iter().find(|param| param.name == OUTPUT_PARAM).expect("two outputs");
         assert_eq!(output.param_type, ParamType::Choice(Cow::Owned(vec!["image", "edges"])));
+    }
+
+    #[test]
+    fn without_host_views_only_the_packed_stereo_effect_offers_the_filter_context() {
+        let filter = |host_views: bool| -> Vec<&str> {
+            effects()
+                .iter()
+                .filter(|effect| effect.offers_filter(host_views))
+                .map(|effect| effect.identifier.to_str().unwrap())
+                .collect()
+        };
+        assert_eq!(
+            filter(true),
+            ["org.interaxial.NovelView", "org.interaxial.NovelViewPacked", "org.interaxial.match"]
+        );
+        assert_eq!(filter(false), ["org.interaxial.NovelViewPacked"]);
+    }
+
+    #[test]
+    fn the_novel_views_take_the_hosts_colour_space_and_only_mlt_is_display_encoded() {
+        for effect in &effects()[..2] {
+            let param = effect.params.iter().find(|param| param.name == COLOUR_SPACE).expect("colour_space");
+            assert_eq!(param.default, DefaultValue::Text(Cow::Borrowed("auto")));
+        }
+        assert!(
+            effects()[2..].iter().all(|effect| effect.params.iter().all(|param| param.name != COLOUR_SPACE))
+        );
+        assert!(display_encoded_host("MLT"));
+        for compositor in ["Nuke", "Natron", "interaxial", "DaVinciResolve", ""] {
+            assert!(!display_encoded_host(compositor), "{compositor}");
+        }
     }
 
     #[test]

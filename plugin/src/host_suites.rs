@@ -21,6 +21,18 @@ pub struct Suites {
     pub message: Option<&'static OfxMessageSuiteV1>,
     pub planes: Option<&'static FnOfxImageEffectPlaneSuiteV2>,
     pub vegas: Option<&'static OfxVegasStereoscopicImageEffectSuiteV1>,
+    /// Whether the host hands effects display-encoded video frames (by its name,
+    /// [`crate::effects::display_encoded_host`]).
+    pub display_encoded: bool,
+}
+
+impl Suites {
+    /// Whether the host can give an effect both views of one clip (Nuke plane suite v2 with
+    /// `getViewCount`, or the Vegas stereoscopic suite).
+    pub fn has_views(&self) -> bool {
+        self.planes.is_some_and(|suite| suite.getViewCount.is_some())
+            || self.vegas.is_some_and(|suite| suite.clipGetStereoscopicImage.is_some())
+    }
 }
 
 // SAFETY: the suites are tables of function pointers the host keeps alive and callable from
@@ -75,16 +87,34 @@ pub fn load() -> Result<()> {
             .cast::<OfxVegasStereoscopicImageEffectSuiteV1>()
             .as_ref()
     };
+    let property = property.ok_or_else(|| Failure::missing("the host has no OfxPropertySuite v1"))?;
+    let display_encoded =
+        host_name(host, property).is_some_and(|name| crate::effects::display_encoded_host(&name));
     let suites = Suites {
-        property: property.ok_or_else(|| Failure::missing("the host has no OfxPropertySuite v1"))?,
+        property,
         effect: effect.ok_or_else(|| Failure::missing("the host has no OfxImageEffectSuite v1"))?,
         param: param.ok_or_else(|| Failure::missing("the host has no OfxParameterSuite v1"))?,
         message,
         planes,
         vegas,
+        display_encoded,
     };
     *SUITES.write().unwrap_or_else(|poisoned| poisoned.into_inner()) = Some(suites);
     Ok(())
+}
+
+/// The host's `OfxPropName`, if its property set has one.
+fn host_name(host: &OfxHost, property: &OfxPropertySuiteV1) -> Option<String> {
+    let get = property.propGetString?;
+    if host.host.is_null() {
+        return None;
+    }
+    let mut value: *mut c_char = ptr::null_mut();
+    // SAFETY: the host's own property set and getter; `value` is a valid out pointer.
+    let status = unsafe { get(host.host, kOfxPropName.as_ptr(), 0, &mut value) };
+    // SAFETY: on success the host returned a NUL-terminated string it owns for this call.
+    (status == kOfxStatOK && !value.is_null())
+        .then(|| unsafe { CStr::from_ptr(value) }.to_string_lossy().into_owned())
 }
 
 /// Forgets the suites (`OfxActionUnload`).

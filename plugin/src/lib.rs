@@ -33,7 +33,7 @@ use std::sync::OnceLock;
 use interaxial_ofx_abi::*;
 
 /// Plugin version reported to hosts (major, minor), from the crate version.
-const VERSION: (u32, u32) = (0, 1);
+pub(crate) const VERSION: (u32, u32) = (0, 1);
 
 /// The host can hold at most this many effects of this library (one entry function each).
 const MAX_EFFECTS: usize = 12;

@@ -237,7 +237,9 @@ pub fn connect_pair(session: &Session, left: &Image, right: &Image, dl: &Plane, 
 #[test]
 fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
     let _lock = crate::lock();
-    let session = Session::start(Context::General, MONO);
+    // A view-aware host: one without views is offered no Filter context for the Novel View
+    // (`every_effect_loads_describes_and_describes_in_its_contexts`).
+    let session = Session::start(Context::General, NUKE);
     let props = session.plugin.describe_props();
     assert_eq!(
         props.strings("OfxImageEffectPropSupportedContexts"),
@@ -248,6 +250,8 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
         ["OfxBitDepthByte", "OfxBitDepthShort", "OfxBitDepthFloat"]
     );
     assert_eq!(props.ints("uk.co.thefoundry.OfxImageEffectPropViewAware"), [1]);
+    assert_eq!(props.strings("OfxPropVersionLabel"), [env!("CARGO_PKG_VERSION")]);
+    assert_eq!(props.ints("OfxPropVersion"), [0, 1]);
     assert_eq!(
         props.ints("OfxImageEffectPropSupportsTiles"),
         [0],
@@ -298,6 +302,9 @@ fn describe_lists_contexts_depths_clips_and_parameters_from_the_declarations() {
     let convention = param("disparity_convention");
     assert_eq!(convention.choices, ["nuke", "interaxial"]);
     assert_eq!(convention.default, ParamValue::Int(vec![0]), "nuke by default");
+    let colour_space = param("colour_space");
+    assert_eq!(colour_space.choices, ["auto", "linear", "srgb"]);
+    assert_eq!(colour_space.default, ParamValue::Int(vec![0]), "by the host by default");
     session.finish();
 }
 
@@ -662,22 +669,45 @@ fn every_effect_loads_describes_and_describes_in_its_contexts() {
         assert_eq!(status, kOfxStatErrUnsupported);
         assert!(messages.is_empty(), "{}: {messages:?}", plugin.info.identifier);
     }
-    // In a Filter-only host: the Novel Views, the packed one and the matcher (which reads only
-    // the two views of its Source clip) offer the Filter context.
-    let filter_ids: Vec<&str> = scan
-        .plugins
-        .iter()
-        .filter(|plugin| plugin.describe_in_context(kOfxImageEffectContextFilter).0 == kOfxStatOK)
-        .map(|plugin| plugin.info.identifier.as_str())
-        .collect();
-    assert_eq!(
-        filter_ids,
-        ["org.interaxial.NovelView", "org.interaxial.NovelViewPacked", "org.interaxial.match"]
-    );
+    // In a host without views (MLT) only the packed-stereo effect offers the Filter context:
+    // the others read both views of their Source clip, which such a host cannot give.
+    assert_eq!(filter_context_effects(&scan), ["org.interaxial.NovelViewPacked"]);
     interaxial_ofx_host::take_diagnostics();
     drop(scan);
     let notes = interaxial_ofx_host::take_diagnostics();
     assert!(!notes.iter().any(|note| note.contains("OfxActionUnload")), "{notes:?}");
+
+    // In a view-aware host the Novel View and the matcher (which reads only the two views of
+    // its Source clip) offer it too.
+    for suites in [NUKE, VEGAS] {
+        let (_bundle, root) = crate::bundle();
+        let scan = scan_offering(&[root], suites);
+        assert_eq!(
+            filter_context_effects(&scan),
+            ["org.interaxial.NovelView", "org.interaxial.NovelViewPacked", "org.interaxial.match"],
+            "{suites:?}"
+        );
+    }
+}
+
+/// The effects that declare the Filter context and describe themselves in it, quietly.
+fn filter_context_effects(scan: &interaxial_ofx_host::Scan) -> Vec<&str> {
+    scan.plugins
+        .iter()
+        .filter(|plugin| {
+            let declared = plugin.describe_props().strings("OfxImageEffectPropSupportedContexts");
+            let (status, messages) = plugin.describe_in_context_messages(kOfxImageEffectContextFilter);
+            assert!(messages.is_empty(), "{}: {messages:?}", plugin.info.identifier);
+            assert_eq!(
+                declared.iter().any(|context| context == "OfxImageEffectContextFilter"),
+                status == kOfxStatOK,
+                "{}: declared {declared:?}, described with {status}",
+                plugin.info.identifier
+            );
+            status == kOfxStatOK
+        })
+        .map(|plugin| plugin.info.identifier.as_str())
+        .collect()
 }
 
 /// Renders the whole frame (of `view`, if any) and checks the status.

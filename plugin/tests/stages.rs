@@ -164,6 +164,48 @@ fn packed_stereo_keeps_the_packing_and_renders_the_novel_view_in_the_right_half(
     session.finish();
 }
 
+/// `image` with `curve` applied to its colour channels (alpha stays).
+fn colour_mapped(image: &Image, curve: fn(f32) -> f32) -> Image {
+    Image::from_fn(image.size().0, image.size().1, image.channels(), |c, x, y| {
+        let value = image.plane(c).get(x, y);
+        if c < 3 { curve(value) } else { value }
+    })
+}
+
+/// A host whose frames are display-encoded (MLT): with `colour_space = srgb` the effect decodes
+/// them, renders what it renders on the decoded frame, and encodes the new view again; the
+/// left half stays the host's pixels bit for bit. `auto` in a compositing host is `linear`.
+#[test]
+fn packed_stereo_decodes_display_encoded_frames_and_encodes_the_new_view() {
+    use interaxial_core::colour::{srgb_decode, srgb_encode};
+    let _lock = crate::lock();
+    let (left, right, max_disparity, _) = matched_scene();
+    let pack = |first: &Image, second: &Image| {
+        Image::from_fn(2 * WIDTH, HEIGHT, 4, |c, x, y| match x < WIDTH {
+            true => first.plane(c).get(x, y),
+            false => second.plane(c).get(x - WIDTH, y),
+        })
+    };
+    let encoded = pack(&colour_mapped(&left, srgb_encode), &colour_mapped(&right, srgb_encode));
+    let render = |colour_space: f64, frame: &Image| {
+        let session = Session::start_effect("org.interaxial.NovelViewPacked", Context::Filter, MONO);
+        session.set_param("max_disparity", max_disparity as f64);
+        session.set_param("colour_space", colour_space);
+        session.connect("Source", std::slice::from_ref(frame), BitDepth::Float, false);
+        let (status, output) = session.render(rect((2 * WIDTH, HEIGHT)), 1.0, (2 * WIDTH, HEIGHT), None);
+        assert_eq!(status, kOfxStatOK, "{:?}", session.messages());
+        session.finish();
+        output.unwrap()
+    };
+    let (auto, linear, srgb) = (0.0, 1.0, 2.0);
+    let from_linear = render(linear, &colour_mapped(&encoded, srgb_decode));
+    let new_view = Image::from_fn(WIDTH, HEIGHT, 4, |c, x, y| from_linear.plane(c).get(x + WIDTH, y));
+    let left_half = Image::from_fn(WIDTH, HEIGHT, 4, |c, x, y| encoded.plane(c).get(x, y));
+    assert_eq!(render(srgb, &encoded), pack(&left_half, &colour_mapped(&new_view, srgb_encode)));
+    assert_eq!(render(auto, &encoded), render(linear, &encoded), "the test host is no video host");
+    assert_ne!(render(srgb, &encoded), render(linear, &encoded), "the encoding matters");
+}
+
 #[test]
 fn a_nodes_warning_is_posted_once_per_instance_and_message() {
     let _lock = crate::lock();
