@@ -34,6 +34,8 @@ from pathlib import Path
 
 import numpy as np
 
+from openfx_misc_check import binary as interaxial
+
 ROOT = Path(__file__).resolve().parent.parent
 EFFECT = "openfx.org.interaxial.NovelViewPacked"
 failures = []
@@ -43,16 +45,6 @@ def check(ok, text):
     print(("ok    " if ok else "FAIL  ") + text)
     if not ok:
         failures.append(text)
-
-
-def interaxial():
-    if os.environ.get("INTERAXIAL"):
-        return os.environ["INTERAXIAL"]
-    for profile in ("release", "debug"):
-        candidate = ROOT / "target" / profile / "interaxial"
-        if candidate.exists():
-            return str(candidate)
-    return "interaxial"
 
 
 def read_png(path):
