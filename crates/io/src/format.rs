@@ -8,6 +8,7 @@ use exr::image::{AnyChannel, AnyChannels, FlatImage, Layer};
 use exr::meta::attribute::Text;
 use exr::meta::header::LayerAttributes;
 use interaxial_core::{Image, Plane};
+use rayon::prelude::*;
 
 use crate::error::{IoError, Result};
 use crate::exr_file::{
@@ -125,6 +126,9 @@ impl Format {
 
 /// Errors unless every sample of `plane` is finite; `what` names the data in the message.
 pub fn check_finite(path: &Path, what: &str, plane: &Plane) -> Result<()> {
+    if all_finite(plane.data()) {
+        return Ok(());
+    }
     let mut bad = plane.data().iter().enumerate().filter(|(_, v)| !v.is_finite());
     let Some((first, _)) = bad.next() else { return Ok(()) };
     Err(IoError::NonFinite {
@@ -134,6 +138,17 @@ pub fn check_finite(path: &Path, what: &str, plane: &Plane) -> Result<()> {
         x: first % plane.width(),
         y: first / plane.width(),
     })
+}
+
+/// Samples checked per parallel task by [`all_finite`].
+const FINITE_CHECK_CHUNK: usize = 1 << 16;
+
+/// Whether every sample is finite: chunks in parallel on the caller's rayon pool, each with a
+/// branch-free fold that vectorises (the common case; the error path then finds the first).
+fn all_finite(samples: &[f32]) -> bool {
+    samples
+        .par_chunks(FINITE_CHECK_CHUNK)
+        .all(|chunk| chunk.iter().fold(true, |finite, value| finite & value.is_finite()))
 }
 
 /// Errors unless `found` (width, height) is `expected`: for inputs that must share a pixel grid

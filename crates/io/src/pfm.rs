@@ -2,13 +2,16 @@
 //! whose sign gives the byte order (negative = little-endian), then `f32` rows from the
 //! bottom of the image to the top. Written little-endian with scale `-1`.
 
-use std::io::Write;
+use std::fs::File;
+use std::io::{ErrorKind, Read, Seek, SeekFrom, Write};
 use std::path::Path;
 
 use interaxial_core::{Image, Plane};
+use rayon::prelude::*;
 
 use crate::atomic::write_atomically;
 use crate::error::{IoError, Result};
+use crate::format::expect_regular_file;
 
 /// The longest header this reader accepts (three short text lines).
 const MAX_HEADER_BYTES: usize = 256;
@@ -65,17 +68,61 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
     Ok(Header { channels, width, height, little_endian: scale < 0.0, data_offset: position + 1 })
 }
 
-/// Reads a PFM file: one plane for `Pf`, three for `PF`, top row first.
+/// Rows of output converted per parallel task: enough to amortise a task, few enough to share
+/// an HD map between the threads.
+const ROWS_PER_TASK: usize = 16;
+
+/// Bytes of samples read at a time into the one reused buffer (whole rows, at least one): the
+/// buffer stays in cache and the file is never held whole.
+const READ_BYTES: usize = 1 << 20;
+
+/// Converts `data` (`rows` file rows, bottom row first, `channels` interleaved `f32` per
+/// pixel) into channel `channel` of the same rows of a top-first plane, `out`, rows in
+/// parallel on the caller's rayon pool.
+fn decode_rows(
+    data: &[u8],
+    out: &mut [f32],
+    width: usize,
+    channels: usize,
+    channel: usize,
+    decode: impl Fn([u8; 4]) -> f32 + Sync,
+) {
+    out.par_chunks_mut(width)
+        .rev()
+        .zip(data.par_chunks_exact(width * channels * 4))
+        .with_min_len(ROWS_PER_TASK)
+        .for_each(|(out, row)| {
+            for (value, pixel) in out.iter_mut().zip(row.chunks_exact(channels * 4)) {
+                let sample = &pixel[channel * 4..channel * 4 + 4];
+                *value = decode([sample[0], sample[1], sample[2], sample[3]]);
+            }
+        });
+}
+
+/// The first bytes of the file (at most [`MAX_HEADER_BYTES`]), where the header is.
+fn read_head(path: &Path, file: &mut File) -> Result<Vec<u8>> {
+    let mut head = Vec::with_capacity(MAX_HEADER_BYTES);
+    Read::by_ref(file)
+        .take(MAX_HEADER_BYTES as u64)
+        .read_to_end(&mut head)
+        .map_err(|source| IoError::io(path, source))?;
+    Ok(head)
+}
+
+/// Reads a PFM file: one plane for `Pf`, three for `PF`, top row first. The samples are read a
+/// few rows at a time and converted in parallel.
 pub fn read_pfm(path: &Path) -> Result<Image> {
-    let bytes = crate::format::read_regular_file(path)?;
-    let header = parse_header(path, &bytes)?;
+    expect_regular_file(path)?;
+    let mut file = File::open(path).map_err(|source| IoError::io(path, source))?;
+    let header = parse_header(path, &read_head(path, &mut file)?)?;
+    let file_bytes = file.metadata().map_err(|source| IoError::io(path, source))?.len();
     let samples = header
         .width
         .checked_mul(header.height)
         .and_then(|pixels| pixels.checked_mul(header.channels))
         .ok_or_else(|| decode_error(path, "PFM size overflows"))?;
     let expected = samples.checked_mul(4).and_then(|n| n.checked_add(header.data_offset));
-    if expected.is_none_or(|expected| bytes.len() < expected) {
+    if expected.is_none_or(|expected| file_bytes < expected as u64) {
         return Err(IoError::Truncated {
             path: path.to_owned(),
             reason: format!(
@@ -84,22 +131,38 @@ pub fn read_pfm(path: &Path) -> Result<Image> {
                 header.height,
                 header.channels,
                 samples.saturating_mul(4),
-                bytes.len().saturating_sub(header.data_offset)
+                file_bytes.saturating_sub(header.data_offset as u64)
             ),
         });
     }
     let (width, height, channels) = (header.width, header.height, header.channels);
-    let data = &bytes[header.data_offset..header.data_offset + samples * 4];
-    let decode = if header.little_endian { f32::from_le_bytes } else { f32::from_be_bytes };
+    file.seek(SeekFrom::Start(header.data_offset as u64)).map_err(|source| IoError::io(path, source))?;
+    let row_bytes = width * channels * 4;
+    let rows_per_read = (READ_BYTES / row_bytes).clamp(1, height);
+    let mut buffer = vec![0u8; rows_per_read * row_bytes];
     let mut planes = vec![vec![0.0f32; width * height]; channels];
-    // File rows run bottom to top; each holds `channels` interleaved samples per pixel.
-    for (file_row, row) in data.chunks_exact(width * channels * 4).enumerate() {
-        let y = height - 1 - file_row;
-        for (x, pixel) in row.chunks_exact(channels * 4).enumerate() {
-            for (c, sample) in pixel.chunks_exact(4).enumerate() {
-                planes[c][y * width + x] = decode(sample.try_into().expect("4 bytes"));
+    // File rows run bottom to top: file rows `done..done + rows` are the plane's rows
+    // `height - done - rows..height - done`.
+    let mut done = 0;
+    while done < height {
+        let rows = rows_per_read.min(height - done);
+        let data = &mut buffer[..rows * row_bytes];
+        file.read_exact(data).map_err(|source| match source.kind() {
+            ErrorKind::UnexpectedEof => {
+                IoError::Truncated { path: path.to_owned(), reason: "the samples end early".into() }
+            }
+            _ => IoError::io(path, source),
+        })?;
+        let out_rows = (height - done - rows) * width..(height - done) * width;
+        for (channel, plane) in planes.iter_mut().enumerate() {
+            let out = &mut plane[out_rows.clone()];
+            if header.little_endian {
+                decode_rows(data, out, width, channels, channel, f32::from_le_bytes);
+            } else {
+                decode_rows(data, out, width, channels, channel, f32::from_be_bytes);
             }
         }
+        done += rows;
     }
     planes
         .into_iter()
@@ -158,6 +221,26 @@ mod tests {
         bytes.extend_from_slice(&(-2.0f32).to_be_bytes());
         std::fs::write(&path, bytes).unwrap();
         assert_eq!(read_pfm(&path).unwrap().plane(0).data(), &[1.5, -2.0]);
+    }
+
+    #[test]
+    fn three_channel_big_endian_rows_are_flipped_and_deinterleaved() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("rgb.pfm");
+        // Rows of 12 kB: several reads of whole rows, the last one short.
+        let (width, height) = (1000, 203);
+        let mut bytes = format!("PF\n{width} {height}\n1.0\n").into_bytes();
+        let value = |c: usize, x: usize, y: usize| (1_000_000 * c + 1000 * y + x) as f32;
+        for y in (0..height).rev() {
+            for x in 0..width {
+                for c in 0..3 {
+                    bytes.extend_from_slice(&value(c, x, y).to_be_bytes());
+                }
+            }
+        }
+        std::fs::write(&path, bytes).unwrap();
+        let image = read_pfm(&path).unwrap();
+        assert_eq!(image, Image::from_fn(width, height, 3, value));
     }
 
     #[test]
