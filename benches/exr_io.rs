@@ -12,8 +12,13 @@
 //!   Each time is the median of N runs (default 7) in the run's rayon pool, as wall time and
 //!   as CPU time of all threads (Linux; which a loaded machine does not inflate).
 
+#[path = "support/timing.rs"]
+#[allow(dead_code)]
+mod timing;
+
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+
+use timing::median_ms;
 
 use interaxial_core::scene::SyntheticScene;
 use interaxial_io::{
@@ -49,29 +54,6 @@ fn parse_args() -> Args {
         }
     }
     args
-}
-
-/// CPU nanoseconds used so far by all threads of this process (0 where the OS does not tell).
-fn process_cpu_ns() -> u64 {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return 0 };
-    tasks
-        .filter_map(|task| std::fs::read_to_string(task.ok()?.path().join("schedstat")).ok())
-        .filter_map(|stat| stat.split_whitespace().next()?.parse::<u64>().ok())
-        .sum()
-}
-
-/// Median wall and CPU time of `repeat` runs of `work`, in milliseconds.
-fn median_ms(repeat: usize, mut work: impl FnMut()) -> (f64, f64) {
-    let (mut wall, mut cpu): (Vec<f64>, Vec<f64>) = (0..repeat.max(1))
-        .map(|_| {
-            let (start, start_cpu) = (Instant::now(), process_cpu_ns());
-            work();
-            (start.elapsed().as_secs_f64() * 1e3, (process_cpu_ns() - start_cpu) as f64 / 1e6)
-        })
-        .unzip();
-    wall.sort_by(f64::total_cmp);
-    cpu.sort_by(f64::total_cmp);
-    (wall[wall.len() / 2], cpu[cpu.len() / 2])
 }
 
 /// Writes the HD scene's pipeline inputs: both views as PNG, both disparities as PFM.
