@@ -25,6 +25,7 @@ mod ofx_plugin;
 mod quality;
 mod retarget;
 mod robustness;
+mod run_memory;
 mod signed_disparity;
 mod support;
 mod temporal;

@@ -206,13 +206,6 @@ fn a_pair_without_texture_is_flagged_with_finite_default_disparities() {
     assert!(pair.left.data().iter().chain(pair.right.data()).all(|d| d.is_finite()));
 }
 
-/// Peak resident memory (kB, `VmHWM`) of a process, polled until it exits; `None` once gone.
-fn peak_memory_kb(pid: u32) -> Option<u64> {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
-    let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
 /// The child of [`an_hd_frame_is_matched_and_synthesized_in_less_than_a_gibibyte`]: the
 /// default disparities of an HD frame, then the four stages on them.
 #[test]
@@ -240,14 +233,7 @@ fn an_hd_frame_is_matched_and_synthesized_in_less_than_a_gibibyte() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let mut peak = 0;
-    let status = loop {
-        peak = peak.max(peak_memory_kb(child.id()).unwrap_or(0));
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    };
+    let (status, peak) = crate::support::wait_with_peak_memory(&mut child);
     assert!(status.success(), "{status}");
     assert!(peak > 0, "no memory figure read");
     println!("HD frame: peak resident memory {} MiB", peak / 1024);

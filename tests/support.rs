@@ -13,3 +13,24 @@ pub fn shared_data() -> PathBuf {
     assert!(dir.is_dir(), "shared test data not found at {} (set INTERAXIAL_SHARED_DATA)", dir.display());
     dir
 }
+
+/// Peak resident memory (kB, `VmHWM`) of a process, while it runs; `None` once it is gone.
+fn peak_memory_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Waits for `child`, polling its peak resident memory (Linux) every 5 ms; returns its exit
+/// status and the largest peak read (kB, 0 if none could be read).
+#[allow(dead_code)]
+pub fn wait_with_peak_memory(child: &mut std::process::Child) -> (std::process::ExitStatus, u64) {
+    let mut peak = 0;
+    loop {
+        peak = peak.max(peak_memory_kb(child.id()).unwrap_or(0));
+        if let Some(status) = child.try_wait().unwrap() {
+            return (status, peak);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
