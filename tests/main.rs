@@ -13,6 +13,7 @@ mod exr_cli;
 mod exr_compositing;
 mod extrapolation;
 mod farm;
+mod frame_offsets;
 mod fuzz;
 mod graph;
 mod io_errors;

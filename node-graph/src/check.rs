@@ -17,7 +17,7 @@ use crate::declaration::{
 use crate::error::{Diagnostic, ErrorKind, GraphError, Origin};
 use crate::frames::FrameRange;
 use crate::node::{Catalog, NodeKind};
-use crate::pipeline::{Graph, GraphNode, Source};
+use crate::pipeline::{Graph, GraphNode, MAX_FRAME_OFFSET, Source};
 use crate::run::MAX_THREADS;
 use crate::value::{Interpolation, Keys, ParamValue, Params};
 
@@ -43,11 +43,12 @@ pub fn check(description: &GraphDescription, catalog: &Catalog) -> Result<Graph,
     Err(GraphError { file: description.name.clone(), diagnostics })
 }
 
-/// A reference `"node.port"` of one input.
+/// A reference `"node.port"` (or `"node.port@-1"`) of one input.
 struct Reference {
     input: String,
     node: String,
     port: String,
+    offset: i64,
     at: Origin,
 }
 
@@ -58,6 +59,8 @@ struct Read {
     kind: Option<Arc<dyn NodeKind>>,
     params: Params,
     references: Vec<Reference>,
+    /// Inputs whose reference could not be read (reported; not "unconnected" as well).
+    unreadable: Vec<String>,
     /// Where each parameter's value came from.
     param_origins: BTreeMap<String, Origin>,
     /// Whether a required parameter is missing (its node's own checks are then left out).
@@ -96,12 +99,14 @@ impl Checker<'_> {
             file: description.name.clone(),
             base_dir: description.base_dir.clone(),
             frames: None,
+            span: None,
             threads: None,
             nodes: Vec::new(),
         };
         for (value, at) in &description.frames {
             graph.frames = self.frames_setting(value, at).or(graph.frames);
         }
+        graph.span = graph.frames.as_ref().and_then(FrameRange::span);
         for (value, at) in &description.threads {
             graph.threads = self.threads_setting(value, at).or(graph.threads);
         }
@@ -117,6 +122,7 @@ impl Checker<'_> {
         graph.nodes = self.resolve(&read);
         if self.diagnostics.is_empty() {
             self.find_cycles(&graph);
+            self.find_later_frame_loops(&graph);
         }
         graph
     }
@@ -155,6 +161,7 @@ impl Checker<'_> {
             kind: None,
             params: Params::default(),
             references: Vec::new(),
+            unreadable: Vec::new(),
             param_origins: BTreeMap::new(),
             missing_param: false,
         };
@@ -226,22 +233,25 @@ impl Checker<'_> {
     }
 
     fn reference(&mut self, read: &mut Read, entry: &Entry) {
-        let reference = match &entry.value {
-            Written::Text(text) => text.split_once('.'),
-            _ => None,
+        let at = entry.value_at.origin();
+        let Written::Text(text) = &entry.value else {
+            let message =
+                format!("node `{}`: input `{}` must be a reference \"<node>.<port>\"", read.name, entry.key);
+            read.unreadable.push(entry.key.clone());
+            return self.error(ErrorKind::BadParameter, at, message);
         };
-        match reference {
-            Some((node, port)) if !node.is_empty() && !port.is_empty() => read.references.push(Reference {
+        match parse_reference(text) {
+            Ok((node, port, offset)) => read.references.push(Reference {
                 input: entry.key.clone(),
                 node: node.to_owned(),
                 port: port.to_owned(),
-                at: entry.value_at.origin(),
+                offset,
+                at,
             }),
-            _ => self.error(
-                ErrorKind::BadParameter,
-                entry.value_at.origin(),
-                format!("node `{}`: input `{}` must be a reference \"<node>.<port>\"", read.name, entry.key),
-            ),
+            Err((kind, why)) => {
+                read.unreadable.push(entry.key.clone());
+                self.error(kind, at, format!("node `{}`: input `{}`: {why}", read.name, entry.key));
+            }
         }
     }
 
@@ -383,7 +393,8 @@ impl Checker<'_> {
                 .filter_map(|reference| Some((reference.input.clone(), self.source(read, node, reference)?)))
                 .collect();
             for port in declaration.inputs.iter().filter(|port| port.required) {
-                if !node.references.iter().any(|reference| reference.input == port.name) {
+                let written = node.unreadable.iter().any(|input| *input == port.name);
+                if !written && !node.references.iter().any(|reference| reference.input == port.name) {
                     self.error(
                         ErrorKind::Unconnected,
                         node.origin.clone(),
@@ -448,7 +459,7 @@ impl Checker<'_> {
 
     /// The output `reference` of `node` names, when it exists and has the input's type.
     fn source(&mut self, read: &[Read], node: &Read, reference: &Reference) -> Option<Source> {
-        let Reference { input, node: source_node, port: source_port, at } = reference;
+        let Reference { input, node: source_node, port: source_port, offset, at } = reference;
         let Some(source_index) = read.iter().position(|other| other.name == *source_node) else {
             self.error(
                 ErrorKind::MissingNode,
@@ -487,10 +498,11 @@ impl Checker<'_> {
             );
             return None;
         }
-        Some(Source { node: source_index, port: source_port.clone() })
+        Some(Source { node: source_index, port: source_port.clone(), offset: *offset })
     }
 
-    /// Reports every cycle once, naming its nodes in order.
+    /// Reports every cycle of same-frame references once, naming its nodes in order (a loop
+    /// through an earlier frame, `@-1`, is no cycle: that frame is computed first).
     fn find_cycles(&mut self, graph: &Graph) {
         #[derive(Clone, Copy, PartialEq)]
         enum Mark {
@@ -507,7 +519,7 @@ impl Checker<'_> {
         ) {
             marks[index] = Mark::Open;
             stack.push(index);
-            for source in graph.nodes[index].inputs.values() {
+            for source in graph.nodes[index].inputs.values().filter(|source| source.offset == 0) {
                 match marks[source.node] {
                     Mark::New => visit(graph, source.node, marks, stack, cycles),
                     Mark::Open => {
@@ -539,6 +551,75 @@ impl Checker<'_> {
             );
         }
     }
+}
+
+impl Checker<'_> {
+    /// Reports every reference to a later frame (`@+1`) inside a loop: the loop would need
+    /// its own future, which no order of frames gives (loops may read earlier frames only).
+    fn find_later_frame_loops(&mut self, graph: &Graph) {
+        for (index, node) in graph.nodes.iter().enumerate() {
+            for (port, source) in node.inputs.iter().filter(|(_, source)| source.offset > 0) {
+                if depends_on(graph, source.node, index) {
+                    let upstream = &graph.nodes[source.node];
+                    let message = format!(
+                        "node `{}`: input `{port}` reads `{}.{}@{:+}`, a later frame, inside a loop through `{}`: a loop may read earlier frames only (`@-1`)",
+                        node.name, upstream.name, source.port, source.offset, node.name
+                    );
+                    self.error(ErrorKind::Cycle, node.origin.clone(), message);
+                }
+            }
+        }
+    }
+}
+
+/// Whether node `from` reads node `to`'s outputs, directly or through other nodes, at any
+/// frame offset (`from == to` included).
+pub(crate) fn depends_on(graph: &Graph, from: usize, to: usize) -> bool {
+    let mut seen = vec![false; graph.nodes.len()];
+    let mut stack = vec![from];
+    while let Some(index) = stack.pop() {
+        if index == to {
+            return true;
+        }
+        if !std::mem::replace(&mut seen[index], true) {
+            stack.extend(graph.nodes[index].inputs.values().map(|source| source.node));
+        }
+    }
+    false
+}
+
+/// `"node.port"` or `"node.port@OFFSET"` (`@-1`, `@+2`, `@0`) as its parts, or why not.
+fn parse_reference(text: &str) -> Result<(&str, &str, i64), (ErrorKind, String)> {
+    let (reference, offset) = match text.split_once('@') {
+        Some((reference, offset)) => (reference, Some(offset)),
+        None => (text, None),
+    };
+    let malformed = || {
+        (
+            ErrorKind::BadParameter,
+            format!("`{text}` must be a reference \"<node>.<port>\" (or \"<node>.<port>@-1\")"),
+        )
+    };
+    let (node, port) = reference.split_once('.').ok_or_else(malformed)?;
+    if node.is_empty() || port.is_empty() {
+        return Err(malformed());
+    }
+    let Some(offset) = offset else { return Ok((node, port, 0)) };
+    let digits = offset.strip_prefix(['+', '-']).unwrap_or(offset);
+    if digits.is_empty() || !digits.chars().all(|c| c.is_ascii_digit()) {
+        let message = format!(
+            "`{text}`: the frame offset `@{offset}` must be a whole number of frames, such as `@-1` (the previous frame) or `@+1`"
+        );
+        return Err((ErrorKind::BadParameter, message));
+    }
+    let value = offset.parse::<i64>().ok().filter(|value| value.abs() <= MAX_FRAME_OFFSET);
+    let value = value.ok_or_else(|| {
+        let message = format!(
+            "`{text}`: the frame offset {offset} is outside [-{MAX_FRAME_OFFSET}, +{MAX_FRAME_OFFSET}]"
+        );
+        (ErrorKind::OutOfRange, message)
+    })?;
+    Ok((node, port, value))
 }
 
 fn or_none(names: String) -> String {

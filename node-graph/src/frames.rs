@@ -41,6 +41,11 @@ impl FrameRange {
         &self.frames
     }
 
+    /// The first and last frame (the smallest and largest), if any.
+    pub fn span(&self) -> Option<(i64, i64)> {
+        Some((*self.frames.iter().min()?, *self.frames.iter().max()?))
+    }
+
     /// The frames of this range that `keep` accepts, in the same order (possibly none).
     pub fn filtered(&self, keep: impl Fn(i64) -> bool) -> Self {
         let frames: Vec<i64> = self.frames.iter().copied().filter(|&frame| keep(frame)).collect();

@@ -7,7 +7,9 @@
 //! derive (no global constructors, so a `cdylib` can use them). The crate reads pipeline
 //! files ([`pipeline`]) or builds graphs in code ([`builder`]), checks either the same way
 //! ([`check`]), plans which nodes a frame needs ([`plan`]) and runs frame sequences
-//! ([`run`]), one render-farm chunk at a time if need be ([`farm`]). Node types discovered at
+//! ([`run`]), one render-farm chunk at a time if need be ([`farm`]); a node may read another's
+//! output at a frame offset (`"plate.left@-1"`), and the runner then orders the frames that
+//! depend on each other, keeping a bounded window of them. Node types discovered at
 //! run time (OpenFX plug-ins) join the built-in ones in a [`Catalog`], with owned
 //! declarations.
 //!
@@ -58,6 +60,7 @@ pub mod plan;
 pub mod registry;
 pub mod run;
 pub mod value;
+mod window;
 
 pub use declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
 pub use node::Catalog;

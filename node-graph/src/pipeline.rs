@@ -11,6 +11,7 @@
 //! [nodes.disp]
 //! type = "match"
 //! left = "plate.left"         # an input: "<node>.<port>"
+//! # previous = "plate.left@-1"  # … at a frame offset: the previous frame (see `Source::offset`)
 //! right = "plate.right"
 //! max_disparity = 120         # a parameter
 //! ```
@@ -48,7 +49,23 @@ pub struct Source {
     pub node: usize,
     /// Its output port.
     pub port: String,
+    /// The frame it is read at, relative to the reader's (`"plate.left@-1"`: -1, the previous
+    /// frame; 0 for a plain reference).
+    pub offset: i64,
 }
+
+impl Source {
+    /// The offset as written after a reference: `@-1`, `@+2`; empty for a same-frame one.
+    pub fn at_offset(&self) -> String {
+        match self.offset {
+            0 => String::new(),
+            offset => format!("@{offset:+}"),
+        }
+    }
+}
+
+/// The largest frame offset a reference may name (`@-64` … `@+64`).
+pub const MAX_FRAME_OFFSET: i64 = 64;
 
 /// One node of a checked graph.
 #[derive(Debug, Clone)]
@@ -79,8 +96,12 @@ pub struct Graph {
     pub file: String,
     /// Relative paths in parameters are relative to this folder.
     pub base_dir: PathBuf,
-    /// The file's `frames` setting (or `--frames`).
+    /// The frames to run: the file's `frames` setting (or `--frames`), which a farm task may
+    /// narrow to its chunk.
     pub frames: Option<FrameRange>,
+    /// The first and last frame of the shot (the file's `frames` or `--frames`, whatever a
+    /// task narrows): a reference at a frame offset reads frames outside it at the nearest end.
+    pub span: Option<(i64, i64)>,
     /// The file's `threads` setting.
     pub threads: Option<usize>,
     /// The nodes, in file order.

@@ -122,10 +122,7 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
     }
 
     // 3. Demand, downstream first.
-    let mut demanded: Vec<Vec<String>> = vec![Vec::new(); graph.nodes.len()];
-    let mut active = vec![false; graph.nodes.len()];
-    let mut readers: BTreeMap<(usize, String), usize> = BTreeMap::new();
-    let mut dropped_by: Vec<Option<String>> = vec![None; graph.nodes.len()];
+    let mut seeds = vec![false; graph.nodes.len()];
     let mut requested_ports = Vec::new();
     for text in requested {
         let origin = Origin::CommandLine(format!("--output {text}"));
@@ -139,52 +136,28 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
             return Err(fail(format!("node `{name}` has no output `{port}`"), origin));
         }
         let index = canonical[index];
-        active[index] = true;
-        push_unique(&mut demanded[index], port);
-        *readers.entry((index, port.to_owned())).or_default() += 1;
+        seeds[index] = true;
         requested_ports.push((index, port.to_owned(), text.clone()));
     }
     if requested.is_empty() || with_sinks {
         for (index, node) in graph.nodes.iter().enumerate() {
-            active[index] |= node.kind.is_sink();
+            seeds[index] |= node.kind.is_sink();
         }
     }
-    if !active.iter().any(|&a| a) {
+    if !seeds.iter().any(|&a| a) {
         return Err(fail(
             "nothing to do: the graph has no `write` or `compare` node (or pass --output node.port)".into(),
             Origin::Graph,
         ));
     }
-    let mut needed: Vec<Vec<String>> = vec![Vec::new(); graph.nodes.len()];
-    for &index in order.iter().rev() {
-        if !active[index] {
-            continue;
-        }
-        let node = &graph.nodes[index];
-        let node_inputs = &inputs[index];
-        let (needs, reason): (Vec<String>, Option<&str>) = match &decisions[index] {
-            Decision::Run => (node_inputs.keys().cloned().collect(), None),
-            Decision::Shortcut { needs, reason, .. } => (
-                needs
-                    .iter()
-                    .filter(|port| node_inputs.contains_key(**port))
-                    .map(|p| (*p).to_owned())
-                    .collect(),
-                Some(reason.as_str()),
-            ),
-        };
-        for (port, source) in node_inputs {
-            if needs.contains(port) {
-                active[source.node] = true;
-                push_unique(&mut demanded[source.node], &source.port);
-                *readers.entry((source.node, source.port.clone())).or_default() += 1;
-            } else if let Some(reason) = reason {
-                dropped_by[source.node]
-                    .get_or_insert_with(|| format!("`{}` does not need it ({reason})", node.name));
-            }
-        }
-        needed[index] = needs;
+    // A loop through an earlier frame (`@-1`) may demand a node the pass has gone by: the
+    // pass is repeated with every node found active from the start, until none is added.
+    let mut demand = demand_pass(graph, &order, &inputs, &decisions, &seeds, &requested_ports);
+    while demand.active != seeds {
+        seeds = demand.active.clone();
+        demand = demand_pass(graph, &order, &inputs, &decisions, &seeds, &requested_ports);
     }
+    let Demand { active, mut demanded, readers, mut dropped_by, mut needed } = demand;
 
     // Frames: a node that names one file per frame needs a frame range.
     let framed = graph
@@ -226,6 +199,7 @@ pub fn plan(graph: &Graph, requested: &[String], with_sinks: bool) -> Result<Pla
         wave[index] = needed[index]
             .iter()
             .filter_map(|port| inputs[index].get(port))
+            .filter(|source| source.offset == 0)
             .map(|source| wave[source.node] + 1)
             .max()
             .unwrap_or(0);
@@ -281,9 +255,7 @@ fn merge_repeats(graph: &Graph, order: &[usize]) -> (Vec<usize>, Vec<BTreeMap<St
         inputs[index] = node
             .inputs
             .iter()
-            .map(|(port, source)| {
-                (port.clone(), Source { node: canonical[source.node], port: source.port.clone() })
-            })
+            .map(|(port, source)| (port.clone(), Source { node: canonical[source.node], ..source.clone() }))
             .collect();
         if node.kind.is_sink() {
             continue;
@@ -302,19 +274,85 @@ fn merge_repeats(graph: &Graph, order: &[usize]) -> (Vec<usize>, Vec<BTreeMap<St
     (canonical, inputs)
 }
 
+/// Which nodes run, what each needs and gives, from the nodes `seeds` marks active.
+struct Demand {
+    active: Vec<bool>,
+    demanded: Vec<Vec<String>>,
+    readers: BTreeMap<(usize, String), usize>,
+    dropped_by: Vec<Option<String>>,
+    needed: Vec<Vec<String>>,
+}
+
+/// One pass of demand, downstream first, from the nodes `seeds` marks active and the
+/// requested outputs.
+fn demand_pass(
+    graph: &Graph,
+    order: &[usize],
+    inputs: &[BTreeMap<String, Source>],
+    decisions: &[Decision],
+    seeds: &[bool],
+    requested: &[(usize, String, String)],
+) -> Demand {
+    let count = graph.nodes.len();
+    let mut demand = Demand {
+        active: seeds.to_vec(),
+        demanded: vec![Vec::new(); count],
+        readers: BTreeMap::new(),
+        dropped_by: vec![None; count],
+        needed: vec![Vec::new(); count],
+    };
+    for (index, port, _) in requested {
+        push_unique(&mut demand.demanded[*index], port);
+        *demand.readers.entry((*index, port.clone())).or_default() += 1;
+    }
+    for &index in order.iter().rev() {
+        if !demand.active[index] {
+            continue;
+        }
+        let node = &graph.nodes[index];
+        let node_inputs = &inputs[index];
+        let (needs, reason): (Vec<String>, Option<&str>) = match &decisions[index] {
+            Decision::Run => (node_inputs.keys().cloned().collect(), None),
+            Decision::Shortcut { needs, reason, .. } => (
+                needs
+                    .iter()
+                    .filter(|port| node_inputs.contains_key(**port))
+                    .map(|p| (*p).to_owned())
+                    .collect(),
+                Some(reason.as_str()),
+            ),
+        };
+        for (port, source) in node_inputs {
+            if needs.contains(port) {
+                demand.active[source.node] = true;
+                push_unique(&mut demand.demanded[source.node], &source.port);
+                *demand.readers.entry((source.node, source.port.clone())).or_default() += 1;
+            } else if let Some(reason) = reason {
+                demand.dropped_by[source.node]
+                    .get_or_insert_with(|| format!("`{}` does not need it ({reason})", node.name));
+            }
+        }
+        demand.needed[index] = needs;
+    }
+    demand
+}
+
 fn push_unique(list: &mut Vec<String>, item: &str) {
     if !list.iter().any(|existing| existing == item) {
         list.push(item.to_owned());
     }
 }
 
-/// Producers before consumers; ties in graph order. The graph is known to be acyclic.
+/// Producers before consumers of the same frame; ties in graph order. The graph of same-frame
+/// references is known to be acyclic (a reference at a frame offset may close a loop).
 fn topological_order(graph: &Graph) -> Vec<usize> {
     let count = graph.nodes.len();
-    let mut pending: Vec<usize> = graph.nodes.iter().map(|node| node.inputs.len()).collect();
+    let same_frame =
+        |node: &crate::pipeline::GraphNode| node.inputs.values().filter(|source| source.offset == 0).count();
+    let mut pending: Vec<usize> = graph.nodes.iter().map(same_frame).collect();
     let mut consumers = vec![Vec::new(); count];
     for (index, node) in graph.nodes.iter().enumerate() {
-        for source in node.inputs.values() {
+        for source in node.inputs.values().filter(|source| source.offset == 0) {
             consumers[source.node].push(index);
         }
     }
@@ -364,9 +402,10 @@ pub fn explain(graph: &Graph, plan: &Plan, frame: Option<i64>) -> String {
                 .needed_inputs
                 .iter()
                 .filter_map(|port| {
-                    plan.inputs[index]
-                        .get(port)
-                        .map(|source| format!("{port} ← {}.{}", graph.nodes[source.node].name, source.port))
+                    plan.inputs[index].get(port).map(|source| {
+                        let at = graph.nodes[source.node].name.as_str();
+                        format!("{port} ← {at}.{}{}", source.port, source.at_offset())
+                    })
                 })
                 .collect();
             let mut detail = format!("wave {wave_index}");

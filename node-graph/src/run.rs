@@ -94,6 +94,21 @@ pub struct FrameReport {
     pub written: Vec<String>,
 }
 
+impl FrameReport {
+    /// The report of a frame nothing has run on yet.
+    pub(crate) fn empty(frame: Option<i64>) -> Self {
+        Self {
+            frame,
+            ok: true,
+            error: None,
+            ms: 0.0,
+            nodes: Vec::new(),
+            metrics: BTreeMap::new(),
+            written: Vec::new(),
+        }
+    }
+}
+
 /// A failure, for the report.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct FrameFailure {
@@ -239,35 +254,12 @@ pub fn run(
         None => vec![None],
     };
     progress.start(frames.len());
-    let stop = AtomicBool::new(false);
     let started = Instant::now();
-    // At most one frame per worker is in flight: a frame's intermediates are the memory bound.
-    let in_flight = pool.current_num_threads().max(1);
-    let mut results: Vec<Option<(FrameReport, BTreeMap<String, Value>)>> = Vec::with_capacity(frames.len());
-    for batch in frames.chunks(in_flight) {
-        if stop.load(Ordering::SeqCst) {
-            results.extend(batch.iter().map(|_| None));
-            continue;
-        }
-        let batch_results: Vec<_> = pool.install(|| {
-            batch
-                .par_iter()
-                .with_max_len(1)
-                .map(|&frame| {
-                    if stop.load(Ordering::SeqCst) {
-                        return None;
-                    }
-                    let (report, outputs) = run_frame(graph, plan, frame);
-                    if !report.ok && !options.keep_going {
-                        stop.store(true, Ordering::SeqCst);
-                    }
-                    progress.frame_done(&report);
-                    Some((report, outputs))
-                })
-                .collect()
-        });
-        results.extend(batch_results);
-    }
+    let job = Job { graph, plan, frames: &frames, pool: &pool, keep_going: options.keep_going, progress };
+    let results = match crate::window::reads_other_frames(graph, plan) {
+        true => crate::window::run(&job),
+        false => frames_apart(&job),
+    };
     let frames_not_run = results.iter().filter(|result| result.is_none()).count();
     let mut outputs = BTreeMap::new();
     let mut reports = Vec::new();
@@ -310,6 +302,54 @@ pub fn run(
         frames: reports,
     };
     Ok(RunOutcome { report, first_error, outputs })
+}
+
+/// What each frame gave (`None`: not run, the run stopped), in the order of `frames`.
+pub(crate) type FrameResults = Vec<Option<(FrameReport, BTreeMap<String, Value>)>>;
+
+/// The frames of a run and how to run them.
+pub(crate) struct Job<'a> {
+    pub graph: &'a Graph,
+    pub plan: &'a Plan,
+    pub frames: &'a [Option<i64>],
+    pub pool: &'a rayon::ThreadPool,
+    /// Whether a failed frame leaves the others to run.
+    pub keep_going: bool,
+    pub progress: &'a dyn Progress,
+}
+
+/// Runs frames that read no other frame: each on its own, a batch of one per worker at a time.
+fn frames_apart(job: &Job<'_>) -> FrameResults {
+    let Job { graph, plan, frames, pool, keep_going, progress } = *job;
+    let stop = AtomicBool::new(false);
+    // At most one frame per worker is in flight: a frame's intermediates are the memory bound.
+    let in_flight = pool.current_num_threads().max(1);
+    let mut results: FrameResults = Vec::with_capacity(frames.len());
+    for batch in frames.chunks(in_flight) {
+        if stop.load(Ordering::SeqCst) {
+            results.extend(batch.iter().map(|_| None));
+            continue;
+        }
+        let batch_results: Vec<_> = pool.install(|| {
+            batch
+                .par_iter()
+                .with_max_len(1)
+                .map(|&frame| {
+                    if stop.load(Ordering::SeqCst) {
+                        return None;
+                    }
+                    let (report, outputs) = run_frame(graph, plan, frame);
+                    if !report.ok && !keep_going {
+                        stop.store(true, Ordering::SeqCst);
+                    }
+                    progress.frame_done(&report);
+                    Some((report, outputs))
+                })
+                .collect()
+        });
+        results.extend(batch_results);
+    }
+    results
 }
 
 fn planned(graph: &Graph, plan: &Plan) -> BTreeMap<String, String> {
@@ -361,7 +401,7 @@ impl FrameValues {
 }
 
 /// What a node produced on a frame.
-struct NodeResult {
+pub(crate) struct NodeResult {
     index: usize,
     outputs: Vec<(String, Value)>,
     report: NodeReport,
@@ -373,15 +413,7 @@ struct NodeResult {
 fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BTreeMap<String, Value>) {
     let started = Instant::now();
     let mut values = FrameValues { values: BTreeMap::new(), readers: plan.readers.clone() };
-    let mut report = FrameReport {
-        frame,
-        ok: true,
-        error: None,
-        ms: 0.0,
-        nodes: Vec::new(),
-        metrics: BTreeMap::new(),
-        written: Vec::new(),
-    };
+    let mut report = FrameReport::empty(frame);
     let mut staged: Vec<StagedFile> = Vec::new();
     let mut requested = BTreeMap::new();
     'waves: for wave in &plan.waves {
@@ -410,22 +442,10 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
             }
         }
         for result in results {
-            let node = &graph.nodes[result.index];
-            report.nodes.push(result.report);
-            staged.extend(result.staged);
-            if let Some(error) = result.error {
-                report.ok = false;
-                report.error = Some(FrameFailure { node: node.name.clone(), message: error.message });
-                continue;
-            }
-            if !result.metrics.is_empty() {
-                report.metrics.insert(
-                    node.name.clone(),
-                    result.metrics.into_iter().map(|(k, v)| (k, v.is_finite().then_some(v))).collect(),
-                );
-            }
-            for (port, value) in result.outputs {
-                let key = (result.index, port);
+            let index = result.index;
+            let Some(outputs) = record(graph, &mut report, &mut staged, result) else { continue };
+            for (port, value) in outputs {
+                let key = (index, port);
                 for (_, _, label) in plan.requested.iter().filter(|(i, p, _)| (*i, p) == (key.0, &key.1)) {
                     requested.insert(label.clone(), value.clone());
                 }
@@ -438,8 +458,44 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
             break 'waves;
         }
     }
+    commit(&mut report, &staged, &mut requested);
+    report.ms = millis(started);
+    (report, requested)
+}
+
+/// Adds a node's result to its frame's report and staged files; its outputs when it succeeded.
+pub(crate) fn record(
+    graph: &Graph,
+    report: &mut FrameReport,
+    staged: &mut Vec<StagedFile>,
+    result: NodeResult,
+) -> Option<Vec<(String, Value)>> {
+    let node = &graph.nodes[result.index];
+    report.nodes.push(result.report);
+    staged.extend(result.staged);
+    if let Some(error) = result.error {
+        report.ok = false;
+        report.error = Some(FrameFailure { node: node.name.clone(), message: error.message });
+        return None;
+    }
+    if !result.metrics.is_empty() {
+        report.metrics.insert(
+            node.name.clone(),
+            result.metrics.into_iter().map(|(k, v)| (k, v.is_finite().then_some(v))).collect(),
+        );
+    }
+    Some(result.outputs)
+}
+
+/// Ends a frame: its staged files moved into place when it succeeded; otherwise removed, with
+/// whatever it had moved already, and its requested outputs dropped.
+pub(crate) fn commit(
+    report: &mut FrameReport,
+    staged: &[StagedFile],
+    requested: &mut BTreeMap<String, Value>,
+) {
     if report.ok {
-        for file in &staged {
+        for file in staged {
             match std::fs::rename(&file.staged, &file.target) {
                 Ok(()) => report.written.push(file.target.display().to_string()),
                 Err(err) => {
@@ -453,7 +509,7 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
         }
     }
     if !report.ok {
-        for file in &staged {
+        for file in staged {
             let _ = std::fs::remove_file(&file.staged);
         }
         for written in report.written.drain(..) {
@@ -461,11 +517,9 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
         }
         requested.clear();
     }
-    report.ms = millis(started);
-    (report, requested)
 }
 
-fn run_node(
+pub(crate) fn run_node(
     graph: &Graph,
     plan: &Plan,
     index: usize,
