@@ -55,6 +55,7 @@ pub mod farm;
 pub mod frames;
 pub mod node;
 pub mod nodes;
+pub mod other_frames;
 pub mod pipeline;
 pub mod plan;
 pub mod registry;

@@ -137,6 +137,8 @@ pub struct NodeContext<'a> {
     pub metrics: Vec<(String, f64)>,
     /// Files to move into place once the frame succeeded.
     pub staged: Vec<StagedFile>,
+    /// The inputs at other frames, computed on demand (`None` outside a run).
+    pub(crate) other_frames: Option<crate::other_frames::OtherFrames>,
 }
 
 impl<'a> NodeContext<'a> {
@@ -161,7 +163,15 @@ impl<'a> NodeContext<'a> {
             warnings: Vec::new(),
             metrics: Vec::new(),
             staged: Vec::new(),
+            other_frames: None,
         }
+    }
+
+    /// The node's inputs at other frames of the shot, computed by the nodes upstream on demand
+    /// (for a node that reads frames it cannot name ahead, such as an OpenFX plugin with
+    /// temporal clip access); `None` outside a run.
+    pub fn other_frames(&self) -> Option<&crate::other_frames::OtherFrames> {
+        self.other_frames.as_ref()
     }
 
     /// The value on input `port`, if connected.

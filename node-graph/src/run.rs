@@ -18,6 +18,7 @@ use interaxial_core::{Image, Plane};
 use crate::declaration::NodeDeclaration;
 use crate::error::{FrameError, NodeError};
 use crate::node::{NodeContext, Shortcut, StagedFile};
+use crate::other_frames::{OtherFrames, Shared};
 use crate::pipeline::Graph;
 use crate::plan::{Action, Plan};
 use crate::value::Value;
@@ -255,7 +256,9 @@ pub fn run(
     };
     progress.start(frames.len());
     let started = Instant::now();
-    let job = Job { graph, plan, frames: &frames, pool: &pool, keep_going: options.keep_going, progress };
+    let shared = crate::other_frames::Shared::new(graph, plan);
+    let keep_going = options.keep_going;
+    let job = Job { graph, plan, frames: &frames, pool: Some(&pool), keep_going, progress, shared: &shared };
     let results = match crate::window::reads_other_frames(graph, plan) {
         true => crate::window::run(&job),
         false => frames_apart(&job),
@@ -312,25 +315,43 @@ pub(crate) struct Job<'a> {
     pub graph: &'a Graph,
     pub plan: &'a Plan,
     pub frames: &'a [Option<i64>],
-    pub pool: &'a rayon::ThreadPool,
+    /// The pool to run on; `None`: the pool this runs in (a node asking for another frame).
+    pub pool: Option<&'a rayon::ThreadPool>,
     /// Whether a failed frame leaves the others to run.
     pub keep_going: bool,
     pub progress: &'a dyn Progress,
+    /// What nodes reading other frames on demand share.
+    pub shared: &'a Arc<Shared>,
+}
+
+impl Job<'_> {
+    /// Runs `work` on the job's pool.
+    pub(crate) fn install<R: Send>(&self, work: impl FnOnce() -> R + Send) -> R {
+        match self.pool {
+            Some(pool) => pool.install(work),
+            None => work(),
+        }
+    }
+
+    /// The number of workers.
+    pub(crate) fn workers(&self) -> usize {
+        self.pool.map_or_else(rayon::current_num_threads, rayon::ThreadPool::current_num_threads).max(1)
+    }
 }
 
 /// Runs frames that read no other frame: each on its own, a batch of one per worker at a time.
 fn frames_apart(job: &Job<'_>) -> FrameResults {
-    let Job { graph, plan, frames, pool, keep_going, progress } = *job;
+    let Job { graph, plan, frames, keep_going, progress, shared, .. } = *job;
     let stop = AtomicBool::new(false);
     // At most one frame per worker is in flight: a frame's intermediates are the memory bound.
-    let in_flight = pool.current_num_threads().max(1);
+    let in_flight = job.workers();
     let mut results: FrameResults = Vec::with_capacity(frames.len());
     for batch in frames.chunks(in_flight) {
         if stop.load(Ordering::SeqCst) {
             results.extend(batch.iter().map(|_| None));
             continue;
         }
-        let batch_results: Vec<_> = pool.install(|| {
+        let batch_results: Vec<_> = job.install(|| {
             batch
                 .par_iter()
                 .with_max_len(1)
@@ -338,7 +359,7 @@ fn frames_apart(job: &Job<'_>) -> FrameResults {
                     if stop.load(Ordering::SeqCst) {
                         return None;
                     }
-                    let (report, outputs) = run_frame(graph, plan, frame);
+                    let (report, outputs) = run_frame(graph, plan, frame, shared);
                     if !report.ok && !keep_going {
                         stop.store(true, Ordering::SeqCst);
                     }
@@ -410,7 +431,12 @@ pub(crate) struct NodeResult {
     error: Option<NodeError>,
 }
 
-fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BTreeMap<String, Value>) {
+pub(crate) fn run_frame(
+    graph: &Graph,
+    plan: &Plan,
+    frame: Option<i64>,
+    shared: &Arc<Shared>,
+) -> (FrameReport, BTreeMap<String, Value>) {
     let started = Instant::now();
     let mut values = FrameValues { values: BTreeMap::new(), readers: plan.readers.clone() };
     let mut report = FrameReport::empty(frame);
@@ -432,8 +458,10 @@ fn run_frame(graph: &Graph, plan: &Plan, frame: Option<i64>) -> (FrameReport, BT
                 (index, inputs)
             })
             .collect();
-        let results: Vec<NodeResult> =
-            jobs.into_par_iter().map(|(index, inputs)| run_node(graph, plan, index, frame, inputs)).collect();
+        let results: Vec<NodeResult> = jobs
+            .into_par_iter()
+            .map(|(index, inputs)| run_node(graph, plan, index, frame, inputs, shared))
+            .collect();
         for &index in wave {
             for port in &plan.steps[index].needed_inputs {
                 if let Some(source) = plan.inputs[index].get(port) {
@@ -525,6 +553,7 @@ pub(crate) fn run_node(
     index: usize,
     frame: Option<i64>,
     inputs: BTreeMap<String, Value>,
+    shared: &Arc<Shared>,
 ) -> NodeResult {
     let node = &graph.nodes[index];
     let step = &plan.steps[index];
@@ -539,6 +568,7 @@ pub(crate) fn run_node(
     };
     let mut context =
         NodeContext::new(&node.name, frame, params, &graph.base_dir, &step.demanded_outputs, inputs);
+    context.other_frames = Some(OtherFrames::new(shared, index));
     let (status, result) = match &step.action {
         Action::Shortcut { outputs, .. } => {
             ("shortcut", apply_shortcuts(&mut context, outputs, node.declaration()))

@@ -105,7 +105,7 @@ struct Window<'g> {
 
 /// Runs `frames` of a graph with references at frame offsets (see the module's docs).
 pub(crate) fn run(job: &Job<'_>) -> FrameResults {
-    let Job { graph, plan, frames, pool, keep_going, progress } = *job;
+    let Job { graph, plan, frames, keep_going, progress, shared, .. } = *job;
     let numbered = frames.iter().any(Option::is_some);
     let outputs: Vec<i64> = frames.iter().map(|frame| frame.unwrap_or(0)).collect();
     let span = match (graph.span, numbered) {
@@ -131,7 +131,7 @@ pub(crate) fn run(job: &Job<'_>) -> FrameResults {
     order.sort_by_key(|&position| outputs[position]);
     let mut to_expand = order.into_iter().peekable();
     let mut results: FrameResults = (0..frames.len()).map(|_| None).collect();
-    let workers = i64::try_from(pool.current_num_threads().max(1)).unwrap_or(1);
+    let workers = i64::try_from(job.workers()).unwrap_or(1);
     let mut stopped = false;
     loop {
         // Expand output frames up to a little ahead of the earliest pending unit.
@@ -164,11 +164,11 @@ pub(crate) fn run(job: &Job<'_>) -> FrameResults {
                 Err(failure) => window.unit(id).failure = Some(failure),
             }
         }
-        let ran: Vec<_> = pool.install(|| {
+        let ran: Vec<_> = job.install(|| {
             jobs.into_par_iter()
                 .with_max_len(1)
                 .map(|(id, node, frame, inputs)| {
-                    (id, run_node(graph, plan, node, numbered.then_some(frame), inputs))
+                    (id, run_node(graph, plan, node, numbered.then_some(frame), inputs, shared))
                 })
                 .collect()
         });

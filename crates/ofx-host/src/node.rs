@@ -10,6 +10,12 @@
 //! refused when the graph is checked. Its parameters become node parameters with their
 //! declared defaults and ranges; 2D/3D and colour parameters become one parameter per component
 //! (`offset_x`, `offset_y`; `colour_r` … `colour_a`).
+//!
+//! A plugin with temporal clip access (FrameHold, TimeOffset, Retime…) gets its clips at any
+//! frame of the shot during a run: `clipGetImage` at another time is served by the graph, the
+//! upstream of the clip's input evaluated at that frame through the runner (see
+//! `interaxial_graph::other_frames`, which keeps the last values asked for); times outside the
+//! shot read its nearest end.
 
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -23,6 +29,7 @@ use interaxial_graph::declaration::{
 };
 use interaxial_graph::error::NodeError;
 use interaxial_graph::node::{NodeContext, NodeFamily, NodeKind, ParamProblem};
+use interaxial_graph::other_frames::OtherFrames;
 use interaxial_graph::value::{Interpolation as GraphInterpolation, ParamValue as GraphValue, Params, Value};
 
 use crate::Curve;
@@ -128,8 +135,8 @@ pub struct OfxNode {
     clips: Vec<String>,
     /// Idle instances (frames may render in parallel, one instance each).
     pool: Mutex<Vec<Instance>>,
-    /// The inputs of the frames run last, for a plugin reading other frames (temporal clip
-    /// access); `None` for other plugins.
+    /// For a plugin reading other frames (temporal clip access) run outside a graph run, the
+    /// inputs of the frames run last; `None` for other plugins.
     history: Option<Arc<FrameCache>>,
 }
 
@@ -207,12 +214,10 @@ impl OfxNode {
         self.plugin.info.view_aware && self.context == Context::General
     }
 
-    /// Keeps this frame's inputs for later frames of a temporal plugin; the frames kept, as
-    /// the render's source of other frames.
-    ///
-    /// The graph gives a node the inputs of its current frame only, so a plugin reading another
-    /// frame finds it here if the node ran that frame before in this run (in frame order with
-    /// one worker thread, every earlier frame within [`HISTORY_FRAMES`]).
+    /// Outside a run (a node run alone): keeps this frame's inputs for later frames of a
+    /// temporal plugin; the frames kept, as the render's source of other frames. A plugin
+    /// reading another frame finds it here if the node ran that frame before (every earlier
+    /// frame within [`HISTORY_FRAMES`]). In a run, [`GraphFrames`] serves any frame instead.
     fn remember(&self, frame: Option<i64>, inputs: &[(String, Vec<Image>)]) -> Option<Arc<dyn FrameSource>> {
         let history = self.history.as_ref()?;
         if let Some(frame) = frame {
@@ -221,6 +226,12 @@ impl OfxNode {
             }
         }
         Some(Arc::clone(history) as Arc<dyn FrameSource>)
+    }
+
+    /// The render's source of other frames in a run: each clip's input at that frame, computed
+    /// by the graph upstream.
+    fn graph_frames(&self, other: &OtherFrames) -> Arc<dyn FrameSource> {
+        Arc::new(GraphFrames { other: other.clone() })
     }
 
     /// A render error, with the way out when a frame the plugin asked for was not kept.
@@ -491,6 +502,33 @@ fn plugin_value(mapping: &ParamMapping, params: &Params) -> Result<ParamValue, N
     })
 }
 
+/// Other frames of a node's clips, from the graph: the clip's input (and its right view, when
+/// connected) at the frame asked for, computed upstream through the runner, which keeps the
+/// last values asked for; frames outside the shot read its nearest end.
+#[derive(Debug)]
+struct GraphFrames {
+    other: OtherFrames,
+}
+
+impl FrameSource for GraphFrames {
+    fn views(&self, clip: &str, frame: i64) -> Result<Arc<[Image]>, String> {
+        let view = |port: &str| {
+            let value = self.other.input_at(port, frame).map_err(|err| err.to_string())?;
+            as_image(port, &value).map_err(|err| err.to_string())
+        };
+        let mut views = vec![view(clip)?];
+        let right = format!("{clip}{RIGHT_SUFFIX}");
+        if self.other.is_connected(&right) {
+            views.push(view(&right)?);
+        }
+        Ok(Arc::from(views))
+    }
+
+    fn range(&self, _clip: &str) -> Option<(i64, i64)> {
+        self.other.span()
+    }
+}
+
 /// A graph value as an image the plugin can read: disparity maps become two channels (x in R,
 /// y = 0 in G), other maps one channel.
 fn as_image(port: &str, value: &Value) -> Result<Image, NodeError> {
@@ -597,7 +635,10 @@ impl NodeKind for OfxNode {
                 inputs.iter().map(|(clip, views)| (clip.as_str(), views.as_slice())).collect();
             let time = context.frame.unwrap_or(0) as f64;
             let views = if context.is_demanded(OUTPUT_RIGHT) { 2 } else { 1 };
-            let history = self.remember(context.frame, &inputs);
+            let history = match context.other_frames() {
+                Some(other) if self.history.is_some() => Some(self.graph_frames(other)),
+                _ => self.remember(context.frame, &inputs),
+            };
             let request = RenderRequest { time, inputs: &borrowed };
             instance.render_with(&request, views, history).map_err(|err| self.explain_time(err))
         })();
