@@ -260,3 +260,32 @@ fn peak_memory_does_not_grow_with_the_shot() {
     println!("peak resident memory: 20 frames {short} kB, 200 frames {long} kB");
     assert!(long as f64 <= short as f64 * 1.10, "20 frames: {short} kB, 200 frames: {long} kB");
 }
+
+#[test]
+fn compare_reports_the_flicker_of_the_error_from_the_previous_frame() {
+    let text = format!(
+        "frames = \"5-7\"\n[nodes.scene]\ntype = \"scene\"\nwidth = {WIDTH}\nheight = {HEIGHT}\nmotion = \"moving\"\n\
+         [nodes.check]\ntype = \"compare\"\nimage = \"scene.left\"\nreference = \"scene.view\"\nflicker = \"on\"\n"
+    );
+    let graph = parse(&text).unwrap();
+    let plan = plan::plan(&graph, &[], false).unwrap();
+    let outcome =
+        run::run(&graph, &plan, &RunOptions { threads: Some(2), keep_going: false }, &Silent).unwrap();
+    assert!(outcome.ok(), "{:?}", outcome.first_error);
+    let sequence = SceneSequence::from_still(SyntheticScene::new(WIDTH, HEIGHT).unwrap());
+    let error = |frame: i64| {
+        let scene = sequence.frame(frame).unwrap();
+        let (left, view) = (scene.left(), scene.view(0.5).unwrap());
+        let pairs = left.planes().iter().zip(view.planes()).flat_map(|(l, v)| l.data().iter().zip(v.data()));
+        pairs.map(|(l, v)| f64::from(l - v)).collect::<Vec<f64>>()
+    };
+    let frames = &outcome.report.frames;
+    assert_eq!(frames[0].metrics["check"].get("flicker"), None, "no flicker on the shot's first frame");
+    for (report, frame) in frames[1..].iter().zip(6..) {
+        let (now, before) = (error(frame), error(frame - 1));
+        let mean_square =
+            now.iter().zip(&before).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / now.len() as f64;
+        let flicker = report.metrics["check"]["flicker"].unwrap();
+        assert!((flicker - mean_square.sqrt()).abs() < 1e-6 && flicker > 0.0, "frame {frame}: {flicker}");
+    }
+}
