@@ -186,6 +186,17 @@ def sequence_checks(bundle, work, tag, source, port, frames):
            each("FrameHold", "", lambda n: first))
     yield (f"{tag} TimeOffset 1: frame n = input frame n - 1, frame {first} = frame {first} (clamped)",
            each("timeOffset", "timeOffset = 1\n", lambda n: max(first, n - 1)))
+    yield (f"{tag} Retime defaults (speed 1): frame n = input frame n",
+           each("Retime", "", lambda n: n))
+    # The source frame is the speed integrated from the start of the clip's frame range, so a
+    # reversed input maps the range onto itself backwards: the host's clip range must be right.
+    yield (f"{tag} Retime reverseInput: frame n = input frame {first} + {last} - n",
+           each("Retime", "reverseInput = true\n", lambda n: first + last - n))
+    # Gain 0 makes the slit a constant: every pixel takes the frame at the offset, relative to n.
+    yield (f"{tag} SlitScan gain 0, offset 0: frame n = input frame n",
+           each("SlitScan", "retimeGain = 0.0\n", lambda n: n))
+    yield (f"{tag} SlitScan gain 0, offset -2: frame n = input frame n - 2 (clamped)",
+           each("SlitScan", "retimeGain = 0.0\nretimeOffset = -2.0\n", lambda n: max(first, n - 2)))
 
 
 def write_png16(path, rgba):
