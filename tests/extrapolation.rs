@@ -8,13 +8,16 @@
 //! both). Slow (matching eleven scenes): `cargo test --test integration extrapolation --
 //! --ignored --nocapture` prints the tables the README quotes.
 
-use interaxial_core::backward_map::{BackwardMapParams, backward_maps, fill_unknown_disparity};
+use interaxial_core::backward_map::{
+    BackwardMapParams, Enhancements, backward_maps_with, fill_unknown_disparity,
+};
 use interaxial_core::confidence::{ConfidenceParams, confidence};
 use interaxial_core::diffusion::{DiffusionParams, diffuse};
 use interaxial_core::disparities::{DisparitySettings, compute_disparities};
 use interaxial_core::metrics::psnr;
 use interaxial_core::retarget::Hero;
-use interaxial_core::synthesis::synthesize;
+use interaxial_core::scene::SyntheticScene;
+use interaxial_core::synthesis::synthesize_with;
 use interaxial_core::{Image, Plane};
 use interaxial_io::{read_image, read_middlebury_disparity};
 
@@ -50,9 +53,20 @@ fn truth(scene: &str, number: usize) -> Plane {
 
 /// The four stages at `alpha`, enhanced mode and default detection.
 fn novel_view(left: &Image, right: &Image, disparity: &(Plane, Plane), alpha: f32) -> Image {
+    novel_view_with(left, right, disparity, alpha, Enhancements::ENHANCED)
+}
+
+/// [`novel_view`] with the improvements `enhancements`.
+fn novel_view_with(
+    left: &Image,
+    right: &Image,
+    disparity: &(Plane, Plane),
+    alpha: f32,
+    enhancements: Enhancements,
+) -> Image {
     let params = BackwardMapParams { alpha, ..BackwardMapParams::DEFAULT };
-    let maps = backward_maps(&disparity.0, &disparity.1, &params).expect("maps");
-    let synthesis = synthesize(left, right, &maps).expect("synthesis");
+    let maps = backward_maps_with(&disparity.0, &disparity.1, &params, enhancements).expect("maps");
+    let synthesis = synthesize_with(left, right, &maps, enhancements).expect("synthesis");
     let map =
         confidence(&synthesis.image, left, right, &maps, &ConfidenceParams::DEFAULT).expect("confidence");
     diffuse(&synthesis.image, &map, &DiffusionParams::DEFAULT).expect("diffusion").image
@@ -169,14 +183,50 @@ fn extrapolation_beats_a_forward_warp_by_a_decibel() {
         println!("| mean | {source} | {a:.2} | {b:.2} | {c:.2} | {d:.2} |");
         gains.push((source, a - b, c - d));
     }
-    // Beyond 1 dB at alpha 1.5 either way; at alpha 2 with matched disparities the gain
-    // measured 0.48 dB (the README's extrapolation table).
+    // At least 1 dB at alpha 1.5 and 2, with matched disparities as with the ground truth's
+    // (the README's extrapolation table: matched +1.97 and +1.06 dB).
     for (source, at_one_and_a_half, at_two) in gains {
-        let floors = if source == "matched" { (1.0, 0.4) } else { (1.0, 1.0) };
         assert!(
-            at_one_and_a_half >= floors.0 && at_two >= floors.1,
+            at_one_and_a_half >= 1.0 && at_two >= 1.0,
             "{source}: gains {at_one_and_a_half}, {at_two} dB"
         );
+    }
+}
+
+/// Each of enhanced mode's extrapolation steps adds to the other: the mean PSNR at alpha 1.5
+/// and 2 with matched disparities, without either, without one, and with both (the default).
+#[test]
+#[ignore = "slow: matches eleven real scenes"]
+fn each_extrapolation_step_adds_to_the_gain() {
+    let without = |median_beyond: bool, hole_mean_beyond: bool| Enhancements {
+        median_beyond,
+        hole_mean_beyond,
+        ..Enhancements::ENHANCED
+    };
+    let variants = [
+        ("neither step", without(false, false)),
+        ("median_beyond only", without(true, false)),
+        ("hole_mean_beyond only", without(false, true)),
+        ("both (enhanced)", Enhancements::ENHANCED),
+    ];
+    let mut sums = [[0.0; 2]; 4];
+    for scene in SCENES {
+        let (left, right) = (view(scene, 1), view(scene, 3));
+        let disparity = matched(&left, &right);
+        for (sum, (_, enhancements)) in sums.iter_mut().zip(variants) {
+            for (value, (alpha, target)) in sum.iter_mut().zip([(1.5, 4), (2.0, 5)]) {
+                let image = novel_view_with(&left, &right, &disparity, alpha, enhancements);
+                *value += psnr(&view(scene, target), &image, 1.0).expect("psnr") / SCENES.len() as f64;
+            }
+        }
+    }
+    println!("| matched | alpha 1.5 | alpha 2 |");
+    for ((name, _), [a, b]) in variants.iter().zip(sums) {
+        println!("| {name} | {a:.2} | {b:.2} |");
+    }
+    let both = sums[3];
+    for (variant, sum) in variants.iter().zip(sums).take(3) {
+        assert!(both[0] > sum[0] && both[1] > sum[1], "{}: {sum:?} against {both:?}", variant.0);
     }
 }
 
@@ -205,6 +255,26 @@ fn symmetric_synthesis_scores_as_the_asymmetric_at_each_view() {
             symmetric[0] >= asymmetric[0] - tolerance && symmetric[1] >= asymmetric[1] - tolerance,
             "{scene}"
         );
+    }
+}
+
+/// Enhanced mode's extrapolation steps act beyond the cameras only: between them (alpha 0 to
+/// 1) the maps and the synthesis are those without the steps, bit for bit.
+#[test]
+fn the_extrapolation_steps_leave_the_interpolation_range_unchanged() {
+    let scene = SyntheticScene::new(96, 48).expect("scene");
+    let (left, right) = (scene.left(), scene.right());
+    let (disparity_left, disparity_right) = (scene.disparity_left(), scene.disparity_right());
+    let without = Enhancements { median_beyond: false, hole_mean_beyond: false, ..Enhancements::ENHANCED };
+    for alpha in [0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0] {
+        let params = BackwardMapParams { alpha, ..BackwardMapParams::DEFAULT };
+        let image = |enhancements: Enhancements| {
+            let maps =
+                backward_maps_with(&disparity_left, &disparity_right, &params, enhancements).expect("maps");
+            synthesize_with(&left, &right, &maps, enhancements).expect("synthesis").image
+        };
+        let unchanged = image(Enhancements::ENHANCED) == image(without);
+        assert_eq!(unchanged, (0.0..=1.0).contains(&alpha), "alpha {alpha}");
     }
 }
 

@@ -21,9 +21,10 @@
 //! disparities before building maps (the block matcher uses the same rule).
 //!
 //! This module also holds stage 1's configuration, which the maps carry on to synthesis and
-//! confidence ([`SynthesisMode`], [`Enhancements`], [`DISAGREEMENT_PX`]; `mode.rs`), and
+//! confidence ([`SynthesisMode`], [`Enhancements`], [`DISAGREEMENT_PX`]; `mode.rs`),
 //! enhanced mode's foreground growth ([`enhance_disparities`], [`max_filter_3x3`];
-//! `growth.rs`).
+//! `growth.rs`) and its preparation of the disparities beyond a camera ([`median_3x3`],
+//! [`EXPANSION_BEYOND_PX`]; `beyond.rs`).
 //!
 //! **How it runs.** Bands of rows in parallel; each band inverts both forward maps (growing
 //! the band's disparities first in enhanced mode, with one halo row on each side, so no
@@ -41,11 +42,14 @@ use crate::param::ParamRange;
 use crate::retarget::Remap;
 use crate::small_float::{SMALL_LIMIT, round_small, small_index};
 
+mod beyond;
 mod growth;
 mod mode;
 #[cfg(test)]
 pub(crate) mod reference;
 
+pub(crate) use self::beyond::is_beyond;
+pub use self::beyond::{EXPANSION_BEYOND_PX, median_3x3};
 use self::growth::{GrowScratch, grow_band};
 pub use self::growth::{enhance_disparities, max_filter_3x3};
 pub use self::mode::{DISAGREEMENT_PX, Enhancements, SynthesisMode};
@@ -206,7 +210,7 @@ fn check_inputs(
 }
 
 /// [`backward_maps`] with an explicit choice of improvements (to measure each one); only
-/// `foreground_growth`, `keep_nearer` and `background_beyond` act here.
+/// `foreground_growth`, `keep_nearer`, `background_beyond` and `median_beyond` act here.
 pub fn backward_maps_with(
     disparity_left: &Plane,
     disparity_right: &Plane,
@@ -240,7 +244,7 @@ fn write_backward_maps(
         // A remap becomes the disparities whose linear maps at `alpha` are its maps: `p(d)/α`
         // and `(d − p(d))/(1 − α)`, increasing in `d` ([`Remap::check`]), so filling, growth
         // and the sweep order treat them as disparities. The two no longer agree on a surface
-        // seen by both views, so `keep_nearer` does not apply.
+        // seen by both views, so `keep_nearer` compares the disparities they invert to.
         let remapped = params.remap.map(|remap| {
             let mapped = |plane: &Plane, f: &dyn Fn(f32) -> f32| {
                 let mut mapped = plane.clone();
@@ -253,6 +257,10 @@ fn write_backward_maps(
         });
         let (disparity_left, disparity_right) =
             remapped.as_ref().map_or((disparity_left, disparity_right), |(left, right)| (left, right));
+        let prepared = beyond::prepare(disparity_left, disparity_right, alpha, enhancements);
+        let (disparity_left, disparity_right) =
+            prepared.as_ref().map_or((disparity_left, disparity_right), |(left, right)| (left, right));
+        let threshold = beyond::expansion_threshold(threshold, alpha, enhancements);
         let sweeps = [
             Sweep { disparity: disparity_left, grow, sign: -alpha, threshold },
             Sweep { disparity: disparity_right, grow, sign: 1.0 - alpha, threshold },
@@ -261,8 +269,8 @@ fn write_backward_maps(
         let mut right = maps.right.take();
         let outputs =
             [Plane::reshape_slot(&mut left, width, height), Plane::reshape_slot(&mut right, width, height)];
-        let keep_nearer = enhancements.keep_nearer && params.remap.is_none();
-        invert_both(sweeps, keep_nearer.then_some(alpha), outputs);
+        let keep_nearer = enhancements.keep_nearer.then_some(KeepNearer { alpha, remap: params.remap });
+        invert_both(sweeps, keep_nearer, outputs);
         if enhancements.background_beyond {
             leave_out_farther_view(left.as_mut(), right.as_mut(), alpha);
         }
@@ -309,11 +317,19 @@ struct Sweep<'a> {
     threshold: f32,
 }
 
+/// What [`keep_nearer_row`] needs: the maps' alpha and, with a non-linear mapping, the remap
+/// whose inverse turns each map's shift back into a disparity.
+#[derive(Clone, Copy)]
+struct KeepNearer {
+    alpha: f32,
+    remap: Option<Remap>,
+}
+
 /// Inverts both forward maps into `outputs` (the left and right map, of the disparities'
-/// size) in bands of rows (growing each band's disparities first when asked), then (when
-/// `keep_nearer` holds the alpha) forgets the farther source where the two maps disagree,
-/// while the band is in cache.
-fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<f32>, outputs: [&mut Plane; 2]) {
+/// size) in bands of rows (growing each band's disparities first when asked), then (with
+/// `keep_nearer`) forgets the farther source where the two maps disagree, while the band is
+/// in cache.
+fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<KeepNearer>, outputs: [&mut Plane; 2]) {
     let [left_sweep, right_sweep] = sweeps;
     let [left, right] = outputs;
     let (width, height) = left_sweep.disparity.size();
@@ -334,8 +350,16 @@ fn invert_both(sweeps: [Sweep; 2], keep_nearer: Option<f32>, outputs: [&mut Plan
             for ((left_source, right_source), (left_row, right_row)) in sources.zip(rows) {
                 invert_row(left_source, &left_sweep, &mut scratch.invert, left_row);
                 invert_row(right_source, &right_sweep, &mut scratch.invert, right_row);
-                if let Some(alpha) = keep_nearer {
-                    keep_nearer_row(left_row, right_row, alpha);
+                match keep_nearer {
+                    Some(KeepNearer { alpha, remap: None }) => {
+                        keep_nearer_row(left_row, right_row, alpha, |left, right| (left, right))
+                    }
+                    Some(KeepNearer { alpha, remap: Some(remap) }) => {
+                        keep_nearer_row(left_row, right_row, alpha, |left, right| {
+                            (remap.left_disparity(alpha * left), remap.right_disparity((1.0 - alpha) * right))
+                        })
+                    }
+                    None => {}
                 }
             }
         });
@@ -368,16 +392,22 @@ fn band_disparity<'a>(
     grown
 }
 
-/// Where both maps see a pixel but the disparities they imply (`(s_l − x)/α` and
-/// `(x − s_r)/(1−α)`) differ by more than [`DISAGREEMENT_PX`], forgets the farther source.
-/// Branch-free, so the loop vectorises.
-fn keep_nearer_row(left: &mut [f32], right: &mut [f32], alpha: f32) {
+/// Where both maps see a pixel but the disparities they imply differ by more than
+/// [`DISAGREEMENT_PX`], forgets the farther source. The implied disparities are
+/// `disparity` of the linear maps' (`(s_l − x)/α` and `(x − s_r)/(1−α)`): themselves for a
+/// linear mapping, the remap's inverse of each view's shift for a non-linear one. Branch-free
+/// for a linear mapping, so the loop vectorises.
+fn keep_nearer_row(
+    left: &mut [f32],
+    right: &mut [f32],
+    alpha: f32,
+    disparity: impl Fn(f32, f32) -> (f32, f32),
+) {
     let right_scale = 1.0 - alpha;
     for (x, (l, r)) in left.iter_mut().zip(right.iter_mut()).enumerate() {
         let (source_left, source_right) = (*l, *r);
         let x = x as u32 as f32;
-        let from_left = (source_left - x) / alpha;
-        let from_right = (x - source_right) / right_scale;
+        let (from_left, from_right) = disparity((source_left - x) / alpha, (x - source_right) / right_scale);
         let disagree = source_left.is_finite()
             && source_right.is_finite()
             && (from_left - from_right).abs() > DISAGREEMENT_PX;
@@ -683,6 +713,30 @@ mod tests {
                 assert!(got.is_nan(), "x_α {x_alpha}: {got} should be unseen");
             }
         }
+    }
+
+    #[test]
+    fn keep_nearer_compares_a_remaps_disparities_not_its_shifts() {
+        use crate::retarget::{Curve, Remap};
+        // p = r: slopes 0.9 and 0.4, a view at nominal 0.25. At d = 60 the linear maps' implied
+        // disparities are p/α = 136 and (d − p)/(1 − α) ≈ 34.7: one surface all the same.
+        let curve = Curve::new(&[[0.0, 0.0], [20.0, 18.0], [100.0, 50.0]]).unwrap();
+        let params = BackwardMapParams {
+            alpha: 0.25,
+            remap: Some(Remap { curve, weights: [0.0, 1.0] }),
+            ..params(0.25)
+        };
+        let keep = Enhancements { keep_nearer: true, ..Enhancements::NONE };
+        let maps_of = |left: f32, right: f32| {
+            let (left, right) = (Plane::filled(100, 1, left), Plane::filled(100, 1, right));
+            let maps = backward_maps_with(&left, &right, &params, keep).unwrap();
+            (maps.left.unwrap().get(40, 0), maps.right.unwrap().get(40, 0))
+        };
+        let (left, right) = maps_of(60.0, 60.0);
+        assert!(left.is_finite() && right.is_finite(), "one surface: {left}, {right}");
+        // The right view's 5 px against the left's 60: the farther (right) source goes.
+        let (left, right) = maps_of(60.0, 5.0);
+        assert!(left.is_finite() && right.is_nan(), "two surfaces: {left}, {right}");
     }
 
     /// The sweep result of one row, next to a brute-force z-buffer on interpolated disparity.

@@ -164,11 +164,17 @@ impl Convergence {
         Ok(if percent { Self::Percent(value) } else { Self::Pixels(value) })
     }
 
-    /// The disparity (pixels) of the pair with baseline scale `scale` that goes onto the screen,
-    /// for images `width` wide with left disparity `disparity` (needed by [`Convergence::At`]).
+    /// The disparity (pixels) of the new pair that goes onto the screen, for images `width`
+    /// wide with left disparity `disparity` (needed by [`Convergence::At`]), `mapping` taking
+    /// a disparity of `disparity` to the new pair's (`scale·d`, or a [`Curve`]'s `r(d)`).
     /// Errors when the point is outside the image, its disparity unknown, or the value outside
     /// the image's width.
-    pub fn pixels(self, width: usize, disparity: Option<&Plane>, scale: f32) -> Result<f32> {
+    pub fn pixels(
+        self,
+        width: usize,
+        disparity: Option<&Plane>,
+        mapping: impl Fn(f32) -> f32,
+    ) -> Result<f32> {
         let value = match self {
             Self::Pixels(pixels) => pixels,
             Self::Percent(percent) => {
@@ -190,7 +196,7 @@ impl Convergence {
                 if !d.is_finite() {
                     return Err(unknown("has no known disparity".to_owned()));
                 }
-                scale * d
+                mapping(d)
             }
         };
         if value.abs() > width as f32 {
@@ -456,6 +462,48 @@ impl Remap {
     /// `p(d)`: how far left of its left-view pixel a surface of disparity `d` lands.
     pub fn position(&self, d: f32) -> f32 {
         self.weights[0] * d + self.weights[1] * self.curve.apply(d)
+    }
+
+    /// The disparity `d` with `p(d) = shift` (how far a surface lands from its left-view
+    /// pixel), the left map's implied disparity.
+    pub fn left_disparity(&self, shift: f32) -> f32 {
+        self.inverse(|d| self.position(d), shift)
+    }
+
+    /// The disparity `d` with `d − p(d) = shift` (how far a surface lands from its
+    /// right-view pixel), the right map's implied disparity.
+    pub fn right_disparity(&self, shift: f32) -> f32 {
+        self.inverse(|d| d - self.position(d), shift)
+    }
+
+    /// The `d` where the piecewise-linear, monotone `f` (knots at the curve's, continued with
+    /// its end slopes) takes `value`; on a flat piece its start, out of reach the nearest
+    /// knot's `d`. NaN stays NaN.
+    fn inverse(&self, f: impl Fn(f32) -> f32, value: f32) -> f32 {
+        let mut points = [(0.0, 0.0); CURVE_KNOTS];
+        for (point, &[d, _]) in points.iter_mut().zip(self.curve.knots()) {
+            *point = (d, f(d));
+        }
+        let knots = &points[..self.curve.knots().len()];
+        let on = |(d0, v0): (f32, f32), (d1, v1): (f32, f32)| {
+            let slope = (v1 - v0) / (d1 - d0);
+            (slope != 0.0).then(|| d0 + (value - v0) / slope)
+        };
+        let (first, last) = (knots[0], knots[knots.len() - 1]);
+        let before = on(first, knots[1]).filter(|&d| d <= first.0);
+        let after = on(knots[knots.len() - 2], last).filter(|&d| d >= last.0);
+        let inside = knots.windows(2).find_map(|pair| {
+            let (low, high) = (pair[0].1.min(pair[1].1), pair[0].1.max(pair[1].1));
+            (low..=high).contains(&value).then(|| on(pair[0], pair[1]).unwrap_or(pair[0].0))
+        });
+        let nearest = || {
+            let distance = |knot: &(f32, f32)| (knot.1 - value).abs();
+            knots.iter().min_by(|a, b| distance(a).total_cmp(&distance(b))).map_or(f32::NAN, |knot| knot.0)
+        };
+        if value.is_nan() {
+            return f32::NAN;
+        }
+        inside.or(before).or(after).unwrap_or_else(nearest)
     }
 
     /// The slopes of `p` over the curve's segments.
@@ -789,10 +837,15 @@ mod tests {
             assert!(Convergence::parse(bad).unwrap_err().to_string().contains("`convergence`"), "{bad}");
         }
         let disparity = Plane::from_fn(20, 5, |x, _| x as f32);
-        assert_eq!(Convergence::Percent(10.0).pixels(200, None, 1.0).unwrap(), 20.0);
-        assert_eq!(Convergence::At(6, 2).pixels(20, Some(&disparity), 0.5).unwrap(), 3.0);
-        assert!(Convergence::At(30, 2).pixels(20, Some(&disparity), 1.0).is_err());
-        assert!(Convergence::Pixels(300.0).pixels(200, None, 1.0).is_err());
+        let linear = |scale: f32| move |d: f32| scale * d;
+        assert_eq!(Convergence::Percent(10.0).pixels(200, None, linear(1.0)).unwrap(), 20.0);
+        assert_eq!(Convergence::At(6, 2).pixels(20, Some(&disparity), linear(0.5)).unwrap(), 3.0);
+        // A curve maps the point's disparity (6 px) through r, not through a scale.
+        let curve = Curve::new(&[[0.0, 0.0], [4.0, 4.0], [10.0, 7.0]]).unwrap();
+        let through_curve = Convergence::At(6, 2).pixels(20, Some(&disparity), |d| curve.apply(d)).unwrap();
+        assert_eq!(through_curve, 5.0);
+        assert!(Convergence::At(30, 2).pixels(20, Some(&disparity), linear(1.0)).is_err());
+        assert!(Convergence::Pixels(300.0).pixels(200, None, linear(1.0)).is_err());
     }
 
     #[test]
@@ -868,6 +921,21 @@ mod tests {
         assert!(widen.check(1.5).is_ok());
         let mixed = Remap { curve: Curve::parse("0:0,10:5,20:30").unwrap(), weights: [0.0, 1.0] };
         assert!(mixed.check(1.5).unwrap_err().to_string().contains("`curve`"));
+    }
+
+    #[test]
+    fn a_remap_inverts_each_views_shift() {
+        let curve = Curve::new(&[[0.0, 0.0], [20.0, 18.0], [100.0, 50.0]]).unwrap();
+        let remap = Remap { curve, weights: [0.0, 1.0] };
+        for d in [-10.0, 0.0, 7.5, 20.0, 60.0, 140.0] {
+            let (left, right) = (remap.position(d), d - remap.position(d));
+            assert!((remap.left_disparity(left) - d).abs() < 1e-3, "{d}");
+            assert!((remap.right_disparity(right) - d).abs() < 1e-3, "{d}");
+        }
+        assert!(remap.left_disparity(f32::NAN).is_nan());
+        // A flat piece (the hero-none share of a slope-1 segment) gives its start.
+        let flat = Remap { curve: Curve::new(&[[0.0, 0.0], [10.0, 10.0]]).unwrap(), weights: [1.0, -1.0] };
+        assert_eq!(flat.left_disparity(0.0), 0.0);
     }
 
     #[test]

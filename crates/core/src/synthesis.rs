@@ -28,13 +28,16 @@
 
 use rayon::prelude::*;
 
-use crate::backward_map::{BackwardMaps, Enhancements, blend_weights};
+use crate::backward_map::{BackwardMaps, Enhancements, blend_weights, is_beyond};
 use crate::error::Result;
 use crate::image::{Image, Plane, rows_per_band, written};
 use crate::sampling::{RowTaps, Views, sample_row_taps};
 
+mod hole_mean;
 #[cfg(test)]
 mod reference;
+
+pub use self::hole_mean::HOLE_MEAN_ROWS;
 
 /// Disparity difference (pixels) under which the two sides of a hole count as one surface.
 pub const SIMILAR_DEPTH_PX: f32 = 2.0;
@@ -158,6 +161,9 @@ fn write_synthesis(
     };
     if enhancements.edge_smoothing {
         smooth_depth_edges(image, &edges);
+    }
+    if enhancements.hole_mean_beyond && is_beyond(maps.alpha) {
+        hole_mean::average_hole_columns(image, mask);
     }
     Ok(())
 }
@@ -474,7 +480,7 @@ impl HoleFill {
     /// the texture or the value of the background side when asked; else, anywhere, the
     /// background side's value when asked; else interpolation.
     pub(crate) fn of(enhancements: Enhancements, alpha: f32) -> Self {
-        let beyond = !(0.0..=1.0).contains(&alpha);
+        let beyond = is_beyond(alpha);
         if beyond && enhancements.texture_fill {
             Self::Texture
         } else if enhancements.background_fill || (beyond && enhancements.background_beyond) {

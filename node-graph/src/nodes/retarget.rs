@@ -69,7 +69,7 @@ pub static DECLARATION: NodeDeclaration = node!(
             CURVE,
             "",
             "empty: `disparity_scale` maps the `disparity` input; else the knots `d:r,…` of the \
-             non-linear mapping in its place (as on `backward_maps`), for the edge report",
+             non-linear mapping in its place (as on `backward_maps`), for `at:x,y` and the edge report",
         ),
         ParamDeclaration::choice(
             EDGES,
@@ -126,12 +126,14 @@ impl NodeKind for Retarget {
             _ => None,
         };
         let scale = context.params.float(DISPARITY_SCALE.name)?;
-        let pixels = convergence.pixels(left.width(), disparity.as_deref(), scale)?;
+        let curve = Self::mapping(context.params)?;
+        // The new pair's disparity of the input's: the curve's where one is given (for the
+        // point of `at:x,y` as for the edge report), else the scale's.
+        let mapped = |d: f32| curve.map_or(scale * d, |curve| curve.apply(d));
+        let pixels = convergence.pixels(left.width(), disparity.as_deref(), mapped)?;
         let [new_left, new_right] = translate([&left, &right], hero.shifts(pixels), edges)?;
         if let Some(disparity) = disparity {
             let mut moved = (*disparity).clone();
-            let curve = Self::mapping(context.params)?;
-            let mapped = |d: f32| curve.map_or(scale * d, |curve| curve.apply(d));
             moved.data_mut().iter_mut().for_each(|d| *d = mapped(*d) - pixels);
             let cut = edge_violations(&moved, 0.5);
             for (edge, fraction) in [("left", cut.left), ("right", cut.right)] {

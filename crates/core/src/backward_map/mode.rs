@@ -79,6 +79,16 @@ pub struct Enhancements {
     /// hole's border ([`BACKGROUND_RUN_PX`](crate::synthesis::BACKGROUND_RUN_PX)) instead of
     /// its one value: texture instead of a smear, but measured 0.7–0.9 dB lower PSNR, so off.
     pub texture_fill: bool,
+    /// Beyond a camera, where the nearer view's disparity errors are amplified: its
+    /// disparities through a 3×3 median and segments up to
+    /// [`EXPANSION_BEYOND_PX`](crate::backward_map::EXPANSION_BEYOND_PX) kept as surfaces
+    /// (`backward_map/beyond.rs`). Measured +0.3 dB at alpha 2 with matched disparities.
+    pub median_beyond: bool,
+    /// Beyond a camera, the hole fill (one value per row) averaged down each column over the
+    /// hole pixels within [`HOLE_MEAN_ROWS`](crate::synthesis::HOLE_MEAN_ROWS): the wide
+    /// disocclusions get the background's mean instead of streaks. Measured +0.3 dB at alpha 2
+    /// with matched disparities.
+    pub hole_mean_beyond: bool,
     /// A light 3×3 smoothing ([`EDGE_CENTRE_WEIGHT`](crate::synthesis::EDGE_CENTRE_WEIGHT)) restricted to the 2-px line along the
     /// new view's depth edges (jumps above [`EDGE_JUMP_PX`](crate::synthesis::EDGE_JUMP_PX)), one pixel on each side.
     pub edge_smoothing: bool,
@@ -93,6 +103,8 @@ impl Enhancements {
         background_fill: false,
         background_beyond: false,
         texture_fill: false,
+        median_beyond: false,
+        hole_mean_beyond: false,
         edge_smoothing: false,
     };
     /// Enhanced mode: every improvement that measured a gain. Background-side hole filling
@@ -104,16 +116,20 @@ impl Enhancements {
         background_fill: false,
         background_beyond: true,
         texture_fill: false,
+        median_beyond: true,
+        hole_mean_beyond: true,
         edge_smoothing: true,
     };
     /// The switch names, as [`Enhancements::set`] spells them.
-    pub const NAMES: [&'static str; 7] = [
+    pub const NAMES: [&'static str; 9] = [
         "foreground_growth",
         "keep_nearer",
         "cubic_sampling",
         "background_fill",
         "background_beyond",
         "texture_fill",
+        "median_beyond",
+        "hole_mean_beyond",
         "edge_smoothing",
     ];
 
@@ -126,6 +142,8 @@ impl Enhancements {
             "background_fill" => &mut self.background_fill,
             "background_beyond" => &mut self.background_beyond,
             "texture_fill" => &mut self.texture_fill,
+            "median_beyond" => &mut self.median_beyond,
+            "hole_mean_beyond" => &mut self.hole_mean_beyond,
             "edge_smoothing" => &mut self.edge_smoothing,
             _ => {
                 return Err(CoreError::InvalidParameter {

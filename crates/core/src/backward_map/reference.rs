@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::image::Plane;
 
 /// [`backward_maps`] with an explicit choice of improvements (to measure each one); only
-/// `foreground_growth`, `keep_nearer` and `background_beyond` act here.
+/// `foreground_growth`, `keep_nearer`, `background_beyond` and `median_beyond` act here.
 pub fn backward_maps_with(
     disparity_left: &Plane,
     disparity_right: &Plane,
@@ -20,6 +20,10 @@ pub fn backward_maps_with(
 ) -> Result<BackwardMaps> {
     check_inputs(disparity_left, disparity_right, params)?;
     let alpha = params.alpha;
+    let beyond = super::beyond::prepare(disparity_left, disparity_right, alpha, enhancements);
+    let (disparity_left, disparity_right) =
+        beyond.as_ref().map_or((disparity_left, disparity_right), |(left, right)| (left, right));
+    let threshold = super::beyond::expansion_threshold(params.expansion_threshold, alpha, enhancements);
     let prepared;
     let (disparity_left, disparity_right) = if enhancements.foreground_growth {
         prepared = enhance_disparities(disparity_left, disparity_right);
@@ -27,10 +31,8 @@ pub fn backward_maps_with(
     } else {
         (disparity_left, disparity_right)
     };
-    let mut left =
-        (alpha != 1.0).then(|| invert(disparity_left, alpha, params.expansion_threshold, Side::Left));
-    let mut right =
-        (alpha != 0.0).then(|| invert(disparity_right, 1.0 - alpha, params.expansion_threshold, Side::Right));
+    let mut left = (alpha != 1.0).then(|| invert(disparity_left, alpha, threshold, Side::Left));
+    let mut right = (alpha != 0.0).then(|| invert(disparity_right, 1.0 - alpha, threshold, Side::Right));
     if let (true, Some(left), Some(right)) = (enhancements.keep_nearer, left.as_mut(), right.as_mut()) {
         keep_nearer(left, right, alpha);
     }

@@ -31,6 +31,9 @@ pub fn synthesize_with(
     if enhancements.edge_smoothing {
         smooth_depth_edges(&mut image, &disparity);
     }
+    if enhancements.hole_mean_beyond && crate::backward_map::is_beyond(maps.alpha) {
+        super::hole_mean::average_hole_columns(&mut image, &mask);
+    }
     Ok(Synthesis { image, mask })
 }
 
