@@ -6,6 +6,7 @@ use std::ffi::{CStr, CString, c_void};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use interaxial_core::nuke::Eye;
+use interaxial_core::retarget::Hero;
 use interaxial_core::{Image, Plane};
 use interaxial_graph::check::parse_param_text;
 use interaxial_graph::declaration::{DefaultValue, ParamDeclaration, ParamType, PortType};
@@ -413,17 +414,19 @@ impl Call<'_> {
         Ok(settings)
     }
 
-    fn alpha(&self, time: f64) -> Option<f64> {
+    /// The new view's pair at `time`: the hero, the baseline `alpha` and the position of the
+    /// output eye (0 = left camera, 1 = right camera; `None` when that eye is the hero's, which
+    /// the render refuses).
+    fn placement(&self, time: f64) -> Option<(Hero, f64, Option<f64>)> {
         if !matches!(self.spec.kind, Kind::NovelView | Kind::PackedStereo) {
             return None;
         }
         let settings = self.settings(time).ok()?;
-        // Only with the left view as the hero is alpha the right view's position: any other
-        // hero moves a view at every alpha, so no identity is claimed for it.
-        if settings.word("hero").is_ok_and(|hero| hero != "left") {
-            return None;
-        }
-        settings.number("alpha").ok()
+        let hero = settings.word("hero").map_or(Ok(Hero::DEFAULT), Hero::from_name).ok()?;
+        let alpha = settings.number("alpha").ok()?;
+        let [left, right] = hero.positions(alpha as f32).ok()?;
+        let position = if settings.word("eye").is_ok_and(|eye| eye == "left") { left } else { right };
+        Some((hero, alpha, position.map(f64::from)))
     }
 
     /// Whether both views come from one clip (`Source`, or `Left` with `Right` unconnected),
@@ -446,17 +449,20 @@ impl Call<'_> {
     fn is_identity(&self, in_args: Props, out_args: Props) -> Result<OfxStatus> {
         let time = in_args.double(kOfxPropTime, 0)?;
         let view = Self::view(&in_args);
-        let Some(alpha) = self.alpha(time) else { return Ok(kOfxStatReplyDefault) };
+        let Some((hero, alpha, position)) = self.placement(time) else { return Ok(kOfxStatReplyDefault) };
         let clip = if self.spec.kind == Kind::PackedStereo {
-            // The packed frame is the output only when the new view is the right view.
+            // The packed frame is the output only when the new pair is the original one.
             (alpha == 1.0).then(|| self.main_clip())
         } else if self.pair_from_one_clip() {
-            // View 0 stays the original; at alpha 1 each view is the input's own view. (At
-            // alpha 0, view 1 must show view 0, which an identity cannot say.)
-            (view == Some(0) || alpha == 1.0).then(|| self.main_clip())
-        } else if alpha == 0.0 {
+            // With hero left, view 0 stays the original; at alpha 1 each view is the input's
+            // own view. (At alpha 0, view 1 must show view 0, which an identity cannot say.)
+            (alpha == 1.0 || (hero == Hero::Left && view == Some(0))).then(|| self.main_clip())
+        } else if position == Some(0.0) {
+            // The output eye at a camera is that camera's view, whichever eye is the hero (hero
+            // left at alpha 0: the right eye at the left camera; hero right: the left eye at 1
+            // − alpha).
             Some(c"Left".to_owned())
-        } else if alpha == 1.0 {
+        } else if position == Some(1.0) {
             Some(c"Right".to_owned())
         } else {
             None

@@ -351,9 +351,20 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
         );
         assert_eq!(out.string("OfxPropName").as_deref(), Some(clip));
     }
-    // With the right view as the hero, alpha 0 moves the left view: no identity.
-    let hero_right = Hero::ALL.iter().position(|&hero| hero == Hero::Right).unwrap();
-    session.set_param("hero", hero_right as f64);
+    // With the right view as the hero the output is the left eye at 1 − alpha: alpha 0 puts
+    // it at the right camera (the Right clip), alpha 1 at the left one; at 0.5 it renders.
+    // With both eyes moved, alpha 0 puts each at the centre: no identity.
+    let choice = |hero: Hero| Hero::ALL.iter().position(|&h| h == hero).unwrap() as f64;
+    session.set_param("hero", choice(Hero::Right));
+    session.set_param("eye", 0.0);
+    for (alpha, clip) in [(0.0, Some("Right")), (1.0, Some("Left")), (0.5, None)] {
+        session.set_param("alpha", alpha);
+        let out = Args::new();
+        let status = session.action(kOfxImageEffectActionIsIdentity, Some(&identity_in), Some(&out));
+        assert_eq!(status, if clip.is_some() { kOfxStatOK } else { kOfxStatReplyDefault }, "alpha {alpha}");
+        assert_eq!(out.string("OfxPropName").as_deref(), clip, "alpha {alpha}");
+    }
+    session.set_param("hero", choice(Hero::None));
     session.set_param("alpha", 0.0);
     let out = Args::new();
     assert_eq!(
@@ -361,6 +372,7 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
         kOfxStatReplyDefault
     );
     session.set_param("hero", 0.0);
+    session.set_param("eye", 1.0);
     session.set_param("alpha", f64::from(BackwardMapParams::DEFAULT.alpha));
 
     // Full scale: equal to the core pipeline, bit for bit.
