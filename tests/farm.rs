@@ -148,15 +148,20 @@ fn reference(dir: &Path, frames: &str) -> BTreeMap<String, Vec<u8>> {
     files(&dir.join("ref"))
 }
 
-#[test]
-fn the_job_template_passes_openjd_check() {
-    let output = openjd(&["check", template().to_str().unwrap()]);
+/// `openjd check` passes on `template`.
+fn assert_passes_openjd_check(template: &Path) {
+    let output = openjd(&["check", template.to_str().unwrap()]);
     assert!(
         output.status.success(),
         "openjd check: {}{}",
         String::from_utf8_lossy(&output.stdout),
         stderr(&output)
     );
+}
+
+#[test]
+fn the_job_template_passes_openjd_check() {
+    assert_passes_openjd_check(&template());
 }
 
 #[test]
@@ -355,4 +360,130 @@ fn exit_codes_tell_a_farm_what_to_do() {
     let done = run(dir.path(), &["run", "shot.toml", "--chunk", "1-3", "--skip-existing"]);
     assert_eq!(done.status.code(), Some(0), "{}", stderr(&done));
     assert!(stderr(&done).contains("skipping 2 of 3 frames whose outputs exist: 2-3"), "{}", stderr(&done));
+}
+
+/// The retarget job bundle's template.
+fn retarget_template() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/farm/interaxial-retarget-job/template.yaml")
+}
+
+/// The screens of the retarget examples: a cinema master (12 m seen from 15 m) moved to a
+/// 65-inch television (1.44 m seen from 3 m).
+const SCREENS: [(&str, &str); 4] =
+    [("SourceWidth", "12"), ("SourceDistance", "15"), ("TargetWidth", "1.44"), ("TargetDistance", "3")];
+
+/// Stereo EXR plates `left.####.exr` / `right.####.exr` of frames 1–4 in `dir`, each frame
+/// with its own textures.
+fn retarget_shot(dir: &Path) {
+    let options = interaxial_io::WriteOptions::default();
+    for frame in 1..=4 {
+        let scene = SyntheticScene::with_seed(160, 90, frame).unwrap();
+        for (view, image) in [("left", scene.left()), ("right", scene.right())] {
+            interaxial_io::write_image(&dir.join(format!("{view}.{frame:04}.exr")), &image, &options)
+                .unwrap();
+        }
+    }
+}
+
+/// The new views of one `interaxial retarget` run over the whole shot, written to `ref/`.
+fn retarget_reference(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut args = vec!["retarget", "--left", "left.####.exr", "--right", "right.####.exr", "--match"];
+    args.extend(["--frames", "1-4"]);
+    args.extend(["--out-left", "ref/left.####.exr", "--out-right", "ref/right.####.exr"]);
+    let screens: Vec<String> = SCREENS.iter().map(|(name, _)| kebab(name)).collect();
+    for ((_, value), option) in SCREENS.iter().zip(&screens) {
+        args.extend([option.as_str(), value]);
+    }
+    let output = run(dir, &args);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    files(&dir.join("ref"))
+}
+
+/// `SourceWidth` → `--source-width`.
+fn kebab(name: &str) -> String {
+    name.chars().fold(String::from("-"), |mut text, c| {
+        if c.is_uppercase() {
+            text.push('-');
+        }
+        text.push(c.to_ascii_lowercase());
+        text
+    })
+}
+
+#[test]
+fn the_retarget_job_template_passes_openjd_check() {
+    assert_passes_openjd_check(&retarget_template());
+}
+
+#[test]
+fn openjd_plans_the_retarget_once_and_renders_it_in_chunks_as_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path();
+    retarget_shot(shot);
+    let at = |name: &str| shot.join(name).display().to_string();
+    let mut params = vec![
+        format!("Left={}", at("left.####.exr")),
+        format!("Right={}", at("right.####.exr")),
+        "Frames=1-4".to_owned(),
+        "ChunkSize=2".to_owned(),
+        format!("OutLeft={}", at("tv/left.####.exr")),
+        format!("OutRight={}", at("tv/right.####.exr")),
+        format!("Pipeline={}", at("retarget.toml")),
+        format!("ReportDir={}", at("reports")),
+        format!("Interaxial={}", env!("CARGO_BIN_EXE_interaxial")),
+    ];
+    params.extend(SCREENS.iter().map(|(name, value)| format!("{name}={value}")));
+    let template = retarget_template();
+    let mut args = vec!["run", template.to_str().unwrap(), "--step", "Render", "--run-dependencies"];
+    for param in &params {
+        args.extend(["-p", param]);
+    }
+    let output = openjd(&args);
+    let log = format!("{}{}", String::from_utf8_lossy(&output.stdout), stderr(&output));
+    assert!(output.status.success(), "openjd run failed:\n{log}");
+    // One plan, printed once, saved at the top of the pipeline the chunks render.
+    assert_eq!(log.matches("plan: baseline x").count(), 1, "{log}");
+    let pipeline = std::fs::read_to_string(shot.join("retarget.toml")).unwrap();
+    assert!(pipeline.contains("# plan: baseline x"), "{pipeline}");
+    for chunk in ["1-2", "3-4"] {
+        let task = report(&shot.join(format!("reports/interaxial-{chunk}.json")));
+        assert_eq!((task["chunk"].as_str(), task["frames_total"].as_i64()), (Some(chunk), Some(2)), "{task}");
+    }
+    let chunked = files(&shot.join("tv"));
+    assert_eq!(chunked.len(), 8, "{:?}", chunked.keys());
+    assert!(chunked == retarget_reference(shot), "the chunked views differ from one retarget run");
+}
+
+#[test]
+fn the_opencue_layers_plan_the_retarget_once_then_render_chunks_as_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path();
+    retarget_shot(shot);
+    let scripts = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/farm");
+    let bin = Path::new(env!("CARGO_BIN_EXE_interaxial")).parent().unwrap();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    let layer = |script: &str, args: &[&str]| {
+        let output = Command::new("sh")
+            .arg(scripts.join(script))
+            .args(args)
+            .env("PATH", &path)
+            .env_remove("RAYON_NUM_THREADS")
+            .env_remove("CUE_THREADS")
+            .output()
+            .unwrap();
+        assert_eq!(output.status.code(), Some(0), "{script} {args:?}: {}", stderr(&output));
+        String::from_utf8_lossy(&output.stdout).into_owned()
+    };
+    let shot_arg = shot.to_str().unwrap();
+    let screens: Vec<&str> = SCREENS.iter().map(|(_, value)| *value).collect();
+    let planned = layer("opencue-retarget-plan.sh", &[&[shot_arg, "1-4"][..], &screens].concat());
+    assert!(planned.contains("plan: baseline x"), "{planned}");
+    let pipeline = shot.join("retarget.toml");
+    for (start, end) in [("1", "2"), ("3", "4")] {
+        layer("opencue-layer.sh", &[pipeline.to_str().unwrap(), start, end]);
+    }
+    assert!(
+        files(&shot.join("tv")) == retarget_reference(shot),
+        "the chunked views differ from one retarget run"
+    );
 }

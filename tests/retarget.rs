@@ -214,7 +214,7 @@ fn an_impossible_budget_says_what_is_possible_and_writes_nothing() {
     // baseline far beyond twice the original.
     let output = retarget(dir.path(), &["--near-degrees", "5", "--out-left", "l.exr"]);
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(!output.status.success());
+    assert_eq!(output.status.code(), Some(2), "a farm must not retry it");
     assert!(
         stderr.contains("needs a baseline scale of") && stderr.contains("possible is up to 2"),
         "{stderr}"

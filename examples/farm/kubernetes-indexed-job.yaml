@@ -9,6 +9,10 @@
 #
 #   kubectl apply -f kubernetes-indexed-job.yaml
 #
+# A retarget renders the same way: kubernetes-retarget-plan.yaml saves the pipeline that
+# applies one plan to the whole shot (/shots/shot010/retarget.toml), and this Job, with that
+# file in place of interaxial.toml, renders it in chunks.
+#
 # The image must contain `interaxial`; /shots is storage that every pod sees (plates, outputs,
 # reports). Threads: rayon uses the CPUs of the pod's limit (cgroup quota); RAYON_NUM_THREADS
 # below says it explicitly.

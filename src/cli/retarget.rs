@@ -24,6 +24,8 @@ use super::UsageError;
 use super::run::{Job, execute, finish, graph_error, write_atomically};
 use super::synth::{Eye, FrameArgs, add_eye, add_write};
 
+mod pipeline_file;
+
 /// Arguments of `interaxial retarget`.
 #[derive(Debug, Args)]
 pub struct RetargetArgs {
@@ -83,6 +85,11 @@ pub struct RetargetArgs {
     /// A histogram of the shot's parallax on the target screen before and after (SVG).
     #[arg(long, value_name = "OUT.svg")]
     histogram: Option<PathBuf>,
+    /// Instead of applying the plan, save the pipeline that applies it (a pipeline file, its
+    /// paths made absolute) for `interaxial run FILE --chunk START-END` on a farm: the plan is
+    /// computed once over the shot, each chunk applies it.
+    #[arg(long, value_name = "FILE.toml")]
+    save_pipeline: Option<PathBuf>,
 }
 
 impl RetargetArgs {
@@ -324,15 +331,18 @@ pub fn main(args: RetargetArgs) -> anyhow::Result<ExitCode> {
     let frames = shot_frames(&args)?;
     let disparities = left_disparities(&args, &cwd, frames.as_deref())?;
     let depth = shot_depth(&disparities, args.percentile)?;
-    let plan =
+    let planned =
         match Mapping::from_name(&args.mapping).map_err(|err| UsageError(format!("--mapping: {err}")))? {
-            Mapping::Linear => plan(depth, &source, &target, &args.budget())?,
+            Mapping::Linear => plan(depth, &source, &target, &args.budget()),
             Mapping::Nonlinear => {
                 let subject = subject(args.subject.as_deref(), &disparities, depth)?;
-                plan_nonlinear(depth, &source, &target, &args.budget(), subject)?
+                plan_nonlinear(depth, &source, &target, &args.budget(), subject)
             }
         };
-    print!("{}", describe(&plan));
+    // A budget the shot cannot meet is the request's fault: no retry helps (exit code 2).
+    let plan = planned.map_err(|err| UsageError(err.to_string()))?;
+    let described = describe(&plan);
+    print!("{described}");
     // The report and the histogram show the shot's first frame.
     let disparity = &disparities[0];
     let mut moved = disparity.clone();
@@ -347,10 +357,22 @@ pub fn main(args: RetargetArgs) -> anyhow::Result<ExitCode> {
         write_atomically(path, histogram(&plan, &target, disparity).as_bytes())?;
     }
     if args.out_left.is_none() && args.out_right.is_none() {
+        if args.save_pipeline.is_some() {
+            return Err(UsageError(
+                "--save-pipeline: give --out-left or --out-right (the pipeline's outputs)".into(),
+            )
+            .into());
+        }
         return Ok(ExitCode::SUCCESS);
     }
-    let graph =
-        pipeline(&args, &plan, hero).base_dir(&cwd).build(&Catalog::builtin()).map_err(graph_error)?;
+    let mut builder = pipeline(&args, &plan, hero);
+    let graph = builder.base_dir(&cwd).build(&Catalog::builtin()).map_err(graph_error)?;
+    if let Some(path) = &args.save_pipeline {
+        let text = pipeline_file::pipeline_file(builder.description(), &cwd, &described)?;
+        write_atomically(path, text.as_bytes())?;
+        println!("saved the pipeline that applies the plan: {}", path.display());
+        return Ok(ExitCode::SUCCESS);
+    }
     let job = Job { with_sinks: true, quiet: true, ..Job::default() };
     let Some(outcome) = execute(&graph, &job)? else { return Ok(ExitCode::SUCCESS) };
     finish(&outcome)
