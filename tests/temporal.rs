@@ -1,5 +1,6 @@
-//! Shots over time: Nuke's motion layers' convention on the Beachball sample, and the moving
-//! synthetic scene's flicker with temporal filtering off and on (`demo --frames`).
+//! Shots over time: Nuke's motion layers' convention on the Beachball sample, the moving
+//! synthetic scene's flicker with temporal filtering off and on (`demo --frames`), and
+//! `synth --frames` over a shot of files.
 
 use interaxial_core::motion::bilinear;
 use interaxial_io::{ExrFile, YAxis, read_nuke_motion};
@@ -79,6 +80,11 @@ fn demo_frames_reports_psnr_and_flicker_per_chain_and_frame() {
     // Chains: exact off, exact on, matched off, matched on.
     assert!(figure(0, "flicker_after") < 0.5 * figure(2, "flicker_after"), "{json}");
     assert!(figure(0, "mean_psnr_after") > figure(2, "mean_psnr_after") + 3.0, "{json}");
+    // Exact disparities: temporal filtering changes neither the PSNR nor the flicker.
+    assert!((figure(1, "mean_psnr_after") - figure(0, "mean_psnr_after")).abs() <= 0.05, "{json}");
+    assert!(figure(1, "flicker_after") <= figure(0, "flicker_after") * 1.01, "{json}");
+    // Matched ones: it lowers the flicker, already over 4 frames.
+    assert!(figure(3, "flicker_after") < 0.8 * figure(2, "flicker_after"), "{json}");
     let bad = interaxial(&["demo", "--frames", "1"], dir.path());
     assert_eq!(bad.status.code(), Some(2));
     assert!(stderr(&bad).contains("--frames"), "{}", stderr(&bad));
@@ -103,4 +109,123 @@ fn the_scene_node_moves_over_a_frame_range() {
     assert_eq!(read("still.0001.pfm"), read("still.0002.pfm"));
     assert_ne!(read("moving.0001.pfm"), read("moving.0002.pfm"));
     assert_ne!(read("moving.0001.pfm"), read("still.0001.pfm"));
+}
+
+/// The targets over the 24-frame shot, as far as the temporal filter meets them (its
+/// flicker target, −50%, is not met: −43%, see the README). Slow in a debug build: `cargo test
+/// --release --test integration temporal::the_temporal_filter_on_24_frames -- --ignored`.
+#[test]
+#[ignore]
+fn the_temporal_filter_on_24_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("shot.json");
+    let args = ["demo", "--frames", "24", "--size", "320x180", "--report", report.to_str().unwrap()];
+    let output = interaxial(&args, dir.path());
+    assert!(output.status.success(), "{}", stderr(&output));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let figure = |index: usize, name: &str| json["chains"][index][name].as_f64().unwrap();
+    // Matched: 0.02948 → 0.01683 (−43%), 29.91 → 29.89 dB.
+    assert!(figure(3, "flicker_after") < 0.6 * figure(2, "flicker_after"), "{json}");
+    assert!(figure(3, "mean_psnr_after") >= figure(2, "mean_psnr_after") - 0.05, "{json}");
+    // Exact: unchanged (40.53 dB, 0.00631).
+    assert!((figure(1, "mean_psnr_after") - figure(0, "mean_psnr_after")).abs() <= 0.05, "{json}");
+    assert!(figure(1, "flicker_after") <= figure(0, "flicker_after"), "{json}");
+}
+
+/// `synth --frames` over the stereo EXR plates of `demo --plates` (disparity layers, no
+/// motion): one output per frame, a report per frame; bad options and a missing frame are
+/// clear errors.
+#[test]
+fn synth_runs_a_shot_of_stereo_exrs_frame_by_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let plates = dir.path().join("plates");
+    let made = interaxial(&["demo", "--plates", plates.to_str().unwrap(), "--size", "64x36"], dir.path());
+    assert!(made.status.success(), "{}", stderr(&made));
+    let input = plates.join("shot010.####.exr");
+    let json = dir.path().join("shot.json");
+    let run = |frames: &str, temporal: &str| {
+        let args = [
+            "synth",
+            "--frames",
+            frames,
+            "--input",
+            input.to_str().unwrap(),
+            "--alpha",
+            "0.5",
+            "--out",
+            "out.%04d.pfm",
+            "--gt",
+            "gt.####.pfm",
+            "--temporal",
+            temporal,
+            "--json",
+            json.to_str().unwrap(),
+        ];
+        interaxial(&args, dir.path())
+    };
+    // The ground truth: frame by frame the left view itself (alpha 0.5 is not it: a PSNR),
+    // for one frame more than the plates have.
+    for frame in 1..=9 {
+        let left = interaxial_io::read_stereo_frame(
+            &plates.join(format!("shot010.{:04}.exr", frame.min(8))),
+            &interaxial_io::StereoReadOptions::default(),
+        )
+        .unwrap()
+        .left;
+        interaxial_io::write_pfm(&dir.path().join(format!("gt.{frame:04}.pfm")), &left).unwrap();
+    }
+    let output = run("1-3", "on");
+    assert!(output.status.success(), "{}", stderr(&output));
+    for frame in 1..=3 {
+        assert!(dir.path().join(format!("out.{frame:04}.pfm")).is_file(), "frame {frame}");
+    }
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let frames = report["shot"]["per_frame"].as_array().unwrap();
+    assert_eq!(frames.len(), 3);
+    assert!(frames.iter().all(|frame| frame["psnr_after"].as_f64().unwrap() > 10.0), "{report}");
+    // No motion layers: nothing to follow, no flicker or warping error.
+    assert!(frames[1]["flicker_after"].is_null() && frames[1]["warping_error_after"].is_null(), "{report}");
+    let bad = run("1-3", "maybe");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("--temporal"), "{}", stderr(&bad));
+    let missing = run("1-9", "off");
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("shot010.0009.exr"), "{}", stderr(&missing));
+}
+
+/// Beachball over its 8 frames with its motion layers: temporal filtering lowers the warping
+/// error of the new view (0.164 → 0.087). Slow in a debug build: `cargo test --release --test
+/// integration temporal::beachball -- --ignored`.
+#[test]
+#[ignore]
+fn beachball_warping_error_in_both_modes() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = shared_data().join("openexr/Beachball/singlepart.####.exr");
+    let mut errors = Vec::new();
+    for mode in ["off", "on"] {
+        let json = dir.path().join(format!("{mode}.json"));
+        let args = [
+            "synth",
+            "--frames",
+            "1-8",
+            "--input",
+            input.to_str().unwrap(),
+            "--alpha",
+            "0.5",
+            "--out",
+            "out.####.exr",
+            "--motion-scale",
+            "3",
+            "--temporal",
+            mode,
+            "--json",
+            json.to_str().unwrap(),
+        ];
+        let output = interaxial(&args, dir.path());
+        assert!(output.status.success(), "{}", stderr(&output));
+        let report: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        assert_eq!(report["shot"]["per_frame"].as_array().unwrap().len(), 8);
+        errors.push(report["shot"]["warping_error_after"].as_f64().unwrap());
+    }
+    assert!(errors[1] < 0.8 * errors[0], "{errors:?}");
 }

@@ -3,7 +3,8 @@
 //! matcher's — and compares both results with the exact view, before and after artifact removal.
 //!
 //! `interaxial demo --frames N` runs the moving scene over N frames instead, with temporal
-//! filtering off and on, and reports flicker beside PSNR (see [`super::shot`]).
+//! filtering off and on, and reports flicker beside PSNR (see [`super::shot`]); `--plot`
+//! draws the flicker per frame as SVG.
 //!
 //! `interaxial demo --plates DIR` instead writes the input plates that the pipeline files of
 //! `examples/` read, from the same scene (see [`write_plates`]).
@@ -47,12 +48,15 @@ pub struct DemoArgs {
     /// temporal filtering off and on) and print PSNR and flicker; writes no images.
     #[arg(long, value_name = "N", conflicts_with_all = ["set", "explain"])]
     frames: Option<usize>,
+    /// With `--frames`: draw the flicker after artifact removal, per frame and chain, as SVG.
+    #[arg(long, value_name = "PLOT.svg", requires = "frames")]
+    plot: Option<PathBuf>,
     /// Print the plan and stop.
     #[arg(long)]
     explain: bool,
     /// Instead of running the demo, write the input plates of `examples/` into DIR (a PNG pair,
     /// stereo EXRs with Nuke disparity layers, EXR sequences); `--size` defaults to 320x180 here.
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "alpha", "set", "report", "explain", "frames"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "alpha", "set", "report", "explain", "frames", "plot"])]
     plates: Option<PathBuf>,
 }
 
@@ -193,6 +197,12 @@ fn run_frames(args: &DemoArgs, width: usize, height: usize, frames: usize) -> an
     super::shot::print_table(&report);
     if let Some(path) = &args.report {
         write_atomically(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    if let Some(path) = &args.plot {
+        let label = |chain: &super::shot::ChainReport| {
+            format!("{}, temporal {}", chain.disparities, if chain.temporal { "on" } else { "off" })
+        };
+        write_atomically(path, super::shot::flicker_plot(&report.chains, label).as_bytes())?;
     }
     Ok(ExitCode::SUCCESS)
 }

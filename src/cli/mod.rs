@@ -18,6 +18,7 @@ mod run_farm;
 mod shot;
 mod stage;
 mod synth;
+mod synth_shot;
 
 /// Change a stereo shot's camera baseline: synthesize a new right view, find its artifacts,
 /// smooth them away.

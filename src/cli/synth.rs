@@ -1,7 +1,8 @@
 //! `interaxial synth`: one stereo pair to its new right view, as a built-in pipeline
 //! (read → [match] → backward_maps → synthesize → confidence → diffuse → write). With
 //! `--input`, one stereo EXR is the whole input (views and Nuke disparity layers) and the
-//! output is a copy of it with the new right view.
+//! output is a copy of it with the new right view. With `--frames RANGE`, a whole shot
+//! (see [`super::synth_shot`]).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -156,16 +157,16 @@ impl<const REQUIRED: bool> FrameArgs<REQUIRED> {
 #[derive(Debug, Args)]
 pub struct SynthArgs {
     #[command(flatten)]
-    frame: FrameArgs<true>,
+    pub frame: FrameArgs<true>,
     /// Position of the new view: 0 = left camera, 1 = right camera, −1..2 (beyond [0, 1]
     /// extrapolated); with `--hero right` or `none`, the new baseline over the original.
     #[arg(long, value_name = "A", allow_negative_numbers = true)]
-    alpha: f64,
+    pub alpha: f64,
     /// The view kept as it is: `left` (OUT is the new right view), `right` (OUT is the new
     /// left view, at 1 − alpha) or `none` (both synthesized at (1 ∓ alpha)/2: OUT the right
     /// one, `--out-left` the left one).
     #[arg(long, value_name = "EYE", default_value = "left")]
-    hero: String,
+    pub hero: String,
     /// Vergence: the disparity put on the screen plane, `12px`, `1.5%` (of the width) or
     /// `at:x,y` (a left pixel); the synthesized view moves, the hero stays.
     #[arg(long, value_name = "C", allow_hyphen_values = true)]
@@ -178,20 +179,20 @@ pub struct SynthArgs {
     out_left: Option<PathBuf>,
     /// The new view after artifact removal.
     #[arg(long, value_name = "OUT")]
-    out: PathBuf,
+    pub out: PathBuf,
     /// The new view before artifact removal.
     #[arg(long, value_name = "RAW")]
-    raw: Option<PathBuf>,
+    pub raw: Option<PathBuf>,
     /// The artifact (confidence) map.
     #[arg(long, value_name = "C")]
-    confidence: Option<PathBuf>,
+    pub confidence: Option<PathBuf>,
     /// Ground-truth view: PSNR and SSIM before and after removal go to the report.
     #[arg(long, value_name = "GT")]
-    gt: Option<PathBuf>,
+    pub gt: Option<PathBuf>,
     /// Write a JSON report: `timings_ms`, `confidence_nonzero_fraction`, `psnr`, `ssim`,
     /// `disparity_range` (with `--match`), `warnings`, `notes`.
     #[arg(long, value_name = "REPORT.json")]
-    json: Option<PathBuf>,
+    pub json: Option<PathBuf>,
     /// Override a parameter of the built-in pipeline, e.g. `diffuse.scheme=paper` (repeatable).
     #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
     set: Vec<String>,
@@ -202,6 +203,31 @@ pub struct SynthArgs {
     /// Print the plan and stop.
     #[arg(long)]
     explain: bool,
+    /// Run a whole shot over these frames (`1-8`, `1001-1100x2`): every file option is then a
+    /// frame pattern (`####`, `%04d`), disparity maps are PFM or EXR (`--disp-scale` divides
+    /// them), and the JSON report lists each frame's figures.
+    #[arg(
+        long,
+        value_name = "RANGE",
+        allow_hyphen_values = true,
+        conflicts_with_all = ["explain", "set", "keep", "convergence", "out_left"]
+    )]
+    pub frames: Option<String>,
+    /// With `--frames`: `on` filters the new view along its motion where it changed from
+    /// frame to frame (less flicker); `off` (the default) runs each frame alone. Off by
+    /// default: on the moving synthetic scene it lowers the flicker by 43%, short of the 50%
+    /// aimed at (see the README's section on flicker).
+    #[arg(long, value_name = "off|on", default_value = "off", requires = "frames")]
+    pub temporal: String,
+    /// With `--frames`: EXRs whose Nuke `forward`/`backward` layers (views `left`, `right`)
+    /// give the motion of both views (default: the `--input` files' own layers). Without
+    /// motion, temporal filtering and the warping error have nothing to follow.
+    #[arg(long, value_name = "MOTION.####.exr", requires = "frames")]
+    pub motion: Option<PathBuf>,
+    /// With `--frames`: a factor on the motion vectors as stored (Beachball's files are three
+    /// vector lengths apart: 3).
+    #[arg(long, value_name = "S", default_value_t = 1.0, requires = "frames")]
+    pub motion_scale: f64,
 }
 
 /// The JSON report of `synth`.
@@ -432,6 +458,12 @@ pub fn metric(report: &RunReport, node: &str, name: &str) -> Option<f64> {
 }
 
 pub fn main(args: SynthArgs) -> anyhow::Result<ExitCode> {
+    if let Some(frames) = &args.frames {
+        if args.hero != Hero::Left.name() {
+            return Err(UsageError("--frames: a shot keeps the left view (--hero left)".to_owned()).into());
+        }
+        return super::synth_shot::main(&args, frames);
+    }
     let overrides = parse_overrides(&args.set)?;
     let hero = Hero::from_name(&args.hero).map_err(|err| UsageError(format!("--hero: {err}")))?;
     if hero != Hero::Left && args.frame.input.is_some() {
