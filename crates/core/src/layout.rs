@@ -1,6 +1,6 @@
 //! The crate's layout, checked on its own source: the stages depend on each other in one
 //! direction, in the order they run ([`STAGES`]: each uses only those before it), the
-//! matchers, their search range and their refinement, and the retargeting plan, sit beside
+//! matchers, their search range and their refinement, the retargeting plan and the temporal filter sit beside
 //! that line ([`BESIDE`]: they use no stage after `backward_map`), and the shared basics ([`BASICS`]) use neither.
 //!
 //! A module uses another when its code (comments aside) names a path `crate::other…`, also
@@ -9,10 +9,11 @@
 
 /// The stages, in the order they run: each may use only the stages before it.
 const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", "confidence", "diffusion"];
-/// Beside the stages: they may use the first stage (its disparity filling), no later one.
-const BESIDE: [&str; 6] = ["matcher", "refine", "sgm", "search_range", "disparities", "retarget"];
+/// Beside the stages: they may use the first stage (its disparity filling, its maps), no later
+/// one.
+const BESIDE: [&str; 7] = ["matcher", "refine", "sgm", "search_range", "disparities", "retarget", "temporal"];
 /// What every module may use; they use no stage and nothing beside the stages.
-const BASICS: [&str; 11] = [
+const BASICS: [&str; 10] = [
     "error",
     "image",
     "param",
@@ -20,7 +21,6 @@ const BASICS: [&str; 11] = [
     "motion",
     "scene",
     "metrics",
-    "temporal",
     "disparity_check",
     "nuke",
     "colour",
