@@ -177,7 +177,7 @@ fn supported(checked: &Plane) -> Vec<f32> {
         .collect()
 }
 
-/// Fraction of pixels next to a grey step ([`textured_pixels`]).
+/// Fraction of pixels next to a grey step (`textured_pixels`).
 pub fn textured_fraction(image: &Image) -> f64 {
     let textured = textured_pixels(image);
     textured.iter().filter(|&&t| t).count() as f64 / textured.len().max(1) as f64

@@ -503,7 +503,7 @@ pub(crate) fn fill_holes(fill: HoleFill, row: &mut [f32], holes: &[(usize, usize
     }
 }
 
-/// How far (pixels of disparity) the background run [`fill_hole_texture`] copies from may
+/// How far (pixels of disparity) the background run `fill_hole_texture` copies from may
 /// depart from the disparity at the hole's border: a slanted background stays one surface.
 pub const BACKGROUND_RUN_PX: f32 = 4.0;
 
