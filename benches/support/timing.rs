@@ -1,5 +1,5 @@
 //! Wall and CPU time of repeated runs, shared by the benchmarks that print their own tables
-//! (`exr_io`, `scaling`, `plugin_path`).
+//! (`exr_io`, `scaling`, `plugin_path`, `temporal`).
 
 use std::time::Instant;
 
@@ -33,4 +33,15 @@ pub fn median_of_rounds(rounds: &[(f64, f64)]) -> (f64, f64) {
         values.get(values.len() / 2).copied().unwrap_or(f64::NAN)
     };
     (median(rounds.iter().map(|r| r.0).collect()), median(rounds.iter().map(|r| r.1).collect()))
+}
+
+/// The count after `name` on the command line (`--rounds 5`), or `default` without one.
+/// Panics on a count that is not a number.
+#[allow(dead_code)]
+pub fn count_arg(name: &str, default: usize) -> usize {
+    let args: Vec<String> = std::env::args().collect();
+    match args.iter().position(|arg| arg == name) {
+        Some(at) => args.get(at + 1).and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("{name} N")),
+        None => default,
+    }
 }
