@@ -66,17 +66,9 @@ fn sample_bytes(path: &Path) -> u64 {
 /// Runs the graph in `dir` with `threads` workers in a child process; returns its peak
 /// resident memory in bytes.
 fn run_peak_bytes(dir: &Path, threads: usize) -> u64 {
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_interaxial"))
-        .args(["run", "g.toml", "--threads", &threads.to_string()])
-        .current_dir(dir)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let (status, peak_kb) = crate::support::wait_with_peak_memory(&mut child);
-    let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
-    assert!(status.success(), "{status}: {stderr}");
-    peak_kb * 1024
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_interaxial"));
+    command.args(["run", "g.toml", "--threads", &threads.to_string()]).current_dir(dir);
+    crate::support::run_with_peak_memory(&mut command) * 1024
 }
 
 /// The runner runs as many frames at once as it has workers, so the budget is per frame in

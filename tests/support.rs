@@ -34,3 +34,15 @@ pub fn wait_with_peak_memory(child: &mut std::process::Child) -> (std::process::
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
 }
+
+/// Runs `command` (its output discarded, its errors kept) to its end and returns its peak
+/// resident memory (kB, Linux); panics with its errors when it fails or no peak was read.
+#[allow(dead_code)]
+pub fn run_with_peak_memory(command: &mut std::process::Command) -> u64 {
+    let mut child =
+        command.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    let (status, peak_kb) = wait_with_peak_memory(&mut child);
+    let stderr = std::io::read_to_string(child.stderr.take().unwrap()).unwrap();
+    assert!(status.success() && peak_kb > 0, "{status}, peak {peak_kb} kB: {stderr}");
+    peak_kb
+}

@@ -1,6 +1,6 @@
 //! Shots over time: Nuke's motion layers' convention on the Beachball sample, the moving
-//! synthetic scene's flicker with temporal filtering off and on (`demo --frames`), and
-//! `synth --frames` over a shot of files.
+//! synthetic scene's flicker with temporal filtering off and on (`demo --frames`), its peak
+//! memory over a long shot, and `synth --frames` over a shot of files.
 
 use interaxial_core::motion::bilinear;
 use interaxial_io::{ExrFile, YAxis, read_nuke_motion};
@@ -228,4 +228,31 @@ fn beachball_warping_error_in_both_modes() {
         errors.push(report["shot"]["warping_error_after"].as_f64().unwrap());
     }
     assert!(errors[1] < 0.8 * errors[0], "{errors:?}");
+}
+
+/// Frame size of the shot-length memory test (an RGB image is 74 kB).
+const MEMORY_SIZE: &str = "96x64";
+
+/// Peak resident memory (kB) of `demo --frames frames --size MEMORY_SIZE` in a child process
+/// with one malloc arena (`MALLOC_ARENA_MAX=1`, glibc): the figure is then what the program
+/// holds, not freed blocks spread over the worker threads' arenas, which with glibc's default
+/// arenas add some 1–2 MB on longer runs (20 frames 11.0–11.9 MB, 200 frames 12.5–13.0 MB,
+/// 500 frames 13.5 MB) and would make a 10% bound flaky.
+fn demo_peak_kb(frames: usize) -> u64 {
+    let dir = tempfile::tempdir().unwrap();
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_interaxial"));
+    command.args(["demo", "--frames", &frames.to_string(), "--size", MEMORY_SIZE]);
+    crate::support::run_with_peak_memory(command.current_dir(dir.path()).env("MALLOC_ARENA_MAX", "1"))
+}
+
+/// `demo --frames 200` (four chains, two of them temporal, each keeping its past) peaks
+/// within 10% of `demo --frames 20`: memory holds one frame and each chain's past, not the
+/// shot (keeping only the left and right views of every frame would add 29 MB, 200 × 147 kB).
+#[test]
+#[cfg(target_os = "linux")]
+fn demo_peak_memory_does_not_grow_with_the_shot() {
+    let short = demo_peak_kb(20);
+    let long = demo_peak_kb(200);
+    println!("demo --size {MEMORY_SIZE}: peak resident memory 20 frames {short} kB, 200 frames {long} kB");
+    assert!(long as f64 <= short as f64 * 1.10, "20 frames: {short} kB, 200 frames: {long} kB");
 }
