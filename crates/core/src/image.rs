@@ -62,6 +62,20 @@ impl Plane {
         Self { width, height, data }
     }
 
+    /// [`from_fn`](Self::from_fn) with the rows computed in parallel on the caller's rayon
+    /// pool: the same samples, for a function that may run on any thread.
+    pub fn par_from_fn(width: usize, height: usize, f: impl Fn(usize, usize) -> f32 + Sync) -> Self {
+        let mut data = vec![0.0; width * height];
+        if width > 0 {
+            data.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+                for (x, out) in row.iter_mut().enumerate() {
+                    *out = f(x, y);
+                }
+            });
+        }
+        Self { width, height, data }
+    }
+
     /// Makes this plane `width × height` for a stage that writes every sample, keeping its
     /// buffer (and so its samples, now meaningless) when the sample count is unchanged; a
     /// new buffer of zeros otherwise. This is how the `_into` stages reuse one frame's
@@ -297,6 +311,15 @@ mod tests {
     fn from_planes_rejects_mixed_sizes() {
         let err = Image::from_planes(vec![Plane::zeros(4, 3), Plane::zeros(3, 4)]).unwrap_err();
         assert!(matches!(err, CoreError::SizeMismatch { found_width: 3, .. }), "{err}");
+    }
+
+    #[test]
+    fn par_from_fn_gives_the_samples_of_from_fn() {
+        let f = |x: usize, y: usize| (x * 31 + y * 7) as f32 * 0.25 - (y as f32).sqrt();
+        let serial = Plane::from_fn(37, 23, f);
+        let parallel = Plane::par_from_fn(37, 23, f);
+        assert_eq!((parallel.size(), parallel.data()), (serial.size(), serial.data()));
+        assert_eq!(Plane::par_from_fn(0, 5, f).size(), (0, 5), "an empty plane keeps its shape");
     }
 
     #[test]

@@ -115,7 +115,7 @@ pub fn view_motion(maps: &BackwardMaps, input: InputMotion<'_>) -> Result<Motion
             };
         }
     });
-    let plane = |k: usize| Plane::from_fn(width, height, |x, y| samples[y * width + x][k]);
+    let plane = |k: usize| Plane::par_from_fn(width, height, |x, y| samples[y * width + x][k]);
     Motion::new(plane(0), plane(1), plane(2))
 }
 
@@ -194,7 +194,7 @@ impl ViewFilter {
         let past: Vec<Plane> = previous.planes().iter().map(|plane| warp_cubic(plane, motion)).collect();
         let (width, height) = view.size();
         let smooth = smooth_motion(motion, EDGE_RADIUS, edge_step);
-        let changed = Plane::from_fn(width, height, |x, y| {
+        let changed = Plane::par_from_fn(width, height, |x, y| {
             if smooth.get(x, y) == 0.0 {
                 return 0.0;
             }
@@ -213,7 +213,7 @@ impl ViewFilter {
             .iter()
             .zip(&past)
             .map(|(now, then)| {
-                Plane::from_fn(width, height, |x, y| {
+                Plane::par_from_fn(width, height, |x, y| {
                     let v = now.get(x, y);
                     if changed.get(x, y) != 0.0 { (1.0 - weight) * v + weight * then.get(x, y) } else { v }
                 })
@@ -231,7 +231,7 @@ const EDGE_RADIUS: usize = 1;
 /// past would mix two surfaces.
 fn smooth_motion(motion: &Motion, radius: usize, step: f32) -> Plane {
     let (width, height) = motion.size();
-    Plane::from_fn(width, height, |x, y| {
+    Plane::par_from_fn(width, height, |x, y| {
         let (mx, my) = (motion.x.get(x, y), motion.y.get(x, y));
         for ny in y.saturating_sub(radius)..(y + radius + 1).min(height) {
             for nx in x.saturating_sub(radius)..(x + radius + 1).min(width) {
@@ -253,7 +253,7 @@ fn smooth_motion(motion: &Motion, radius: usize, step: f32) -> Plane {
 fn warp_cubic(previous: &Plane, motion: &Motion) -> Plane {
     let (width, height) = previous.size();
     let inside = |v: f32, n: usize| v >= -0.5 && v <= n as f32 - 0.5;
-    Plane::from_fn(width, height, |x, y| {
+    Plane::par_from_fn(width, height, |x, y| {
         let (sx, sy) = (x as f32 - motion.x.get(x, y), y as f32 - motion.y.get(x, y));
         if motion.visible.get(x, y) == 0.0 || !(inside(sx, width) && inside(sy, height)) {
             return f32::NAN;
