@@ -31,6 +31,20 @@ fn pair(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
 }
 
 #[test]
+fn a_missing_frame_is_named_once_with_its_reason_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = interaxial(
+        &["synth", "--frames", "1-2", "--input", "nope.####.exr", "--alpha", "0.5", "--out", "o.####.exr"],
+        dir.path(),
+    );
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("--input frame 1") && err.contains("nope.0001.exr"), "{err}");
+    assert_eq!(err.matches("(os error 2)").count(), 1, "the system's reason once: {err}");
+    assert!(!dir.path().join("o.0001.exr").exists(), "nothing written");
+}
+
+#[test]
 fn usage_errors_exit_with_2() {
     let dir = tempfile::tempdir().unwrap();
     for args in [
