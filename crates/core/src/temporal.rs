@@ -191,7 +191,7 @@ impl ViewFilter {
     /// The new frame blended with its past where it changed (see the [module docs](self)).
     fn blend(&self, view: &Image, previous: &Image, motion: &Motion) -> Result<Image> {
         let ViewFilterParams { weight, threshold, edge_step } = self.params;
-        let past: Vec<Plane> = previous.planes().iter().map(|plane| warp_cubic(plane, motion)).collect();
+        let past = warp_cubic(previous.planes(), motion)?;
         let (width, height) = view.size();
         let smooth = smooth_motion(motion, EDGE_RADIUS, edge_step);
         let changed = Plane::par_from_fn(width, height, |x, y| {
@@ -247,29 +247,44 @@ fn smooth_motion(motion: &Motion, radius: usize, step: f32) -> Plane {
     })
 }
 
-/// `previous` seen from the new frame along `motion`, sampled with Catmull-Rom cubic weights
+/// The planes of `previous` seen from the new frame along `motion`, sampled with Catmull-Rom cubic weights
 /// (sharper than bilinear ones: a texture resampled frame after frame keeps its detail); NaN
 /// where the point was not visible or falls outside the frame.
-fn warp_cubic(previous: &Plane, motion: &Motion) -> Plane {
-    let (width, height) = previous.size();
+fn warp_cubic(previous: &[Plane], motion: &Motion) -> Result<Vec<Plane>> {
+    let (width, height) = motion.size();
+    let count = previous.len();
     let inside = |v: f32, n: usize| v >= -0.5 && v <= n as f32 - 0.5;
-    Plane::par_from_fn(width, height, |x, y| {
-        let (sx, sy) = (x as f32 - motion.x.get(x, y), y as f32 - motion.y.get(x, y));
-        if motion.visible.get(x, y) == 0.0 || !(inside(sx, width) && inside(sy, height)) {
-            return f32::NAN;
-        }
-        let (x0, y0) = (sx.floor(), sy.floor());
-        let (wx, wy) = (catmull_rom(sx - x0), catmull_rom(sy - y0));
-        let clamp = |v: f32, n: usize| v.clamp(0.0, (n - 1) as f32) as usize;
-        let mut sum = 0.0;
-        for (j, wy) in wy.iter().enumerate() {
-            let row = previous.row(clamp(y0 + j as f32 - 1.0, height));
-            for (i, wx) in wx.iter().enumerate() {
-                sum += wy * wx * row[clamp(x0 + i as f32 - 1.0, width)];
+    let clamp = |v: f32, n: usize| v.clamp(0.0, (n - 1) as f32) as usize;
+    // One pass for all planes, the taps and weights found once per pixel; samples interleaved.
+    let mut samples = vec![0.0f32; width * height * count];
+    if width > 0 && count > 0 {
+        samples.par_chunks_mut(width * count).enumerate().for_each(|(y, row)| {
+            for (x, out) in row.chunks_exact_mut(count).enumerate() {
+                let (sx, sy) = (x as f32 - motion.x.get(x, y), y as f32 - motion.y.get(x, y));
+                if motion.visible.get(x, y) == 0.0 || !(inside(sx, width) && inside(sy, height)) {
+                    out.fill(f32::NAN);
+                    continue;
+                }
+                let (x0, y0) = (sx.floor(), sy.floor());
+                let (wx, wy) = (catmull_rom(sx - x0), catmull_rom(sy - y0));
+                let rows = [0, 1, 2, 3].map(|j| clamp(y0 + j as f32 - 1.0, height));
+                let columns = [0, 1, 2, 3].map(|i| clamp(x0 + i as f32 - 1.0, width));
+                for (plane, out) in previous.iter().zip(out.iter_mut()) {
+                    let mut sum = 0.0;
+                    for (wy, &row) in wy.iter().zip(&rows) {
+                        let row = plane.row(row);
+                        for (wx, &column) in wx.iter().zip(&columns) {
+                            sum += wy * wx * row[column];
+                        }
+                    }
+                    *out = sum;
+                }
             }
-        }
-        sum
-    })
+        });
+    }
+    (0..count)
+        .map(|k| Plane::from_vec(width, height, samples.iter().skip(k).step_by(count).copied().collect()))
+        .collect()
 }
 
 /// The four Catmull-Rom weights of the samples at −1, 0, 1, 2 for a position `t` in [0, 1).
