@@ -45,6 +45,11 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<FlatImage> {
     let read_layers =
         exr::prelude::read().no_deep_data().largest_resolution_level().all_channels().all_layers();
     let reader = exr::block::read(Cursor::new(bytes), false)?;
+    if crate::exr_scanlines::covers(reader.headers()) {
+        let chunks = reader.filter_chunks(false, |_, _, _| true)?;
+        let meta = chunks.meta_data().clone();
+        return crate::exr_scanlines::decode(&meta, chunks, inflate_zip);
+    }
     let mut layers = read_layers.create_layers_reader(reader.headers())?;
     let attributes = reader.headers()[0].shared_attributes.clone();
     let chunks = reader.filter_chunks(false, |meta, tile, block| layers.filter_block(meta, tile, block))?;
@@ -160,12 +165,13 @@ fn zip_unpredict(mut predicted: Vec<u8>) -> Vec<u8> {
         *byte = previous;
     }
     let (first, second) = predicted.split_at(predicted.len().div_ceil(2));
-    let mut raw = Vec::with_capacity(predicted.len());
-    for (a, b) in first.iter().zip(second) {
-        raw.extend([*a, *b]);
+    let mut raw = vec![0; predicted.len()];
+    for ((pair, a), b) in raw.chunks_exact_mut(2).zip(first).zip(second) {
+        pair[0] = *a;
+        pair[1] = *b;
     }
     if first.len() > second.len() {
-        raw.push(first[first.len() - 1]);
+        raw[predicted.len() - 1] = first[first.len() - 1];
     }
     raw
 }

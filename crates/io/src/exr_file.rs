@@ -413,11 +413,7 @@ impl ExrFile {
     /// f32 bits widened to `u32`, u32 as is): for exact comparisons of whole channels,
     /// including data outside the display window.
     pub fn sample_bits(&self, info: &ChannelInfo) -> Vec<u32> {
-        match &self.samples(info).sample_data {
-            FlatSamples::F16(samples) => samples.iter().map(|v| u32::from(v.to_bits())).collect(),
-            FlatSamples::F32(samples) => samples.iter().map(|v| v.to_bits()).collect(),
-            FlatSamples::U32(samples) => samples.clone(),
-        }
+        bits_of(&self.samples(info).sample_data)
     }
 
     /// The channel of a map named `name`: the channel of that name (see
@@ -670,6 +666,15 @@ fn write_image_with(path: &Path, image: &FlatImage, compression: Option<Compress
             crate::exr_chunks::encode(image, compression, out).map_err(|e| IoError::exr(path, e))
         })
     })
+}
+
+/// Samples as bit patterns (f16 and f32 bits widened to `u32`, u32 as is), for exact comparisons.
+pub(crate) fn bits_of(samples: &FlatSamples) -> Vec<u32> {
+    match samples {
+        FlatSamples::F16(samples) => samples.iter().map(|v| u32::from(v.to_bits())).collect(),
+        FlatSamples::F32(samples) => samples.iter().map(|v| v.to_bits()).collect(),
+        FlatSamples::U32(samples) => samples.clone(),
+    }
 }
 
 /// The samples of a display-grid `plane` on `data_window`, stored as `sample_type`; pixels of

@@ -146,17 +146,38 @@ pub(crate) fn read_headers(path: &Path, bytes: &[u8]) -> Result<Vec<Header>> {
 /// Reads every part and channel (largest resolution level, flat data) of an EXR file with all
 /// attributes, after checking that its headers are plausible for its size.
 pub(crate) fn decode_exr(path: &Path) -> Result<FlatImage> {
-    let bytes = crate::format::read_regular_file(path)?;
+    let mut bytes = KEPT_FILE.lock().map(|mut kept| std::mem::take(&mut *kept)).unwrap_or_default();
+    let image =
+        crate::format::read_regular_file_into(path, &mut bytes).and_then(|()| decode_bytes(path, &bytes));
+    if bytes.capacity() <= MAX_KEPT_FILE_BYTES
+        && let Ok(mut kept) = KEPT_FILE.lock()
+        && kept.capacity() < bytes.capacity()
+    {
+        *kept = bytes;
+    }
+    image
+}
+
+/// The largest file buffer kept for the next read.
+const MAX_KEPT_FILE_BYTES: usize = 256 << 20;
+
+/// The bytes of the last file read, kept so that the next read (the next frame) fills memory
+/// that is already mapped instead of faulting in fresh pages. A read that finds it taken (reads
+/// on several threads at once) uses a buffer of its own.
+static KEPT_FILE: std::sync::Mutex<Vec<u8>> = std::sync::Mutex::new(Vec::new());
+
+/// [`decode_exr`] of a file's bytes.
+fn decode_bytes(path: &Path, bytes: &[u8]) -> Result<FlatImage> {
     if !bytes.starts_with(&exr::meta::magic_number::BYTES) {
         return Err(IoError::Decode {
             path: path.to_owned(),
             reason: "not an OpenEXR file (bad magic number)".into(),
         });
     }
-    let headers = read_headers(path, &bytes)?;
-    crate::exr_header::check_headers(path, &bytes, &headers)?;
+    let headers = read_headers(path, bytes)?;
+    crate::exr_header::check_headers(path, bytes, &headers)?;
     check_plausible_size(path, bytes.len() as u64, &headers)?;
-    catch_decoder_panic(path, || crate::exr_chunks::decode(&bytes).map_err(|e| IoError::exr(path, e)))
+    catch_decoder_panic(path, || crate::exr_chunks::decode(bytes).map_err(|e| IoError::exr(path, e)))
 }
 
 #[cfg(test)]

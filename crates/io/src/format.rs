@@ -66,10 +66,17 @@ pub(crate) fn expect_regular_file(path: &Path) -> Result<()> {
     }
 }
 
-/// The whole of the regular file `path` (see [`expect_regular_file`]).
-pub(crate) fn read_regular_file(path: &Path) -> Result<Vec<u8>> {
+/// Replaces the contents of `bytes` with the whole of the regular file `path`, in the memory
+/// `bytes` already holds when it is large enough (see [`expect_regular_file`]).
+pub(crate) fn read_regular_file_into(path: &Path, bytes: &mut Vec<u8>) -> Result<()> {
+    use std::io::Read as _;
     expect_regular_file(path)?;
-    std::fs::read(path).map_err(|source| IoError::io(path, source))
+    let mut file = std::fs::File::open(path).map_err(|source| IoError::io(path, source))?;
+    let size = file.metadata().map_or(0, |metadata| metadata.len());
+    bytes.clear();
+    bytes.reserve(usize::try_from(size).unwrap_or(0));
+    file.read_to_end(bytes).map_err(|source| IoError::io(path, source))?;
+    Ok(())
 }
 
 impl Format {

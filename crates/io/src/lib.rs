@@ -62,6 +62,7 @@ mod exr_chunks;
 mod exr_file;
 mod exr_guard;
 mod exr_header;
+mod exr_scanlines;
 mod format;
 mod motion;
 pub mod multiview;
