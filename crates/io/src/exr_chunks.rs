@@ -48,7 +48,7 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<FlatImage> {
     if crate::exr_scanlines::covers(reader.headers()) {
         let chunks = reader.filter_chunks(false, |_, _, _| true)?;
         let meta = chunks.meta_data().clone();
-        return crate::exr_scanlines::decode(&meta, chunks, inflate_zip);
+        return crate::exr_scanlines::decode(&meta, chunks);
     }
     let mut layers = read_layers.create_layers_reader(reader.headers())?;
     let attributes = reader.headers()[0].shared_attributes.clone();
@@ -157,21 +157,27 @@ fn zip_predict(raw: &[u8]) -> Vec<u8> {
     separated
 }
 
-/// The inverse of [`zip_predict`].
-fn zip_unpredict(mut predicted: Vec<u8>) -> Vec<u8> {
+/// Undoes ZIP's byte differences in place (the first half of [`zip_predict`]'s inverse): the
+/// bytes become the two halves of the samples.
+fn undo_differences(predicted: &mut [u8]) {
     let mut previous = predicted.first().copied().unwrap_or(0);
     for byte in predicted.iter_mut().skip(1) {
         previous = previous.wrapping_add(*byte).wrapping_sub(128);
         *byte = previous;
     }
-    let (first, second) = predicted.split_at(predicted.len().div_ceil(2));
-    let mut raw = vec![0; predicted.len()];
+}
+
+/// The samples' bytes from their two halves (first bytes, then second bytes): the second
+/// half of [`zip_predict`]'s inverse.
+fn interleave_halves(halves: &[u8]) -> Vec<u8> {
+    let (first, second) = halves.split_at(halves.len().div_ceil(2));
+    let mut raw = vec![0; halves.len()];
     for ((pair, a), b) in raw.chunks_exact_mut(2).zip(first).zip(second) {
         pair[0] = *a;
         pair[1] = *b;
     }
     if first.len() > second.len() {
-        raw[predicted.len() - 1] = first[first.len() - 1];
+        raw[halves.len() - 1] = first[first.len() - 1];
     }
     raw
 }
@@ -212,28 +218,42 @@ fn zip_chunk(header: &Header, index: BlockIndex, raw: Vec<u8>) -> Result<Chunk> 
 /// A ZIP chunk with its pixels inflated and unpredicted, which `exr` then takes as stored raw
 /// (they have the block's full size); other chunks as they are.
 fn inflate_zip(mut chunk: Chunk, meta: &MetaData) -> Result<Chunk> {
+    if let Some(halves) = inflated_zip_halves(&chunk, meta)? {
+        match &mut chunk.compressed_block {
+            CompressedBlock::ScanLine(block) => block.compressed_pixels_le = interleave_halves(&halves),
+            CompressedBlock::Tile(block) => block.compressed_pixels_le = interleave_halves(&halves),
+            _ => {}
+        }
+    }
+    Ok(chunk)
+}
+
+/// The pixels of a deflated ZIP chunk, inflated and with the byte differences undone: the
+/// first bytes of all its samples, then their second bytes (see [`zip_predict`]). `None` for
+/// other chunks, and for ZIP chunks stored raw.
+pub(crate) fn inflated_zip_halves(chunk: &Chunk, meta: &MetaData) -> Result<Option<Vec<u8>>> {
     let header = meta.headers.get(chunk.layer_index).ok_or_else(|| invalid("chunk part"))?;
     if !is_zip(header) {
-        return Ok(chunk);
+        return Ok(None);
     }
     let tile = header.get_block_data_indices(&chunk.compressed_block)?;
     let bounds = header.get_absolute_block_pixel_coordinates(tile)?;
     let expected = bounds.size.area() * header.channels.bytes_per_pixel;
-    let pixels = match &mut chunk.compressed_block {
-        CompressedBlock::ScanLine(block) => &mut block.compressed_pixels_le,
-        CompressedBlock::Tile(block) => &mut block.compressed_pixels_le,
-        _ => return Ok(chunk),
+    let pixels = match &chunk.compressed_block {
+        CompressedBlock::ScanLine(block) => &block.compressed_pixels_le,
+        CompressedBlock::Tile(block) => &block.compressed_pixels_le,
+        _ => return Ok(None),
     };
     if pixels.len() == expected {
-        return Ok(chunk);
+        return Ok(None);
     }
     let mut predicted = vec![0; expected];
     let inflated =
         DECOMPRESSOR.with_borrow_mut(|decompressor| decompressor.zlib_decompress(pixels, &mut predicted));
     match inflated {
         Ok(length) if length == expected => {
-            *pixels = zip_unpredict(predicted);
-            Ok(chunk)
+            undo_differences(&mut predicted);
+            Ok(Some(predicted))
         }
         _ => Err(invalid("zlib-compressed data malformed")),
     }
@@ -248,7 +268,9 @@ mod tests {
         for length in [0, 1, 2, 7, 64, 301] {
             let raw: Vec<u8> = (0..length).map(|i| (i * 37 % 251) as u8).collect();
             let predicted = zip_predict(&raw);
-            assert_eq!(zip_unpredict(predicted.clone()), raw, "length {length}");
+            let mut halves = predicted.clone();
+            undo_differences(&mut halves);
+            assert_eq!(interleave_halves(&halves), raw, "length {length}");
             if length >= 3 {
                 // First the even bytes, the second one as its difference to the first.
                 assert_eq!(predicted[0], raw[0]);

@@ -62,20 +62,59 @@ enum Band<'a> {
     Word(&'a mut [u32]),
 }
 
-impl Band<'_> {
-    /// Copies row `row` of this band from native-endian sample bytes.
-    fn fill_row(&mut self, row: usize, width: usize, bytes: &[u8]) {
+/// A block's decoded bytes: the samples in the file's order (native-endian), or, for ZIP, the
+/// first bytes of all samples followed by their second bytes (interleaved while scattered).
+enum Decoded<'a> {
+    Plain(&'a [u8]),
+    Halves(&'a [u8], &'a [u8]),
+}
+
+impl Decoded<'_> {
+    fn len(&self) -> usize {
         match self {
-            Self::Half(band) => {
-                let row = &mut band[row * width..(row + 1) * width];
-                for (sample, bytes) in row.iter_mut().zip(bytes.chunks_exact(2)) {
+            Self::Plain(bytes) => bytes.len(),
+            Self::Halves(first, second) => first.len() + second.len(),
+        }
+    }
+}
+
+impl Band<'_> {
+    /// Copies row `row` of this band from the decoded bytes starting at byte `start` (always
+    /// even: samples have 2 or 4 bytes).
+    fn fill_row(&mut self, row: usize, width: usize, decoded: &Decoded<'_>, start: usize) {
+        match (self, decoded) {
+            (Self::Half(band), Decoded::Plain(bytes)) => {
+                let bytes = &bytes[start..start + 2 * width];
+                for (sample, bytes) in
+                    band[row * width..(row + 1) * width].iter_mut().zip(bytes.chunks_exact(2))
+                {
                     *sample = u16::from_ne_bytes([bytes[0], bytes[1]]);
                 }
             }
-            Self::Word(band) => {
-                let row = &mut band[row * width..(row + 1) * width];
-                for (sample, bytes) in row.iter_mut().zip(bytes.chunks_exact(4)) {
+            (Self::Word(band), Decoded::Plain(bytes)) => {
+                let bytes = &bytes[start..start + 4 * width];
+                for (sample, bytes) in
+                    band[row * width..(row + 1) * width].iter_mut().zip(bytes.chunks_exact(4))
+                {
                     *sample = u32::from_ne_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
+                }
+            }
+            (Self::Half(band), Decoded::Halves(first, second)) => {
+                let (first, second) =
+                    (&first[start / 2..start / 2 + width], &second[start / 2..start / 2 + width]);
+                let row = &mut band[row * width..(row + 1) * width];
+                for ((sample, &low), &high) in row.iter_mut().zip(first).zip(second) {
+                    *sample = u16::from_le_bytes([low, high]);
+                }
+            }
+            (Self::Word(band), Decoded::Halves(first, second)) => {
+                let range = start / 2..start / 2 + 2 * width;
+                let (first, second) = (&first[range.clone()], &second[range]);
+                let row = &mut band[row * width..(row + 1) * width];
+                for ((sample, low), high) in
+                    row.iter_mut().zip(first.chunks_exact(2)).zip(second.chunks_exact(2))
+                {
+                    *sample = u32::from_le_bytes([low[0], high[0], low[1], high[1]]);
                 }
             }
         }
@@ -160,30 +199,42 @@ fn invalid(reason: &'static str) -> Error {
     Error::Invalid(reason.into())
 }
 
-/// Decompresses `chunk` (with `prepare` applied first, e.g. inflating ZIP here) and scatters
-/// its rows into `bands`, one per channel in the header's order.
-fn decode_chunk(
-    chunk: Chunk,
-    meta: &MetaData,
-    bands: &mut [Band<'_>],
-    prepare: &(impl Fn(Chunk, &MetaData) -> Result<Chunk> + Sync),
-) -> Result<()> {
+/// Decompresses `chunk` and scatters its rows into `bands`, one per channel in the header's
+/// order.
+fn decode_chunk(chunk: Chunk, meta: &MetaData, bands: &mut [Band<'_>]) -> Result<()> {
     let header = meta.headers.get(chunk.layer_index).ok_or_else(|| invalid("chunk part"))?;
-    let block = UncompressedBlock::decompress_chunk(prepare(chunk, meta)?, meta, false)?;
+    if let Some(halves) = crate::exr_chunks::inflated_zip_halves(&chunk, meta)? {
+        let tile = header.get_block_data_indices(&chunk.compressed_block)?;
+        let size = header.get_absolute_block_pixel_coordinates(tile)?.size;
+        if halves.len() % 2 != 0 {
+            return Err(invalid("decompressed data"));
+        }
+        let (first, second) = halves.split_at(halves.len() / 2);
+        scatter(header, size, &Decoded::Halves(first, second), bands)
+    } else {
+        let block = UncompressedBlock::decompress_chunk(chunk, meta, false)?;
+        scatter(header, block.index.pixel_size, &Decoded::Plain(&block.data), bands)
+    }
+}
+
+/// Scatters a decoded block of `size` pixels into `bands`.
+fn scatter(header: &Header, size: Vec2<usize>, decoded: &Decoded<'_>, bands: &mut [Band<'_>]) -> Result<()> {
     let width = header.layer_size.width();
-    let rows = block.index.pixel_size.height();
-    if block.index.pixel_size.width() != width || bands.iter().any(|band| band.rows(width) != rows) {
+    let rows = size.height();
+    let channels = &header.channels.list;
+    let row_bytes: usize =
+        channels.iter().map(|channel| width * channel.sample_type.bytes_per_sample()).sum();
+    if size.width() != width
+        || bands.iter().any(|band| band.rows(width) != rows)
+        || decoded.len() != rows * row_bytes
+    {
         return Err(invalid("scan line block size"));
     }
-    let channels = &header.channels.list;
-    let mut remaining: &[u8] = &block.data;
+    let mut start = 0;
     for row in 0..rows {
         for (band, channel) in bands.iter_mut().zip(channels) {
-            let length = width * channel.sample_type.bytes_per_sample();
-            let (bytes, rest) =
-                remaining.split_at_checked(length).ok_or_else(|| invalid("decompressed data"))?;
-            band.fill_row(row, width, bytes);
-            remaining = rest;
+            band.fill_row(row, width, decoded, start);
+            start += width * channel.sample_type.bytes_per_sample();
         }
     }
     Ok(())
@@ -194,7 +245,6 @@ fn decode_chunk(
 pub(crate) fn decode(
     meta: &MetaData,
     chunks: impl Iterator<Item = Result<Chunk>> + Send,
-    prepare: impl Fn(Chunk, &MetaData) -> Result<Chunk> + Sync,
 ) -> Result<FlatImage> {
     let mut parts: Vec<Part> = meta.headers.iter().map(Part::new).collect();
     let mut blocks: Vec<Vec<Vec<Band<'_>>>> =
@@ -214,7 +264,7 @@ pub(crate) fn decode(
     };
     chunks.map(|chunk| destination(chunk?)).par_bridge().try_for_each(|work| {
         let (chunk, mut bands) = work?;
-        decode_chunk(chunk, meta, &mut bands, &prepare)
+        decode_chunk(chunk, meta, &mut bands)
     })?;
     let layer_data =
         parts.into_iter().zip(meta.headers.iter()).map(|(part, header)| part.into_layer(header)).collect();
