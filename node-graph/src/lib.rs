@@ -58,6 +58,7 @@ pub mod nodes;
 pub mod other_frames;
 pub mod pipeline;
 pub mod plan;
+pub mod pool;
 pub mod registry;
 pub mod run;
 pub mod value;

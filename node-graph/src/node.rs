@@ -139,6 +139,8 @@ pub struct NodeContext<'a> {
     pub staged: Vec<StagedFile>,
     /// The inputs at other frames, computed on demand (`None` outside a run).
     pub(crate) other_frames: Option<crate::other_frames::OtherFrames>,
+    /// The run's free planes (`None` outside a run).
+    pub(crate) pool: Option<Arc<crate::pool::PlanePool>>,
 }
 
 impl<'a> NodeContext<'a> {
@@ -164,6 +166,25 @@ impl<'a> NodeContext<'a> {
             metrics: Vec::new(),
             staged: Vec::new(),
             other_frames: None,
+            pool: None,
+        }
+    }
+
+    /// A `width × height` plane for an output the node writes in full with a core `_into`
+    /// function: one of the run's free planes when there is one (see [`crate::pool`]), else
+    /// a new plane of zeros.
+    pub fn reused_plane(&self, width: usize, height: usize) -> interaxial_core::Plane {
+        match &self.pool {
+            Some(pool) => pool.take(width, height),
+            None => interaxial_core::Plane::zeros(width, height),
+        }
+    }
+
+    /// A `width × height` image of `channels` planes, as [`reused_plane`](Self::reused_plane).
+    pub fn reused_image(&self, width: usize, height: usize, channels: usize) -> interaxial_core::Image {
+        match &self.pool {
+            Some(pool) => pool.take_image(width, height, channels),
+            None => interaxial_core::Image::zeros(width, height, channels),
         }
     }
 

@@ -27,6 +27,8 @@ pub(crate) struct Shared {
     plan: Plan,
     plans: Mutex<HashMap<(usize, String), Arc<Plan>>>,
     cache: Mutex<VecDeque<Cached>>,
+    /// The run's free planes.
+    pub(crate) planes: Arc<crate::pool::PlanePool>,
 }
 
 impl Shared {
@@ -36,6 +38,7 @@ impl Shared {
             plan: plan.clone(),
             plans: Mutex::new(HashMap::new()),
             cache: Mutex::new(VecDeque::new()),
+            planes: Arc::default(),
         })
     }
 }

@@ -1,13 +1,13 @@
 //! The runner: executes a [`Plan`] over frames on rayon's pool.
 //!
-//! Frames run concurrently, and within a frame the nodes of one wave (independent of each
-//! other) run concurrently. A value is dropped as soon as its last reader ran, so a frame
-//! holds only what is still needed. A frame's `write` nodes stage complete temporary files;
+//! Frames run one after the other, and within a frame the nodes of one wave (independent of
+//! each other) run concurrently. A value is given up as soon as its last reader ran, so a frame
+//! holds only what is still needed, and its planes go to the run's pool, from which the next
+//! stage (of this frame or the next) takes the planes it writes ([`crate::pool`]). A frame's `write` nodes stage complete temporary files;
 //! they are renamed into place only when the whole frame succeeded, and removed otherwise.
 
 use std::collections::{BTreeMap, HashSet};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -21,6 +21,7 @@ use crate::node::{NodeContext, Shortcut, StagedFile};
 use crate::other_frames::{OtherFrames, Shared};
 use crate::pipeline::Graph;
 use crate::plan::{Action, Plan};
+use crate::pool::PlanePool;
 use crate::value::Value;
 
 /// The most worker threads a run may ask for (a pipeline file's `threads`, `--threads`).
@@ -339,36 +340,24 @@ impl Job<'_> {
     }
 }
 
-/// Runs frames that read no other frame: each on its own, a batch of one per worker at a time.
+/// Runs frames that read no other frame, one at a time. Within a frame the nodes of a wave run
+/// in parallel and the stages are parallel inside, so a second frame in flight would add its
+/// working set to the peak memory for little speed; and one frame at a time hands each
+/// frame's dead planes to the next one's stages through the run's pool ([`crate::pool`]).
 fn frames_apart(job: &Job<'_>) -> FrameResults {
     let Job { graph, plan, frames, keep_going, progress, shared, .. } = *job;
-    let stop = AtomicBool::new(false);
-    // At most one frame per worker is in flight: a frame's intermediates are the memory bound.
-    let in_flight = job.workers();
     let mut results: FrameResults = Vec::with_capacity(frames.len());
-    for batch in frames.chunks(in_flight) {
-        if stop.load(Ordering::SeqCst) {
-            results.extend(batch.iter().map(|_| None));
+    let mut stopped = false;
+    for &frame in frames {
+        if stopped {
+            results.push(None);
             continue;
         }
-        let batch_results: Vec<_> = job.install(|| {
-            batch
-                .par_iter()
-                .with_max_len(1)
-                .map(|&frame| {
-                    if stop.load(Ordering::SeqCst) {
-                        return None;
-                    }
-                    let (report, outputs) = run_frame(graph, plan, frame, shared);
-                    if !report.ok && !keep_going {
-                        stop.store(true, Ordering::SeqCst);
-                    }
-                    progress.frame_done(&report);
-                    Some((report, outputs))
-                })
-                .collect()
-        });
-        results.extend(batch_results);
+        let (report, outputs) = job.install(|| run_frame(graph, plan, frame, shared));
+        shared.planes.frame_done();
+        stopped = !report.ok && !keep_going;
+        progress.frame_done(&report);
+        results.push(Some((report, outputs)));
     }
     results
 }
@@ -410,12 +399,14 @@ impl FrameValues {
         }
     }
 
-    /// A value was read once; drops it after its last read.
-    fn read(&mut self, key: &(usize, String)) {
+    /// A value was read once; after its last read, its planes go to `pool`.
+    fn read(&mut self, key: &(usize, String), pool: &PlanePool) {
         if let Some(count) = self.readers.get_mut(key) {
             *count = count.saturating_sub(1);
-            if *count == 0 {
-                self.values.remove(key);
+            if *count == 0
+                && let Some(value) = self.values.remove(key)
+            {
+                pool.recycle(value);
             }
         }
     }
@@ -465,7 +456,7 @@ pub(crate) fn run_frame(
         for &index in wave {
             for port in &plan.steps[index].needed_inputs {
                 if let Some(source) = plan.inputs[index].get(port) {
-                    values.read(&(source.node, source.port.clone()));
+                    values.read(&(source.node, source.port.clone()), &shared.planes);
                 }
             }
         }
@@ -477,8 +468,9 @@ pub(crate) fn run_frame(
                 for (_, _, label) in plan.requested.iter().filter(|(i, p, _)| (*i, p) == (key.0, &key.1)) {
                     requested.insert(label.clone(), value.clone());
                 }
-                if values.readers.get(&key).is_some_and(|&count| count > 0) {
-                    values.values.insert(key, value);
+                match values.readers.get(&key).is_some_and(|&count| count > 0) {
+                    true => drop(values.values.insert(key, value)),
+                    false => shared.planes.recycle(value),
                 }
             }
         }
@@ -569,6 +561,7 @@ pub(crate) fn run_node(
     let mut context =
         NodeContext::new(&node.name, frame, params, &graph.base_dir, &step.demanded_outputs, inputs);
     context.other_frames = Some(OtherFrames::new(shared, index));
+    context.pool = Some(Arc::clone(&shared.planes));
     let (status, result) = match &step.action {
         Action::Shortcut { outputs, .. } => {
             ("shortcut", apply_shortcuts(&mut context, outputs, node.declaration()))
@@ -584,6 +577,10 @@ pub(crate) fn run_node(
         Ok(())
     });
     let error = result.err().map(|error| with_input_files(error, graph, index, frame));
+    // The inputs the node did not keep: their planes go to the pool when this was their end.
+    for (_, value) in std::mem::take(&mut context.inputs) {
+        shared.planes.recycle(value);
+    }
     NodeResult {
         index,
         report: NodeReport {

@@ -14,7 +14,8 @@
 //!   only a little ahead of the earliest unit still pending, units start only within one
 //!   frame per worker (in the order frames can run) of it, and a unit is forgotten, its values
 //!   dropped, once it is done, read by all its readers, and too far behind for any frame still
-//!   to expand to read it ([`Window::horizon`]). The ready units of the window run in parallel.
+//!   to expand to read it ([`Window::horizon`]); the planes of its dropped values go to the
+//!   run's pool ([`crate::pool`]). The ready units of the window run in parallel.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::time::Instant;
@@ -25,6 +26,7 @@ use crate::check::depends_on;
 use crate::node::StagedFile;
 use crate::pipeline::{Graph, Source};
 use crate::plan::Plan;
+use crate::pool::PlanePool;
 use crate::run::{FrameFailure, FrameReport, FrameResults, Job, commit, record, run_node};
 use crate::value::Value;
 
@@ -144,7 +146,7 @@ pub(crate) fn run(job: &Job<'_>) -> FrameResults {
             to_expand.next();
         }
         let next_frame = to_expand.peek().map_or(i64::MAX, |&position| outputs[position]);
-        window.forget(next_frame.saturating_sub(window.horizon));
+        window.forget(next_frame.saturating_sub(window.horizon), &shared.planes);
         let Some(&(lowest, _)) = window.pending.first() else { break };
         if stopped {
             break;
@@ -182,6 +184,7 @@ pub(crate) fn run(job: &Job<'_>) -> FrameResults {
                 assembly.report.ms = assembly.started.map_or(0.0, |at| at.elapsed().as_secs_f64() * 1000.0);
                 stopped |= !assembly.report.ok && !keep_going;
                 progress.frame_done(&assembly.report);
+                shared.planes.frame_done();
                 results[position] = Some((assembly.report, assembly.requested));
             }
         }
@@ -407,11 +410,15 @@ impl Window<'_> {
 
     /// Drops the values no reader is left for, and forgets the units done with, among the
     /// units before frame `sealed` (no unit still to be made reads them).
-    fn forget(&mut self, sealed: i64) {
+    fn forget(&mut self, sealed: i64, pool: &PlanePool) {
         let mut gone = Vec::new();
         for (&id, unit) in self.units.iter_mut().filter(|(_, unit)| unit.frame < sealed) {
             let reads_left = &unit.reads_left;
-            unit.values.retain(|port, _| reads_left.get(port).is_some_and(|&left| left > 0));
+            let (kept, dead): (BTreeMap<_, _>, BTreeMap<_, _>) = std::mem::take(&mut unit.values)
+                .into_iter()
+                .partition(|(port, _)| reads_left.get(port).is_some_and(|&left| left > 0));
+            unit.values = kept;
+            dead.into_values().for_each(|value| pool.recycle(value));
             if unit.done && unit.values.is_empty() && unit.reads_left.values().all(|&left| left == 0) {
                 gone.push(id);
             }

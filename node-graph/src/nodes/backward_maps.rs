@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use interaxial_core::backward_map::{BackwardMapParams, SynthesisMode, backward_maps};
+use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, SynthesisMode, backward_maps_into};
 use interaxial_core::retarget::{Curve, Hero, Remap};
 
 use super::plane;
@@ -151,8 +151,15 @@ impl NodeKind for BackwardMapsNode {
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
         let params = Self::core_params(context.params)?;
-        let maps =
-            backward_maps(plane(context, "disparity_left")?, plane(context, "disparity_right")?, &params)?;
+        let (disparity_left, disparity_right) =
+            (plane(context, "disparity_left")?, plane(context, "disparity_right")?);
+        let (width, height) = disparity_left.size();
+        let mut maps = BackwardMaps {
+            left: Some(context.reused_plane(width, height)),
+            right: Some(context.reused_plane(width, height)),
+            ..BackwardMaps::default()
+        };
+        backward_maps_into(&mut maps, disparity_left, disparity_right, &params)?;
         context.set_output("maps", Value::BackwardMaps(Arc::new(maps)));
         Ok(())
     }

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
+use interaxial_core::confidence::{ConfidenceParams, Detection, confidence_into};
 
 use super::{IMAGE, image, maps, original_view};
 use crate::declaration::{NodeDeclaration, ParamDeclaration, PortDeclaration, PortType};
@@ -103,9 +103,13 @@ impl NodeKind for Confidence {
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
         let params = Self::core_params(context.params)?;
-        let map = confidence(
+        let left = image(context, "left")?;
+        let (width, height) = left.size();
+        let mut map = context.reused_plane(width, height);
+        confidence_into(
+            &mut map,
             image(context, "image")?,
-            image(context, "left")?,
+            left,
             image(context, "right")?,
             maps(context, "maps")?,
             &params,

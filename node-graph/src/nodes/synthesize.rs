@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use interaxial_core::synthesis::{Visibility, synthesize};
+use interaxial_core::synthesis::{Synthesis, Visibility, synthesize_into};
 
 use super::{IMAGE, image, maps, original_view};
 use crate::declaration::{NodeDeclaration, PortDeclaration, PortType};
@@ -64,7 +64,13 @@ impl NodeKind for Synthesize {
     }
 
     fn run(&self, context: &mut NodeContext<'_>) -> Result<(), NodeError> {
-        let result = synthesize(image(context, "left")?, image(context, "right")?, maps(context, "maps")?)?;
+        let (left, right) = (image(context, "left")?, image(context, "right")?);
+        let (width, height) = left.size();
+        let mut result = Synthesis {
+            image: context.reused_image(width, height, left.channels()),
+            mask: context.reused_plane(width, height),
+        };
+        synthesize_into(&mut result, left, right, maps(context, "maps")?)?;
         context.set_output("image", Value::Image(Arc::new(result.image)));
         context.set_output("mask", Value::Mask(Arc::new(result.mask)));
         Ok(())
