@@ -1,7 +1,8 @@
 //! Peak memory of `interaxial run` on a small 4K stereo EXR sequence, in a child process
 //! (Linux, `VmHWM`), against the bytes of one frame's inputs and outputs. The target is 3×;
-//! measured 3.34× with 1 thread and 5.85–6.03× with 2 (two frames in flight), so the test bounds the
-//! peak at 3.6× per frame in flight, to catch regressions until the target is met.
+//! the runner holds one frame at a time whatever its threads (two frames were in flight with 2
+//! threads: 5.85–6.03×), measured 3.48× with 1 thread and 3.52× with 2, so the test bounds the
+//! peak at 3.6× with either, to catch regressions until the target is met.
 //!
 //! A frame's bytes are its input file's and its output file's samples at the types they are
 //! stored in (colour `f16`, disparity `f32`): what one frame must hold to be read and written.
@@ -16,8 +17,8 @@ use interaxial_io::{ExrFile, NukeDisparity, SampleType, StereoWriteOptions, writ
 const WIDTH: usize = 3840;
 const HEIGHT: usize = 2160;
 const FRAMES: usize = 2;
-/// The bound on the peak per frame in flight, in frames' worth of input and output bytes
-/// (the target is 3; see the module docs).
+/// The bound on the peak, in frames' worth of input and output bytes (the target is 3; see the
+/// module docs).
 const PEAK_BOUND_FRAMES: f64 = 3.6;
 
 /// The example `stereo_exr_sequence.toml` (read, maps, synthesis, confidence, diffusion, write
@@ -71,12 +72,13 @@ fn run_peak_bytes(dir: &Path, threads: usize) -> u64 {
     crate::support::run_with_peak_memory(&mut command) * 1024
 }
 
-/// The runner runs as many frames at once as it has workers, so the budget is per frame in
-/// flight: [`PEAK_BOUND_FRAMES`] times `threads` frames' inputs and outputs.
+/// The runner holds one frame at a time with any number of workers (the stages are parallel
+/// inside), so the budget is [`PEAK_BOUND_FRAMES`] frames' inputs and outputs with 1 thread
+/// and with 2.
 #[test]
 #[cfg(target_os = "linux")]
-#[ignore = "slow (4K frames in a debug build, about 3 minutes): run it with --ignored"]
-fn a_4k_stereo_exr_run_peaks_under_its_bound_per_frame_in_flight() {
+#[ignore = "slow (4K frames in a debug build, about 5 minutes): run it with --ignored"]
+fn a_4k_stereo_exr_run_peaks_under_its_bound_with_one_frame_in_flight() {
     let dir = tempfile::tempdir().unwrap();
     write_plates(dir.path());
     std::fs::write(dir.path().join("g.toml"), pipeline()).unwrap();
@@ -95,9 +97,8 @@ fn a_4k_stereo_exr_run_peaks_under_its_bound_per_frame_in_flight() {
         ratios.push((threads, ratio));
     }
     for (threads, ratio) in ratios {
-        let budget = PEAK_BOUND_FRAMES * threads as f64;
         assert!(
-            ratio <= budget,
+            ratio <= PEAK_BOUND_FRAMES,
             "{threads} thread(s): peak memory is {ratio:.2} frames of inputs and outputs"
         );
     }

@@ -13,6 +13,7 @@ pub fn process_cpu_ns() -> u64 {
 }
 
 /// Median wall and CPU time of `repeat` runs of `work`, in milliseconds.
+#[allow(dead_code)]
 pub fn median_ms(repeat: usize, mut work: impl FnMut()) -> (f64, f64) {
     let (mut wall, mut cpu): (Vec<f64>, Vec<f64>) = (0..repeat.max(1))
         .map(|_| {
