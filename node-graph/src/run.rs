@@ -3,8 +3,9 @@
 //! Frames run one after the other, and within a frame the nodes of one wave (independent of
 //! each other) run concurrently. A value is given up as soon as its last reader ran, so a frame
 //! holds only what is still needed, and its planes go to the run's pool, from which the next
-//! stage (of this frame or the next) takes the planes it writes ([`crate::pool`]). A frame's `write` nodes stage complete temporary files;
-//! they are renamed into place only when the whole frame succeeded, and removed otherwise.
+//! stage (of this frame or the next) takes the planes it writes ([`crate::pool`]). A frame's
+//! `write` nodes stage complete temporary files; they are renamed into place only when the
+//! whole frame succeeded, and removed otherwise.
 
 use std::collections::{BTreeMap, HashSet};
 use std::sync::Arc;
