@@ -14,7 +14,7 @@ use interaxial_graph::value::{ParamValue, Value};
 use interaxial_ofx_abi::*;
 use std::sync::{Arc, Mutex};
 
-use crate::compute::{self, FrameSlot, FrameStore, Inputs, Remarks, Settings};
+use crate::compute::{self, FrameStore, Inputs, Kept, Remarks, Settings};
 use crate::effects::{self, ClipSpec, EffectSpec, Kind, label_of};
 use crate::error::{Failure, Result};
 use crate::host_suites::{self, Clip, Effect, HostImage, HostValue, Props, ValueKind};
@@ -529,14 +529,29 @@ impl Call<'_> {
         Ok(())
     }
 
+    /// Float everywhere, RGBA but on the clips of one map (disparity, confidence, mask,
+    /// scalar), which keep the host's components: their first component is read, and an
+    /// Alpha map is a quarter of the bytes of the same map as RGBA.
     fn clip_preferences(&self, out_args: Props) -> Result<()> {
         let mut clips = self.input_clips();
         clips.push(kOfxImageEffectOutputClipName.to_owned());
+        let one_map = |name: &CStr| {
+            self.spec.clips.iter().any(|clip| {
+                clip.name.as_c_str() == name
+                    && matches!(
+                        clip.port_type,
+                        PortType::Disparity | PortType::Confidence | PortType::Mask | PortType::Scalar
+                    )
+            })
+        };
         for name in clips {
+            let keep_components = one_map(&name);
             let name = name.to_string_lossy();
             let components = cstring(&format!("{}{name}", kOfxImageClipPropComponents.to_string_lossy()));
             let depth = cstring(&format!("{}{name}", kOfxImageClipPropDepth.to_string_lossy()));
-            out_args.set_string(&components, 0, kOfxImageComponentRGBA)?;
+            if !keep_components {
+                out_args.set_string(&components, 0, kOfxImageComponentRGBA)?;
+            }
             out_args.set_string(&depth, 0, kOfxBitDepthFloat)?;
         }
         Ok(())
@@ -649,11 +664,11 @@ impl Call<'_> {
         };
         match self.spec.kind {
             Kind::NovelView => {
-                let mut frame = self.frames.take();
+                let mut kept = self.frames.take();
                 let (region, value) =
-                    self.render_novel_view(time, view, scale, settings, &mut frame, remarks)?;
+                    self.render_novel_view(time, view, scale, settings, &mut kept, remarks)?;
                 let written = write(region, &value);
-                compute::keep_view(&mut frame, value);
+                compute::keep_view(&mut kept.frame, value);
                 written
             }
             Kind::PackedStereo => {
@@ -668,31 +683,33 @@ impl Call<'_> {
         }
     }
 
+    /// The Novel View of the pair at `time`, on the instance's `kept` planes: the inputs are
+    /// read into the planes of the last render, the stages run on its [`Frame`](interaxial_core::frame::Frame).
     fn render_novel_view(
         &self,
         time: f64,
         view: Option<i32>,
         scale: f64,
         settings: &Settings,
-        frame: &mut FrameSlot<'_>,
+        kept: &mut Kept,
         remarks: &mut Remarks,
     ) -> Result<(OfxRectI, Value)> {
         let (left, right) = self.stereo_pair(time)?;
         let region = left.bounds;
-        let left_image = pixels::read_image(&left, region);
+        pixels::read_image_into(&left, region, Arc::make_mut(&mut kept.left));
         if view == Some(0) && self.pair_from_one_clip() {
-            return Ok((region, Value::Image(Arc::new(left_image))));
+            return Ok((region, Value::Image(Arc::clone(&kept.left))));
         }
-        let right_image = pixels::read_image(&right, region);
-        let disparities = self.disparities(time, region, scale as f32, settings)?;
+        pixels::read_image_into(&right, region, Arc::make_mut(&mut kept.right));
+        let given = self.disparities(time, region, scale as f32, settings, &mut kept.disparities)?;
         let encoded = self.display_encoded(settings)?;
-        let (left_image, right_image) = (
-            Arc::new(compute::decoded(left_image, encoded)),
-            Arc::new(compute::decoded(right_image, encoded)),
-        );
-        let image =
-            compute::novel_view(&left_image, &right_image, disparities, settings, scale, frame, remarks)?;
-        Ok((region, Value::Image(Arc::new(compute::encoded(image, encoded)))))
+        compute::decode(Arc::make_mut(&mut kept.left), encoded);
+        compute::decode(Arc::make_mut(&mut kept.right), encoded);
+        let Kept { frame, left, right, disparities } = kept;
+        let disparities = given.then_some((&disparities.0, &disparities.1));
+        let mut image = compute::novel_view(left, right, disparities, settings, scale, frame, remarks)?;
+        compute::encode(&mut image, encoded);
+        Ok((region, Value::Image(Arc::new(image))))
     }
 
     /// The disparities, in preference order: both disparity clips when connected (read in the
@@ -704,46 +721,52 @@ impl Call<'_> {
         region: OfxRectI,
         scale: f32,
         settings: &Settings,
-    ) -> Result<Option<(Plane, Plane)>> {
+        out: &mut (Plane, Plane),
+    ) -> Result<bool> {
         if self.context != Context::General {
-            return self.plane_disparities(time, region, scale);
+            return self.plane_disparities(time, region, scale, out);
         }
         let left = self.effect.clip(c"DisparityLeft")?;
         let right = self.effect.clip(c"DisparityRight")?;
         if !(left.connected() && right.connected()) {
-            return self.plane_disparities(time, region, scale);
+            return self.plane_disparities(time, region, scale, out);
         }
         let convention = settings.word(effects::DISPARITY_CONVENTION)?;
-        let read = |clip: &Clip, name: &str, eye: Eye| {
+        let read = |clip: &Clip, name: &str, eye: Eye, plane: &mut Plane| {
             let image = clip
                 .image(time, None)?
                 .ok_or_else(|| Failure::failed(format!("the host gave no image for clip {name}")))?;
-            Ok::<_, Failure>(pixels::read_plane(
-                &image,
-                region,
-                scale * effects::clip_factor(convention, eye),
-            ))
+            pixels::read_plane_into(&image, region, scale * effects::clip_factor(convention, eye), plane);
+            Ok::<_, Failure>(())
         };
-        Ok(Some((read(&left, "DisparityLeft", Eye::Left)?, read(&right, "DisparityRight", Eye::Right)?)))
+        read(&left, "DisparityLeft", Eye::Left, &mut out.0)?;
+        read(&right, "DisparityRight", Eye::Right, &mut out.1)?;
+        Ok(true)
     }
 
-    /// Nuke's disparity planes of the clip holding the left view (view 0), read as the EXR
-    /// path reads the layers ([`Eye::nuke_x_factor`]); `None` unless the host offers both.
-    fn plane_disparities(&self, time: f64, region: OfxRectI, scale: f32) -> Result<Option<(Plane, Plane)>> {
+    /// Nuke's disparity planes of the clip holding the left view (view 0) into `out`, read as
+    /// the EXR path reads the layers ([`Eye::nuke_x_factor`]); false unless the host offers
+    /// both.
+    fn plane_disparities(
+        &self,
+        time: f64,
+        region: OfxRectI,
+        scale: f32,
+        out: &mut (Plane, Plane),
+    ) -> Result<bool> {
         let source = match self.context {
             Context::Filter => kOfxImageEffectSimpleSourceClipName,
             Context::General => c"Left",
         };
         let source = self.effect.clip(source)?;
-        let read = |eye: Eye| {
-            let plane = nuke_plane(eye);
-            Ok::<_, Failure>(
-                source
-                    .plane(time, 0, plane)?
-                    .map(|image| pixels::read_plane(&image, region, scale * eye.nuke_x_factor())),
-            )
+        let (Some(left), Some(right)) =
+            (source.plane(time, 0, nuke_plane(Eye::Left))?, source.plane(time, 0, nuke_plane(Eye::Right))?)
+        else {
+            return Ok(false);
         };
-        Ok(read(Eye::Left)?.zip(read(Eye::Right)?))
+        pixels::read_plane_into(&left, region, scale * Eye::Left.nuke_x_factor(), &mut out.0);
+        pixels::read_plane_into(&right, region, scale * Eye::Right.nuke_x_factor(), &mut out.1);
+        Ok(true)
     }
 
     fn render_packed(
@@ -751,7 +774,7 @@ impl Call<'_> {
         time: f64,
         scale: f64,
         settings: &Settings,
-        planes: &mut FrameSlot<'_>,
+        kept: &mut Kept,
         remarks: &mut Remarks,
     ) -> Result<(OfxRectI, Value)> {
         let source = self.effect.clip(kOfxImageEffectSimpleSourceClipName)?;
@@ -777,22 +800,22 @@ impl Call<'_> {
         let channels = frame.channels();
         let encoded = self.display_encoded(settings)?;
         let view = |offset_x: usize, offset_y: usize| {
-            let view = Image::from_fn(view_width, view_height, channels, |c, x, y| {
+            let mut view = Image::from_fn(view_width, view_height, channels, |c, x, y| {
                 frame.plane(c).get(x + offset_x, y + offset_y)
             });
-            Arc::new(compute::decoded(view, encoded))
+            compute::decode(&mut view, encoded);
+            Arc::new(view)
         };
         let (left, right) = (view(0, 0), view(dx, dy));
-        let new_view = compute::encoded(
-            compute::novel_view(&left, &right, None, settings, scale, planes, remarks)?,
-            encoded,
-        );
+        let mut new_view =
+            compute::novel_view(&left, &right, None, settings, scale, &mut kept.frame, remarks)?;
+        compute::encode(&mut new_view, encoded);
         // The same packing out: the original left view as the host gave it, then the new view.
         let packed = Image::from_fn(width, height, channels, |c, x, y| {
             let in_first = if side_by_side { x < view_width } else { y < view_height };
             if in_first { frame.plane(c).get(x, y) } else { new_view.plane(c).get(x - dx, y - dy) }
         });
-        compute::keep_view(planes, Value::Image(Arc::new(new_view)));
+        compute::keep_view(&mut kept.frame, Value::Image(Arc::new(new_view)));
         Ok((region, Value::Image(Arc::new(packed))))
     }
 

@@ -22,6 +22,7 @@ use interaxial_graph::nodes::confidence::Confidence;
 use interaxial_graph::nodes::diffuse::Diffuse;
 use interaxial_graph::nodes::matching::MAX_DISPARITY;
 use interaxial_graph::value::{ParamValue, Params, Value};
+use rayon::prelude::*;
 
 use crate::error::{Failure, Result};
 
@@ -137,7 +138,7 @@ pub fn run_node(
     kind.check_params(&params).map_err(bad_param)?;
     let demanded: Vec<String> = kind.declaration().outputs.iter().map(|port| port.name.to_string()).collect();
     let mut context = NodeContext::new(type_name, None, &params, Path::new("."), &demanded, inputs);
-    kind.run(&mut context).map_err(|error| Failure::failed(format!("{type_name}: {error}")))?;
+    pooled(|| kind.run(&mut context)).map_err(|error| Failure::failed(format!("{type_name}: {error}")))?;
     remarks.warnings.extend(context.warnings.drain(..).map(|warning| format!("{type_name}: {warning}")));
     remarks.notes.extend(context.notes.drain(..).map(|note| format!("{type_name}: {note}")));
     Ok(context.take_outputs())
@@ -186,49 +187,51 @@ fn disparity(outputs: Vec<(String, Value)>, port: &str) -> Result<Arc<Plane>> {
 pub fn novel_view(
     left: &Arc<Image>,
     right: &Arc<Image>,
-    disparities: Option<(Plane, Plane)>,
+    disparities: Option<(&Plane, &Plane)>,
     settings: &Settings,
     scale: f64,
     frame: &mut Frame,
     remarks: &mut Remarks,
 ) -> Result<Image> {
     let params = frame_params(settings, scale)?;
+    let matched;
     let (disparity_left, disparity_right) = match disparities {
-        Some((left, right)) => (Arc::new(left), Arc::new(right)),
+        Some(pair) => pair,
         None => {
             let inputs = Inputs::from([
                 ("left".to_owned(), Value::Image(left.clone())),
                 ("right".to_owned(), Value::Image(right.clone())),
             ]);
             let outputs = run_node("match", inputs, settings, scale, remarks)?;
-            (disparity(outputs.clone(), "disparity_left")?, disparity(outputs, "disparity_right")?)
+            matched = (disparity(outputs.clone(), "disparity_left")?, disparity(outputs, "disparity_right")?);
+            (&*matched.0, &*matched.1)
         }
     };
-    let stats = frame
-        .run(left, right, &disparity_left, &disparity_right, &params)
+    let stats = pooled(|| frame.run(left, right, disparity_left, disparity_right, &params))
         .map_err(|error| Failure::failed(format!("novel view: {error}")))?;
     remarks.warnings.extend(stats.warnings.into_iter().map(|warning| format!("diffuse: {warning}")));
     Ok(std::mem::replace(&mut frame.synthesis.image, Image::zeros(0, 0, 0)))
 }
 
 /// `image` in scene-linear values: its colour channels (the first three of RGB or RGBA; alpha
-/// and Alpha-only images stay) sRGB-decoded when `encoded`, else as it is.
-pub fn decoded(image: Image, encoded: bool) -> Image {
-    map_colour(image, encoded, srgb_decode)
+/// and Alpha-only images stay) sRGB-decoded when `encoded`, else as they are.
+pub fn decode(image: &mut Image, encoded: bool) {
+    map_colour(image, encoded, srgb_decode);
 }
 
-/// The inverse of [`decoded`]: a linear image back in the host's encoding.
-pub fn encoded(image: Image, encoded: bool) -> Image {
-    map_colour(image, encoded, srgb_encode)
+/// The inverse of [`decode`]: a linear image back in the host's encoding.
+pub fn encode(image: &mut Image, encoded: bool) {
+    map_colour(image, encoded, srgb_encode);
 }
 
-fn map_colour(mut image: Image, apply: bool, curve: fn(f32) -> f32) -> Image {
+fn map_colour(image: &mut Image, apply: bool, curve: fn(f32) -> f32) {
     if apply && image.channels() >= 3 {
-        for plane in image.planes_mut().iter_mut().take(3) {
-            plane.data_mut().iter_mut().for_each(|value| *value = curve(*value));
-        }
+        pooled(|| {
+            for plane in image.planes_mut().iter_mut().take(3) {
+                plane.data_mut().par_iter_mut().for_each(|value| *value = curve(*value));
+            }
+        });
     }
-    image
 }
 
 /// Gives a view [`novel_view`] took from `frame` back to it: its planes are the next
@@ -243,54 +246,96 @@ pub fn keep_view(frame: &mut Frame, view: Value) {
     }
 }
 
+/// The planes one effect instance reuses from render to render: the four stages' [`Frame`]
+/// and the inputs read from the host.
+#[derive(Debug)]
+pub struct Kept {
+    /// The four stages' planes.
+    pub frame: Frame,
+    /// The left and right views as last read (shared with a node while it runs).
+    pub left: Arc<Image>,
+    pub right: Arc<Image>,
+    /// The left and right disparity maps as last read.
+    pub disparities: (Plane, Plane),
+}
+
+impl Default for Kept {
+    fn default() -> Self {
+        let empty = || Arc::new(Image::zeros(0, 0, 0));
+        Self { frame: Frame::new(), left: empty(), right: empty(), disparities: Default::default() }
+    }
+}
+
 /// The planes one effect instance reuses from render to render.
 #[derive(Debug, Default)]
-pub struct FrameStore(Mutex<Frame>);
+pub struct FrameStore(Mutex<Kept>);
 
-/// The [`Frame`] of one render: the instance's own, or a fresh one.
+/// The planes of one render: the instance's own, or fresh ones.
 #[derive(Debug)]
 pub enum FrameSlot<'a> {
-    /// The instance's frame, held for this render.
-    Kept(MutexGuard<'a, Frame>),
-    /// A frame of this render only (another render holds the instance's).
-    Fresh(Frame),
+    /// The instance's planes, held for this render.
+    Kept(MutexGuard<'a, Kept>),
+    /// Planes of this render only (another render holds the instance's).
+    Fresh(Box<Kept>),
 }
 
 impl FrameStore {
-    /// The instance's frame, or a fresh one while another render (hosts may render frames
-    /// concurrently) holds it. A lock poisoned by a render that panicked (the panic was
+    /// The instance's planes, or fresh ones while another render (hosts may render frames
+    /// concurrently) holds them. A lock poisoned by a render that panicked (the panic was
     /// caught at the FFI edge) is taken over with fresh planes: never a panic here.
     pub fn take(&self) -> FrameSlot<'_> {
         match self.0.try_lock() {
-            Ok(frame) => FrameSlot::Kept(frame),
-            Err(TryLockError::WouldBlock) => FrameSlot::Fresh(Frame::new()),
+            Ok(kept) => FrameSlot::Kept(kept),
+            Err(TryLockError::WouldBlock) => FrameSlot::Fresh(Box::default()),
             Err(TryLockError::Poisoned(poisoned)) => {
-                let mut frame = poisoned.into_inner();
-                *frame = Frame::new();
+                let mut kept = poisoned.into_inner();
+                *kept = Kept::default();
                 self.0.clear_poison();
-                FrameSlot::Kept(frame)
+                FrameSlot::Kept(kept)
             }
         }
     }
 }
 
 impl Deref for FrameSlot<'_> {
-    type Target = Frame;
+    type Target = Kept;
 
-    fn deref(&self) -> &Frame {
+    fn deref(&self) -> &Kept {
         match self {
-            Self::Kept(frame) => frame,
-            Self::Fresh(frame) => frame,
+            Self::Kept(kept) => kept,
+            Self::Fresh(kept) => kept,
         }
     }
 }
 
 impl DerefMut for FrameSlot<'_> {
-    fn deref_mut(&mut self) -> &mut Frame {
+    fn deref_mut(&mut self) -> &mut Kept {
         match self {
-            Self::Kept(frame) => frame,
-            Self::Fresh(frame) => frame,
+            Self::Kept(kept) => kept,
+            Self::Fresh(kept) => kept,
         }
+    }
+}
+
+/// Runs `work` (conversions, stages: the parallel parts of a render, never a call to the
+/// host) on the plugin's render pool: its own, of as many threads as the host's multithread
+/// suite offers CPUs (at most the machine's), built once; rayon's global pool when the host
+/// has no such suite, when it offers as many threads as that pool has, or when a pool cannot
+/// be built. Either way every render's threads are one bounded set.
+pub fn pooled<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    static POOL: OnceLock<Option<rayon::ThreadPool>> = OnceLock::new();
+    let pool = POOL.get_or_init(|| {
+        let machine = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = crate::host_suites::suites().ok()?.cpus?.clamp(1, machine);
+        if threads == rayon::current_num_threads() {
+            return None;
+        }
+        let name = |index| format!("interaxial-render-{index}");
+        rayon::ThreadPoolBuilder::new().num_threads(threads).thread_name(name).build().ok()
+    });
+    match pool {
+        Some(pool) => pool.install(work),
+        None => work(),
     }
 }
 
@@ -409,8 +454,10 @@ mod tests {
                     }
                     _ => scene.disparity_left().get(x, y),
                 });
-                let disparities = (!matched).then(|| (damaged, scene.disparity_right()));
-                let (expected, diffused) = node_chain(&left, &right, disparities.clone(), &settings);
+                let given = (damaged, scene.disparity_right());
+                let disparities = (!matched).then_some((&given.0, &given.1));
+                let (expected, diffused) =
+                    node_chain(&left, &right, disparities.map(|(l, r)| (l.clone(), r.clone())), &settings);
                 if let Some(diffuses) = diffuses {
                     assert_eq!(diffused, diffuses, "{what}: the diffusion changed the view");
                 }
@@ -439,7 +486,8 @@ mod tests {
         let mut bad = settings(&[]);
         bad.values.retain(|(name, _)| name != "iterations");
         bad.values.push(("iterations".to_owned(), ParamValue::Number(2.5)));
-        let pair = Some((scene.disparity_left(), scene.disparity_right()));
+        let given = (scene.disparity_left(), scene.disparity_right());
+        let pair = Some((&given.0, &given.1));
         let failure = novel_view(&left, &right, pair, &bad, 1.0, &mut Frame::new(), &mut Remarks::default())
             .unwrap_err();
         assert_eq!(failure.status, interaxial_ofx_abi::kOfxStatErrValue);
@@ -451,10 +499,10 @@ mod tests {
         let store = FrameStore::default();
         let mut held = store.take();
         assert!(matches!(held, FrameSlot::Kept(_)));
-        held.confidence = Plane::filled(4, 2, 1.0);
+        held.frame.confidence = Plane::filled(4, 2, 1.0);
         assert!(matches!(store.take(), FrameSlot::Fresh(_)), "another render holds the frame");
         drop(held);
-        assert_eq!(store.take().confidence.size(), (4, 2), "the planes stay for the next render");
+        assert_eq!(store.take().frame.confidence.size(), (4, 2), "the planes stay for the next render");
 
         let panicked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let _held = store.take();
@@ -463,6 +511,6 @@ mod tests {
         assert!(panicked.is_err());
         let frame = store.take();
         assert!(matches!(frame, FrameSlot::Kept(_)), "the poisoned frame is taken over");
-        assert_eq!(frame.confidence.size(), (0, 0), "with fresh planes");
+        assert_eq!(frame.frame.confidence.size(), (0, 0), "with fresh planes");
     }
 }

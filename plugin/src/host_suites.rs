@@ -21,6 +21,9 @@ pub struct Suites {
     pub message: Option<&'static OfxMessageSuiteV1>,
     pub planes: Option<&'static FnOfxImageEffectPlaneSuiteV2>,
     pub vegas: Option<&'static OfxVegasStereoscopicImageEffectSuiteV1>,
+    /// The CPUs the host's multithread suite offers effects (`multiThreadNumCPUs`), if it has
+    /// the suite.
+    pub cpus: Option<usize>,
     /// Whether the host hands effects display-encoded video frames (by its name,
     /// [`crate::effects::display_encoded_host`]).
     pub display_encoded: bool,
@@ -87,6 +90,7 @@ pub fn load() -> Result<()> {
             .cast::<OfxVegasStereoscopicImageEffectSuiteV1>()
             .as_ref()
     };
+    let multithread = unsafe { get(kOfxMultiThreadSuite, 1).cast::<OfxMultiThreadSuiteV1>().as_ref() };
     let property = property.ok_or_else(|| Failure::missing("the host has no OfxPropertySuite v1"))?;
     let display_encoded =
         host_name(host, property).is_some_and(|name| crate::effects::display_encoded_host(&name));
@@ -97,6 +101,7 @@ pub fn load() -> Result<()> {
         message,
         planes,
         vegas,
+        cpus: multithread.and_then(host_cpus),
         display_encoded,
     };
     *SUITES.write().unwrap_or_else(|poisoned| poisoned.into_inner()) = Some(suites);
@@ -115,6 +120,15 @@ fn host_name(host: &OfxHost, property: &OfxPropertySuiteV1) -> Option<String> {
     // SAFETY: on success the host returned a NUL-terminated string it owns for this call.
     (status == kOfxStatOK && !value.is_null())
         .then(|| unsafe { CStr::from_ptr(value) }.to_string_lossy().into_owned())
+}
+
+/// The CPUs a multithread suite offers, if it says.
+fn host_cpus(suite: &OfxMultiThreadSuiteV1) -> Option<usize> {
+    let count = suite.multiThreadNumCPUs?;
+    let mut cpus: std::ffi::c_uint = 0;
+    // SAFETY: the host's function with a valid out pointer.
+    let status = unsafe { count(&mut cpus) };
+    (status == kOfxStatOK).then_some(cpus as usize)
 }
 
 /// Forgets the suites (`OfxActionUnload`).
@@ -610,14 +624,30 @@ impl Rows for HostImage {
 }
 
 impl RowsMut for HostImage {
-    fn row_mut(&mut self, row: usize) -> &mut [u8] {
-        assert!(row < self.size().1, "row {row} outside the image");
-        let offset = row as isize * self.row_bytes;
-        // SAFETY: as in `row`; the host hands the plugin exclusive write access to output
-        // images during render, and `&mut self` makes the row slice unique here.
-        unsafe { std::slice::from_raw_parts_mut(self.data.offset(offset), self.row_len()) }
+    fn rows_mut(&mut self) -> Vec<&mut [u8]> {
+        let (len, height) = (self.row_len(), self.size().1);
+        (0..height)
+            .map(|row| {
+                // SAFETY: as in `row`, each slice starts a row inside the host's buffer; rows are
+                // at least `len` bytes apart (`|rowBytes|` is checked in `read`), so the slices
+                // never overlap; the host hands the plugin exclusive write access to output
+                // images during render, and `&mut self` keeps them unique while they live.
+                unsafe {
+                    std::slice::from_raw_parts_mut(self.data.offset(row as isize * self.row_bytes), len)
+                }
+            })
+            .collect()
     }
 }
+
+// SAFETY: shared references only read the image's fields and the host's rows (`Rows::row`);
+// the pixels are written only through `&mut` (`rows_mut`). Reading host memory from several
+// threads is what OpenFX allows a fully render-safe plugin.
+unsafe impl Sync for HostImage {}
+// SAFETY: the image's memory stays valid until it is released, from whichever thread: the
+// image-effect suite is thread-safe for render-safe plugins. (The plugin hands its render
+// pool `&mut` images to write rows; release happens where the render dropped it.)
+unsafe impl Send for HostImage {}
 
 impl Drop for HostImage {
     fn drop(&mut self) {

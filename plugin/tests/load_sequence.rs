@@ -314,7 +314,8 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
     let session = Session::start(Context::General, MONO);
     let (left, right, dl, dr) = connect_float_scene(&session);
 
-    // Clip preferences: float RGBA everywhere.
+    // Clip preferences: float everywhere, RGBA but on the disparity clips (one map each),
+    // which keep the host's components.
     let prefs = Args::new();
     assert_eq!(session.action(kOfxImageEffectActionGetClipPreferences, None, Some(&prefs)), kOfxStatOK);
     for clip in ["Left", "Right", "DisparityLeft", "DisparityRight", "Output"] {
@@ -322,10 +323,8 @@ fn general_context_renders_the_core_pipeline_bit_for_bit_at_full_and_half_scale(
             prefs.string(&format!("OfxImageClipPropDepth_{clip}")).as_deref(),
             Some("OfxBitDepthFloat")
         );
-        assert_eq!(
-            prefs.string(&format!("OfxImageClipPropComponents_{clip}")).as_deref(),
-            Some("OfxImageComponentRGBA")
-        );
+        let rgba = (!clip.starts_with("Disparity")).then_some("OfxImageComponentRGBA");
+        assert_eq!(prefs.string(&format!("OfxImageClipPropComponents_{clip}")).as_deref(), rgba, "{clip}");
     }
 
     // Regions of interest: full rows (and, for the whole chain, whole frames).

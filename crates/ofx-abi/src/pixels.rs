@@ -8,13 +8,18 @@
 //! is safe code over rows of bytes ([`Rows`]): a [`PixelBuffer`] checks bytes against their
 //! [`BufferLayout`] once; the plugin's host images give their rows from the host's memory.
 //!
-//! Samples are encoded one way everywhere ([`BitDepth::encode`], [`BitDepth::decode`]). How the
+//! Samples are converted a run of one row at a time: the depth and the components are matched
+//! once per run, and each run's loop is compiled for its depth and pixel size (`f32` runs are
+//! strided copies). Rows are converted in parallel on the caller's rayon pool, into planes and
+//! buffers the caller may keep from frame to frame ([`read_window_into`], [`write_image`]).
+//! Single samples are encoded the same way ([`BitDepth::encode`], [`BitDepth::decode`]). How the
 //! channels of a *graph image* map onto components is the host's rule ([`interleave`],
 //! [`conform`]); the plugin writes its own kinds of output (backward maps, disparity planes)
-//! with its own mapping, sample by sample through [`RowsMut`].
+//! with its own mapping, run by run through [`write_rows`].
 
 use half::f16;
 use interaxial_core::{Image, Plane};
+use rayon::prelude::*;
 
 /// An OpenFX pixel depth (`OfxBitDepth*`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -61,23 +66,187 @@ impl BitDepth {
     /// round to the nearest level).
     pub fn encode(self, value: f32, out: &mut [u8]) {
         match self {
-            Self::Byte => out[0] = (value.clamp(0.0, 1.0) * 255.0).round() as u8,
-            Self::Short => {
-                let v = (value.clamp(0.0, 1.0) * 65535.0).round() as u16;
-                out[..2].copy_from_slice(&v.to_ne_bytes());
-            }
-            Self::Half => out[..2].copy_from_slice(&f16::from_f32(value).to_ne_bytes()),
-            Self::Float => out[..4].copy_from_slice(&value.to_ne_bytes()),
+            Self::Byte => U8::store(value, out),
+            Self::Short => U16::store(value, out),
+            Self::Half => F16::store(value, out),
+            Self::Float => F32::store(value, out),
         }
     }
 
     /// The sample at the start of `bytes` (integer depths as 0‥1).
     pub fn decode(self, bytes: &[u8]) -> f32 {
         match self {
-            Self::Byte => f32::from(bytes[0]) / 255.0,
-            Self::Short => f32::from(u16::from_ne_bytes([bytes[0], bytes[1]])) / 65535.0,
-            Self::Half => f16::from_ne_bytes([bytes[0], bytes[1]]).to_f32(),
-            Self::Float => f32::from_ne_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
+            Self::Byte => U8::load(bytes),
+            Self::Short => U16::load(bytes),
+            Self::Half => F16::load(bytes),
+            Self::Float => F32::load(bytes),
+        }
+    }
+}
+
+/// How samples of one depth are stored: the row loops are generic over it, so each is
+/// compiled for its depth.
+trait Sample {
+    /// Bytes per sample.
+    const BYTES: usize;
+    /// The sample at the start of `bytes`.
+    fn load(bytes: &[u8]) -> f32;
+    /// Writes `value` at the start of `out`.
+    fn store(value: f32, out: &mut [u8]);
+}
+
+/// [`BitDepth::Byte`].
+struct U8;
+/// [`BitDepth::Short`].
+struct U16;
+/// [`BitDepth::Half`].
+struct F16;
+/// [`BitDepth::Float`].
+struct F32;
+
+impl Sample for U8 {
+    const BYTES: usize = 1;
+    #[inline(always)]
+    fn load(bytes: &[u8]) -> f32 {
+        f32::from(bytes[0]) / 255.0
+    }
+    #[inline(always)]
+    fn store(value: f32, out: &mut [u8]) {
+        out[0] = (value.clamp(0.0, 1.0) * 255.0).round() as u8;
+    }
+}
+
+impl Sample for U16 {
+    const BYTES: usize = 2;
+    #[inline(always)]
+    fn load(bytes: &[u8]) -> f32 {
+        f32::from(u16::from_ne_bytes([bytes[0], bytes[1]])) / 65535.0
+    }
+    #[inline(always)]
+    fn store(value: f32, out: &mut [u8]) {
+        let level = (value.clamp(0.0, 1.0) * 65535.0).round() as u16;
+        out[..2].copy_from_slice(&level.to_ne_bytes());
+    }
+}
+
+impl Sample for F16 {
+    const BYTES: usize = 2;
+    #[inline(always)]
+    fn load(bytes: &[u8]) -> f32 {
+        f16::from_ne_bytes([bytes[0], bytes[1]]).to_f32()
+    }
+    #[inline(always)]
+    fn store(value: f32, out: &mut [u8]) {
+        out[..2].copy_from_slice(&f16::from_f32(value).to_ne_bytes());
+    }
+}
+
+impl Sample for F32 {
+    const BYTES: usize = 4;
+    #[inline(always)]
+    fn load(bytes: &[u8]) -> f32 {
+        f32::from_ne_bytes([bytes[0], bytes[1], bytes[2], bytes[3]])
+    }
+    #[inline(always)]
+    fn store(value: f32, out: &mut [u8]) {
+        out[..4].copy_from_slice(&value.to_ne_bytes());
+    }
+}
+
+/// Calls `$kernel::<S, N>(args)` for the sample type `S` and the components per pixel `N` of
+/// `$format`: the one match on the format for a run of samples.
+macro_rules! per_format {
+    ($format:expr, $kernel:ident($($arg:expr),* $(,)?)) => {
+        match $format.depth {
+            BitDepth::Byte => per_format!(@components U8, $format, $kernel($($arg),*)),
+            BitDepth::Short => per_format!(@components U16, $format, $kernel($($arg),*)),
+            BitDepth::Half => per_format!(@components F16, $format, $kernel($($arg),*)),
+            BitDepth::Float => per_format!(@components F32, $format, $kernel($($arg),*)),
+        }
+    };
+    (@components $sample:ty, $format:expr, $kernel:ident($($arg:expr),*)) => {
+        match $format.components {
+            Components::Alpha => $kernel::<$sample, 1>($($arg),*),
+            Components::Xy => $kernel::<$sample, 2>($($arg),*),
+            Components::Rgb => $kernel::<$sample, 3>($($arg),*),
+            Components::Rgba => $kernel::<$sample, 4>($($arg),*),
+        }
+    };
+}
+
+/// Component `component` (below `N`) of consecutive pixels of `N` samples of type `S`,
+/// mapped, into `out` (as many pixels as both hold).
+#[inline(always)]
+fn load_run<S: Sample, const N: usize>(
+    pixels: &[u8],
+    component: usize,
+    out: &mut [f32],
+    map: impl Fn(f32) -> f32,
+) {
+    assert!(component < N, "component {component} of {N}");
+    let at = component * S::BYTES;
+    for (value, pixel) in out.iter_mut().zip(pixels.chunks_exact(N * S::BYTES)) {
+        *value = map(S::load(&pixel[at..at + S::BYTES]));
+    }
+}
+
+/// `map(value)` for each of `values` as component `component` (below `N`) of consecutive
+/// pixels (as many as both hold).
+#[inline(always)]
+fn store_run<S: Sample, const N: usize>(
+    pixels: &mut [u8],
+    component: usize,
+    values: &[f32],
+    map: impl Fn(f32) -> f32,
+) {
+    assert!(component < N, "component {component} of {N}");
+    let at = component * S::BYTES;
+    for (pixel, value) in pixels.chunks_exact_mut(N * S::BYTES).zip(values) {
+        S::store(map(*value), &mut pixel[at..at + S::BYTES]);
+    }
+}
+
+/// `value` as component `component` (below `N`) of every pixel of `pixels`.
+#[inline(always)]
+fn fill_run<S: Sample, const N: usize>(pixels: &mut [u8], component: usize, value: f32) {
+    assert!(component < N, "component {component} of {N}");
+    let mut sample = [0u8; 4];
+    S::store(value, &mut sample);
+    let at = component * S::BYTES;
+    for pixel in pixels.chunks_exact_mut(N * S::BYTES) {
+        pixel[at..at + S::BYTES].copy_from_slice(&sample[..S::BYTES]);
+    }
+}
+
+/// Every component of consecutive pixels of `N` samples of type `S` into samples
+/// `span` of `out[c]`, mapped (a whole pixel at a time: each pixel's bytes read once).
+#[inline(always)]
+fn deinterleave_run<S: Sample, const N: usize>(
+    pixels: &[u8],
+    out: &mut [&mut [f32]],
+    span: std::ops::Range<usize>,
+    map: impl Fn(f32) -> f32,
+) {
+    let out: &mut [&mut [f32]; N] = out.try_into().expect("one row per component");
+    let count = span.len().min(pixels.len() / (N * S::BYTES));
+    let mut out = out.each_mut().map(|row| &mut row[span.start..span.start + count]);
+    for (x, pixel) in pixels.chunks_exact(N * S::BYTES).take(count).enumerate() {
+        for (c, row) in out.iter_mut().enumerate() {
+            row[x] = map(S::load(&pixel[c * S::BYTES..(c + 1) * S::BYTES]));
+        }
+    }
+}
+
+/// Every component of consecutive pixels of `N` samples of type `S` from `rows[c]` (a whole
+/// pixel at a time: each pixel's bytes written once), as many pixels as all hold.
+#[inline(always)]
+fn interleave_run<S: Sample, const N: usize>(pixels: &mut [u8], rows: &[&[f32]]) {
+    let rows: &[&[f32]; N] = rows.try_into().expect("one row per component");
+    let count = rows.iter().map(|row| row.len()).fold(pixels.len() / (N * S::BYTES), usize::min);
+    let rows = rows.map(|row| &row[..count]);
+    for (x, pixel) in pixels.chunks_exact_mut(N * S::BYTES).take(count).enumerate() {
+        for (c, row) in rows.iter().enumerate() {
+            S::store(row[x], &mut pixel[c * S::BYTES..(c + 1) * S::BYTES]);
         }
     }
 }
@@ -156,8 +325,9 @@ impl PixelFormat {
     }
 }
 
-/// The rows of an interleaved image, row 0 the bottom one.
-pub trait Rows {
+/// The rows of an interleaved image, row 0 the bottom one. `Sync`, so that rows are read in
+/// parallel.
+pub trait Rows: Sync {
     /// Depth and components.
     fn format(&self) -> PixelFormat;
     /// Pixels per row.
@@ -170,8 +340,9 @@ pub trait Rows {
 
 /// Rows that can be written.
 pub trait RowsMut: Rows {
-    /// The bytes of row `row`, writable.
-    fn row_mut(&mut self, row: usize) -> &mut [u8];
+    /// Every row, writable at once (row 0 first; rows never overlap), so that rows are written
+    /// in parallel.
+    fn rows_mut(&mut self) -> Vec<&mut [u8]>;
 }
 
 /// Sample `channel` of pixel `x` of row `row` (buffer coordinates, row 0 at the bottom), or
@@ -184,13 +355,6 @@ pub fn sample(rows: &(impl Rows + ?Sized), x: isize, row: isize, channel: usize)
     }
     let start = (x * format.components.count() + channel) * format.depth.bytes();
     Some(format.depth.decode(&rows.row(row)[start..]))
-}
-
-/// Writes sample `channel` of pixel `x` of row `row` (inside the image).
-pub fn set_sample(rows: &mut (impl RowsMut + ?Sized), x: usize, row: usize, channel: usize, value: f32) {
-    let format = rows.format();
-    let start = (x * format.components.count() + channel) * format.depth.bytes();
-    format.depth.encode(value, &mut rows.row_mut(row)[start..]);
 }
 
 /// A rectangle of pixels in buffer coordinates: `x` the left column, `bottom` the bottom row
@@ -207,19 +371,155 @@ pub struct Window {
     pub height: usize,
 }
 
+/// Runs `fill(y, rows)` for every row `y` of `planes` (all of one size) in parallel, `rows`
+/// holding row `y` of each plane.
+fn par_plane_rows(planes: &mut [Plane], fill: impl Fn(usize, &mut [&mut [f32]]) + Sync) {
+    let Some((width, height)) = planes.first().map(Plane::size) else { return };
+    if width == 0 {
+        return;
+    }
+    let mut rows: Vec<Vec<&mut [f32]>> = (0..height).map(|_| Vec::with_capacity(planes.len())).collect();
+    for plane in planes.iter_mut() {
+        for (row, samples) in rows.iter_mut().zip(plane.data_mut().chunks_exact_mut(width)) {
+            row.push(samples);
+        }
+    }
+    rows.into_par_iter().enumerate().for_each(|(y, mut row)| fill(y, &mut row));
+}
+
+/// Fills `planes` (resized to `window`) top-down: every component, one plane each
+/// (`component` = `None`), or component `component` into the one plane, mapped by `map`;
+/// samples outside the image are `outside` (not mapped).
+fn read_components(
+    rows: &(impl Rows + ?Sized),
+    window: Window,
+    component: Option<usize>,
+    outside: f32,
+    map: impl Fn(f32) -> f32 + Copy + Sync,
+    planes: &mut [Plane],
+) {
+    let Window { x: left, bottom, width, height } = window;
+    for plane in planes.iter_mut() {
+        plane.reshape(width, height);
+    }
+    let format = rows.format();
+    let pixel_bytes = format.pixel_bytes();
+    // The window's columns inside the image: `first..last` (window coordinates).
+    let first = usize::try_from(-left).unwrap_or(0).min(width);
+    let last = usize::try_from(rows.width() as isize - left).unwrap_or(0).clamp(first, width);
+    par_plane_rows(planes, |y, out| {
+        let row = bottom + (height - 1 - y) as isize;
+        let Some(row) = usize::try_from(row).ok().filter(|row| *row < rows.height()) else {
+            out.iter_mut().for_each(|samples| samples.fill(outside));
+            return;
+        };
+        for samples in out.iter_mut() {
+            samples[..first].fill(outside);
+            samples[last..].fill(outside);
+        }
+        if first == last {
+            return;
+        }
+        // Window column `first` is image column `left + first`.
+        let bytes = &rows.row(row)[(left + first as isize) as usize * pixel_bytes..];
+        match component {
+            None => per_format!(format, deinterleave_run(bytes, out, first..last, map)),
+            Some(component) => {
+                per_format!(format, load_run(bytes, component, &mut out[0][first..last], map))
+            }
+        }
+    });
+}
+
+/// The pixels of `window` into `image` (resized, its planes kept): a planar top-down image,
+/// one plane per component; samples outside the image are `outside`.
+pub fn read_window_into(rows: &(impl Rows + ?Sized), window: Window, outside: f32, image: &mut Image) {
+    let count = rows.format().components.count();
+    image.reshape(window.width, window.height, count);
+    read_components(rows, window, None, outside, |value| value, image.planes_mut());
+}
+
+/// Component `component` (below the format's count) of the pixels of `window` into `plane`
+/// (resized, its buffer kept), top-down, each sample `map`ped; samples outside the image are
+/// `outside`.
+pub fn read_component_into(
+    rows: &(impl Rows + ?Sized),
+    window: Window,
+    component: usize,
+    outside: f32,
+    map: impl Fn(f32) -> f32 + Copy + Sync,
+    plane: &mut Plane,
+) {
+    read_components(rows, window, Some(component), outside, map, std::slice::from_mut(plane));
+}
+
 /// The pixels of `window` as a planar top-down image, one plane per component; samples outside
 /// the image are `outside`.
 pub fn read_window(rows: &(impl Rows + ?Sized), window: Window, outside: f32) -> Image {
-    let Window { x: left, bottom, width, height } = window;
-    Image::from_fn(width, height, rows.format().components.count(), |c, x, y| {
-        let row = bottom + (height - 1 - y) as isize;
-        sample(rows, left + x as isize, row, c).unwrap_or(outside)
-    })
+    let mut image = Image::zeros(0, 0, 0);
+    read_window_into(rows, window, outside, &mut image);
+    image
 }
 
 /// The whole image as planar top-down `f32`.
 pub fn to_image(rows: &(impl Rows + ?Sized)) -> Image {
-    read_window(rows, Window { x: 0, bottom: 0, width: rows.width(), height: rows.height() }, 0.0)
+    read_window(rows, whole(rows), 0.0)
+}
+
+/// The window covering every pixel of `rows`.
+fn whole(rows: &(impl Rows + ?Sized)) -> Window {
+    Window { x: 0, bottom: 0, width: rows.width(), height: rows.height() }
+}
+
+/// One row of interleaved pixels being written, a run of one component at a time.
+#[derive(Debug)]
+pub struct RowWriter<'a> {
+    bytes: &'a mut [u8],
+    format: PixelFormat,
+}
+
+impl RowWriter<'_> {
+    /// Pixels in the row.
+    pub fn width(&self) -> usize {
+        self.bytes.len() / self.format.pixel_bytes()
+    }
+
+    /// The bytes of pixels `x..x + count`.
+    fn pixels(&mut self, x: usize, count: usize) -> &mut [u8] {
+        let pixel_bytes = self.format.pixel_bytes();
+        &mut self.bytes[x * pixel_bytes..(x + count) * pixel_bytes]
+    }
+
+    /// Component `component` of pixels `x..x + values.len()`: `map(value)` for each value.
+    pub fn put(&mut self, component: usize, x: usize, values: &[f32], map: impl Fn(f32) -> f32) {
+        let format = self.format;
+        let pixels = self.pixels(x, values.len());
+        per_format!(format, store_run(pixels, component, values, map));
+    }
+
+    /// Every component of pixels `x..`, component `c` from `rows[c]` (one row per component;
+    /// as many pixels as all rows hold).
+    pub fn put_pixels(&mut self, x: usize, rows: &[&[f32]]) {
+        let format = self.format;
+        let pixels = &mut self.bytes[x * format.pixel_bytes()..];
+        per_format!(format, interleave_run(pixels, rows));
+    }
+
+    /// Component `component` of pixels `x..x + count`: `value`.
+    pub fn fill(&mut self, component: usize, x: usize, count: usize, value: f32) {
+        let format = self.format;
+        let pixels = self.pixels(x, count);
+        per_format!(format, fill_run(pixels, component, value));
+    }
+}
+
+/// Writes every row of `rows` in parallel: `write(row, writer)`, row 0 the bottom one.
+pub fn write_rows(rows: &mut (impl RowsMut + ?Sized), write: impl Fn(usize, &mut RowWriter<'_>) + Sync) {
+    let format = rows.format();
+    rows.rows_mut()
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(row, bytes)| write(row, &mut RowWriter { bytes, format }));
 }
 
 /// Where the rows of an interleaved buffer lie in a byte slice.
@@ -265,8 +565,12 @@ impl BufferLayout {
         (start.checked_add(self.row_len())? <= len).then_some(start)
     }
 
+    /// Checks that every row lies inside `len` bytes (rows start at a linear offset, so the
+    /// first and the last one tell) and that rows do not overlap.
     fn check(&self, len: usize) -> Result<(), LayoutError> {
-        let fits = (0..self.height).all(|row| self.row_start(row, len).is_some());
+        let last = self.height.saturating_sub(1);
+        let fits = self.row_start(0, len).is_some() && self.row_start(last, len).is_some();
+        let apart = self.height < 2 || self.row_bytes.unsigned_abs() >= self.row_len();
         let error = LayoutError {
             len,
             width: self.width,
@@ -274,11 +578,11 @@ impl BufferLayout {
             pixel_bytes: self.format.pixel_bytes(),
             row_bytes: self.row_bytes,
         };
-        if fits { Ok(()) } else { Err(error) }
+        if fits && apart { Ok(()) } else { Err(error) }
     }
 }
 
-/// Why a buffer does not hold its layout's rows.
+/// Why a buffer does not hold its layout's rows (too short, or rows that overlap).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LayoutError {
     len: usize,
@@ -308,7 +612,7 @@ pub struct PixelBuffer<D> {
 }
 
 impl<D: AsRef<[u8]>> PixelBuffer<D> {
-    /// Checks that every row of `layout` lies inside `data`.
+    /// Checks that every row of `layout` lies inside `data`, rows apart.
     pub fn new(data: D, layout: BufferLayout) -> Result<Self, LayoutError> {
         layout.check(data.as_ref().len())?;
         Ok(Self { data, layout })
@@ -321,7 +625,7 @@ impl<D: AsRef<[u8]>> PixelBuffer<D> {
     }
 }
 
-impl<D: AsRef<[u8]>> Rows for PixelBuffer<D> {
+impl<D: AsRef<[u8]> + Sync> Rows for PixelBuffer<D> {
     fn format(&self) -> PixelFormat {
         self.layout.format
     }
@@ -336,10 +640,26 @@ impl<D: AsRef<[u8]>> Rows for PixelBuffer<D> {
     }
 }
 
-impl<D: AsRef<[u8]> + AsMut<[u8]>> RowsMut for PixelBuffer<D> {
-    fn row_mut(&mut self, row: usize) -> &mut [u8] {
-        let range = self.row_range(row);
-        &mut self.data.as_mut()[range]
+impl<D: AsRef<[u8]> + AsMut<[u8]> + Sync> RowsMut for PixelBuffer<D> {
+    fn rows_mut(&mut self) -> Vec<&mut [u8]> {
+        let BufferLayout { row_bytes, height, .. } = self.layout;
+        let row_len = self.layout.row_len();
+        if height == 0 || row_len == 0 {
+            return (0..height).map(|_| <&mut [u8]>::default()).collect();
+        }
+        // The lowest row in memory, then one row every |stride| bytes (checked: apart).
+        let lowest = if row_bytes < 0 { height - 1 } else { 0 };
+        let start = self.row_range(lowest).start;
+        let stride = row_bytes.unsigned_abs().max(row_len);
+        let mut rows: Vec<&mut [u8]> = self.data.as_mut()[start..]
+            .chunks_mut(stride)
+            .take(height)
+            .map(|chunk| &mut chunk[..row_len])
+            .collect();
+        if row_bytes < 0 {
+            rows.reverse();
+        }
+        rows
     }
 }
 
@@ -363,25 +683,33 @@ fn source_channels(channels: usize, components: Components) -> Vec<Result<usize,
     }
 }
 
-/// Writes a graph image into `rows` of the same size, by the channel rules of
-/// [`source_channels`] (grey replicated, missing colour 0, missing alpha 1).
+/// Writes a graph image into `rows` (rows and columns beyond either's size are left out), by
+/// the channel rules of [`source_channels`] (grey replicated, missing colour 0, missing alpha
+/// 1); rows in parallel.
 pub fn write_image(image: &Image, rows: &mut (impl RowsMut + ?Sized)) {
     let (width, height) = image.size();
-    let format = rows.format();
-    let sources = source_channels(image.channels(), format.components);
-    for row in 0..height.min(rows.height()) {
-        let y = height - 1 - row;
-        let samples = rows.row_mut(row);
-        for (x, pixel) in samples.chunks_exact_mut(format.pixel_bytes()).take(width).enumerate() {
-            for (component, source) in sources.iter().enumerate() {
-                let value = match source {
-                    Ok(channel) => image.plane(*channel).get(x, y),
-                    Err(constant) => *constant,
-                };
-                format.depth.encode(value, &mut pixel[component * format.depth.bytes()..]);
-            }
+    let sources = source_channels(image.channels(), rows.format().components);
+    // The constants' rows, so that every component has a row to read.
+    let constants: Vec<(f32, Vec<f32>)> = sources
+        .iter()
+        .filter_map(|source| source.err())
+        .map(|constant| (constant, vec![constant; width]))
+        .collect();
+    let constant = |value: f32| constants.iter().find(|(known, _)| known.to_bits() == value.to_bits());
+    write_rows(rows, |row, out| {
+        if row >= height {
+            return;
         }
-    }
+        let y = height - 1 - row;
+        let sources: Vec<&[f32]> = sources
+            .iter()
+            .map(|source| match source {
+                Ok(channel) => image.plane(*channel).row(y),
+                Err(value) => constant(*value).map_or(&[][..], |(_, row)| row),
+            })
+            .collect();
+        out.put_pixels(0, &sources);
+    });
 }
 
 /// An image as a tightly packed bottom-up interleaved buffer (see [`write_image`]).
@@ -398,6 +726,13 @@ pub fn interleave(image: &Image, format: PixelFormat) -> Vec<u8> {
 /// Planar top-down image from an interleaved bottom-up buffer, one plane per component.
 pub fn deinterleave(buffer: &[u8], layout: BufferLayout) -> Result<Image, LayoutError> {
     Ok(to_image(&PixelBuffer::new(buffer, layout)?))
+}
+
+/// [`deinterleave`] into `image` (resized, its planes kept).
+pub fn deinterleave_into(buffer: &[u8], layout: BufferLayout, image: &mut Image) -> Result<(), LayoutError> {
+    let rows = PixelBuffer::new(buffer, layout)?;
+    read_window_into(&rows, whole(&rows), 0.0, image);
+    Ok(())
 }
 
 /// `image` with the channel layout of `components`, by the same rules as [`interleave`] (grey
@@ -426,6 +761,145 @@ pub fn conform(image: Image, components: Components) -> Image {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The per-sample conversions the row ones replaced, kept as the reference they must equal
+    /// bit for bit.
+    mod per_sample {
+        use super::*;
+
+        pub fn read_window(rows: &PixelBuffer<&[u8]>, window: Window, outside: f32) -> Image {
+            let Window { x: left, bottom, width, height } = window;
+            Image::from_fn(width, height, rows.format().components.count(), |c, x, y| {
+                let row = bottom + (height - 1 - y) as isize;
+                sample(rows, left + x as isize, row, c).unwrap_or(outside)
+            })
+        }
+
+        pub fn write_image(image: &Image, buffer: &mut [u8], layout: BufferLayout) {
+            let (width, height) = image.size();
+            let format = layout.format;
+            let sources = source_channels(image.channels(), format.components);
+            for row in 0..height.min(layout.height) {
+                let y = height - 1 - row;
+                let start = (layout.bottom_row_offset as isize + row as isize * layout.row_bytes) as usize;
+                for x in 0..width.min(layout.width) {
+                    for (component, source) in sources.iter().enumerate() {
+                        let value = match source {
+                            Ok(channel) => image.plane(*channel).get(x, y),
+                            Err(constant) => *constant,
+                        };
+                        let at = start + (x * format.components.count() + component) * format.depth.bytes();
+                        format.depth.encode(value, &mut buffer[at..]);
+                    }
+                }
+            }
+        }
+    }
+
+    const ALL_COMPONENTS: [Components; 4] =
+        [Components::Rgba, Components::Rgb, Components::Alpha, Components::Xy];
+
+    /// Samples of every kind a conversion meets: in range, exact in half, negative, above 1,
+    /// NaN, infinite, and levels' midpoints (rounding).
+    fn awkward(channels: usize, width: usize, height: usize) -> Image {
+        Image::from_fn(width, height, channels, |c, x, y| match (c * 31 + x * 7 + y * 13) % 11 {
+            0 => f32::NAN,
+            1 => -0.25,
+            2 => 1.75,
+            3 => f32::INFINITY,
+            4 => 0.5 / 255.0 + 3.0 / 255.0,
+            5 => -0.0,
+            n => (n as f32 * 0.1371 + x as f32 * 0.013 + y as f32 * 0.021) % 1.0,
+        })
+    }
+
+    fn bits(image: &Image) -> Vec<Vec<u32>> {
+        image.planes().iter().map(|plane| plane.data().iter().map(|v| v.to_bits()).collect()).collect()
+    }
+
+    /// Every depth and components, both row orders, windows inside, across and beyond the
+    /// image, and images of 1 to 4 channels: the row conversions equal the per-sample ones.
+    #[test]
+    fn row_conversions_equal_the_per_sample_ones() {
+        let (width, height) = (13, 7);
+        for depth in BitDepth::ALL {
+            for components in ALL_COMPONENTS {
+                let format = PixelFormat { depth, components };
+                for top_down in [false, true] {
+                    let layout = BufferLayout::packed(width, height, format, top_down);
+                    for channels in 1..=4 {
+                        let what =
+                            format!("{depth:?} {components:?} top-down {top_down}, {channels} channels");
+                        let image = awkward(channels, width, height);
+                        let mut expected = vec![0u8; layout.packed_len()];
+                        per_sample::write_image(&image, &mut expected, layout);
+                        let mut written = vec![0u8; layout.packed_len()];
+                        write_image(&image, &mut PixelBuffer::new(&mut written[..], layout).unwrap());
+                        assert!(written == expected, "{what}: written bytes differ");
+                        // A narrower, shorter image leaves the rest of the buffer as it was.
+                        let small = awkward(channels, width - 3, height - 2);
+                        let mut expected = vec![7u8; layout.packed_len()];
+                        per_sample::write_image(&small, &mut expected, layout);
+                        let mut written = vec![7u8; layout.packed_len()];
+                        write_image(&small, &mut PixelBuffer::new(&mut written[..], layout).unwrap());
+                        assert!(written == expected, "{what}: a smaller image's bytes differ");
+                    }
+                    let bytes = interleave(&awkward(components.count(), width, height), format);
+                    let rows =
+                        PixelBuffer::new(&bytes[..], BufferLayout::packed(width, height, format, false));
+                    let rows = rows.unwrap();
+                    let mut kept = Image::zeros(2, 2, 1);
+                    for window in [
+                        Window { x: 0, bottom: 0, width, height },
+                        Window { x: -3, bottom: -2, width: width + 5, height: height + 4 },
+                        Window { x: 4, bottom: 3, width: 6, height: 2 },
+                        Window { x: 20, bottom: 0, width: 3, height: 2 },
+                        Window { x: -9, bottom: 9, width: 4, height: 3 },
+                        Window { x: 2, bottom: 1, width: 0, height: 3 },
+                    ] {
+                        let what = format!("{depth:?} {components:?} {window:?}");
+                        let expected = per_sample::read_window(&rows, window, f32::NAN);
+                        assert!(bits(&read_window(&rows, window, f32::NAN)) == bits(&expected), "{what}");
+                        read_window_into(&rows, window, -2.0, &mut kept);
+                        let expected = per_sample::read_window(&rows, window, -2.0);
+                        assert!(bits(&kept) == bits(&expected), "{what}: into kept planes");
+                        let last = components.count() - 1;
+                        let mut plane = Plane::zeros(1, 1);
+                        read_component_into(&rows, window, last, f32::NAN, |v| v * 2.5 - 1.0, &mut plane);
+                        let mapped = Plane::from_fn(window.width, window.height, |x, y| {
+                            let value = expected.plane(last).get(x, y);
+                            if value == -2.0 { f32::NAN } else { value * 2.5 - 1.0 }
+                        });
+                        let plane_bits =
+                            |plane: &Plane| plane.data().iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                        assert!(plane_bits(&plane) == plane_bits(&mapped), "{what}: one component, mapped");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rows_written_in_parallel_are_the_layouts_rows() {
+        let format = PixelFormat { depth: BitDepth::Short, components: Components::Rgb };
+        // Rows 10 bytes apart with 4 bytes of padding, bottom row last in memory.
+        let layout = BufferLayout { bottom_row_offset: 20, row_bytes: -10, width: 1, height: 3, format };
+        let mut data = [0u8; 26];
+        let mut rows = PixelBuffer::new(&mut data[..], layout).unwrap();
+        write_rows(&mut rows, |row, out| out.fill(0, 0, 1, row as f32 / 2.0));
+        let level = |at: usize| u16::from_ne_bytes([data[at], data[at + 1]]);
+        assert_eq!((level(20), level(10), level(0)), (0, 32768, 65535));
+        assert!(data[2..10].iter().chain(&data[22..]).all(|byte| *byte == 0), "padding untouched");
+    }
+
+    #[test]
+    fn overlapping_rows_are_an_error() {
+        let format = PixelFormat { depth: BitDepth::Float, components: Components::Rgba };
+        let overlapping = BufferLayout { row_bytes: 40, ..BufferLayout::packed(5, 3, format, false) };
+        assert!(PixelBuffer::new(&[0u8; 240][..], overlapping).is_err(), "rows 40 bytes apart hold 80");
+        let one_row = BufferLayout { row_bytes: 0, ..BufferLayout::packed(5, 1, format, false) };
+        assert!(PixelBuffer::new(&[0u8; 80][..], one_row).is_ok(), "a single row has no stride to keep");
+    }
 
     #[test]
     fn nuke_disparity_planes_read_as_two_channels() {

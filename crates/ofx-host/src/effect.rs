@@ -4,7 +4,9 @@
 
 use std::collections::HashMap;
 use std::ffi::{CStr, CString};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
+
+use rayon::prelude::*;
 
 use interaxial_core::Image;
 use interaxial_ofx_abi as abi;
@@ -207,6 +209,8 @@ pub(crate) struct Clip {
     pub planes: Mutex<Vec<(String, Image)>>,
     /// The clip at other frames during a render (temporal clip access).
     pub temporal: Mutex<Option<Temporal>>,
+    /// The buffers of the clip's last feed, filled by the next one instead of new buffers.
+    pub spare: Mutex<Vec<Box<[u8]>>>,
 }
 
 /// Where a clip's other frames come from during one render, and those already served.
@@ -235,14 +239,28 @@ impl Temporal {
                 ));
             }
             let views = self.source.views(clip, frame).inspect_err(|why| self.failure = Some(why.clone()))?;
-            let first = views.first().ok_or_else(|| format!("frame {frame} of clip {clip} has no image"))?;
-            let mut feed = ClipFeed::new(frame as f64, current.format, first.size(), views.to_vec());
+            let mut feed = ClipFeed::frames(frame as f64, current.format, views)
+                .ok_or_else(|| format!("frame {frame} of clip {clip} has no image"))?;
             feed.current_view = current.current_view;
             feed.top_down = current.top_down;
             self.feeds.insert(frame, feed);
         }
         self.feeds.get_mut(&frame).ok_or_else(|| "lost frame".to_owned())
     }
+}
+
+/// What the buffers of a clip's feed show.
+#[derive(Debug)]
+pub(crate) enum FeedSource {
+    /// The Output clip: buffers the plugin writes, zeroed.
+    Output,
+    /// An unconnected input: transparent black.
+    Blank,
+    /// A connected input at the frame being rendered: its views (1 or 2), converted when the
+    /// feed was made.
+    Converted(usize),
+    /// A connected input at another frame: its views, converted on first use.
+    Frames(Arc<[Image]>),
 }
 
 /// The frame a clip shows during one render: one image per view, in the plugin's format.
@@ -255,42 +273,85 @@ pub(crate) struct ClipFeed {
     /// Pixel coordinates of the bottom-left pixel (an output sized by a region of definition
     /// that does not start at the origin).
     pub origin: (i32, i32),
-    /// Planar inputs per view (empty for the output clip).
-    pub views: Vec<Image>,
-    /// Interleaved buffers handed to the plugin, per view; boxed so their addresses stay put.
+    /// What the buffers show.
+    pub source: FeedSource,
+    /// Interleaved buffers handed to the plugin, per view (one for every view of a mono
+    /// input); boxed so their addresses stay put.
     pub buffers: HashMap<usize, Box<[u8]>>,
-    /// Whether this is the output clip (its buffers are written by the plugin).
-    pub is_output: bool,
     /// The view `clipGetImage` returns.
     pub current_view: usize,
     /// Whether buffers hold the top row first, with a negative row stride (as some hosts do).
     pub top_down: bool,
     /// Interleaved buffers of the extra planes handed to the plugin, by plane name.
     pub plane_buffers: HashMap<String, Box<[u8]>>,
+    /// Buffers of an earlier feed of the clip, filled instead of new ones (no fresh pages).
+    pub spare: Vec<Box<[u8]>>,
 }
 
 impl ClipFeed {
-    /// A feed of bottom-up buffers: the input `views`, or (none) an output of `width × height`.
-    pub(crate) fn new(
-        time: f64,
-        format: PixelFormat,
-        (width, height): (usize, usize),
-        views: Vec<Image>,
-    ) -> Self {
-        let is_output = views.is_empty();
+    /// A feed of bottom-up buffers showing `source`, `width × height`.
+    fn showing(time: f64, format: PixelFormat, (width, height): (usize, usize), source: FeedSource) -> Self {
         Self {
             time,
             format,
             width,
             height,
             origin: (0, 0),
-            views,
+            source,
             buffers: HashMap::new(),
-            is_output,
             current_view: 0,
             top_down: false,
             plane_buffers: HashMap::new(),
+            spare: Vec::new(),
         }
+    }
+
+    /// The Output clip's feed: zeroed buffers of `size`, one per view, made when fetched.
+    pub(crate) fn output(time: f64, format: PixelFormat, size: (usize, usize)) -> Self {
+        Self::showing(time, format, size, FeedSource::Output)
+    }
+
+    /// An unconnected input clip read as transparent black of `size`, in `format`.
+    pub(crate) fn blank(time: f64, format: PixelFormat, size: (usize, usize)) -> Self {
+        Self::showing(time, format, size, FeedSource::Blank)
+    }
+
+    /// A connected input at another frame: `views`, converted when fetched.
+    pub(crate) fn frames(time: f64, format: PixelFormat, views: Arc<[Image]>) -> Option<Self> {
+        let size = views.first()?.size();
+        Some(Self::showing(time, format, size, FeedSource::Frames(views)))
+    }
+
+    /// A connected input showing `views` (one or two of one size) at the frame being rendered,
+    /// converted now (rows in parallel), into `spare` buffers where they fit.
+    pub(crate) fn input(
+        time: f64,
+        format: PixelFormat,
+        views: &[Image],
+        top_down: bool,
+        spare: Vec<Box<[u8]>>,
+    ) -> Self {
+        let size = views.first().map_or((0, 0), Image::size);
+        let source = FeedSource::Converted(views.len());
+        let mut feed = Self { top_down, spare, ..Self::showing(time, format, size, source) };
+        for (index, image) in views.iter().enumerate() {
+            let mut data = feed.take_buffer(false);
+            if let Ok(mut rows) = PixelBuffer::new(&mut data[..], feed.layout()) {
+                crate::pixels::write_image(image, &mut rows);
+            }
+            feed.buffers.insert(index, data);
+        }
+        feed
+    }
+
+    /// Whether the feed shows a connected input (not the output, nor transparent black).
+    pub(crate) fn is_input(&self) -> bool {
+        matches!(self.source, FeedSource::Converted(_) | FeedSource::Frames(_))
+    }
+
+    /// Whether this is the Output clip's feed.
+    pub(crate) fn is_output(&self) -> bool {
+        matches!(self.source, FeedSource::Output)
     }
 
     /// The pixel rectangle `[x1, y1, x2, y2]` the feed covers.
@@ -304,31 +365,75 @@ impl ClipFeed {
         BufferLayout::packed(self.width, self.height, self.format, self.top_down)
     }
 
-    /// The planar input image of `view`: a mono input serves every view, a stereo one only its
-    /// own; `None` for the output and for an unconnected input.
+    /// The planar image of `view` of an input at another frame: a mono input serves every
+    /// view, a stereo one only its own; `None` for other feeds.
     pub(crate) fn view_image(&self, view: usize) -> Option<&Image> {
-        if self.views.len() == 1 { self.views.first() } else { self.views.get(view) }
+        let FeedSource::Frames(views) = &self.source else { return None };
+        if views.len() == 1 { views.first() } else { views.get(view) }
     }
 
-    /// An unconnected input clip read as transparent black of `size`, in `format`.
-    pub(crate) fn blank(time: f64, format: PixelFormat, size: (usize, usize)) -> Self {
-        Self { is_output: false, ..Self::new(time, format, size, Vec::new()) }
+    /// The key of `view`'s buffer: 0 for every view of a mono input.
+    fn key(&self, view: usize) -> usize {
+        match &self.source {
+            FeedSource::Converted(1) => 0,
+            FeedSource::Frames(views) if views.len() == 1 => 0,
+            _ => view,
+        }
+    }
+
+    /// A buffer for the feed's layout: a spare one (holding an earlier frame, zeroed when
+    /// `zeroed`, rows in parallel), or a new zeroed one. Spare buffers of another size are
+    /// dropped then, so that the spares never outgrow one feed's buffers.
+    fn take_buffer(&mut self, zeroed: bool) -> Box<[u8]> {
+        let len = self.layout().packed_len();
+        match self.spare.iter().position(|buffer| buffer.len() == len) {
+            Some(index) => {
+                let mut buffer = self.spare.swap_remove(index);
+                if zeroed {
+                    buffer.par_chunks_mut(1 << 16).for_each(|chunk| chunk.fill(0));
+                }
+                buffer
+            }
+            None => {
+                self.spare.clear();
+                vec![0u8; len].into_boxed_slice()
+            }
+        }
+    }
+
+    /// Keeps the buffers handed out so far as spares (the Output, between two views).
+    pub(crate) fn recycle_buffers(&mut self) {
+        self.spare.extend(self.buffers.drain().map(|(_, buffer)| buffer));
+    }
+
+    /// Every buffer of the feed, for the clip's next one.
+    pub(crate) fn into_buffers(self) -> Vec<Box<[u8]>> {
+        let mut buffers = self.spare;
+        buffers.extend(self.buffers.into_values().chain(self.plane_buffers.into_values()));
+        buffers
     }
 
     /// The interleaved buffer of `view`, converting it on first use.
     pub(crate) fn buffer(&mut self, view: usize) -> Option<&mut [u8]> {
-        if !self.buffers.contains_key(&view) {
+        let key = self.key(view);
+        if !self.buffers.contains_key(&key) {
             let layout = self.layout();
-            let mut data = vec![0u8; layout.packed_len()];
-            // An output, or an unconnected input read as transparent black, starts zeroed.
-            if !self.is_output && !self.views.is_empty() {
-                let image = self.view_image(view)?;
-                let mut rows = PixelBuffer::new(&mut data[..], layout).ok()?;
-                crate::pixels::write_image(image, &mut rows);
-            }
-            self.buffers.insert(view, data.into_boxed_slice());
+            let data = match &self.source {
+                // A view the input does not have.
+                FeedSource::Converted(_) => return None,
+                FeedSource::Frames(views) => {
+                    let views = Arc::clone(views);
+                    let image = if views.len() == 1 { views.first() } else { views.get(view) }?;
+                    let mut data = self.take_buffer(false);
+                    crate::pixels::write_image(image, &mut PixelBuffer::new(&mut data[..], layout).ok()?);
+                    data
+                }
+                // An output, or an unconnected input read as transparent black, starts zeroed.
+                FeedSource::Output | FeedSource::Blank => self.take_buffer(true),
+            };
+            self.buffers.insert(key, data);
         }
-        self.buffers.get_mut(&view).map(|b| &mut b[..])
+        self.buffers.get_mut(&key).map(|b| &mut b[..])
     }
 
     /// The interleaved buffer of the extra plane `plane` holding `image` (the clip's size), in
@@ -339,10 +444,10 @@ impl ClipFeed {
         }
         if !self.plane_buffers.contains_key(plane) {
             let layout = self.layout();
-            let mut data = vec![0u8; layout.packed_len()];
+            let mut data = self.take_buffer(false);
             let mut rows = PixelBuffer::new(&mut data[..], layout).ok()?;
             crate::pixels::write_image(image, &mut rows);
-            self.plane_buffers.insert(plane.to_owned(), data.into_boxed_slice());
+            self.plane_buffers.insert(plane.to_owned(), data);
         }
         self.plane_buffers.get_mut(plane).map(|b| &mut b[..])
     }
@@ -374,6 +479,7 @@ impl Clip {
             feed: Mutex::new(None),
             planes: Mutex::new(Vec::new()),
             temporal: Mutex::new(None),
+            spare: Mutex::new(Vec::new()),
         }
     }
 
@@ -402,7 +508,21 @@ impl Clip {
             feed: Mutex::new(None),
             planes: Mutex::new(Vec::new()),
             temporal: Mutex::new(None),
+            spare: Mutex::new(Vec::new()),
         }
+    }
+
+    /// Gives the clip `feed` (or none); the buffers of the feed it had become its spares.
+    pub(crate) fn set_feed(&self, feed: Option<ClipFeed>) {
+        let old = std::mem::replace(&mut *lock(&self.feed), feed);
+        if let Some(old) = old {
+            lock(&self.spare).extend(old.into_buffers());
+        }
+    }
+
+    /// The clip's spare buffers, for a feed to fill.
+    pub(crate) fn take_spare(&self) -> Vec<Box<[u8]>> {
+        std::mem::take(&mut *lock(&self.spare))
     }
 
     /// The components this clip accepts, in the plugin's order.

@@ -13,7 +13,9 @@ use interaxial_ofx_abi::*;
 use crate::effect::{ClipFeed, Effect, Param, ParamValue, Temporal, ValueShape, lock, name, strings};
 use crate::error::{HostError, Result};
 use crate::handles::Owned;
-use crate::pixels::{BitDepth, BufferLayout, Components, PixelFormat, deinterleave, interleave};
+use crate::pixels::{
+    BitDepth, BufferLayout, Components, PixelFormat, deinterleave, deinterleave_into, interleave,
+};
 use crate::plugin::{Context, ContextInfo, Plugin, call};
 use crate::props::{Openness, PropValues, PropertySet, c_string};
 use crate::suites::parametric::Curve;
@@ -280,11 +282,27 @@ impl Instance {
         views: usize,
         source: Option<Arc<dyn FrameSource>>,
     ) -> Result<Vec<Image>> {
+        let mut images = Vec::new();
+        self.render_into(request, views, source, &mut images)?;
+        Ok(images)
+    }
+
+    /// [`Instance::render_with`] into `images`, one per view, whose planes are reused (the
+    /// last frame's views, say): with the clips' buffers, which the instance keeps from render
+    /// to render, a frame of the size of the last one allocates no image memory. On an error
+    /// the images' contents are unspecified.
+    pub fn render_into(
+        &self,
+        request: &RenderRequest<'_>,
+        views: usize,
+        source: Option<Arc<dyn FrameSource>>,
+        images: &mut Vec<Image>,
+    ) -> Result<()> {
         let _instance = lock(&self.render_lock);
         let unsafe_plugin = self.plugin.info.thread_safety == name(kOfxImageEffectRenderUnsafe);
         let _plugin = unsafe_plugin.then(|| lock(&self.plugin.render_lock));
         crate::suites::misc::CURRENT_TIME.set(request.time);
-        let result = self.render_locked(request, views.clamp(1, 2), source);
+        let result = self.render_locked(request, views.clamp(1, 2), source, images);
         self.clear_feeds();
         crate::suites::image_effect::release_leaked_images(&self.effect.what);
         result
@@ -299,7 +317,8 @@ impl Instance {
         request: &RenderRequest<'_>,
         min_views: usize,
         source: Option<Arc<dyn FrameSource>>,
-    ) -> Result<Vec<Image>> {
+        images: &mut Vec<Image>,
+    ) -> Result<()> {
         let inputs = self.check_inputs(request)?;
         let output_name = name(kOfxImageEffectOutputClipName);
         let (width, height) = inputs.first().map(|(_, views)| views[0].size()).ok_or_else(|| {
@@ -315,12 +334,14 @@ impl Instance {
         }
         // Clip preferences change the format the plugin works in, not the graph's: an output
         // the plugin remapped (RGB to RGBA, say) comes back in the components proposed for it.
-        (0..view_count)
-            .map(|view| {
-                let image = self.render_view(request.time, view, view_count, output_format)?;
-                Ok(crate::pixels::conform(image, graph_components))
-            })
-            .collect()
+        images.truncate(view_count);
+        images.resize_with(view_count, || Image::zeros(0, 0, 0));
+        for (view, image) in images.iter_mut().enumerate() {
+            self.render_view(request.time, view, view_count, output_format, &inputs, image)?;
+            let rendered = std::mem::replace(image, Image::zeros(0, 0, 0));
+            *image = crate::pixels::conform(rendered, graph_components);
+        }
+        Ok(())
     }
 
     /// The connected inputs, checked: known clip names, 1 or 2 views of one size, every
@@ -481,14 +502,16 @@ impl Instance {
         for clip in lock(&self.effect.clips).iter() {
             let input = inputs.iter().find(|(n, _)| *n == clip.name);
             clip.set_connected(input.is_some() || clip.name == output_name, time);
+            clip.set_feed(None);
+            if clip.name == output_name {
+                continue;
+            }
+            let spare = clip.take_spare();
             let feed = match (input, formats.get(&clip.name)) {
-                (Some((_, views)), Some(format)) => {
-                    Some(ClipFeed::new(time, *format, views[0].size(), views.to_vec()))
-                }
-                _ if clip.name == output_name => None,
-                _ => Some(ClipFeed::blank(time, output_format, project)),
+                (Some((_, views)), Some(format)) => ClipFeed::input(time, *format, views, false, spare),
+                _ => ClipFeed { spare, ..ClipFeed::blank(time, output_format, project) },
             };
-            *lock(&clip.feed) = feed;
+            clip.set_feed(Some(feed));
         }
     }
 
@@ -515,13 +538,18 @@ impl Instance {
     fn install_output(&self, time: f64, format: PixelFormat, rod: [i32; 4]) {
         let [x1, y1, x2, y2] = rod;
         let size = ((x2 - x1) as usize, (y2 - y1) as usize);
-        let feed = ClipFeed { origin: (x1, y1), ..ClipFeed::new(time, format, size, Vec::new()) };
-        self.effect.with_clip(name(kOfxImageEffectOutputClipName), |clip| *lock(&clip.feed) = Some(feed));
+        self.effect.with_clip(name(kOfxImageEffectOutputClipName), |clip| {
+            // The last view's buffers (or the last render's) are this view's.
+            clip.set_feed(None);
+            let spare = clip.take_spare();
+            clip.set_feed(Some(ClipFeed { origin: (x1, y1), spare, ..ClipFeed::output(time, format, size) }));
+        });
     }
 
+    /// Ends a render's feeds; their buffers stay with the clips for the next render.
     fn clear_feeds(&self) {
         for clip in lock(&self.effect.clips).iter() {
-            *lock(&clip.feed) = None;
+            clip.set_feed(None);
             *lock(&clip.temporal) = None;
         }
     }
@@ -572,7 +600,9 @@ impl Instance {
         view: usize,
         view_count: usize,
         output_format: PixelFormat,
-    ) -> Result<Image> {
+        inputs: &[(String, &[Image])],
+        image: &mut Image,
+    ) -> Result<()> {
         self.select_view(view);
         let rod = self.region_of_definition(time, view, view_count)?;
         // From here on the Output clip's region of definition is the effect's.
@@ -587,7 +617,8 @@ impl Instance {
         if status == kOfxStatOK {
             let clip = identity_out.string(name(kOfxPropName)).unwrap_or_default();
             let at = identity_out.doubles(name(kOfxPropTime)).first().copied().unwrap_or(time);
-            return self.identity_image(&clip, at, view, output_format, rod);
+            *image = self.identity_image(&clip, at, view, output_format, rod, inputs)?;
+            return Ok(());
         }
 
         self.regions_of_interest(time, view, view_count, rod)?;
@@ -605,7 +636,7 @@ impl Instance {
         let ended = self.action(kOfxImageEffectActionEndSequenceRender, Some(&args), None, true);
         rendered?;
         ended?;
-        self.read_output(view)
+        self.read_output(view, image)
     }
 
     /// Makes `view` the one being rendered: `clipGetImage` serves it, and the Output buffers
@@ -614,8 +645,8 @@ impl Instance {
         for clip in lock(&self.effect.clips).iter() {
             if let Some(feed) = lock(&clip.feed).as_mut() {
                 feed.current_view = view;
-                if feed.is_output {
-                    feed.buffers.clear();
+                if feed.is_output() {
+                    feed.recycle_buffers();
                 }
             }
             if let Some(temporal) = lock(&clip.temporal).as_mut() {
@@ -627,8 +658,8 @@ impl Instance {
 
     /// The image of `clip` at `time` for `view`, as the plugin would have seen it, for an
     /// identity answer (a frame hold or a time offset names another frame, served as
-    /// `clipGetImage` would serve it); an unconnected optional clip passes transparent black of
-    /// the output's `rod`.
+    /// `clipGetImage` would serve it; the current frame's from the render's `inputs`); an
+    /// unconnected optional clip passes transparent black of the output's `rod`.
     fn identity_image(
         &self,
         clip: &str,
@@ -636,13 +667,17 @@ impl Instance {
         view: usize,
         output_format: PixelFormat,
         rod: [i32; 4],
+        inputs: &[(String, &[Image])],
     ) -> Result<Image> {
         let image = self.effect.with_clip(clip, |c| {
             let time = c.served_time(time);
             let mut feed = lock(&c.feed);
-            let current = feed.as_mut().filter(|f| !f.is_output)?;
-            if !time.is_finite() || (time - current.time).abs() <= 0.5 || current.views.is_empty() {
-                return Some(Ok(current.view_image(view).cloned()));
+            let current = feed.as_mut().filter(|f| !f.is_output())?;
+            if !time.is_finite() || (time - current.time).abs() <= 0.5 || !current.is_input() {
+                let views = inputs.iter().find(|(name, _)| name == clip).map(|(_, views)| *views);
+                let image =
+                    views.and_then(|views| if views.len() == 1 { views.first() } else { views.get(view) });
+                return Some(Ok(image.cloned()));
             }
             let mut temporal = lock(&c.temporal);
             let served = match temporal.as_mut() {
@@ -683,7 +718,8 @@ impl Instance {
         deinterleave(&buffer, layout).map_err(|err| self.clip_error(clip, err.to_string()))
     }
 
-    fn read_output(&self, view: usize) -> Result<Image> {
+    /// The Output buffer of `view` into `image` (its planes kept).
+    fn read_output(&self, view: usize, image: &mut Image) -> Result<()> {
         let output_name = name(kOfxImageEffectOutputClipName);
         let read = self.effect.with_clip(output_name, |clip| {
             let mut feed = lock(&clip.feed);
@@ -691,10 +727,10 @@ impl Instance {
             let layout = feed.layout();
             let fetched = feed.buffers.contains_key(&view);
             let buffer = feed.buffer(view)?;
-            Some((fetched, deinterleave(buffer, layout)))
+            Some((fetched, deinterleave_into(buffer, layout, image)))
         });
         match read.flatten() {
-            Some((true, Ok(image))) => Ok(image),
+            Some((true, Ok(()))) => Ok(()),
             Some((false, _)) => Err(HostError::Plugin {
                 plugin: self.id().to_owned(),
                 reason: format!(

@@ -50,7 +50,7 @@ impl Instance {
         let mut union: Option<[i32; 4]> = None;
         for clip in lock(&self.effect.clips).iter() {
             let feed = lock(&clip.feed);
-            let Some(feed) = feed.as_ref().filter(|f| !f.is_output && !f.views.is_empty()) else { continue };
+            let Some(feed) = feed.as_ref().filter(|f| f.is_input()) else { continue };
             let [x1, y1, x2, y2] = feed.bounds();
             union = Some(match union {
                 None => [x1, y1, x2, y2],

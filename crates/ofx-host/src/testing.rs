@@ -177,17 +177,13 @@ impl Instance {
         let Some(first) = views.first() else { return false };
         let (width, height) = first.size();
         self.set_project(width, height, views.len());
-        self.install(
-            clip,
-            time,
-            ClipFeed { top_down, ..ClipFeed::new(time, format, (width, height), views.to_vec()) },
-        )
+        self.install(clip, time, ClipFeed::input(time, format, views, top_down, Vec::new()))
     }
 
     /// Connects the Output clip at frame `time` with a zeroed `width × height` buffer per view.
     pub fn feed_output(&self, time: f64, size: (usize, usize), format: PixelFormat, top_down: bool) -> bool {
         let output = name(interaxial_ofx_abi::kOfxImageEffectOutputClipName);
-        self.install(output, time, ClipFeed { top_down, ..ClipFeed::new(time, format, size, Vec::new()) })
+        self.install(output, time, ClipFeed { top_down, ..ClipFeed::output(time, format, size) })
     }
 
     /// Makes `view` the one being rendered: `clipGetImage` serves it, and the Output buffers

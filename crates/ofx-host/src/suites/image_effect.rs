@@ -188,7 +188,7 @@ pub(crate) fn fetch_plane(
             let other_frame = !time.is_finite() || (time - current.time).abs() > 0.5;
             let feed = match (other_frame, temporal.as_mut()) {
                 (false, _) => current,
-                (true, Some(temporal)) if time.is_finite() && !current.views.is_empty() => {
+                (true, Some(temporal)) if time.is_finite() && current.is_input() => {
                     temporal.feed(&clip.name, time.round() as i64, current).map_err(|why| {
                         crate::report::note_allowed(format!("{call} at time {time}: {why}"));
                         kOfxStatFailed

@@ -37,6 +37,34 @@ fn float_invert_is_exact_and_keeps_orientation_and_alpha() {
     }
 }
 
+/// Frames rendered into the last frame's views keep their planes (no image is allocated
+/// again), and a frame of other content and size through the same instance still comes out
+/// right: the clips' reused buffers hold nothing of the last frame.
+#[test]
+fn renders_into_kept_views_reuse_their_planes() {
+    let (_dir, plugin) = load_one("invert", "org.interaxial.test.invert");
+    let instance = Instance::new(&plugin, Some(Context::Filter)).unwrap();
+    let mut views = Vec::new();
+    let render = |image: &Image, views: &mut Vec<Image>| {
+        let inputs = [image.clone()];
+        let clips = [("Source", &inputs[..])];
+        let request = RenderRequest { time: 1.0, inputs: &clips };
+        instance.render_into(&request, 1, None, views).unwrap_or_else(|err| panic!("{err}"));
+    };
+    let image = ramp(4);
+    render(&image, &mut views);
+    let planes: Vec<*const f32> = views[0].planes().iter().map(|plane| plane.data().as_ptr()).collect();
+    let brighter = Image::from_fn(7, 5, 4, |c, x, y| image.plane(c).get(x, y) / 2.0 + 0.25);
+    render(&brighter, &mut views);
+    let again: Vec<*const f32> = views[0].planes().iter().map(|plane| plane.data().as_ptr()).collect();
+    assert_eq!(planes, again, "the second frame is rendered into the first one's planes");
+    assert_eq!(views[0], render_one(&instance, &brighter), "the same as a render into new images");
+    let small = Image::from_fn(3, 2, 4, |c, x, y| (c + x + y) as f32 / 8.0);
+    render(&small, &mut views);
+    assert_eq!((views.len(), views[0].size()), (1, (3, 2)));
+    assert_eq!(views[0], render_one(&instance, &small));
+}
+
 #[test]
 fn a_byte_only_plugin_gets_bytes_and_the_result_is_quantised() {
     let (_dir, scan) = scan_built(&[("invert", "Invert8", &["BYTE_ONLY"])]);
