@@ -14,7 +14,9 @@
 //! given with `--library`; without it the benchmark says so and skips. Both paths get the
 //! synthetic scene's views as RGBA and its exact disparities (the plugin's `interaxial`
 //! disparity convention), alpha = 0.5, every other parameter at its default; both keep the
-//! planes of the previous frame (the plugin keeps a `Frame` per instance). The two paths
+//! planes of the previous frame (the plugin keeps a `Frame` and its inputs' planes per
+//! instance, the host adapter its clips' buffers, and the caller the views it renders into,
+//! `Instance::render_into`). The two paths
 //! alternate round by round; each time is the median of N runs (default 7), then the median
 //! over R rounds (default 3), as wall and CPU time. Target: the plugin within 1.2× of the core.
 
@@ -108,16 +110,16 @@ fn novel_view_instance(root: PathBuf) -> Instance {
     instance
 }
 
-fn render(instance: &Instance, inputs: &Inputs) -> Image {
+/// Renders one frame into `views` (the last frame's, whose planes are reused).
+fn render(instance: &Instance, inputs: &Inputs, views: &mut Vec<Image>) {
     let clips: [(&str, &[Image]); 4] = [
         ("Left", std::slice::from_ref(&inputs.left)),
         ("Right", std::slice::from_ref(&inputs.right)),
         ("DisparityLeft", std::slice::from_ref(&inputs.disparity_left)),
         ("DisparityRight", std::slice::from_ref(&inputs.disparity_right)),
     ];
-    let mut views =
-        instance.render(&RenderRequest { time: 1.0, inputs: &clips }).unwrap_or_else(|err| panic!("{err}"));
-    views.swap_remove(0)
+    let request = RenderRequest { time: 1.0, inputs: &clips };
+    instance.render_into(&request, 1, None, views).unwrap_or_else(|err| panic!("{err}"));
 }
 
 fn main() {
@@ -149,7 +151,9 @@ fn main() {
         frame.run(&inputs.left, &inputs.right, dl, dr, &params).expect("four stages");
     };
     core(&mut frame);
-    let through_host = render(&instance, &inputs);
+    let mut views = Vec::new();
+    render(&instance, &inputs, &mut views);
+    let through_host = &views[0];
     assert_eq!(through_host.size(), frame.view().size(), "the plugin renders a whole frame");
     let difference = through_host
         .planes()
@@ -159,7 +163,7 @@ fn main() {
         .fold(0.0f32, f32::max);
     let (mut plugin_times, mut core_times) = (Vec::new(), Vec::new());
     for _ in 0..args.rounds {
-        plugin_times.push(median_ms(args.repeat, || drop(render(&instance, &inputs))));
+        plugin_times.push(median_ms(args.repeat, || render(&instance, &inputs, &mut views)));
         core_times.push(median_ms(args.repeat, || core(&mut frame)));
     }
     let (plugin, core) = (median_of_rounds(&plugin_times), median_of_rounds(&core_times));
