@@ -183,14 +183,15 @@ fn block_match_hd(bencher: Bencher) {
 }
 
 /// The default matcher as a shot runs it (target: 500 ms): the range estimated on a coarse
-/// level, semi-global matching over it, then the weighted-median refinement.
+/// level, semi-global matching over it, then the default refinement (weighted median, then
+/// sub-pixel disparities).
 #[divan::bench(sample_count = 10)]
 fn default_match_refine_hd(bencher: Bencher) {
     let f = &*HD;
     bench_with_cpu_time(bencher, "default_match_refine_hd", || {
         let (matched, _) =
             match_auto(black_box(&f.left), &f.right, MatchMethod::DEFAULT, &MatchParams::DEFAULT).unwrap();
-        refine_pair(&f.left, &f.right, matched.pair, Refinement::WeightedMedian).unwrap()
+        refine_pair(&f.left, &f.right, matched.pair, Refinement::DEFAULT).unwrap()
     });
 }
 

@@ -99,7 +99,7 @@ pub struct EvalArgs {
     /// Only these scenes (comma-separated names from `scenes.tsv`); default: all.
     #[arg(long, value_delimiter = ',')]
     scenes: Vec<String>,
-    /// Post-processing of the matched disparities (`none`, `weighted_median`); default: the
+    /// Post-processing of the matched disparities (`none`, `weighted_median`, `subpixel`); default: the
     /// matcher's.
     #[arg(long, value_parser = parse_refinement)]
     refine: Option<Refinement>,

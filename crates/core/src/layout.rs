@@ -11,7 +11,8 @@
 const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", "confidence", "diffusion"];
 /// Beside the stages: they may use the first stage (its disparity filling, its maps), no later
 /// one.
-const BESIDE: [&str; 7] = ["matcher", "refine", "sgm", "search_range", "disparities", "retarget", "temporal"];
+const BESIDE: [&str; 8] =
+    ["matcher", "refine", "subpixel", "sgm", "search_range", "disparities", "retarget", "temporal"];
 /// What every module may use; they use no stage and nothing beside the stages.
 const BASICS: [&str; 10] = [
     "error",
@@ -52,6 +53,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("matcher.rs", include_str!("matcher.rs")),
     ("refine.rs", include_str!("refine.rs")),
     ("refine/reference.rs", include_str!("refine/reference.rs")),
+    ("subpixel.rs", include_str!("subpixel.rs")),
     ("sgm.rs", include_str!("sgm.rs")),
     ("search_range.rs", include_str!("search_range.rs")),
     ("disparities.rs", include_str!("disparities.rs")),

@@ -85,6 +85,7 @@ pub mod scene;
 pub mod search_range;
 pub mod sgm;
 mod small_float;
+pub mod subpixel;
 pub mod synthesis;
 pub mod temporal;
 

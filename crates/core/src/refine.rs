@@ -34,6 +34,7 @@ use crate::backward_map::fill_unknown_disparity;
 use crate::error::Result;
 use crate::image::{Image, Plane, rows_per_band};
 use crate::matcher::DisparityPair;
+use crate::subpixel::subpixel_pair;
 
 #[cfg(test)]
 mod reference;
@@ -45,19 +46,23 @@ pub enum Refinement {
     None,
     /// Colour-guided weighted median at depth edges, then a second cross-check.
     WeightedMedian,
+    /// `WeightedMedian`, then sub-pixel disparities from the views
+    /// ([`subpixel_pair`](crate::subpixel::subpixel_pair)).
+    Subpixel,
 }
 
 impl Refinement {
-    /// The default: `WeightedMedian`.
-    pub const DEFAULT: Self = Self::WeightedMedian;
+    /// The default: `Subpixel`.
+    pub const DEFAULT: Self = Self::Subpixel;
     /// Every refinement, in declaration order.
-    pub const ALL: [Self; 2] = [Self::None, Self::WeightedMedian];
+    pub const ALL: [Self; 3] = [Self::None, Self::WeightedMedian, Self::Subpixel];
 
-    /// The name pipeline files and the CLI use (`none`, `weighted_median`).
+    /// The name pipeline files and the CLI use (`none`, `weighted_median`, `subpixel`).
     pub const fn name(self) -> &'static str {
         match self {
             Self::None => "none",
             Self::WeightedMedian => "weighted_median",
+            Self::Subpixel => "subpixel",
         }
     }
 
@@ -110,10 +115,14 @@ pub fn refine_pair(
     let refined_right = weighted_median_at_edges(right, &pair.right);
     let checked_left = cross_check(&refined_left, &refined_right, -1.0);
     let checked_right = cross_check(&refined_right, &refined_left, 1.0);
-    Ok(DisparityPair {
+    let pair = DisparityPair {
         left: fill_unknown_disparity(&checked_left),
         right: fill_unknown_disparity(&checked_right),
-    })
+    };
+    match refinement {
+        Refinement::Subpixel => subpixel_pair(left, right, pair),
+        _ => Ok(pair),
+    }
 }
 
 /// Number of integer bins of the histogram path of [`WeightedMedian`], centred on a window's

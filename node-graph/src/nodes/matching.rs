@@ -42,7 +42,8 @@ pub static DECLARATION: NodeDeclaration = node!(
      3×3 median) from 0. Each bound of the range is given or `\"auto\"`: estimated from a coarse \
      level of the pair (the run reports the range searched, and warns when more than 1% of the \
      matches sit on one of its limits, or when the pair has no texture). Then, unless \
-     `refine = \"none\"`, disparity edges moved onto image edges. The views are compared divided \
+     `refine = \"none\"`, disparity edges moved onto image edges (and, by default, \
+     disparities to sub-pixel positions). The views are compared divided \
      by their common peak and sRGB-encoded, so any exposure of a scene-linear plate matches alike.",
     &[
         PortDeclaration::required("left", IMAGE, "left view"),
@@ -83,8 +84,10 @@ pub static DECLARATION: NodeDeclaration = node!(
             REFINE,
             REFINEMENTS,
             Refinement::DEFAULT.name(),
-            "`weighted_median`: disparity edges moved onto image edges (colour-weighted median at \
-             depth edges, then a second cross-check); `none`: the matcher's output as it is",
+            "`subpixel`: `weighted_median`, then each disparity moved (at most half a pixel) to \
+             where a 5×5 window of the two views agrees best; `weighted_median`: disparity edges \
+             moved onto image edges (colour-weighted median at depth edges, then a second \
+             cross-check), whole pixels; `none`: the matcher's output as it is",
         ),
     ],
 );
