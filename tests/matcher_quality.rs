@@ -181,8 +181,9 @@ fn default_matcher_beats_the_block_matcher_where_it_struggles() {
 }
 
 /// The measured figures (README, quality section) with floors a little below them: the mean
-/// gain (+1.45 dB: 34.65 against 33.20), the worst scene against the block matcher (Aloe
-/// −0.75 dB), the worst scene against the true range (Plastic −0.41 dB), the ±40 px
+/// gain (+1.63 dB with the sub-pixel step: 34.83 against 33.20, from `eval`'s default row;
+/// +1.45 dB before it), the worst scene against the block matcher (Aloe −0.70 dB; −0.75
+/// before), the worst scene against the true range (Plastic −0.41 dB), the ±40 px
 /// translations of the right view (−1.66 and −2.03 dB of the mean).
 #[test]
 #[ignore = "all 22 scenes, several matches each: run with --ignored --nocapture"]
@@ -217,9 +218,9 @@ fn every_scene_keeps_its_measured_matcher_figures() {
         translated[0],
         translated[1]
     );
-    assert!(default >= block + 1.3, "default {default:.2} dB, block {block:.2} dB");
+    assert!(default >= block + 1.5, "default {default:.2} dB, block {block:.2} dB");
     for (name, f) in names.iter().zip(&all) {
-        assert!(f.default >= f.block - 0.9, "{name}: default {:.2} < block {:.2} − 0.9", f.default, f.block);
+        assert!(f.default >= f.block - 0.8, "{name}: default {:.2} < block {:.2} − 0.8", f.default, f.block);
         let (auto, fixed) = (f.default, f.true_range);
         assert!(auto >= fixed - 0.5, "{name}: automatic range {auto:.2} < true range {fixed:.2} − 0.5");
     }
