@@ -1,8 +1,10 @@
 //! The one way a pair's disparities are computed, whoever asks (the `match` node, the CLI,
 //! the OpenFX effects, `eval`): the views made comparable ([`perceptual_pair`]), a search
 //! range given or estimated bound by bound ([`Bound`]), a matcher ([`MatchMethod`]) and its
-//! refinement ([`Refinement`]).
+//! refinement ([`Refinement`]); for the semi-global matcher, the frame-border strips filled by
+//! colour ([`fill_border_strips`]).
 
+use crate::border_fill::fill_border_strips;
 use crate::colour::perceptual_pair;
 use crate::error::{CoreError, Result};
 use crate::image::Image;
@@ -97,6 +99,10 @@ pub fn compute_disparities(
     let range = searched_range(settings, estimate.as_ref())?;
     let matched = match_pair(&seen_left, &seen_right, settings.method, &settings.params.with_range(range))?;
     let pair = refine_pair(&seen_left, &seen_right, matched.pair, settings.refinement)?;
+    let pair = match settings.method {
+        MatchMethod::SemiGlobal => fill_border_strips(&seen_left, &seen_right, pair)?,
+        MatchMethod::Block => pair,
+    };
     let mut stats = matched.stats;
     stats.textureless |= estimate.is_some_and(|estimate| estimate.textureless);
     Ok((pair, DisparityReport { method: settings.method, range: matched.range, estimate, stats }))

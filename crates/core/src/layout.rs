@@ -1,6 +1,6 @@
 //! The crate's layout, checked on its own source: the stages depend on each other in one
 //! direction, in the order they run ([`STAGES`]: each uses only those before it), the
-//! matchers, their search range and their refinement, the retargeting plan and the temporal filter sit beside
+//! matchers, their search range, their refinement and border fill, the retargeting plan and the temporal filter sit beside
 //! that line ([`BESIDE`]: they use no stage after `backward_map`), and the shared basics ([`BASICS`]) use neither.
 //!
 //! A module uses another when its code (comments aside) names a path `crate::other…`, also
@@ -11,7 +11,8 @@
 const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", "confidence", "diffusion"];
 /// Beside the stages: they may use the first stage (its disparity filling, its maps), no later
 /// one.
-const BESIDE: [&str; 7] = ["matcher", "refine", "sgm", "search_range", "disparities", "retarget", "temporal"];
+const BESIDE: [&str; 8] =
+    ["matcher", "refine", "border_fill", "sgm", "search_range", "disparities", "retarget", "temporal"];
 /// What every module may use; they use no stage and nothing beside the stages.
 const BASICS: [&str; 10] = [
     "error",
@@ -52,6 +53,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("matcher.rs", include_str!("matcher.rs")),
     ("refine.rs", include_str!("refine.rs")),
     ("refine/reference.rs", include_str!("refine/reference.rs")),
+    ("border_fill.rs", include_str!("border_fill.rs")),
     ("sgm.rs", include_str!("sgm.rs")),
     ("search_range.rs", include_str!("search_range.rs")),
     ("disparities.rs", include_str!("disparities.rs")),

@@ -62,6 +62,7 @@
 #![warn(missing_docs)]
 
 pub mod backward_map;
+pub mod border_fill;
 pub mod channels;
 pub mod colour;
 pub mod confidence;

@@ -194,7 +194,7 @@ fn window(centre: usize, len: usize) -> std::ops::RangeInclusive<usize> {
 
 /// The first three channels of `image` per pixel (a grey or two-channel image repeats its
 /// last channel), so a window's colours are read together.
-fn interleaved_colours(image: &Image) -> Vec<[f32; 3]> {
+pub(crate) fn interleaved_colours(image: &Image) -> Vec<[f32; 3]> {
     let channels = image.channels();
     let plane = |c: usize| image.plane(c.min(channels - 1)).data();
     let (r, g, b) = (plane(0), plane(1), plane(2));
@@ -320,7 +320,7 @@ impl SlidingScratch {
 /// floating-point summation order could decide it, and the samples are sorted and summed
 /// exactly as [`sorted_weighted_median`] does. Weights are positive and finite.
 #[derive(Default)]
-struct WeightedMedian {
+pub(crate) struct WeightedMedian {
     samples: Vec<(f32, f32)>,
     /// Weight per bin; all zero between windows.
     bins: Vec<f64>,
@@ -329,16 +329,16 @@ struct WeightedMedian {
 }
 
 impl WeightedMedian {
-    fn clear(&mut self) {
+    pub(crate) fn clear(&mut self) {
         self.samples.clear();
     }
 
-    fn push(&mut self, value: f32, weight: f32) {
+    pub(crate) fn push(&mut self, value: f32, weight: f32) {
         self.samples.push((value, weight));
     }
 
     /// The median, or `None` without samples.
-    fn value(&mut self) -> Option<f32> {
+    pub(crate) fn value(&mut self) -> Option<f32> {
         if self.samples.is_empty() {
             return None;
         }
