@@ -19,6 +19,7 @@ use std::sync::{LazyLock, Mutex};
 
 use divan::{Bencher, black_box};
 use interaxial_core::backward_map::{BackwardMapParams, BackwardMaps, backward_maps};
+use interaxial_core::border_fill::fill_border_strips;
 use interaxial_core::confidence::{ConfidenceParams, Detection, confidence};
 use interaxial_core::diffusion::{DiffusionParams, Scheme, diffuse};
 use interaxial_core::frame::{Frame, FrameParams};
@@ -191,6 +192,23 @@ fn default_match_refine_hd(bencher: Bencher) {
         let (matched, _) =
             match_auto(black_box(&f.left), &f.right, MatchMethod::DEFAULT, &MatchParams::DEFAULT).unwrap();
         refine_pair(&f.left, &f.right, matched.pair, Refinement::WeightedMedian).unwrap()
+    });
+}
+
+/// The colour fill of the border strips on the default matcher's refined HD maps (target:
+/// a few tens of ms). The input copy is part of each iteration (about 2 ms).
+#[divan::bench(sample_count = 10)]
+fn border_fill_hd(bencher: Bencher) {
+    static REFINED: LazyLock<DisparityPair> = LazyLock::new(|| {
+        let f = &*HD;
+        let (matched, _) =
+            match_auto(&f.left, &f.right, MatchMethod::DEFAULT, &MatchParams::DEFAULT).expect("matched");
+        refine_pair(&f.left, &f.right, matched.pair, Refinement::WeightedMedian).expect("refined")
+    });
+    let f = &*HD;
+    let pair = &*REFINED;
+    bench_with_cpu_time(bencher, "border_fill_hd", || {
+        fill_border_strips(black_box(&f.left), &f.right, pair.clone()).unwrap()
     });
 }
 
