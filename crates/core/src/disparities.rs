@@ -11,6 +11,7 @@ use crate::image::Image;
 use crate::matcher::{DisparityPair, MatchMethod, MatchParams, MatchStats, match_pair};
 use crate::refine::{Refinement, refine_pair};
 use crate::search_range::{DisparityRange, RangeEstimate, estimate_range};
+use crate::subpixel::subpixel_pair;
 
 /// One limit of the search range: estimated from the pair, or given.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -98,10 +99,20 @@ pub fn compute_disparities(
     };
     let range = searched_range(settings, estimate.as_ref())?;
     let matched = match_pair(&seen_left, &seen_right, settings.method, &settings.params.with_range(range))?;
-    let pair = refine_pair(&seen_left, &seen_right, matched.pair, settings.refinement)?;
+    // The border strips are filled between the median and the sub-pixel step: the median of
+    // whole-pixel disparities is a histogram's, and the step leaves strip pixels alone.
+    let whole_pixel = match settings.refinement {
+        Refinement::Subpixel => Refinement::WeightedMedian,
+        other => other,
+    };
+    let pair = refine_pair(&seen_left, &seen_right, matched.pair, whole_pixel)?;
     let pair = match settings.method {
         MatchMethod::SemiGlobal => fill_border_strips(&seen_left, &seen_right, pair)?,
         MatchMethod::Block => pair,
+    };
+    let pair = match settings.refinement {
+        Refinement::Subpixel => subpixel_pair(&seen_left, &seen_right, pair)?,
+        _ => pair,
     };
     let mut stats = matched.stats;
     stats.textureless |= estimate.is_some_and(|estimate| estimate.textureless);

@@ -11,8 +11,17 @@
 const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", "confidence", "diffusion"];
 /// Beside the stages: they may use the first stage (its disparity filling, its maps), no later
 /// one.
-const BESIDE: [&str; 9] =
-    ["matcher", "refine", "subpixel", "border_fill", "sgm", "search_range", "disparities", "retarget", "temporal"];
+const BESIDE: [&str; 9] = [
+    "matcher",
+    "refine",
+    "subpixel",
+    "border_fill",
+    "sgm",
+    "search_range",
+    "disparities",
+    "retarget",
+    "temporal",
+];
 /// What every module may use; they use no stage and nothing beside the stages.
 const BASICS: [&str; 10] = [
     "error",
