@@ -19,6 +19,7 @@ mod graph;
 mod io_errors;
 mod keyframes;
 mod matcher;
+mod matcher_identity;
 mod matcher_quality;
 mod numerics;
 mod ofx_host;

@@ -14,6 +14,8 @@
 //! few codes and shadows are matched coarsely. [`perceptual_pair`] gives them what they work
 //! best on: both views divided by their common peak (exposure-invariant) and sRGB-encoded.
 
+use rayon::prelude::*;
+
 use crate::image::Image;
 
 /// Linear values at or below this are on the curve's linear segment.
@@ -64,9 +66,11 @@ fn common_peak(left: &Image, right: &Image) -> f32 {
     let peak = [left, right]
         .iter()
         .flat_map(|image| image.planes().iter().take(3))
-        .flat_map(|plane| plane.data())
-        .filter(|v| v.is_finite())
-        .fold(0.0f32, |peak, &v| peak.max(v));
+        .map(|plane| {
+            let finite = plane.data().par_iter().copied().filter(|v| v.is_finite());
+            finite.reduce(|| 0.0f32, f32::max)
+        })
+        .fold(0.0f32, f32::max);
     if peak > 0.0 { peak } else { 1.0 }
 }
 
@@ -77,7 +81,16 @@ fn common_peak(left: &Image, right: &Image) -> f32 {
 pub fn perceptual_pair(left: &Image, right: &Image) -> (Image, Image) {
     let peak = common_peak(left, right);
     let encode = |v: f32| srgb_encode(v / peak);
-    (map_samples(left, encode), map_samples(right, encode))
+    rayon::join(|| par_map_samples(left, encode), || par_map_samples(right, encode))
+}
+
+/// [`map_samples`], the samples shared out among threads (the same values).
+fn par_map_samples(image: &Image, curve: impl Fn(f32) -> f32 + Sync) -> Image {
+    let mut out = image.clone();
+    for plane in out.planes_mut() {
+        plane.data_mut().par_iter_mut().for_each(|v| *v = curve(*v));
+    }
+    out
 }
 
 #[cfg(test)]

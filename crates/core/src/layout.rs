@@ -53,6 +53,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("refine.rs", include_str!("refine.rs")),
     ("refine/reference.rs", include_str!("refine/reference.rs")),
     ("sgm.rs", include_str!("sgm.rs")),
+    ("sgm/reference.rs", include_str!("sgm/reference.rs")),
     ("search_range.rs", include_str!("search_range.rs")),
     ("disparities.rs", include_str!("disparities.rs")),
     ("retarget.rs", include_str!("retarget.rs")),

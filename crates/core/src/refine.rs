@@ -20,11 +20,12 @@
 //! which already follow image edges, it would lower PSNR by about 1.2 dB: it belongs to the
 //! matcher (the `match` node's `refine` parameter), not to the synthesis.
 //!
-//! **How it runs.** Bands of rows in parallel. The window extrema that find depth edges are
-//! van Herk/Gil-Werman running extrema along rows, then over rows. The median of a window of
-//! integer disparities (the matcher's) is read from weight bins instead of sorting; where
-//! floating-point summation order could change the answer (cumulative weight closer to half
-//! the total than 1e-5 of it, `UNDECIDED_BAND`) the samples are sorted exactly as before.
+//! **How it runs.** Both maps at once, each in bands of rows in parallel. The window extrema
+//! that find depth edges are van Herk/Gil-Werman running extrema along rows, then over rows.
+//! The median of a window of integer disparities (the matcher's) is read from weight bins
+//! filled as the window is visited, instead of sorting; where floating-point summation order
+//! could change the answer (cumulative weight closer to half the total than 1e-5 of it,
+//! `UNDECIDED_BAND`) the window is visited again and its samples sorted exactly as before.
 //! `refine/reference.rs` keeps the first, straightforward implementation; tests check the two
 //! agree bit for bit. `cargo bench --bench pipeline -- refine` measures an HD frame.
 
@@ -106,14 +107,15 @@ pub fn refine_pair(
     if refinement == Refinement::None || width == 0 || height == 0 {
         return Ok(pair);
     }
-    let refined_left = weighted_median_at_edges(left, &pair.left);
-    let refined_right = weighted_median_at_edges(right, &pair.right);
-    let checked_left = cross_check(&refined_left, &refined_right, -1.0);
-    let checked_right = cross_check(&refined_right, &refined_left, 1.0);
-    Ok(DisparityPair {
-        left: fill_unknown_disparity(&checked_left),
-        right: fill_unknown_disparity(&checked_right),
-    })
+    let (refined_left, refined_right) = rayon::join(
+        || weighted_median_at_edges(left, &pair.left),
+        || weighted_median_at_edges(right, &pair.right),
+    );
+    let (left, right) = rayon::join(
+        || fill_unknown_disparity(&cross_check(&refined_left, &refined_right, -1.0)),
+        || fill_unknown_disparity(&cross_check(&refined_right, &refined_left, 1.0)),
+    );
+    Ok(DisparityPair { left, right })
 }
 
 /// Number of integer bins of the histogram path of [`WeightedMedian`], centred on a window's
@@ -136,13 +138,14 @@ fn weight_table() -> Vec<f32> {
 }
 
 /// `disparity` with the joint weighted median of `image`'s colours wherever its window holds
-/// a depth edge. Bands of rows in parallel, one sample buffer per band.
+/// a depth edge. Bands of rows in parallel, one histogram per band; a window the histogram
+/// cannot decide is visited again for its samples, which are sorted.
 fn weighted_median_at_edges(image: &Image, disparity: &Plane) -> Plane {
     let (width, height) = disparity.size();
     let colours = interleaved_colours(image);
     let span = window_span(disparity, WINDOW_RADIUS);
     let weights = weight_table();
-    let last = weights.len() - 1;
+    let window = Windows { disparity, colours: &colours, weights: &weights };
     let mut out = disparity.clone();
     let rows = rows_per_band(height);
     out.data_mut().par_chunks_mut(width * rows).enumerate().for_each(|(band, out_rows)| {
@@ -153,34 +156,59 @@ fn weighted_median_at_edges(image: &Image, disparity: &Plane) -> Plane {
                 if span.get(x, y) <= EDGE_JUMP_PX {
                     continue;
                 }
-                median.clear();
-                let centre = colours[y * width + x];
-                let columns = window(x, width);
-                for yy in window(y, height).step_by(WINDOW_STRIDE) {
-                    let disparity_row = &disparity.row(yy)[columns.clone()];
-                    let colour_row = &colours[yy * width..(yy + 1) * width][columns.clone()];
-                    let samples = disparity_row.iter().zip(colour_row).step_by(WINDOW_STRIDE);
-                    for (&d, c) in samples {
-                        if !d.is_finite() {
-                            continue;
-                        }
-                        let difference =
-                            (c[0] - centre[0]).abs() + (c[1] - centre[1]).abs() + (c[2] - centre[2]).abs();
-                        // NaN colours fall to index 0 (weight 1): never a panic. The same index
-                        // as `((difference * WEIGHT_STEPS) as usize).min(last)`, as differences
-                        // are not negative, with a cheaper conversion.
-                        let scaled = difference * WEIGHT_STEPS;
-                        let index = if scaled >= last as f32 { last } else { scaled as i32 as usize };
-                        median.push(d, weights[index]);
+                let histogram = &mut median.histogram;
+                histogram.start();
+                window.for_each_sample(x, y, |d, weight| histogram.add(d, weight));
+                *value = match histogram.finish() {
+                    Outcome::Empty => continue,
+                    Outcome::Median(median) => median,
+                    Outcome::Undecided => {
+                        median.clear();
+                        window.for_each_sample(x, y, |d, weight| median.push(d, weight));
+                        sorted_weighted_median(&mut median.samples)
                     }
-                }
-                if let Some(median) = median.value() {
-                    *value = median;
-                }
+                };
             }
         }
     });
     out
+}
+
+/// What the windows of [`weighted_median_at_edges`] read.
+struct Windows<'a> {
+    disparity: &'a Plane,
+    colours: &'a [[f32; 3]],
+    weights: &'a [f32],
+}
+
+impl Windows<'_> {
+    /// Calls `visit(d, weight)` for each finite disparity sample of pixel `(x, y)`'s window,
+    /// row by row, with its colour weight.
+    #[inline(always)]
+    fn for_each_sample(&self, x: usize, y: usize, mut visit: impl FnMut(f32, f32)) {
+        let (width, height) = self.disparity.size();
+        let last = self.weights.len() - 1;
+        let centre = self.colours[y * width + x];
+        let columns = window(x, width);
+        for yy in window(y, height).step_by(WINDOW_STRIDE) {
+            let disparity_row = &self.disparity.row(yy)[columns.clone()];
+            let colour_row = &self.colours[yy * width..(yy + 1) * width][columns.clone()];
+            let samples = disparity_row.iter().zip(colour_row).step_by(WINDOW_STRIDE);
+            for (&d, c) in samples {
+                if !d.is_finite() {
+                    continue;
+                }
+                let difference =
+                    (c[0] - centre[0]).abs() + (c[1] - centre[1]).abs() + (c[2] - centre[2]).abs();
+                // NaN colours fall to index 0 (weight 1): never a panic. The same index as
+                // `((difference * WEIGHT_STEPS) as usize).min(last)`, as differences are not
+                // negative, with a cheaper conversion.
+                let scaled = difference * WEIGHT_STEPS;
+                let index = if scaled >= last as f32 { last } else { scaled as i32 as usize };
+                visit(d, self.weights[index]);
+            }
+        }
+    }
 }
 
 /// The columns (or rows) of the window around `centre` along an axis of `len`, from the first
@@ -322,10 +350,7 @@ impl SlidingScratch {
 #[derive(Default)]
 struct WeightedMedian {
     samples: Vec<(f32, f32)>,
-    /// Weight per bin; all zero between windows.
-    bins: Vec<f64>,
-    /// The bins holding weight, to scan and clear.
-    touched: Vec<usize>,
+    histogram: Histogram,
 }
 
 impl WeightedMedian {
@@ -338,6 +363,7 @@ impl WeightedMedian {
     }
 
     /// The median, or `None` without samples.
+    #[cfg(test)]
     fn value(&mut self) -> Option<f32> {
         if self.samples.is_empty() {
             return None;
@@ -348,38 +374,93 @@ impl WeightedMedian {
         Some(sorted_weighted_median(&mut self.samples))
     }
 
-    /// The median by integer bins centred on the first sample's value; `None` when a sample
-    /// is not an integer within [`MAX_BINS`]/2 of it, or the median is too close to call.
-    /// Runs of samples in one bin are summed in a register; only the bins touched are scanned
-    /// (in ascending order) and cleared.
+    /// The median of the samples by the [`Histogram`]; `None` when it cannot tell.
+    #[cfg(test)]
     fn histogram_median(&mut self) -> Option<f32> {
-        self.bins.resize(MAX_BINS, 0.0);
-        let base = i64::from(self.samples[0].0 as i32) - (MAX_BINS / 2) as i64;
-        let mut integers = true;
-        let (mut run_bin, mut run_weight) = (usize::MAX, 0.0);
-        for &(value, weight) in &self.samples {
-            let whole = value as i32;
-            // Negative offsets wrap to huge ones and fail the range test.
-            let bin = (i64::from(whole) - base) as usize;
-            // Bit equality: −0.0 (which sorts before +0.0) and saturated values are not integers.
-            if (whole as f32).to_bits() != value.to_bits() || bin >= MAX_BINS {
-                integers = false;
-                break;
-            }
-            if bin != run_bin {
-                add_to_bin(&mut self.bins, &mut self.touched, run_bin, run_weight);
-                (run_bin, run_weight) = (bin, 0.0);
-            }
-            run_weight += f64::from(weight);
+        self.histogram.start();
+        self.samples.iter().for_each(|&(value, weight)| self.histogram.add(value, weight));
+        match self.histogram.finish() {
+            Outcome::Median(median) => Some(median),
+            Outcome::Empty | Outcome::Undecided => None,
         }
-        add_to_bin(&mut self.bins, &mut self.touched, run_bin, run_weight);
+    }
+}
+
+/// The weighted median of a stream of samples by integer bins centred on the first sample's
+/// value. Runs of samples in one bin are summed in a register; only the bins touched are
+/// scanned (in ascending order) and cleared.
+#[derive(Default)]
+struct Histogram {
+    /// Weight per bin; all zero between windows.
+    bins: Vec<f64>,
+    /// The bins holding weight, to scan and clear.
+    touched: Vec<usize>,
+    /// The value of bin 0.
+    base: i64,
+    /// The bin of the current run of samples (`usize::MAX`: none yet) and its weight.
+    run_bin: usize,
+    run_weight: f64,
+    /// Samples added since [`Histogram::start`].
+    count: usize,
+    /// Whether every sample so far was an integer within the bins.
+    integers: bool,
+}
+
+/// What a [`Histogram`] found.
+enum Outcome {
+    /// There were no samples.
+    Empty,
+    /// The weighted median.
+    Median(f32),
+    /// A sample was not an integer within [`MAX_BINS`]/2 of the first, or the median is too
+    /// close to call: sort the samples.
+    Undecided,
+}
+
+impl Histogram {
+    fn start(&mut self) {
+        self.bins.resize(MAX_BINS, 0.0);
+        (self.run_bin, self.run_weight, self.count, self.integers) = (usize::MAX, 0.0, 0, true);
+    }
+
+    #[inline(always)]
+    fn add(&mut self, value: f32, weight: f32) {
+        if self.count == 0 {
+            self.base = i64::from(value as i32) - (MAX_BINS / 2) as i64;
+        }
+        self.count += 1;
+        if !self.integers {
+            return;
+        }
+        let whole = value as i32;
+        // Negative offsets wrap to huge ones and fail the range test.
+        let bin = (i64::from(whole) - self.base) as usize;
+        // Bit equality: −0.0 (which sorts before +0.0) and saturated values are not integers.
+        if (whole as f32).to_bits() != value.to_bits() || bin >= MAX_BINS {
+            self.integers = false;
+            return;
+        }
+        if bin != self.run_bin {
+            add_to_bin(&mut self.bins, &mut self.touched, self.run_bin, self.run_weight);
+            (self.run_bin, self.run_weight) = (bin, 0.0);
+        }
+        self.run_weight += f64::from(weight);
+    }
+
+    /// The outcome, the bins cleared for the next window.
+    fn finish(&mut self) -> Outcome {
+        add_to_bin(&mut self.bins, &mut self.touched, self.run_bin, self.run_weight);
         self.touched.sort_unstable();
-        let median = integers.then(|| self.first_bin_past_half()).flatten();
+        let median = self.integers.then(|| self.first_bin_past_half()).flatten();
         for &bin in &self.touched {
             self.bins[bin] = 0.0;
         }
         self.touched.clear();
-        median.map(|bin| (base + bin as i64) as f32)
+        match (self.count, median) {
+            (0, _) => Outcome::Empty,
+            (_, Some(bin)) => Outcome::Median((self.base + bin as i64) as f32),
+            (_, None) => Outcome::Undecided,
+        }
     }
 
     /// The first touched bin whose cumulative weight reaches half the total, when that is
@@ -438,12 +519,9 @@ pub(crate) fn cross_check_within(own: &Plane, other: &Plane, sign: f32, toleranc
     out.data_mut().par_chunks_mut(width).enumerate().for_each(|(y, row)| {
         let other_row = other.row(y);
         for (x, d) in row.iter_mut().enumerate() {
-            let target = (x as f32 + sign * *d).round();
-            if !(target >= 0.0 && target < width as f32) {
-                continue;
-            }
+            let Some(target) = rounded_index(x as f32 + sign * *d, width) else { continue };
             // A NaN on either side is no confirmation.
-            let confirmed = (other_row[target as usize] - *d).abs() <= tolerance;
+            let confirmed = (other_row[target] - *d).abs() <= tolerance;
             if !confirmed {
                 *d = f32::NAN;
             }
@@ -452,9 +530,40 @@ pub(crate) fn cross_check_within(own: &Plane, other: &Plane, sign: f32, toleranc
     out
 }
 
+/// `position` rounded half away from zero, when that is a column of a `width`-wide row:
+/// `position.round()` without the library call (baseline x86-64 has no rounding
+/// instruction). Rounding lands in `0..width` exactly when `−0.5 < position < width − 0.5`;
+/// there, truncation and the exact fraction it leaves give the rounded value.
+fn rounded_index(position: f32, width: usize) -> Option<usize> {
+    if !(position > -0.5 && position < width as f32 - 0.5) {
+        return None;
+    }
+    let whole = position as i64;
+    let fraction = position - whole as f32;
+    Some((whole + i64::from(fraction >= 0.5)) as usize)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rounded_indices_are_the_rounded_positions_inside_the_row() {
+        let width = 7;
+        let toward_zero = |v: f32| f32::from_bits(v.to_bits() - 1);
+        let positions = [-0.5, toward_zero(-0.5), -0.0, 0.0, toward_zero(0.5), 0.5, 2.5, 3.5, 6.49, 6.5];
+        for position in positions.into_iter().chain([f32::NAN, f32::INFINITY, -f32::INFINITY, 1e9]) {
+            let rounded = position.round();
+            let expected = (0.0..width as f32).contains(&rounded).then_some(rounded as usize);
+            assert_eq!(rounded_index(position, width), expected, "{position}");
+        }
+        for i in 0..100_000u32 {
+            let position = i as f32 * 0.000_37 - 3.0;
+            let rounded = position.round();
+            let expected = (0.0..30.0).contains(&rounded).then_some(rounded as usize);
+            assert_eq!(rounded_index(position, 30), expected, "{position}");
+        }
+    }
 
     /// A two-surface scene: foreground (bright, disparity 12) left of column 20, background
     /// (dark, disparity 2) right of it, in both views (a fronto-parallel step).

@@ -191,39 +191,57 @@ pub(crate) fn textured_pixels(image: &Image) -> Vec<bool> {
     if width < 2 || channels == 0 {
         return vec![false; width * height];
     }
-    let grey: Vec<f32> = (0..width * height)
-        .into_par_iter()
-        .map(|i| (0..channels).map(|c| image.plane(c).data()[i]).sum::<f32>() / channels as f32)
-        .collect();
+    let mut grey = vec![0.0f32; width * height];
+    grey.par_chunks_mut(width).enumerate().for_each(|(y, grey)| {
+        // −0.0 is the neutral start of a float sum, as `Iterator::sum`'s.
+        grey.fill(-0.0);
+        for c in 0..channels {
+            grey.iter_mut().zip(image.plane(c).row(y)).for_each(|(sum, &v)| *sum += v);
+        }
+        grey.iter_mut().for_each(|sum| *sum /= channels as f32);
+    });
     let peak = grey.par_iter().copied().reduce(|| 0.0f32, f32::max).max(1.0);
     let step = TEXTURE_STEP * peak / 255.0;
-    (0..width * height)
-        .into_par_iter()
-        .map(|i| i % width + 1 < width && (grey[i] - grey[i + 1]).abs() > step)
-        .collect()
+    let mut textured = vec![false; width * height];
+    textured.par_chunks_mut(width).zip(grey.par_chunks(width)).for_each(|(flags, grey)| {
+        let steps = grey.windows(2).map(|pair| (pair[0] - pair[1]).abs() > step);
+        flags.iter_mut().zip(steps).for_each(|(flag, textured)| *flag = textured);
+    });
+    textured
 }
 
 /// `image` box-averaged over `factor × factor` blocks (partial blocks at the edges average
-/// what they hold).
+/// what they hold). Each output row sums its block's rows one after another into all its
+/// pixels at once, every pixel's samples in the order of a walk along its block's rows.
 pub(crate) fn downsample(image: &Image, factor: usize) -> Image {
     if factor == 1 {
         return image.clone();
     }
     let (width, height) = image.size();
     let (coarse_width, coarse_height) = (width.div_ceil(factor), height.div_ceil(factor));
-    let block = |cell: usize, len: usize| cell * factor..((cell + 1) * factor).min(len);
+    let whole_blocks = width / factor;
     let planes = image
         .planes()
         .iter()
         .map(|plane| {
             let mut coarse = vec![0.0f32; coarse_width * coarse_height];
-            coarse.par_chunks_mut(coarse_width).enumerate().for_each(|(cy, out)| {
-                let rows = block(cy, height);
+            coarse.par_chunks_mut(coarse_width.max(1)).enumerate().for_each(|(cy, out)| {
+                let rows = cy * factor..((cy + 1) * factor).min(height);
+                // −0.0 is the neutral start of a float sum, as `Iterator::sum`'s.
+                out.fill(-0.0);
+                for y in rows.clone() {
+                    let row = plane.row(y);
+                    let (whole, partial) = out.split_at_mut(whole_blocks);
+                    for (sum, block) in whole.iter_mut().zip(row.chunks_exact(factor)) {
+                        block.iter().for_each(|&v| *sum += v);
+                    }
+                    if let Some(sum) = partial.first_mut() {
+                        row[whole_blocks * factor..].iter().for_each(|&v| *sum += v);
+                    }
+                }
                 for (cx, value) in out.iter_mut().enumerate() {
-                    let columns = block(cx, width);
-                    let count = (rows.len() * columns.len()) as f32;
-                    let sum = rows.clone().flat_map(|y| &plane.row(y)[columns.clone()]).sum::<f32>();
-                    *value = sum / count;
+                    let columns = (cx * factor..((cx + 1) * factor).min(width)).len();
+                    *value /= (rows.len() * columns) as f32;
                 }
             });
             Plane::from_vec(coarse_width, coarse_height, coarse).expect("coarse size")
@@ -255,6 +273,56 @@ mod tests {
         let coarse = downsample(&image, 2);
         assert_eq!(coarse.size(), (3, 1));
         assert_eq!(coarse.plane(0).data(), &[5.5, 7.5, 9.0]);
+    }
+
+    /// The first `downsample`: each block's samples summed by an iterator.
+    fn reference_downsample(image: &Image, factor: usize) -> Image {
+        let (width, height) = image.size();
+        let (coarse_width, coarse_height) = (width.div_ceil(factor), height.div_ceil(factor));
+        let block = |cell: usize, len: usize| cell * factor..((cell + 1) * factor).min(len);
+        let planes = image.planes().iter().map(|plane| {
+            Plane::from_fn(coarse_width, coarse_height, |cx, cy| {
+                let (rows, columns) = (block(cy, height), block(cx, width));
+                let count = (rows.len() * columns.len()) as f32;
+                rows.flat_map(|y| &plane.row(y)[columns.clone()]).sum::<f32>() / count
+            })
+        });
+        Image::from_planes(planes.collect()).unwrap()
+    }
+
+    #[test]
+    fn downsampling_equals_the_first_implementation_bit_for_bit() {
+        let scene = crate::scene::SyntheticScene::new(203, 77).unwrap();
+        let mut view = scene.left();
+        view.plane_mut(0).set(5, 5, -0.0);
+        for factor in [2, 3, 8] {
+            let (fast, slow) = (downsample(&view, factor), reference_downsample(&view, factor));
+            assert_eq!(fast.size(), slow.size());
+            for (p, q) in fast.planes().iter().zip(slow.planes()) {
+                assert!(
+                    p.data().iter().zip(q.data()).all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "factor {factor}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn textured_pixels_equal_the_first_implementation() {
+        let scene = crate::scene::SyntheticScene::new(97, 41).unwrap();
+        for image in [scene.left(), Image::from_fn(9, 3, 2, |c, x, y| ((x * 7 + y * 3 + c) % 5) as f32)] {
+            let (width, height) = image.size();
+            let channels = image.channels().min(3);
+            let grey: Vec<f32> = (0..width * height)
+                .map(|i| (0..channels).map(|c| image.plane(c).data()[i]).sum::<f32>() / channels as f32)
+                .collect();
+            let step = TEXTURE_STEP * grey.iter().copied().fold(0.0f32, f32::max).max(1.0) / 255.0;
+            let expected: Vec<bool> = (0..width * height)
+                .map(|i| i % width + 1 < width && (grey[i] - grey[i + 1]).abs() > step)
+                .collect();
+            assert_eq!(textured_pixels(&image), expected);
+            assert!(expected.iter().any(|&t| t));
+        }
     }
 
     #[test]
