@@ -65,6 +65,7 @@ const SOURCES: &[(&str, &str)] = &[
     ("subpixel.rs", include_str!("subpixel.rs")),
     ("border_fill.rs", include_str!("border_fill.rs")),
     ("sgm.rs", include_str!("sgm.rs")),
+    ("sgm/reference.rs", include_str!("sgm/reference.rs")),
     ("search_range.rs", include_str!("search_range.rs")),
     ("disparities.rs", include_str!("disparities.rs")),
     ("retarget.rs", include_str!("retarget.rs")),
