@@ -112,7 +112,7 @@ fn the_scene_node_moves_over_a_frame_range() {
 }
 
 /// The targets over the 24-frame shot, as far as the temporal filter meets them (its
-/// flicker target, −50%, is not met: −43%, see the README). Slow in a debug build: `cargo test
+/// flicker target, −50%, is not met: −46.5%, see the README). Slow in a debug build: `cargo test
 /// --release --test integration temporal::the_temporal_filter_on_24_frames -- --ignored`.
 #[test]
 #[ignore]
@@ -124,12 +124,12 @@ fn the_temporal_filter_on_24_frames() {
     assert!(output.status.success(), "{}", stderr(&output));
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     let figure = |index: usize, name: &str| json["chains"][index][name].as_f64().unwrap();
-    // Matched: 0.02948 → 0.01683 (−43%), 29.91 → 29.89 dB.
-    assert!(figure(3, "flicker_after") < 0.6 * figure(2, "flicker_after"), "{json}");
+    // Matched: 0.02948 → 0.01578 (−46.5%), 29.908 → 29.895 dB.
+    assert!(figure(3, "flicker_after") < 0.55 * figure(2, "flicker_after"), "{json}");
     assert!(figure(3, "mean_psnr_after") >= figure(2, "mean_psnr_after") - 0.05, "{json}");
-    // Exact: 40.535 → 40.529 dB, flicker 0.0063066 → 0.0063109 (+0.07%, within 1%).
+    // Exact: 40.535 → 40.516 dB, flicker 0.0063066 → 0.0062798 (−0.43%).
     assert!((figure(1, "mean_psnr_after") - figure(0, "mean_psnr_after")).abs() <= 0.05, "{json}");
-    assert!(figure(1, "flicker_after") <= 1.01 * figure(0, "flicker_after"), "{json}");
+    assert!(figure(1, "flicker_after") <= figure(0, "flicker_after"), "{json}");
 }
 
 /// `synth --frames` over the stereo EXR plates of `demo --plates` (disparity layers, no
@@ -194,7 +194,7 @@ fn synth_runs_a_shot_of_stereo_exrs_frame_by_frame() {
 }
 
 /// Beachball over its 8 frames with its motion layers: temporal filtering lowers the warping
-/// error of the new view (0.164 → 0.087). Slow in a debug build: `cargo test --release --test
+/// error of the new view (0.164 → 0.082). Slow in a debug build: `cargo test --release --test
 /// integration temporal::beachball -- --ignored`.
 #[test]
 #[ignore]

@@ -18,7 +18,7 @@ use interaxial_core::metrics::{TemporalMeter, error_image, psnr};
 use interaxial_core::motion::Motion;
 use interaxial_core::scene::sequence::SceneSequence;
 use interaxial_core::synthesis::synthesize;
-use interaxial_core::temporal::{InputMotion, ViewFilter, ViewFilterParams, view_motion};
+use interaxial_core::temporal::{InputMotion, ViewFilter, ViewFilterParams, ViewMotion, view_motion};
 use serde::Serialize;
 
 /// What the synthetic shot's run measured, chain by chain.
@@ -159,7 +159,7 @@ impl NewViewChain {
             })
             .transpose()?;
         let out = match &mut self.filter {
-            Some(filter) => filter.filter(&clean, motion.as_ref())?,
+            Some(filter) => filter.filter(&clean, motion.as_ref().map(ViewMotion::Given))?.clone(),
             None => clean,
         };
         let [warp_before, warp_after] = &mut self.warping;

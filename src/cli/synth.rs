@@ -215,7 +215,7 @@ pub struct SynthArgs {
     pub frames: Option<String>,
     /// With `--frames`: `on` filters the new view along its motion where it changed from
     /// frame to frame (less flicker); `off` (the default) runs each frame alone. Off by
-    /// default: on the moving synthetic scene it lowers the flicker by 43%, short of the 50%
+    /// default: on the moving synthetic scene it lowers the flicker by 46.5%, short of the 50%
     /// aimed at (see the README's section on flicker).
     #[arg(long, value_name = "off|on", default_value = "off", requires = "frames")]
     pub temporal: String,

@@ -56,34 +56,33 @@ impl Motion {
         data.iter().filter(|&&v| v != 0.0).count() as f64 / data.len().max(1) as f64
     }
 
-    /// How much each pixel's neighbourhood grew since the previous frame, from the vertical
+    /// How much the neighbourhood of pixel `(x, y)` grew since the previous frame, from the vertical
     /// derivative of the motion: a point at `y` came from `y − m_y(y)`, so the rows around it
     /// were stretched by `1 / (1 − ∂m_y/∂y)`. The derivative is the smaller (in size) of the
     /// two one-sided differences whose neighbour is visible, so a pixel beside an edge takes it
     /// from its own side; 1 where neither neighbour is visible. Clamped to [0.8, 1.25].
     /// Disparities grow by the same factor when a surface comes closer (the image of a
     /// fronto-parallel surface and its disparity both scale as `1/Z`); rows, not columns,
-    /// because rectified views are shifted along the rows by the disparity itself.
-    pub fn local_scale(&self) -> Plane {
-        let (width, height) = self.size();
-        Plane::from_fn(width, height, |x, y| {
-            let visible = |y: usize| self.visible.get(x, y) != 0.0;
-            let m = |y: usize| self.y.get(x, y);
-            let above = (y > 0 && visible(y - 1)).then(|| m(y) - m(y - 1));
-            let below = (y + 1 < height && visible(y + 1)).then(|| m(y + 1) - m(y));
-            let derivative = match (above, below) {
-                (Some(a), Some(b)) => {
-                    if a.abs() <= b.abs() {
-                        a
-                    } else {
-                        b
-                    }
+    /// because rectified views are shifted along the rows by the disparity itself. From the
+    /// pixel's column alone (three rows), so a pass computes it only where it needs it.
+    pub fn scale_at(&self, x: usize, y: usize) -> f32 {
+        let height = self.x.height();
+        let visible = |y: usize| self.visible.get(x, y) != 0.0;
+        let m = |y: usize| self.y.get(x, y);
+        let above = (y > 0 && visible(y - 1)).then(|| m(y) - m(y - 1));
+        let below = (y + 1 < height && visible(y + 1)).then(|| m(y + 1) - m(y));
+        let derivative = match (above, below) {
+            (Some(a), Some(b)) => {
+                if a.abs() <= b.abs() {
+                    a
+                } else {
+                    b
                 }
-                (Some(d), None) | (None, Some(d)) => d,
-                (None, None) => 0.0,
-            };
-            (1.0 / (1.0 - derivative)).clamp(0.8, 1.25)
-        })
+            }
+            (Some(d), None) | (None, Some(d)) => d,
+            (None, None) => 0.0,
+        };
+        (1.0 / (1.0 - derivative)).clamp(0.8, 1.25)
     }
 
     /// `previous` (a plane of frame `t − 1`) seen from frame `t`: bilinear samples at
@@ -107,18 +106,45 @@ impl Motion {
 /// `plane` at `(x, y)` with bilinear weights; NaN outside the frame (beyond half a pixel).
 pub fn bilinear(plane: &Plane, x: f32, y: f32) -> f32 {
     let (width, height) = plane.size();
-    let inside = |v: f32, n: usize| v >= -0.5 && v <= n as f32 - 0.5;
-    if !(inside(x, width) && inside(y, height)) {
-        return f32::NAN;
+    match (LinearTap::new(x, width), LinearTap::new(y, height)) {
+        (Some(across), Some(down)) => across.sample_down(&down, plane),
+        _ => f32::NAN,
     }
-    let x = x.clamp(0.0, (width - 1) as f32);
-    let y = y.clamp(0.0, (height - 1) as f32);
-    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
-    let (x1, y1) = ((x0 + 1).min(width - 1), (y0 + 1).min(height - 1));
-    let (fx, fy) = (x - x0 as f32, y - y0 as f32);
-    let top = plane.get(x0, y0) * (1.0 - fx) + plane.get(x1, y0) * fx;
-    let bottom = plane.get(x0, y1) * (1.0 - fx) + plane.get(x1, y1) * fx;
-    top * (1.0 - fy) + bottom * fy
+}
+
+/// The two samples and the weight of linear interpolation at one position along `n` samples:
+/// found once, applied to several rows (a pass that samples three planes at one position).
+#[derive(Debug, Clone, Copy)]
+pub struct LinearTap {
+    first: usize,
+    second: usize,
+    weight: f32,
+}
+
+impl LinearTap {
+    /// The tap at `v`, clamped onto the samples within half a pixel of them; `None` beyond
+    /// (or at NaN).
+    pub fn new(v: f32, n: usize) -> Option<Self> {
+        if !(v >= -0.5 && v <= n as f32 - 0.5) {
+            return None;
+        }
+        let v = v.clamp(0.0, (n - 1) as f32);
+        // Truncation is the floor of this non-negative position (and no call to libm's floorf).
+        let first = v as usize;
+        Some(Self { first, second: (first + 1).min(n - 1), weight: v - first as f32 })
+    }
+
+    /// `row` interpolated at the tap.
+    pub fn sample(&self, row: &[f32]) -> f32 {
+        row[self.first] * (1.0 - self.weight) + row[self.second] * self.weight
+    }
+
+    /// `plane` interpolated at this tap across its rows and `down` (a tap along its columns):
+    /// the [`bilinear`] sample.
+    pub fn sample_down(&self, down: &LinearTap, plane: &Plane) -> f32 {
+        let (top, bottom) = (self.sample(plane.row(down.first)), self.sample(plane.row(down.second)));
+        top * (1.0 - down.weight) + bottom * down.weight
+    }
 }
 
 #[cfg(test)]
@@ -148,8 +174,10 @@ mod tests {
             Plane::filled(3, 6, 1.0),
         )
         .unwrap();
-        assert!(motion.local_scale().data().iter().all(|&s| (s - 1.02).abs() < 1e-5));
-        assert!(Motion::still(2, 2).local_scale().data().iter().all(|&s| s == 1.0));
+        for (x, y) in [(0, 0), (2, 3), (1, 5)] {
+            assert!((motion.scale_at(x, y) - 1.02).abs() < 1e-5, "{}", motion.scale_at(x, y));
+        }
+        assert_eq!(Motion::still(2, 2).scale_at(1, 1), 1.0);
     }
 
     #[test]
