@@ -1,6 +1,6 @@
 //! The crate's layout, checked on its own source: the stages depend on each other in one
 //! direction, in the order they run ([`STAGES`]: each uses only those before it), the
-//! matchers, their search range and their refinement, the retargeting plan and the temporal filter sit beside
+//! matchers, their search range and their refinement, the retargeting plan, the temporal filter and the optical flow sit beside
 //! that line ([`BESIDE`]: they use no stage after `backward_map`), and the shared basics ([`BASICS`]) use neither.
 //!
 //! A module uses another when its code (comments aside) names a path `crate::other…`, also
@@ -11,7 +11,8 @@
 const STAGES: [&str; 6] = ["backward_map", "sampling", "synthesis", "channels", "confidence", "diffusion"];
 /// Beside the stages: they may use the first stage (its disparity filling, its maps), no later
 /// one.
-const BESIDE: [&str; 7] = ["matcher", "refine", "sgm", "search_range", "disparities", "retarget", "temporal"];
+const BESIDE: [&str; 8] =
+    ["matcher", "refine", "sgm", "search_range", "disparities", "retarget", "temporal", "flow"];
 /// What every module may use; they use no stage and nothing beside the stages.
 const BASICS: [&str; 10] = [
     "error",
@@ -66,6 +67,10 @@ const SOURCES: &[(&str, &str)] = &[
     ("scene/sequence.rs", include_str!("scene/sequence.rs")),
     ("metrics.rs", include_str!("metrics.rs")),
     ("temporal.rs", include_str!("temporal.rs")),
+    ("flow.rs", include_str!("flow.rs")),
+    ("flow/patches.rs", include_str!("flow/patches.rs")),
+    ("flow/pyramid.rs", include_str!("flow/pyramid.rs")),
+    ("flow/variational.rs", include_str!("flow/variational.rs")),
     ("disparity_check.rs", include_str!("disparity_check.rs")),
     ("nuke.rs", include_str!("nuke.rs")),
     ("colour.rs", include_str!("colour.rs")),

@@ -24,7 +24,8 @@
 //! that range; [`refine`] is the matchers' post-processing, [`retarget`] the plan that moves a
 //! shot to another screen (which eye is the hero, vergence, the depth budget), [`scene`] a procedural stereo
 //! scene with exact ground truth (and [`scene::sequence`], the scene in motion), [`metrics`]
-//! PSNR, SSIM and flicker, [`motion`] the motion between frames, [`temporal`] disparities
+//! PSNR, SSIM and flicker, [`motion`] the motion between frames, [`flow`] that motion
+//! computed from the images (Dense Inverse Search), [`temporal`] disparities
 //! filtered along motion, [`disparity_check`] whether a
 //! disparity map's values are plausible for its image, [`nuke`] Nuke's disparity layers in the
 //! core's convention, [`colour`] the sRGB transfer function. This crate does no I/O and has no
@@ -69,6 +70,7 @@ pub mod diffusion;
 pub mod disparities;
 pub mod disparity_check;
 pub mod error;
+pub mod flow;
 pub mod frame;
 pub mod image;
 #[cfg(test)]
