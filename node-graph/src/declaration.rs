@@ -37,6 +37,8 @@ pub enum PortType {
     Mask,
     /// One number.
     Scalar,
+    /// The backward motion of a view from its previous frame (see `interaxial_core::motion`).
+    Motion,
     /// Any picture-like value: an image or any single-channel map (what `write` accepts).
     Raster,
 }
@@ -71,6 +73,7 @@ impl fmt::Display for PortType {
             PortType::Confidence => f.write_str("Confidence"),
             PortType::Mask => f.write_str("Mask"),
             PortType::Scalar => f.write_str("Scalar"),
+            PortType::Motion => f.write_str("Motion"),
             PortType::Raster => f.write_str("Raster (image or map)"),
         }
     }

@@ -6,6 +6,7 @@ use std::fmt;
 use std::sync::Arc;
 
 use interaxial_core::backward_map::BackwardMaps;
+use interaxial_core::motion::Motion;
 use interaxial_core::{Image, Plane};
 
 use crate::declaration::{Channels, PortType};
@@ -26,6 +27,8 @@ pub enum Value {
     Mask(Arc<Plane>),
     /// A number.
     Scalar(f64),
+    /// The backward motion of a view from its previous frame.
+    Motion(Arc<Motion>),
 }
 
 impl Value {
@@ -38,6 +41,7 @@ impl Value {
             Value::Confidence(_) => PortType::Confidence,
             Value::Mask(_) => PortType::Mask,
             Value::Scalar(_) => PortType::Scalar,
+            Value::Motion(_) => PortType::Motion,
         }
     }
 
@@ -48,6 +52,7 @@ impl Value {
             Value::Disparity(plane) | Value::Confidence(plane) | Value::Mask(plane) => Some(plane.size()),
             Value::BackwardMaps(maps) => maps.left.as_ref().or(maps.right.as_ref()).map(Plane::size),
             Value::Scalar(_) => None,
+            Value::Motion(motion) => Some(motion.size()),
         }
     }
 

@@ -911,6 +911,7 @@ fn read_port(clip: &ClipSpec, image: &HostImage, region: OfxRectI, scale: f32) -
                 first(3).map_or(interaxial_core::backward_map::SynthesisMode::DEFAULT, pixels::mode_of_code);
             Value::BackwardMaps(Arc::new(pixels::read_maps(image, region, alpha, mode)))
         }
+        PortType::Motion => Value::Motion(Arc::new(pixels::read_motion(image, region))),
         PortType::Scalar => Value::Scalar(f64::from(
             pixels::read_plane(image, region, 1.0).data().first().copied().unwrap_or(0.0),
         )),

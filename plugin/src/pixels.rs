@@ -7,6 +7,7 @@
 //! `(x, y)` is host pixel `(region.x1 + x, region.y2 − 1 − y)`.
 
 use interaxial_core::backward_map::{BackwardMaps, SynthesisMode};
+use interaxial_core::motion::Motion;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::OfxRectI;
 use interaxial_ofx_abi::pixels::{self, Rows, Window};
@@ -51,6 +52,27 @@ pub fn read_plane(image: &HostImage, region: OfxRectI, scale: f32) -> Plane {
         sample(image, 0, region.x1 + x as i32, region.y2 - 1 - y as i32)
             .map_or(f32::NAN, |value| value * scale)
     })
+}
+
+/// A motion from a host image over `region`, as [`write_output`] writes one: the motion in R
+/// and G (pixels, G down the core's rows), visible where B is above one half and R, G are
+/// finite.
+pub fn read_motion(image: &HostImage, region: OfxRectI) -> Motion {
+    let (width, height) = rect_size(region);
+    let channel = |c: usize| {
+        Plane::from_fn(width, height, |x, y| {
+            sample(image, c, region.x1 + x as i32, region.y2 - 1 - y as i32).unwrap_or(f32::NAN)
+        })
+    };
+    let (mut x, mut y, marks) = (channel(0), channel(1), channel(2));
+    let visible = Plane::from_fn(width, height, |column, row| {
+        let finite = x.get(column, row).is_finite() && y.get(column, row).is_finite();
+        f32::from(u8::from(finite && marks.get(column, row) > 0.5))
+    });
+    for plane in [&mut x, &mut y] {
+        plane.data_mut().iter_mut().filter(|v| !v.is_finite()).for_each(|v| *v = 0.0);
+    }
+    Motion { x, y, visible }
 }
 
 /// Backward maps from a host image over `region`: source x of the left view in R, of the
@@ -109,6 +131,12 @@ fn output_sample(value: &Value, c: usize, components: usize, x: usize, y: usize,
             if is_alpha && components == 4 { 1.0 } else { plane.get(x, y) }
         }
         Value::Scalar(value) => *value as f32,
+        Value::Motion(motion) => match c {
+            _ if is_alpha => 1.0,
+            0 => motion.x.get(x, y),
+            1 => motion.y.get(x, y),
+            _ => motion.visible.get(x, y),
+        },
     }
 }
 

@@ -49,7 +49,7 @@ fn read_port(port_type: PortType) -> Option<&'static str> {
         PortType::Disparity => Some("disparity"),
         PortType::Confidence => Some("confidence"),
         PortType::Mask => Some("mask"),
-        PortType::BackwardMaps | PortType::Scalar => None,
+        PortType::BackwardMaps | PortType::Scalar | PortType::Motion => None,
     }
 }
 

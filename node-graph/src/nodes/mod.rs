@@ -56,6 +56,7 @@ pub mod backward_maps;
 pub mod compare;
 pub mod confidence;
 pub mod diffuse;
+pub mod flow;
 pub mod matching;
 pub mod read;
 pub mod retarget;
@@ -70,6 +71,7 @@ pub static BUILTIN: &[&dyn NodeKind] = &[
     &scene::Scene,
     &write::Write,
     &matching::Match,
+    &flow::Flow,
     &backward_maps::BackwardMapsNode,
     &synthesize::Synthesize,
     &confidence::Confidence,
