@@ -23,6 +23,7 @@ mod matcher_quality;
 mod numerics;
 mod ofx_host;
 mod ofx_plugin;
+mod pan_shot;
 mod quality;
 mod retarget;
 mod robustness;

@@ -220,9 +220,11 @@ pub struct SynthArgs {
     #[arg(long, value_name = "off|on", default_value = "off", requires = "frames")]
     pub temporal: String,
     /// With `--frames`: EXRs whose Nuke `forward`/`backward` layers (views `left`, `right`)
-    /// give the motion of both views (default: the `--input` files' own layers). Without
-    /// motion, temporal filtering and the warping error have nothing to follow.
-    #[arg(long, value_name = "MOTION.####.exr", requires = "frames")]
+    /// give the motion of both views (default: the `--input` files' own layers), or `flow`:
+    /// each view's motion computed from its previous frame by optical flow (Dense Inverse
+    /// Search, preset `fast`). Without motion, temporal filtering and the warping error have
+    /// nothing to follow.
+    #[arg(long, value_name = "MOTION.####.exr|flow", requires = "frames")]
     pub motion: Option<PathBuf>,
     /// With `--frames`: a factor on the motion vectors as stored (Beachball's files are three
     /// vector lengths apart: 3).

@@ -2,7 +2,8 @@
 //! [`NewViewChain`]. Every file option is a frame pattern (`####`, `%04d`); the views come
 //! from `--left/--right` or stereo EXRs (`--input`), the disparities from files, the EXRs'
 //! Nuke layers or the matcher, the motion of both views from Nuke motion layers (`--motion`
-//! or the `--input` files). With `--temporal on` the new view is filtered along its motion
+//! or the `--input` files) or, with `--motion flow`, from consecutive frames of each view by
+//! the optical flow ([`interaxial_core::flow`], its default preset). With `--temporal on` the new view is filtered along its motion
 //! ([`interaxial_core::temporal`]). The JSON report lists each frame's PSNR and flicker
 //! before and after artifact removal (with `--gt`) and the warping error along the new view's
 //! motion.
@@ -13,6 +14,7 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use interaxial_core::disparities::{Bound, DisparitySettings, compute_disparities};
+use interaxial_core::flow::{FlowParams, optical_flow};
 use interaxial_core::image::{Image, Plane};
 use interaxial_core::matcher::MatchMethod;
 use interaxial_core::motion::Motion;
@@ -47,6 +49,9 @@ fn file(pattern: &FramePattern, frame: i64) -> PathBuf {
     PathBuf::from(pattern.render(Some(frame), None))
 }
 
+/// The word of `--motion` that computes the motion by optical flow.
+const FLOW: &str = "flow";
+
 /// Where a shot's views, disparities and motion come from.
 struct Sources {
     input: Option<FramePattern>,
@@ -55,6 +60,8 @@ struct Sources {
     disparity_scale: f32,
     matcher: Option<DisparitySettings>,
     motion: Option<FramePattern>,
+    /// `--motion flow`: the motion is computed from the views.
+    flow: bool,
     motion_scale: f32,
     truth: Option<FramePattern>,
 }
@@ -77,13 +84,16 @@ impl Sources {
             }
         };
         let matcher = frame.match_disparities.then(|| matcher_settings(args)).transpose()?;
+        let flow = args.motion.as_deref().is_some_and(|path| path == Path::new(FLOW));
+        let layers = args.motion.as_deref().filter(|_| !flow);
         Ok(Self {
             input: frame.input.as_deref().map(|path| pattern("--input", path)).transpose()?,
             views: pair(&frame.left, &frame.right, ["--left", "--right"])?,
             disparities: pair(&frame.disp_left, &frame.disp_right, ["--disp-left", "--disp-right"])?,
             disparity_scale: frame.disp_scale.unwrap_or(1.0) as f32,
             matcher,
-            motion: args.motion.as_deref().map(|path| pattern("--motion", path)).transpose()?,
+            motion: layers.map(|path| pattern("--motion", path)).transpose()?,
+            flow,
             motion_scale: args.motion_scale as f32,
             truth: args.gt.as_deref().map(|path| pattern("--gt", path)).transpose()?,
         })
@@ -203,6 +213,17 @@ fn view_motion_of(
     Ok(Some(Motion::new(x, y, visible)?))
 }
 
+/// The backward motion of both views of `frame` from `previous` (the frame before it), by
+/// optical flow.
+fn flow_motion(frame: &Frame, previous: &[Image; 2], number: i64) -> anyhow::Result<(Motion, Motion)> {
+    let flow = |view: &str, now: &Image, before: &Image| {
+        optical_flow(now, before, &FlowParams::DEFAULT).with_context(|| {
+            format!("optical flow of frame {number}'s {view} view from frame {}", number - 1)
+        })
+    };
+    Ok((flow("left", &frame.left, &previous[0])?, flow("right", &frame.right, &previous[1])?))
+}
+
 /// `synth --frames`: runs the shot, writes each frame's outputs, prints and writes the figures.
 pub fn main(args: &SynthArgs, frames: &str) -> anyhow::Result<ExitCode> {
     let range = FrameRange::parse(frames).map_err(|why| UsageError(format!("--frames: {why}")))?;
@@ -223,11 +244,14 @@ pub fn main(args: &SynthArgs, frames: &str) -> anyhow::Result<ExitCode> {
     let source = if sources.matcher.is_some() { "matched" } else { "read" };
     let mut chain = NewViewChain::new(source, args.alpha as f32, temporal)?;
     let mut previous: Option<(i64, Option<Arc<ExrFile>>)> = None;
+    let mut previous_views: Option<(i64, [Image; 2])> = None;
     let options = WriteOptions::default();
     for &number in range.frames() {
         let frame = sources.read(number)?;
-        let motion = match (&previous, &frame.motion) {
-            (Some((last, Some(before))), Some(now)) if *last == number - 1 => {
+        let motion = match (&previous, &frame.motion, &previous_views) {
+            (_, _, Some((last, views))) if *last == number - 1 => Some(flow_motion(&frame, views, number)?),
+            _ if sources.flow => None,
+            (Some((last, Some(before))), Some(now), _) if *last == number - 1 => {
                 let left = view_motion_of(now, before, "left", sources.motion_scale)?;
                 let right = view_motion_of(now, before, "right", sources.motion_scale)?;
                 left.zip(right)
@@ -258,6 +282,9 @@ pub fn main(args: &SynthArgs, frames: &str) -> anyhow::Result<ExitCode> {
             interaxial_io::write_image(&file(confidence, number), &map, &options)?;
         }
         previous = Some((number, frame.motion));
+        if sources.flow {
+            previous_views = Some((number, [frame.left, frame.right]));
+        }
     }
     let report = ShotSynthReport { frames: range.frames().to_vec(), alpha: args.alpha, shot: chain.finish() };
     println!("{} frames, alpha {}, temporal {}:", report.frames.len(), report.alpha, args.temporal);

@@ -13,6 +13,8 @@
 //! - [`numerics`]: the diffusion schemes' error against run time, the whole pipeline at a
 //!   few diffusion settings, and the stiff checkerboard, as a [`Report`] that renders as CSV,
 //!   terminal tables and an SVG plot.
+//! - [`pan`]: a pan shot cut from a still scene (crops sliding a few pixels a frame), whose
+//!   every frame and motion are exact.
 //!
 //! Options are plain structs, the measuring functions return values, and separate functions
 //! render or write them (every file atomically). Failures are an [`Error`] that keeps the
@@ -61,6 +63,7 @@ pub mod middlebury;
 pub mod numerics;
 mod output;
 pub mod pairs;
+pub mod pan;
 pub mod scores;
 
 pub use error::{Error, Result};
