@@ -34,7 +34,8 @@
 //! let texture = |x: f32, y: f32| (0.31 * x).sin() * (0.23 * y).cos() + (0.17 * (x + y)).sin();
 //! let previous = Image::from_fn(96, 64, 1, |_, x, y| texture(x as f32, y as f32));
 //! let current = Image::from_fn(96, 64, 1, |_, x, y| texture(x as f32 - 2.0, y as f32 - 1.0));
-//! let motion = optical_flow(&current, &previous, &FlowParams::DEFAULT).unwrap();
+//! let full_size = FlowParams { finest_level: 0, ..FlowParams::DEFAULT };
+//! let motion = optical_flow(&current, &previous, &full_size).unwrap();
 //! assert!((motion.x.get(48, 32) - 2.0).abs() < 0.1 && (motion.y.get(48, 32) - 1.0).abs() < 0.1);
 //! ```
 
