@@ -108,6 +108,11 @@ impl PlanePool {
                     maps.left.into_iter().chain(maps.right).for_each(|plane| self.put(plane));
                 }
             }
+            Value::Motion(motion) => {
+                if let Ok(motion) = Arc::try_unwrap(motion) {
+                    [motion.x, motion.y, motion.visible].into_iter().for_each(|plane| self.put(plane));
+                }
+            }
             Value::Scalar(_) => {}
         }
     }

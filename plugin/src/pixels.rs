@@ -7,6 +7,7 @@
 //! `(x, y)` is host pixel `(region.x1 + x, region.y2 − 1 − y)`.
 
 use interaxial_core::backward_map::{BackwardMaps, SynthesisMode};
+use interaxial_core::motion::Motion;
 use interaxial_core::{Image, Plane};
 use interaxial_ofx_abi::OfxRectI;
 use interaxial_ofx_abi::pixels::{self, Rows, Window};
@@ -57,6 +58,28 @@ pub fn read_plane(image: &HostImage, region: OfxRectI, scale: f32) -> Plane {
     let mut out = Plane::zeros(0, 0);
     read_plane_into(image, region, scale, &mut out);
     out
+}
+
+/// A motion from a host image over `region`, as [`write_output`] writes one: the motion in R
+/// and G (pixels, G down the core's rows), visible where B is above one half and R, G are
+/// finite.
+pub fn read_motion(image: &HostImage, region: OfxRectI) -> Motion {
+    let window = window(image, region);
+    let channel = |c: usize| {
+        let mut out = Plane::zeros(0, 0);
+        pooled(|| pixels::read_component_into(image, window, c, f32::NAN, |value| value, &mut out));
+        out
+    };
+    let (mut x, mut y, marks) = (channel(0), channel(1), channel(2));
+    let (width, height) = x.size();
+    let visible = Plane::from_fn(width, height, |column, row| {
+        let finite = x.get(column, row).is_finite() && y.get(column, row).is_finite();
+        f32::from(u8::from(finite && marks.get(column, row) > 0.5))
+    });
+    for plane in [&mut x, &mut y] {
+        plane.data_mut().iter_mut().filter(|v| !v.is_finite()).for_each(|v| *v = 0.0);
+    }
+    Motion { x, y, visible }
 }
 
 /// Backward maps from a host image over `region`: source x of the left view in R, of the
@@ -132,6 +155,12 @@ fn output_source<'a>(value: &'a Value, c: usize, components: usize, x_offset: f3
             if is_alpha && components == 4 { Source::Constant(1.0) } else { Source::Plane(plane) }
         }
         Value::Scalar(value) => Source::Constant(*value as f32),
+        Value::Motion(motion) => match c {
+            _ if is_alpha => Source::Constant(1.0),
+            0 => plane(&motion.x),
+            1 => plane(&motion.y),
+            _ => plane(&motion.visible),
+        },
     }
 }
 
