@@ -78,18 +78,6 @@ fn grey_8bit(image: &Image) -> Image {
     Image::from_planes(vec![luma]).expect("one plane")
 }
 
-/// Mean end-point error of `found` against `exact`, over the pixels visible in `exact`.
-fn end_point_error(found: &Motion, exact: &Motion) -> f64 {
-    let visible: Vec<usize> =
-        (0..exact.visible.data().len()).filter(|&i| exact.visible.data()[i] != 0.0).collect();
-    let error = |i: usize| {
-        let dx = found.x.data()[i] - exact.x.data()[i];
-        let dy = found.y.data()[i] - exact.y.data()[i];
-        f64::from(dx.hypot(dy))
-    };
-    visible.iter().map(|&i| error(i)).sum::<f64>() / visible.len().max(1) as f64
-}
-
 /// One preset's figures at one size.
 struct Figures {
     preset: FlowPreset,
@@ -113,7 +101,7 @@ fn measure(shot: &Shot, rounds: usize) -> Vec<Figures> {
                 if round == 0 {
                     let found = found.expect("ran").expect("flow");
                     errors[index] +=
-                        end_point_error(&found, &shot.motion[t - 1]) / (shot.frames.len() - 1) as f64;
+                        found.end_point_error(&shot.motion[t - 1]) / (shot.frames.len() - 1) as f64;
                 }
             }
         }

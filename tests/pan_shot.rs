@@ -10,7 +10,6 @@ use std::path::Path;
 
 use interaxial_core::flow::{FlowPreset, optical_flow};
 use interaxial_core::metrics::{TemporalMeter, error_image, psnr};
-use interaxial_core::motion::Motion;
 use interaxial_eval::middlebury::read_index;
 use interaxial_eval::pan::{PanShot, StillScene};
 
@@ -33,16 +32,6 @@ fn pan_shot(frames: usize) -> PanShot {
     PanShot::new(still, width * 3 / 4, height - STEP.1 * frames, STEP, frames).unwrap()
 }
 
-/// Mean end-point error of `found` against `exact` over the pixels visible in `exact`.
-fn end_point_error(found: &Motion, exact: &Motion) -> f64 {
-    let visible: Vec<usize> =
-        (0..exact.visible.data().len()).filter(|&i| exact.visible.data()[i] != 0.0).collect();
-    let error = |i: usize| {
-        f64::from((found.x.data()[i] - exact.x.data()[i]).hypot(found.y.data()[i] - exact.y.data()[i]))
-    };
-    visible.iter().map(|&i| error(i)).sum::<f64>() / visible.len() as f64
-}
-
 #[test]
 fn the_flow_finds_the_pan_of_a_real_scene() {
     let shot = pan_shot(3);
@@ -50,7 +39,7 @@ fn the_flow_finds_the_pan_of_a_real_scene() {
     let (before, now) = (shot.frame(1).unwrap(), shot.frame(2).unwrap());
     for preset in FlowPreset::ALL {
         let found = optical_flow(&now.left, &before.left, &preset.params()).unwrap();
-        let error = end_point_error(&found, &exact);
+        let error = found.end_point_error(&exact);
         // Still, the error would be |(2, 1)| = 2.24 px.
         println!("{}: EPE {error:.3} px", preset.name());
         assert!(error < 1.0, "{}: EPE {error} px", preset.name());
@@ -89,7 +78,7 @@ fn pan_shot_with_computed_motion_flickers_less_with_the_temporal_filter() {
         if t > 0 {
             let before = shot.frame(t - 1).unwrap();
             let found = optical_flow(&frame.left, &before.left, &FlowPreset::DEFAULT.params()).unwrap();
-            flow_error += end_point_error(&found, &shot.motion()) / (FRAMES - 1) as f64;
+            flow_error += found.end_point_error(&shot.motion()) / (FRAMES - 1) as f64;
         }
     }
     let run = |mode: &str| {

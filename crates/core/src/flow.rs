@@ -215,30 +215,15 @@ mod tests {
     use super::*;
     use crate::scene::sequence::SceneSequence;
 
-    /// Mean end-point error of `found` against `exact` over the pixels visible in `exact`.
-    fn end_point_error(found: &Motion, exact: &Motion) -> f64 {
-        let mut sum = 0.0;
-        let mut count = 0;
-        for i in 0..exact.x.data().len() {
-            if exact.visible.data()[i] != 0.0 {
-                let dx = found.x.data()[i] - exact.x.data()[i];
-                let dy = found.y.data()[i] - exact.y.data()[i];
-                sum += f64::from(dx.hypot(dy));
-                count += 1;
-            }
-        }
-        sum / count as f64
-    }
-
     #[test]
     fn the_moving_scene_motion_is_found_within_a_fraction_of_a_pixel() {
         let shot = SceneSequence::new(640, 360).unwrap();
         let (previous, current) = (shot.frame(5).unwrap().left(), shot.frame(6).unwrap().left());
         let exact = shot.motion(6, 0.0).unwrap();
-        let none = end_point_error(&Motion::still(640, 360), &exact);
+        let none = Motion::still(640, 360).end_point_error(&exact);
         for preset in FlowPreset::ALL {
             let found = optical_flow(&current, &previous, &preset.params()).unwrap();
-            let error = end_point_error(&found, &exact);
+            let error = found.end_point_error(&exact);
             assert!(error < 0.35 && error < none / 3.0, "{}: EPE {error} px, {none} px still", preset.name());
         }
     }

@@ -50,6 +50,16 @@ impl Motion {
         self.x.size()
     }
 
+    /// Mean end-point error of this motion against `exact`, in pixels, over the pixels visible
+    /// in `exact` (0 when none is); the sizes must agree.
+    pub fn end_point_error(&self, exact: &Motion) -> f64 {
+        let (found_x, found_y) = (self.x.data(), self.y.data());
+        let (exact_x, exact_y) = (exact.x.data(), exact.y.data());
+        let visible: Vec<usize> = (0..exact_x.len()).filter(|&i| exact.visible.data()[i] != 0.0).collect();
+        let error = |i: usize| f64::from((found_x[i] - exact_x[i]).hypot(found_y[i] - exact_y[i]));
+        visible.iter().map(|&i| error(i)).sum::<f64>() / visible.len().max(1) as f64
+    }
+
     /// Fraction of the pixels marked visible in the previous frame.
     pub fn visible_fraction(&self) -> f64 {
         let data = self.visible.data();
@@ -150,6 +160,21 @@ impl LinearTap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_end_point_error_is_the_mean_distance_over_the_visible_pixels() {
+        let exact = Motion::new(
+            Plane::from_fn(2, 1, |_, _| 3.0),
+            Plane::from_fn(2, 1, |_, _| 4.0),
+            Plane::from_fn(2, 1, |x, _| if x == 0 { 1.0 } else { 0.0 }),
+        )
+        .unwrap();
+        assert_eq!(Motion::still(2, 1).end_point_error(&exact), 5.0);
+        assert_eq!(exact.end_point_error(&exact), 0.0);
+        assert_eq!(exact.end_point_error(&Motion::still(2, 1)), 5.0);
+        let hidden = Motion { visible: Plane::zeros(2, 1), ..exact.clone() };
+        assert_eq!(Motion::still(2, 1).end_point_error(&hidden), 0.0);
+    }
 
     #[test]
     fn a_uniform_shift_samples_the_previous_frame_there() {
